@@ -1,0 +1,25 @@
+//! # railquake-core
+//!
+//! The trackside half of railquake: `#![no_std]`, no allocation, no panics, no
+//! `unsafe`. Everything it knows about a bridge and its trains arrives as a
+//! *model package* (see [`package`]), a little-endian binary file written
+//! offline by `railquake-rom` and validated here once, before any hot path.
+//!
+//! Axes (DESIGN §2): x along the track (arc length `s` from the start of the
+//! bridge, positive in the direction of travel), y lateral (positive to the
+//! left looking forward), z up. SI units throughout.
+#![no_std]
+#![forbid(unsafe_code)]
+#![deny(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::indexing_slicing,
+    missing_docs
+)]
+
+#[cfg(feature = "std")]
+extern crate std;
+
+pub mod crc32;
+pub mod package;

@@ -1,0 +1,261 @@
+//! Byte layout of a model package, format version 1. The writer in
+//! `railquake-rom` and the reader here share these constants, so the layout is
+//! written down exactly once.
+//!
+//! ```text
+//! header   magic "RQMP" | version u16 | reserved u16 | file length u32 | section count u32
+//! table    section count × (id u32 | offset u32 | length u32)
+//! sections at their offsets, in any order, each at most once
+//! trailer  CRC-32 (IEEE) u32 of every byte before it
+//! ```
+//! All integers and floats are little endian; floats are IEEE-754 `f64`.
+//! Fixed-size names are UTF-8, NUL-padded to [`NAME_LEN`] bytes.
+
+/// The four bytes every package starts with.
+pub const MAGIC: [u8; 4] = *b"RQMP";
+/// The format version this reader understands (and the writer writes).
+pub const FORMAT_VERSION: u16 = 1;
+/// Header bytes before the section table.
+pub const HEADER_LEN: usize = 16;
+/// Bytes per section-table entry.
+pub const SECTION_ENTRY_LEN: usize = 12;
+/// Bytes of the CRC trailer.
+pub const TRAILER_LEN: usize = 4;
+/// Length of fixed-size name fields.
+pub const NAME_LEN: usize = 32;
+
+/// Section identifiers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum SectionId {
+    /// Where the package came from (hash of the source TOML, builder, dt).
+    Provenance = 1,
+    /// ω, ζ, Γ per mode.
+    Modal = 2,
+    /// Track segments and stations (curvature, cant, eccentricity).
+    Track = 3,
+    /// Mode-shape tables φ_y, φ_z, φ_θ with first and second derivatives.
+    Shapes = 4,
+    /// Named observation points on the deck.
+    Observe = 5,
+    /// Default safety limits.
+    Limits = 6,
+    /// Vehicle types (matrices, static loads, car-body output points).
+    Vehicles = 7,
+}
+
+impl SectionId {
+    /// Every section a version-1 package must carry.
+    pub const REQUIRED: [SectionId; 7] = [
+        SectionId::Provenance,
+        SectionId::Modal,
+        SectionId::Track,
+        SectionId::Shapes,
+        SectionId::Observe,
+        SectionId::Limits,
+        SectionId::Vehicles,
+    ];
+
+    /// The id for a raw table value, if known.
+    pub fn from_raw(raw: u32) -> Option<Self> {
+        Self::REQUIRED.into_iter().find(|s| *s as u32 == raw)
+    }
+}
+
+/// Provenance: sha256 \[32\] | builder \[NAME\] | bridge name \[NAME\] |
+/// mode count u32 | reserved u32 | dt f64 | rail height f64.
+pub const PROVENANCE_LEN: usize = 32 + 2 * NAME_LEN + 4 + 4 + 8 + 8;
+
+/// Modal header: mode count u32 | reserved u32.
+pub const MODAL_HEADER_LEN: usize = 8;
+/// Per mode: ω \[rad/s\] | ζ | Γ_x Γ_y Γ_z \[kg^½\] | effective-mass ratios x y z |
+/// dominant direction u8 | 7 padding bytes.
+pub const MODE_RECORD_LEN: usize = 8 * 8 + 8;
+
+/// Track header: segment count u32 | station count u32 | track length on the bridge
+/// \[m\] f64 | rail height above the girder shear centre \[m\] f64.
+pub const TRACK_HEADER_LEN: usize = 24;
+/// Per segment: s of its first station \[m\] f64 | station spacing \[m\] f64 |
+/// index of its first station u32 | station count u32.
+pub const SEGMENT_RECORD_LEN: usize = 24;
+/// Per station: curvature 1/R \[1/m\] (positive: curve to the left) | cant \[m\]
+/// (outer rail raised) | eccentricity e \[m\] (track centre left of girder centreline).
+pub const STATION_RECORD_LEN: usize = 24;
+
+/// Shapes header: station count u32 | mode count u32.
+pub const SHAPES_HEADER_LEN: usize = 8;
+/// Values per (station, mode): φ_y φ_y' φ_y'' φ_z φ_z' φ_z'' φ_θ φ_θ' φ_θ''
+/// (m or rad per unit modal coordinate, derivatives per metre of s).
+pub const SHAPE_VALUES: usize = 9;
+
+/// Observe header: point count u32 | reserved u32.
+pub const OBSERVE_HEADER_LEN: usize = 8;
+/// Per observation point: name \[NAME\] | s \[m\] f64.
+pub const OBSERVE_RECORD_LEN: usize = NAME_LEN + 8;
+
+/// Limits: D | O | U | H/H_lim | car-body vertical \[m/s²\] | car-body lateral \[m/s²\].
+pub const LIMITS_LEN: usize = 6 * 8;
+
+/// Vehicles header: type count u32 | reserved u32.
+pub const VEHICLES_HEADER_LEN: usize = 8;
+/// Per vehicle type, fixed part: record length u32 | free DOFs u32 |
+/// track-following bodies u32 | car-body output points u32 | name \[NAME\] |
+/// length \[m\] | wheel radius \[m\] | contact half-spacing b \[m\] | total mass \[kg\].
+pub const VEHICLE_FIXED_LEN: usize = 16 + NAME_LEN + 4 * 8;
+
+/// Capacities the core is built for; a package that exceeds one is rejected.
+pub mod capacity {
+    /// Bridge modes.
+    pub const MAX_MODES: usize = 128;
+    /// Track stations over all segments.
+    pub const MAX_STATIONS: usize = 1 << 16;
+    /// Track segments (one per girder unit).
+    pub const MAX_SEGMENTS: usize = 256;
+    /// Free DOFs of one vehicle type.
+    pub const MAX_VEHICLE_FREE_DOFS: usize = 32;
+    /// Track-following bodies (wheelsets, contact points) of one vehicle type.
+    pub const MAX_TRACK_BODIES: usize = 8;
+    /// Car-body output points of one vehicle type.
+    pub const MAX_CARBODY_POINTS: usize = 4;
+    /// Vehicle types in one package.
+    pub const MAX_VEHICLE_TYPES: usize = 16;
+    /// Observation points on the deck.
+    pub const MAX_OBSERVE_POINTS: usize = 64;
+}
+
+/// Layout of one vehicle-type record's variable part, all `f64`, in order.
+/// `nf` free DOFs, `nt` track-following bodies, `np` output points.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct VehicleLayout {
+    /// Free DOFs.
+    pub nf: usize,
+    /// Track-following bodies.
+    pub nt: usize,
+    /// Car-body output points.
+    pub np: usize,
+}
+
+/// Which block of a vehicle record.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VehicleBlock {
+    /// Distance of each track body behind the vehicle's front \[m\]: nt.
+    TrackOffsets,
+    /// Static rail reaction (H, N, M_θ) per track body \[N, N, N·m\]: nt × 3.
+    StaticLoads,
+    /// Ground-acceleration influence r_v (columns x, y, z): nf × 3.
+    GroundInfluence,
+    /// M_vv: nf × nf.
+    Mvv,
+    /// C_vv: nf × nf.
+    Cvv,
+    /// K_vv: nf × nf.
+    Kvv,
+    /// M_ww: 3nt × 3nt.
+    Mww,
+    /// C_ww: 3nt × 3nt.
+    Cww,
+    /// K_ww: 3nt × 3nt.
+    Kww,
+    /// C_vw: nf × 3nt.
+    Cvw,
+    /// K_vw: nf × 3nt.
+    Kvw,
+    /// Car-body output rows: np × 2 × nf (lateral row, then vertical row), each
+    /// mapping free-DOF accelerations to the point's acceleration.
+    CarbodyRows,
+}
+
+impl VehicleLayout {
+    const ORDER: [VehicleBlock; 12] = [
+        VehicleBlock::TrackOffsets,
+        VehicleBlock::StaticLoads,
+        VehicleBlock::GroundInfluence,
+        VehicleBlock::Mvv,
+        VehicleBlock::Cvv,
+        VehicleBlock::Kvv,
+        VehicleBlock::Mww,
+        VehicleBlock::Cww,
+        VehicleBlock::Kww,
+        VehicleBlock::Cvw,
+        VehicleBlock::Kvw,
+        VehicleBlock::CarbodyRows,
+    ];
+
+    /// Number of `f64` in a block.
+    pub fn len(&self, block: VehicleBlock) -> usize {
+        let (nf, nw, np) = (self.nf, 3 * self.nt, self.np);
+        match block {
+            VehicleBlock::TrackOffsets => self.nt,
+            VehicleBlock::StaticLoads => nw,
+            VehicleBlock::GroundInfluence => nf * 3,
+            VehicleBlock::Mvv | VehicleBlock::Cvv | VehicleBlock::Kvv => nf * nf,
+            VehicleBlock::Mww | VehicleBlock::Cww | VehicleBlock::Kww => nw * nw,
+            VehicleBlock::Cvw | VehicleBlock::Kvw => nf * nw,
+            VehicleBlock::CarbodyRows => np * 2 * nf,
+        }
+    }
+
+    /// Offset of a block, in `f64` values from the start of the variable part.
+    pub fn offset(&self, block: VehicleBlock) -> usize {
+        let mut off = 0;
+        for b in Self::ORDER {
+            if b == block {
+                break;
+            }
+            off += self.len(b);
+        }
+        off
+    }
+
+    /// Total `f64` values of the variable part.
+    pub fn total(&self) -> usize {
+        Self::ORDER.iter().map(|b| self.len(*b)).sum()
+    }
+
+    /// Bytes of the whole record, fixed part included.
+    pub fn record_len(&self) -> usize {
+        VEHICLE_FIXED_LEN + 8 * self.total()
+    }
+
+    /// The blocks in file order.
+    pub fn blocks() -> [VehicleBlock; 12] {
+        Self::ORDER
+    }
+}
+
+/// Dominant direction of a mode, as stored in the modal section.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Direction {
+    /// Along the track (x).
+    Longitudinal = 0,
+    /// Lateral (y).
+    Lateral = 1,
+    /// Vertical (z).
+    Vertical = 2,
+    /// Rotation about the track axis.
+    Torsion = 3,
+}
+
+impl Direction {
+    /// From the stored byte.
+    pub fn from_raw(raw: u8) -> Option<Self> {
+        match raw {
+            0 => Some(Self::Longitudinal),
+            1 => Some(Self::Lateral),
+            2 => Some(Self::Vertical),
+            3 => Some(Self::Torsion),
+            _ => None,
+        }
+    }
+
+    /// Lower-case name used in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Longitudinal => "longitudinal",
+            Self::Lateral => "lateral",
+            Self::Vertical => "vertical",
+            Self::Torsion => "torsion",
+        }
+    }
+}

@@ -1,0 +1,17 @@
+//! # railquake-rom
+//!
+//! The offline half of railquake: full-order models and their reduction.
+//! - [`bridge`]: a TOML description → 3D frame finite-element model (girders,
+//!   piers with caps, bearings, straight or curved alignment) → modes and the
+//!   mode-shape tables along the track.
+//! - [`vehicle`]: data-defined multibody vehicles and trains.
+//! - [`package`]: the model package writer (the core reads it).
+
+pub mod bridge;
+pub mod kinematics;
+pub mod linalg;
+pub mod package;
+pub mod vehicle;
+
+/// Standard gravity \[m/s²\].
+pub const GRAVITY: f64 = 9.80665;

@@ -1,0 +1,10 @@
+//! Data-defined multibody vehicles, their natural modes on rigid track, and
+//! trains.
+
+pub mod modes;
+pub mod model;
+pub mod spec;
+pub mod train;
+
+pub use model::{VehicleError, VehicleModel};
+pub use train::Train;

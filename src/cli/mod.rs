@@ -1,0 +1,95 @@
+//! Command definitions and dispatch.
+
+mod build;
+mod inspect;
+mod modes;
+mod vehicle_modes;
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+/// railquake: real-time earthquake early-warning decisions for trains on bridges.
+#[derive(Debug, Parser)]
+#[command(version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Natural modes of a bridge (full-order FE model).
+    Modes {
+        /// Bridge TOML.
+        bridge: PathBuf,
+        /// Number of modes.
+        #[arg(long, default_value_t = 20)]
+        count: usize,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Build a model package from a bridge and vehicle types.
+    Build {
+        /// Bridge TOML.
+        bridge: PathBuf,
+        /// Vehicle TOMLs (or train TOMLs, whose vehicle types are all taken).
+        #[arg(long, num_args = 1.., required = true)]
+        vehicles: Vec<PathBuf>,
+        /// Number of bridge modes kept.
+        #[arg(long, default_value_t = 60)]
+        modes: usize,
+        /// Time step the package is built for \[s\].
+        #[arg(long, default_value_t = 1e-3)]
+        dt: f64,
+        /// Output package.
+        #[arg(short = 'o', long = "output")]
+        output: PathBuf,
+    },
+    /// Print the summary of a model package.
+    Inspect {
+        /// Model package.
+        package: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Natural frequencies of a vehicle on rigid track.
+    VehicleModes {
+        /// Vehicle TOML.
+        vehicle: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The one-command demo (not built yet: it arrives with the runtime).
+    Demo,
+}
+
+/// Runs a parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Modes { bridge, count, json } => modes::run(&bridge, count, json),
+        Command::Build {
+            bridge,
+            vehicles,
+            modes,
+            dt,
+            output,
+        } => build::run(&bridge, &vehicles, modes, dt, &output),
+        Command::Inspect { package, json } => inspect::run(&package, json),
+        Command::VehicleModes { vehicle, json } => vehicle_modes::run(&vehicle, json),
+        Command::Demo => anyhow::bail!(
+            "the demo is not built yet: it needs the core engine and the iceoryx2 runtime \
+             (see README, 'Status'). `railquake modes`, `build`, `inspect` and `vehicle-modes` work."
+        ),
+    }
+}
+
+/// Reads a bridge TOML into a model, naming the file on error.
+fn load_bridge(path: &std::path::Path) -> anyhow::Result<railquake_rom::bridge::BridgeModel> {
+    use anyhow::Context;
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    railquake_rom::bridge::BridgeModel::from_toml(&text).with_context(|| format!("in {}", path.display()))
+}
