@@ -1,0 +1,288 @@
+//! The model package writer (DESIGN §4). The layout lives in
+//! `railquake_core::package::format`; this module only fills it, and the
+//! core's reader validates what it writes (tests parse every package built).
+
+use railquake_core::package::format::{
+    self, capacity, SectionId, VehicleBlock, VehicleLayout, NAME_LEN,
+};
+use railquake_core::package::Limits;
+use sha2::{Digest, Sha256};
+
+use crate::bridge::modal::Modes;
+use crate::bridge::tables::TrackTables;
+use crate::bridge::BridgeModel;
+use crate::vehicle::VehicleModel;
+
+/// Why a package could not be written.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum WriteError {
+    /// A count exceeds what the core is built for.
+    #[error("{what}: {count} exceeds the core's capacity of {max}")]
+    Capacity {
+        /// What was counted.
+        what: String,
+        /// The count.
+        count: usize,
+        /// The capacity.
+        max: usize,
+    },
+    /// A name does not fit its fixed-size field.
+    #[error("name {0:?} is longer than 31 bytes")]
+    NameTooLong(String),
+    /// The same vehicle type name appears twice.
+    #[error("vehicle type {0} given twice")]
+    DuplicateVehicle(String),
+}
+
+/// Default limits of DESIGN §3.5.
+pub const DEFAULT_LIMITS: Limits = Limits {
+    derailment_factor: 0.8,
+    offload_factor: 0.6,
+    unloading_rate: 0.6,
+    lateral_axle_force_ratio: 1.0,
+    carbody_acc_z: 2.0,
+    carbody_acc_y: 1.5,
+};
+
+/// Everything a package holds.
+pub struct PackageContents<'a> {
+    /// The bridge.
+    pub bridge: &'a BridgeModel,
+    /// Its modes (the ones kept).
+    pub modes: &'a Modes,
+    /// Mode-shape tables of those modes.
+    pub tables: &'a TrackTables,
+    /// Vehicle types.
+    pub vehicles: &'a [VehicleModel],
+    /// Text of the bridge TOML (hashed into the provenance).
+    pub source_toml: &'a str,
+    /// Time step the package is built for \[s\].
+    pub dt: f64,
+    /// Default limits.
+    pub limits: Limits,
+}
+
+#[derive(Default)]
+struct Buf(Vec<u8>);
+
+impl Buf {
+    fn u32(&mut self, v: usize) {
+        self.0.extend_from_slice(&(v as u32).to_le_bytes());
+    }
+    fn f64(&mut self, v: f64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn f64s(&mut self, v: impl IntoIterator<Item = f64>) {
+        for x in v {
+            self.f64(x);
+        }
+    }
+    fn name(&mut self, s: &str) -> Result<(), WriteError> {
+        if s.len() >= NAME_LEN {
+            return Err(WriteError::NameTooLong(s.into()));
+        }
+        let mut field = [0u8; NAME_LEN];
+        field[..s.len()].copy_from_slice(s.as_bytes());
+        self.0.extend_from_slice(&field);
+        Ok(())
+    }
+}
+
+fn check(what: &str, count: usize, max: usize) -> Result<(), WriteError> {
+    if count > max {
+        Err(WriteError::Capacity {
+            what: what.into(),
+            count,
+            max,
+        })
+    } else {
+        Ok(())
+    }
+}
+
+fn row_major(m: &nalgebra::DMatrix<f64>) -> impl Iterator<Item = f64> + '_ {
+    (0..m.nrows()).flat_map(move |r| (0..m.ncols()).map(move |c| m[(r, c)]))
+}
+
+fn vehicle_record(v: &VehicleModel) -> Result<Vec<u8>, WriteError> {
+    let layout = VehicleLayout {
+        nf: v.free.len(),
+        nt: v.track_bodies.len(),
+        np: v.outputs.len(),
+    };
+    check(&format!("{} free DOFs", v.spec.name), layout.nf, capacity::MAX_VEHICLE_FREE_DOFS)?;
+    check(&format!("{} track bodies", v.spec.name), layout.nt, capacity::MAX_TRACK_BODIES)?;
+    check(&format!("{} output points", v.spec.name), layout.np, capacity::MAX_CARBODY_POINTS)?;
+    let mut b = Buf::default();
+    b.u32(layout.record_len());
+    b.u32(layout.nf);
+    b.u32(layout.nt);
+    b.u32(layout.np);
+    b.name(&v.spec.name)?;
+    b.f64s([v.spec.length, v.spec.wheel_radius, v.spec.contact_half_spacing, v.total_mass()]);
+    for block in VehicleLayout::blocks() {
+        match block {
+            VehicleBlock::TrackOffsets => b.f64s((0..layout.nt).map(|t| v.track_offset(t))),
+            VehicleBlock::StaticLoads => b.f64s(v.static_loads.iter().flatten().copied()),
+            VehicleBlock::GroundInfluence => b.f64s(row_major(&v.ground_influence)),
+            VehicleBlock::Mvv => b.f64s(row_major(&v.m_vv)),
+            VehicleBlock::Cvv => b.f64s(row_major(&v.c_vv)),
+            VehicleBlock::Kvv => b.f64s(row_major(&v.k_vv)),
+            VehicleBlock::Mww => b.f64s(row_major(&v.m_ww)),
+            VehicleBlock::Cww => b.f64s(row_major(&v.c_ww)),
+            VehicleBlock::Kww => b.f64s(row_major(&v.k_ww)),
+            VehicleBlock::Cvw => b.f64s(row_major(&v.c_vw)),
+            VehicleBlock::Kvw => b.f64s(row_major(&v.k_vw)),
+            VehicleBlock::CarbodyRows => {
+                for (_, lateral, vertical) in &v.outputs {
+                    b.f64s(lateral.iter().copied());
+                    b.f64s(vertical.iter().copied());
+                }
+            }
+        }
+    }
+    debug_assert_eq!(b.0.len(), layout.record_len());
+    Ok(b.0)
+}
+
+/// Serialises a package.
+pub fn write(c: &PackageContents<'_>) -> Result<Vec<u8>, WriteError> {
+    let n_modes = c.modes.modes.len();
+    check("modes", n_modes, capacity::MAX_MODES)?;
+    check("track stations", c.tables.geometry.len(), capacity::MAX_STATIONS)?;
+    check("track segments", c.tables.segments.len(), capacity::MAX_SEGMENTS)?;
+    check("vehicle types", c.vehicles.len(), capacity::MAX_VEHICLE_TYPES)?;
+    check("observation points", c.bridge.spec.observe.len(), capacity::MAX_OBSERVE_POINTS)?;
+    for (i, v) in c.vehicles.iter().enumerate() {
+        if c.vehicles[..i].iter().any(|w| w.spec.name == v.spec.name) {
+            return Err(WriteError::DuplicateVehicle(v.spec.name.clone()));
+        }
+    }
+    let mut sections: Vec<(SectionId, Vec<u8>)> = Vec::new();
+
+    let mut p = Buf::default();
+    p.0.extend_from_slice(&Sha256::digest(c.source_toml.as_bytes()));
+    p.name(concat!("railquake-rom ", env!("CARGO_PKG_VERSION")))?;
+    p.name(&c.bridge.spec.name)?;
+    p.u32(n_modes);
+    p.u32(0);
+    p.f64(c.dt);
+    p.f64(c.bridge.frame.rail_height);
+    sections.push((SectionId::Provenance, p.0));
+
+    let mut m = Buf::default();
+    m.u32(n_modes);
+    m.u32(0);
+    for mode in &c.modes.modes {
+        m.f64(mode.omega);
+        m.f64(mode.damping_ratio);
+        m.f64s(mode.participation);
+        m.f64s(mode.effective_mass_ratio);
+        m.0.push(mode.dominant as u8);
+        m.0.extend_from_slice(&[0u8; 7]);
+    }
+    sections.push((SectionId::Modal, m.0));
+
+    let mut t = Buf::default();
+    t.u32(c.tables.segments.len());
+    t.u32(c.tables.geometry.len());
+    t.f64(c.bridge.spec.length());
+    t.f64(c.bridge.frame.rail_height);
+    for s in &c.tables.segments {
+        t.f64(s.s_start);
+        t.f64(s.spacing);
+        t.u32(s.first_station);
+        t.u32(s.count);
+    }
+    t.f64s(c.tables.geometry.iter().flatten().copied());
+    sections.push((SectionId::Track, t.0));
+
+    let mut s = Buf::default();
+    s.u32(c.tables.geometry.len());
+    s.u32(c.tables.modes);
+    s.f64s(c.tables.values.iter().flatten().copied());
+    sections.push((SectionId::Shapes, s.0));
+
+    let mut o = Buf::default();
+    o.u32(c.bridge.spec.observe.len());
+    o.u32(0);
+    for point in &c.bridge.spec.observe {
+        o.name(&point.name)?;
+        o.f64(point.s);
+    }
+    sections.push((SectionId::Observe, o.0));
+
+    let mut l = Buf::default();
+    let lim = &c.limits;
+    l.f64s([
+        lim.derailment_factor,
+        lim.offload_factor,
+        lim.unloading_rate,
+        lim.lateral_axle_force_ratio,
+        lim.carbody_acc_z,
+        lim.carbody_acc_y,
+    ]);
+    sections.push((SectionId::Limits, l.0));
+
+    let mut v = Buf::default();
+    v.u32(c.vehicles.len());
+    v.u32(0);
+    for veh in c.vehicles {
+        v.0.extend_from_slice(&vehicle_record(veh)?);
+    }
+    sections.push((SectionId::Vehicles, v.0));
+
+    let table_len = sections.len() * format::SECTION_ENTRY_LEN;
+    let mut offset = format::HEADER_LEN + table_len;
+    let body_len = offset + sections.iter().map(|(_, b)| b.len()).sum::<usize>();
+    let total = body_len + format::TRAILER_LEN;
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(&format::MAGIC);
+    out.extend_from_slice(&format::FORMAT_VERSION.to_le_bytes());
+    out.extend_from_slice(&0u16.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(sections.len() as u32).to_le_bytes());
+    for (id, bytes) in &sections {
+        out.extend_from_slice(&(*id as u32).to_le_bytes());
+        out.extend_from_slice(&(offset as u32).to_le_bytes());
+        out.extend_from_slice(&(bytes.len() as u32).to_le_bytes());
+        offset += bytes.len();
+    }
+    for (_, bytes) in &sections {
+        out.extend_from_slice(bytes);
+    }
+    let crc = railquake_core::crc32::crc32(&out);
+    out.extend_from_slice(&crc.to_le_bytes());
+    Ok(out)
+}
+
+/// Why a package could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum BuildError {
+    /// The bridge TOML is invalid.
+    #[error(transparent)]
+    Spec(#[from] crate::bridge::spec::SpecError),
+    /// The eigen-solve failed.
+    #[error(transparent)]
+    Eigen(#[from] crate::linalg::EigenError),
+    /// Serialisation failed.
+    #[error(transparent)]
+    Write(#[from] WriteError),
+}
+
+/// Builds a package from bridge TOML text and vehicle types: modes, tables,
+/// serialisation.
+pub fn build(source_toml: &str, vehicles: &[VehicleModel], n_modes: usize, dt: f64) -> Result<Vec<u8>, BuildError> {
+    let bridge = BridgeModel::from_toml(source_toml)?;
+    let modes = bridge.modes(n_modes)?;
+    let tables = bridge.track_tables(&modes.modes);
+    Ok(write(&PackageContents {
+        bridge: &bridge,
+        modes: &modes,
+        tables: &tables,
+        vehicles,
+        source_toml,
+        dt,
+        limits: DEFAULT_LIMITS,
+    })?)
+}

@@ -1,1 +1,55 @@
-pub fn run(_b: &std::path::Path, _v: &[std::path::PathBuf], _m: usize, _dt: f64, _o: &std::path::Path) -> anyhow::Result<()> { anyhow::bail!("x") }
+//! `railquake build BRIDGE.toml --vehicles V.toml... [--modes N] -o MODEL.rqmp`.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+use railquake_rom::vehicle::train::load_vehicle;
+use railquake_rom::vehicle::{Train, VehicleModel};
+
+/// Loads vehicle types from vehicle TOMLs, or all types of a train TOML.
+pub fn load_vehicle_types(files: &[PathBuf]) -> anyhow::Result<Vec<VehicleModel>> {
+    let mut out: Vec<VehicleModel> = Vec::new();
+    for f in files {
+        let text = std::fs::read_to_string(f).with_context(|| format!("cannot read {}", f.display()))?;
+        let is_train = toml::from_str::<toml::Table>(&text)
+            .with_context(|| format!("{} is not TOML", f.display()))?
+            .contains_key("cars");
+        let types = if is_train {
+            Train::load(f)?.vehicles
+        } else {
+            vec![load_vehicle(f)?]
+        };
+        for v in types {
+            if !out.iter().any(|w| w.spec.name == v.spec.name) {
+                out.push(v);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Builds and writes a model package.
+pub fn run(bridge: &Path, vehicles: &[PathBuf], modes: usize, dt: f64, output: &Path) -> anyhow::Result<()> {
+    anyhow::ensure!(dt.is_finite() && dt > 0.0, "--dt must be a positive number of seconds");
+    let started = Instant::now();
+    let source = std::fs::read_to_string(bridge).with_context(|| format!("cannot read {}", bridge.display()))?;
+    let types = load_vehicle_types(vehicles)?;
+    let bytes = railquake_rom::package::build(&source, &types, modes, dt)
+        .with_context(|| format!("building a package from {}", bridge.display()))?;
+    // Refuse to write what the core would reject.
+    railquake_core::package::ModelPackage::parse(&bytes)
+        .map_err(|e| anyhow::anyhow!("the built package fails validation: {e}"))?;
+    let tmp = output.with_extension("rqmp.partial");
+    std::fs::write(&tmp, &bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
+    std::fs::rename(&tmp, output).with_context(|| format!("cannot write {}", output.display()))?;
+    eprintln!(
+        "wrote {} ({} bytes, {} modes, {} vehicle types) in {:.2} s",
+        output.display(),
+        bytes.len(),
+        modes,
+        types.len(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}

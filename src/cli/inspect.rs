@@ -1,1 +1,104 @@
-pub fn run(_p: &std::path::Path, _j: bool) -> anyhow::Result<()> { anyhow::bail!("x") }
+//! `railquake inspect MODEL.rqmp [--json]`: a package's summary.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::Context;
+use railquake_core::package::format::VehicleBlock;
+use railquake_core::package::ModelPackage;
+use serde_json::{json, Value};
+
+/// The summary of a validated package as JSON.
+pub fn summary(p: &ModelPackage<'_>) -> Value {
+    let prov = p.provenance();
+    let sha = prov.source_sha256.iter().fold(String::new(), |mut s, b| {
+        let _ = write!(s, "{b:02x}");
+        s
+    });
+    let modes: Vec<Value> = (0..p.mode_count())
+        .filter_map(|n| p.mode(n).map(|m| (n, m)))
+        .map(|(n, m)| {
+            json!({"n": n + 1, "freq_hz": m.omega / (2.0 * std::f64::consts::PI), "damping_ratio": m.zeta,
+                   "dominant": m.dominant.name(),
+                   "participation": {"x": m.participation[0], "y": m.participation[1], "z": m.participation[2]},
+                   "effective_mass_ratio": {"x": m.effective_mass_ratio[0], "y": m.effective_mass_ratio[1],
+                                            "z": m.effective_mass_ratio[2]}})
+        })
+        .collect();
+    let segments: Vec<Value> = (0..p.segment_count())
+        .filter_map(|k| p.segment(k))
+        .map(|s| json!({"s_start": s.s_start, "s_end": s.s_end(), "spacing": s.spacing, "stations": s.count}))
+        .collect();
+    let observe: Vec<Value> = (0..p.observe_count())
+        .filter_map(|i| p.observe_point(i))
+        .map(|(name, s)| json!({"name": name, "s": s}))
+        .collect();
+    let vehicles: Vec<Value> = (0..p.vehicle_count())
+        .filter_map(|i| p.vehicle(i))
+        .map(|v| {
+            let l = v.layout();
+            let loads: Vec<f64> = (0..l.nt).filter_map(|t| v.entry(VehicleBlock::StaticLoads, t, 1)).collect();
+            json!({"name": v.name(), "free_dofs": l.nf, "track_bodies": l.nt, "output_points": l.np,
+                   "length_m": v.length(), "mass_kg": v.total_mass(), "wheel_radius_m": v.wheel_radius(),
+                   "static_vertical_loads_n": loads})
+        })
+        .collect();
+    let lim = p.limits();
+    json!({
+        "bytes": p.as_bytes().len(),
+        "provenance": {"bridge": prov.bridge, "builder": prov.builder, "source_sha256": sha, "dt": prov.dt,
+                       "rail_height_m": prov.rail_height},
+        "modes": modes,
+        "track": {"length_m": p.track_length(), "stations": p.station_count(), "segments": segments},
+        "observe": observe,
+        "limits": {"derailment_factor": lim.derailment_factor, "offload_factor": lim.offload_factor,
+                   "unloading_rate": lim.unloading_rate, "lateral_axle_force_ratio": lim.lateral_axle_force_ratio,
+                   "carbody_acc_z": lim.carbody_acc_z, "carbody_acc_y": lim.carbody_acc_y},
+        "vehicles": vehicles,
+    })
+}
+
+/// Validates a package and prints its summary.
+pub fn run(path: &Path, as_json: bool) -> anyhow::Result<()> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let p = ModelPackage::parse(&bytes).map_err(|e| anyhow::anyhow!("{}: rejected: {e}", path.display()))?;
+    let s = summary(&p);
+    if as_json {
+        println!("{}", serde_json::to_string_pretty(&s)?);
+        return Ok(());
+    }
+    let prov = &s["provenance"];
+    println!("{}: model package of bridge {}", path.display(), prov["bridge"].as_str().unwrap_or(""));
+    println!("  built by {}, dt {} s, source sha256 {}", prov["builder"].as_str().unwrap_or(""), prov["dt"], prov["source_sha256"].as_str().unwrap_or(""));
+    println!(
+        "  track {:.1} m, {} stations in {} segments",
+        p.track_length(),
+        p.station_count(),
+        p.segment_count()
+    );
+    println!("  {} modes:", p.mode_count());
+    for m in s["modes"].as_array().into_iter().flatten() {
+        println!(
+            "    {:>3} {:>9.4} Hz  zeta {:.4}  {}",
+            m["n"],
+            m["freq_hz"].as_f64().unwrap_or(0.0),
+            m["damping_ratio"].as_f64().unwrap_or(0.0),
+            m["dominant"].as_str().unwrap_or("")
+        );
+    }
+    for o in s["observe"].as_array().into_iter().flatten() {
+        println!("  observe {} at s = {} m", o["name"].as_str().unwrap_or(""), o["s"]);
+    }
+    for v in s["vehicles"].as_array().into_iter().flatten() {
+        println!(
+            "  vehicle {}: {} free DOFs, {} track bodies, {:.0} kg, {} m",
+            v["name"].as_str().unwrap_or(""),
+            v["free_dofs"],
+            v["track_bodies"],
+            v["mass_kg"].as_f64().unwrap_or(0.0),
+            v["length_m"]
+        );
+    }
+    println!("  limits: {}", s["limits"]);
+    Ok(())
+}

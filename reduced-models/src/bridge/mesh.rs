@@ -51,8 +51,13 @@ pub struct Member {
     pub kind: MemberKind,
 }
 
-/// A bearing: a six-component spring from a girder node, through a rigid
-/// offset to the bearing seat, to a pier-top node or to the ground.
+/// A bearing between a girder node and a pier-top node (or the ground), acting
+/// at the bearing seat, which each side reaches through a rigid offset. In
+/// bearing axes (x along the girder chord, z up) the relative motion at the
+/// seat is held to zero in y, z and roll, and in x too for a fixed bearing;
+/// pitch and yaw are free, and x is free for a movable bearing. The held
+/// components are exact constraints (master: the support; slave: the girder
+/// node), as in Xia et al.'s master-and-slave DOFs, not penalty springs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Bearing {
     /// Girder node above the bearing.
@@ -65,9 +70,18 @@ pub struct Bearing {
     pub axis: Vector3<f64>,
     /// Longitudinally fixed (true) or movable.
     pub fixed: bool,
-    /// Spring constants in bearing axes: x, y, z \[N/m\], roll, pitch, yaw
-    /// \[N·m/rad\].
-    pub stiffness: [f64; 6],
+}
+
+impl Bearing {
+    /// Relative-motion components (x, y, z, roll, pitch, yaw in bearing axes)
+    /// left free by the bearing.
+    pub fn released(&self) -> Vec<usize> {
+        if self.fixed {
+            vec![4, 5]
+        } else {
+            vec![0, 4, 5]
+        }
+    }
 }
 
 /// One span's girder chord and elements.
@@ -203,8 +217,6 @@ pub fn build_frame(spec: &BridgeSpec) -> FrameModel {
         alignment,
         rail_height: spec.alignment.rail_height,
     };
-    let rigid = spec.bearings.rigid_stiffness;
-    let rigid_rot = spec.bearings.rigid_rotational_stiffness;
     // Girder node at each end of the unit; interior supports share one node.
     let mut last_girder_node: Option<usize> = None;
     let mut pier_top: Vec<Option<usize>> = vec![None; supports.len()];
@@ -285,14 +297,12 @@ pub fn build_frame(spec: &BridgeSpec) -> FrameModel {
         let fixed = *support == unit.start;
         let chord = &m.spans[*span];
         let seat = m.nodes[*girder_node].position - Vector3::z() * depth;
-        let kx = if fixed { rigid } else { 0.0 };
         m.bearings.push(Bearing {
             girder_node: *girder_node,
             support_node: pier_top[*support],
             seat,
             axis: chord.axis(),
             fixed,
-            stiffness: [kx, rigid, rigid, rigid_rot, 0.0, 0.0],
         });
     }
     m

@@ -7,6 +7,7 @@ pub mod geometry;
 pub mod mesh;
 pub mod modal;
 pub mod spec;
+pub mod statics;
 pub mod tables;
 
 use assembly::{assemble, Assembled};

@@ -1,14 +1,16 @@
 //! Modal analysis of the bridge: the lowest N modes of K φ = ω² M φ,
 //! mass-normalised, with Rayleigh damping ratios ζ_n = α/(2ω_n) + βω_n/2,
-//! participation Γ_n,d = φ_nᵀ M r_d (r_d: unit ground translation along global
-//! d = X, Y, Z, which for a straight bridge are the track axes), effective-mass
-//! ratios Γ_n,d² / (r_dᵀ M r_d), and each mode's dominant direction: the one of
+//! participation Γ_n,d = φ_nᵀ Tᵀ M r_d (r_d: unit ground translation along
+//! global d = X, Y, Z, which for a straight bridge are the track axes),
+//! effective-mass ratios Γ_n,d² over the mobile mass, and each mode's
+//! dominant direction: the one of
 //! longitudinal, lateral, vertical translation and roll about the local track
 //! direction that holds the largest share of φᵀ M φ.
 
-use nalgebra::{DVector, Matrix3};
+use nalgebra::{DVector, Matrix3, SVector};
 use railquake_core::package::format::Direction;
 
+use super::assembly::member_matrices;
 use super::BridgeModel;
 use crate::linalg::{dense_generalized, subspace_iteration, EigenError, EigenOptions};
 
@@ -44,43 +46,73 @@ impl Mode {
 pub struct Modes {
     /// Lowest first.
     pub modes: Vec<Mode>,
-    /// r_dᵀ M r_d for d = X, Y, Z \[kg\].
+    /// Mobile mass along X, Y, Z (see [`BridgeModel::mobile_mass`]) \[kg\].
     pub total_mass: [f64; 3],
 }
 
 impl BridgeModel {
-    /// Ground-translation influence vector r_d.
-    pub fn influence(&self, d: usize) -> DVector<f64> {
-        let mut r = DVector::zeros(self.assembled.dofs.count);
-        for node in &self.assembled.dofs.of_node {
-            if let Some(i) = node[d] {
-                r[i] = 1.0;
+    /// Inertia load of a unit ground acceleration along global d, as
+    /// generalized forces on the equation DOFs: Tᵀ M_phys r_d, with r_d the
+    /// rigid translation of every node (supports included, since all
+    /// displacements are relative to the moving ground). Assembled member by
+    /// member because r_d is not itself in the range of T where a girder rests
+    /// on the ground.
+    pub fn inertia_load(&self, d: usize) -> DVector<f64> {
+        let mut per_node = vec![[0.0f64; 6]; self.frame.nodes.len()];
+        for (i, mem) in self.frame.members.iter().enumerate() {
+            let (_, me) = member_matrices(&self.frame, i);
+            let mut r = SVector::<f64, 12>::zeros();
+            r[d] = 1.0;
+            r[6 + d] = 1.0;
+            let f = me * r;
+            for (k, n) in mem.nodes.iter().enumerate() {
+                for c in 0..6 {
+                    per_node[*n][c] += f[6 * k + c];
+                }
             }
         }
-        r
+        DVector::from_vec(self.assembled.dofs.reduce_forces(&per_node))
     }
 
-    fn mass_times(&self, x: &DVector<f64>) -> DVector<f64> {
-        let mut y = vec![0.0; x.len()];
-        self.assembled.m.mul_vec(x.as_slice(), &mut y);
-        DVector::from_vec(y)
+    /// Mass the equation DOFs can carry along d: bᵀ M⁻¹ b with b = Tᵀ M_phys r_d,
+    /// the sum of Γ_n,d² over all modes (the consistent-mass shares sitting on
+    /// rigid supports excluded). Effective-mass ratios are relative to it, so
+    /// they add up to exactly 1 over all modes.
+    pub fn mobile_mass(&self, b: &DVector<f64>) -> f64 {
+        let mut m = self.assembled.m.clone();
+        if m.factor_spd().is_err() {
+            return f64::NAN;
+        }
+        let mut x = b.as_slice().to_vec();
+        m.solve_in_place(&mut x);
+        b.dot(&DVector::from_vec(x))
     }
 
-    /// Share of φᵀ M φ per direction, in each node's local track axes.
-    fn dominant_direction(&self, phi: &DVector<f64>, m_phi: &DVector<f64>) -> Direction {
+    /// Share of φᵀ M φ per direction: Σ over members of φ_eᵀ M_e φ_e split by
+    /// DOF component, each node's components taken in its local track axes.
+    fn dominant_direction(&self, phi: &DVector<f64>) -> Direction {
         let mut energy = [0.0f64; 4];
-        for (node, dofs) in self.frame.nodes.iter().zip(&self.assembled.dofs.of_node) {
-            let get = |v: &DVector<f64>, range: std::ops::Range<usize>| {
-                nalgebra::Vector3::from_iterator(range.map(|c| dofs[c].map_or(0.0, |i| v[i])))
-            };
-            let (c, s) = (node.heading.cos(), node.heading.sin());
-            let r = Matrix3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0);
-            let (u, mu) = (r * get(phi, 0..3), r * get(m_phi, 0..3));
-            let (t, mt) = (r * get(phi, 3..6), r * get(m_phi, 3..6));
-            for d in 0..3 {
-                energy[d] += u[d] * mu[d];
+        let frame = &self.frame;
+        for (i, mem) in frame.members.iter().enumerate() {
+            let (_, me) = member_matrices(frame, i);
+            let q: Vec<f64> = mem
+                .nodes
+                .iter()
+                .flat_map(|n| self.assembled.dofs.node_values(*n, phi.as_slice()))
+                .collect();
+            let q = SVector::<f64, 12>::from_column_slice(&q);
+            let mq = me * q;
+            for (k, n) in mem.nodes.iter().enumerate() {
+                let psi = frame.nodes[*n].heading;
+                let (c, s) = (psi.cos(), psi.sin());
+                let r = Matrix3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0);
+                let block = |v: &SVector<f64, 12>, at: usize| r * v.fixed_rows::<3>(6 * k + at).into_owned();
+                let (u, mu, t, mt) = (block(&q, 0), block(&mq, 0), block(&q, 3), block(&mq, 3));
+                for d in 0..3 {
+                    energy[d] += u[d] * mu[d];
+                }
+                energy[3] += t[0] * mt[0];
             }
-            energy[3] += t[0] * mt[0];
         }
         let best = (0..4).max_by(|a, b| energy[*a].total_cmp(&energy[*b])).unwrap_or(2);
         [Direction::Longitudinal, Direction::Lateral, Direction::Vertical, Direction::Torsion][best]
@@ -96,9 +128,8 @@ impl BridgeModel {
             subspace_iteration(&asm.k, &asm.m, EigenOptions::lowest(count))?
         };
         let (alpha, beta) = self.spec.damping.rayleigh();
-        let influences: Vec<DVector<f64>> = (0..3).map(|d| self.influence(d)).collect();
-        let m_r: Vec<DVector<f64>> = influences.iter().map(|r| self.mass_times(r)).collect();
-        let total_mass = [0, 1, 2].map(|d| influences[d].dot(&m_r[d]));
+        let m_r: Vec<DVector<f64>> = (0..3).map(|d| self.inertia_load(d)).collect();
+        let total_mass = [0, 1, 2].map(|d| self.mobile_mass(&m_r[d]));
         let modes = pairs
             .values
             .iter()
@@ -107,13 +138,12 @@ impl BridgeModel {
                 let omega = lambda.max(0.0).sqrt();
                 let shape = pairs.vectors.column(n).into_owned();
                 let participation = [0, 1, 2].map(|d| shape.dot(&m_r[d]));
-                let m_phi = self.mass_times(&shape);
                 Mode {
                     omega,
                     damping_ratio: alpha / (2.0 * omega) + beta * omega / 2.0,
                     participation,
                     effective_mass_ratio: [0, 1, 2].map(|d| participation[d].powi(2) / total_mass[d]),
-                    dominant: self.dominant_direction(&shape, &m_phi),
+                    dominant: self.dominant_direction(&shape),
                     shape,
                 }
             })

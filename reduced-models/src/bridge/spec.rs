@@ -28,9 +28,6 @@ pub struct BridgeSpec {
     /// Plan geometry of the track.
     #[serde(default)]
     pub alignment: AlignmentSpec,
-    /// Bearing stiffness.
-    #[serde(default)]
-    pub bearings: BearingSpec,
     /// Rayleigh damping.
     pub damping: DampingSpec,
     /// Element sizes.
@@ -135,33 +132,6 @@ pub struct AlignmentSpec {
     /// \[m\], on top of the chord geometry.
     #[serde(default)]
     pub eccentricity: f64,
-}
-
-/// Bearings: fixed at the first support of every girder unit (x, y, z and
-/// roll stiff), movable at the others (y, z and roll stiff, x free); pitch
-/// and yaw rotations always free. "Stiff" is a penalty stiffness.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BearingSpec {
-    /// Translational penalty stiffness \[N/m\].
-    #[serde(default = "default_rigid")]
-    pub rigid_stiffness: f64,
-    /// Roll penalty stiffness \[N·m/rad\].
-    #[serde(default = "default_rigid")]
-    pub rigid_rotational_stiffness: f64,
-}
-
-fn default_rigid() -> f64 {
-    1.0e13
-}
-
-impl Default for BearingSpec {
-    fn default() -> Self {
-        Self {
-            rigid_stiffness: default_rigid(),
-            rigid_rotational_stiffness: default_rigid(),
-        }
-    }
 }
 
 /// Rayleigh damping C = αM + βK fitted to ζ₁ at f₁ and ζ₂ at f₂.
@@ -352,8 +322,6 @@ impl BridgeSpec {
             }
         }
         non_negative("alignment.rail_height", self.alignment.rail_height)?;
-        positive("bearings.rigid_stiffness", self.bearings.rigid_stiffness)?;
-        positive("bearings.rigid_rotational_stiffness", self.bearings.rigid_rotational_stiffness)?;
         let d = &self.damping;
         positive("damping.f1_hz", d.f1_hz)?;
         positive("damping.f2_hz", d.f2_hz)?;

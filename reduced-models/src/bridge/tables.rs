@@ -58,9 +58,7 @@ impl BridgeModel {
     fn member_dofs(&self, member: usize, shape: &nalgebra::DVector<f64>) -> [f64; 12] {
         let mut q = [0.0; 12];
         for (k, node) in self.frame.members[member].nodes.iter().enumerate() {
-            for c in 0..6 {
-                q[6 * k + c] = self.assembled.dofs.of_node[*node][c].map_or(0.0, |i| shape[i]);
-            }
+            q[6 * k..6 * k + 6].copy_from_slice(&self.assembled.dofs.node_values(*node, shape.as_slice()));
         }
         q
     }

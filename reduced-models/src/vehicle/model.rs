@@ -74,6 +74,11 @@ fn err(spec: &VehicleSpec, reason: impl Into<String>) -> VehicleError {
     }
 }
 
+/// The sub-matrix of `m` at `rows` × `cols`.
+fn pick(m: &DMatrix<f64>, rows: &[usize], cols: &[usize]) -> DMatrix<f64> {
+    DMatrix::from_fn(rows.len(), cols.len(), |r, c| m[(rows[r], cols[c])])
+}
+
 fn finite_non_negative(values: &[f64]) -> bool {
     values.iter().all(|v| v.is_finite() && *v >= 0.0)
 }
@@ -120,9 +125,6 @@ impl VehicleModel {
                 return Err(err(spec, format!("body {}: a free body needs mass", b.name)));
             }
         }
-        if !spec.bodies.iter().any(|b| b.follows == Follows::Track) {
-            return Err(err(spec, "needs at least one body with follows = \"track\""));
-        }
         for s in &spec.springs {
             for name in &s.between {
                 if !index.contains_key(name.as_str()) {
@@ -143,17 +145,44 @@ impl VehicleModel {
         Ok(index)
     }
 
-    /// Assembles a description.
-    pub fn new(spec: VehicleSpec) -> Result<Self, VehicleError> {
-        let index = Self::validate(&spec)?;
-        let nb = spec.bodies.len();
-        let n6 = 6 * nb;
+    /// Mass and stiffness over the free DOFs of a description, without the
+    /// partition into track DOFs or the statics: for a vehicle in which
+    /// nothing follows the track (a free-floating multibody system).
+    pub fn free_dof_matrices(spec: &VehicleSpec) -> Result<(DMatrix<f64>, DMatrix<f64>), VehicleError> {
+        let index = Self::validate(spec)?;
+        let (m6, k6, _, _) = Self::body_matrices(spec, &index);
+        let vi: Vec<usize> = Self::free_dofs(spec).iter().map(|(b, d)| 6 * b + d.index()).collect();
+        Ok((pick(&m6, &vi, &vi), pick(&k6, &vi, &vi)))
+    }
+
+    /// Free DOFs: the active DOFs of free bodies, in body order.
+    fn free_dofs(spec: &VehicleSpec) -> Vec<(usize, Dof)> {
+        let mut free = Vec::new();
+        for (b, body) in spec.bodies.iter().enumerate() {
+            if body.follows == Follows::Free {
+                let mut dofs = body.dofs.clone();
+                dofs.sort();
+                dofs.dedup();
+                free.extend(dofs.into_iter().map(|d| (b, d)));
+            }
+        }
+        free
+    }
+
+    /// M, K, C over six coordinates per body, and the generalized gravity and
+    /// applied forces.
+    #[allow(clippy::type_complexity)]
+    fn body_matrices(
+        spec: &VehicleSpec,
+        index: &HashMap<&str, usize>,
+    ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DVector<f64>) {
+        let n6 = 6 * spec.bodies.len();
         let mut m6 = DMatrix::<f64>::zeros(n6, n6);
         let mut k6 = DMatrix::<f64>::zeros(n6, n6);
         let mut c6 = DMatrix::<f64>::zeros(n6, n6);
         let mut f6 = DVector::<f64>::zeros(n6);
         for (b, body) in spec.bodies.iter().enumerate() {
-            let o = Self::reference_point(&spec, b);
+            let o = Self::reference_point(spec, b);
             let c = Vector3::from(body.cg) - o;
             let i = Matrix3::from_diagonal(&Vector3::from(body.inertia));
             m6.view_mut((6 * b, 6 * b), (6, 6)).copy_from(&rigid_mass(body.mass, i, c));
@@ -168,8 +197,8 @@ impl VehicleModel {
             for p in &s.at {
                 let p = Vector3::from(*p);
                 let mut bm = DMatrix::<f64>::zeros(6, n6);
-                let ga = point_map(p - Self::reference_point(&spec, a));
-                let gb = point_map(p - Self::reference_point(&spec, b));
+                let ga = point_map(p - Self::reference_point(spec, a));
+                let gb = point_map(p - Self::reference_point(spec, b));
                 for r in 0..3 {
                     for col in 0..6 {
                         bm[(r, 6 * a + col)] -= ga[(r, col)];
@@ -184,27 +213,25 @@ impl VehicleModel {
                 c6 += bm.transpose() * cd * &bm;
             }
         }
-        let mut free = Vec::new();
-        let mut track_bodies = Vec::new();
-        for (b, body) in spec.bodies.iter().enumerate() {
-            match body.follows {
-                Follows::Free => {
-                    let mut dofs = body.dofs.clone();
-                    dofs.sort();
-                    dofs.dedup();
-                    free.extend(dofs.into_iter().map(|d| (b, d)));
-                }
-                Follows::Track => track_bodies.push(b),
-            }
+        (m6, k6, c6, f6)
+    }
+
+    /// Assembles a description whose track-following bodies carry it.
+    pub fn new(spec: VehicleSpec) -> Result<Self, VehicleError> {
+        let index = Self::validate(&spec)?;
+        let track_bodies: Vec<usize> = (0..spec.bodies.len())
+            .filter(|&b| spec.bodies[b].follows == Follows::Track)
+            .collect();
+        if track_bodies.is_empty() {
+            return Err(err(&spec, "needs at least one body with follows = \"track\""));
         }
+        let (m6, k6, c6, f6) = Self::body_matrices(&spec, &index);
+        let free = Self::free_dofs(&spec);
         let vi: Vec<usize> = free.iter().map(|(b, d)| 6 * b + d.index()).collect();
         let wi: Vec<usize> = track_bodies
             .iter()
             .flat_map(|b| [Dof::Y, Dof::Z, Dof::Roll].map(|d| 6 * b + d.index()))
             .collect();
-        let pick = |m: &DMatrix<f64>, rows: &[usize], cols: &[usize]| {
-            DMatrix::from_fn(rows.len(), cols.len(), |r, c| m[(rows[r], cols[c])])
-        };
         let k_vv = pick(&k6, &vi, &vi);
         let f_v = DVector::from_iterator(vi.len(), vi.iter().map(|&i| f6[i]));
         let f_w = DVector::from_iterator(wi.len(), wi.iter().map(|&i| f6[i]));
