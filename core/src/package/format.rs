@@ -108,9 +108,9 @@ pub mod capacity {
     /// Bridge modes.
     pub const MAX_MODES: usize = 128;
     /// Track stations over all segments.
-    pub const MAX_STATIONS: usize = 1 << 16;
-    /// Track segments (one per girder unit).
-    pub const MAX_SEGMENTS: usize = 256;
+    pub const MAX_STATIONS: usize = 1 << 15;
+    /// Track segments (one per girder element).
+    pub const MAX_SEGMENTS: usize = 1 << 14;
     /// Free DOFs of one vehicle type.
     pub const MAX_VEHICLE_FREE_DOFS: usize = 32;
     /// Track-following bodies (wheelsets, contact points) of one vehicle type.

@@ -1,19 +1,17 @@
 //! Mode shapes along the track.
 //!
-//! The track on the bridge is split into *segments*, one per girder unit (a
-//! simply supported span, or a continuous girder). Each segment carries
-//! uniformly spaced stations including both of its ends, so a shape whose slope
-//! jumps at a girder joint (two simply supported spans meeting on a pier) is
-//! stored exactly on both sides of the joint.
+//! The track on the bridge is split into *segments*, each with uniformly
+//! spaced stations including both of its ends; segments abut, and a station
+//! shared by two segments is stored twice, once for each side. The builder
+//! makes one segment per girder element, so a shape whose slope or curvature
+//! jumps at an element node or a girder joint is stored exactly on both
+//! sides.
 //!
 //! Interpolation between stations k and k+1 (spacing h, t = (s − s_k)/h):
 //! φ and φ' from the cubic Hermite polynomial through (φ_k, φ'_k, φ_k+1, φ'_k+1);
-//! φ'' linear between φ''_k and φ''_k+1. The builder places stations at every
-//! finite-element node and at element midpoints, so inside each station
-//! interval the finite-element shape is a single cubic: the Hermite step then
-//! reproduces φ and φ' of the full model exactly (to rounding), and φ'' (linear
-//! within an element) exactly except at element nodes, where the stored value
-//! is the mean of the two one-sided curvatures.
+//! φ'' linear between φ''_k and φ''_k+1. Inside an element the FE shape is a
+//! single cubic (bending) or linear (torsion) polynomial, which these steps
+//! reproduce exactly on straight track.
 
 use super::ModelPackage;
 

@@ -12,14 +12,15 @@
 //! t_s' = κ n_s, n_s' = −κ t_s (κ = 1/R). For straight track ξ = s and e, r
 //! are constant.
 //!
-//! Station spacing: every span carries stations at its element nodes and
-//! element midpoints (2·n_el + 1 stations, 1 m for the 2 m default element).
-//! Inside each station interval the shape on a straight girder is one cubic,
-//! so the core's cubic Hermite interpolation reproduces φ and φ' exactly; φ''
-//! is linear inside an element and stored at element nodes as the mean of the
-//! two one-sided values. On curves ξ(s) and e(s) are not linear in s; the
-//! resulting interpolation error is measured in the tests (below 1e-6 of the
-//! mode's largest value on xia-miandian).
+//! Stations: one table segment per girder element, with a station at each
+//! end of the element. Inside an element the FE shape is one polynomial (cubic
+//! bending, linear torsion), so the core's cubic Hermite step on (φ, φ')
+//! reproduces φ and φ' of the full model exactly, and the linear step on φ''
+//! reproduces its curvature, on both sides of every element node, where the
+//! FE slope of the torsion and the curvature jump. Station spacing is thus
+//! the element length (2 m by default; 1 m for yang-yau-beam). On curves
+//! ξ(s) and e(s) are not linear in s; the resulting interpolation error is
+//! measured in the tests (package.rs).
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -27,7 +28,7 @@ use super::element::{interpolate, local_axes};
 use super::modal::Mode;
 use super::BridgeModel;
 
-/// One table segment (a span).
+/// One table segment (a girder element).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TableSegment {
     /// s of the first station \[m\].
@@ -43,7 +44,7 @@ pub struct TableSegment {
 /// The track tables of a package.
 #[derive(Clone, Debug)]
 pub struct TrackTables {
-    /// One segment per span.
+    /// One segment per girder element.
     pub segments: Vec<TableSegment>,
     /// Per station: curvature \[1/m\], cant \[m\], eccentricity \[m\].
     pub geometry: Vec<[f64; 3]>,
@@ -130,31 +131,32 @@ impl BridgeModel {
         ]
     }
 
-    /// Element of `span` under s and, if s sits on an interior element node,
-    /// the element on the other side.
-    fn elements_at(&self, span: usize, s: f64) -> (usize, Option<usize>) {
+    /// Girder element of `span` under s (the last one past its end).
+    fn element_at(&self, span: usize, s: f64) -> usize {
         let chord = &self.frame.spans[span];
         let n_el = chord.members.len();
         let xi = (self.frame.alignment.position(s) - chord.a).dot(&chord.axis());
-        let x = xi / chord.length() * n_el as f64;
-        let k = x.round();
-        if (x - k).abs() < 1e-9 && k >= 1.0 && (k as usize) < n_el {
-            (k as usize - 1, Some(k as usize))
-        } else {
-            ((x.max(0.0) as usize).min(n_el - 1), None)
-        }
+        ((xi / chord.length() * n_el as f64).max(0.0) as usize).min(n_el - 1)
     }
 
-    /// Shape values at s on `span`, averaging the two sides at element nodes.
+    /// Shape values at s on `span`, from the element under s.
     pub fn shape_at(&self, mode: &Mode, span: usize, s: f64) -> [f64; 9] {
-        match self.elements_at(span, s) {
-            (e, None) => self.shape_on_element(mode, span, e, s),
-            (left, Some(right)) => {
-                let a = self.shape_on_element(mode, span, left, s);
-                let b = self.shape_on_element(mode, span, right, s);
-                std::array::from_fn(|i| 0.5 * (a[i] + b[i]))
-            }
+        self.shape_on_element(mode, span, self.element_at(span, s), s)
+    }
+
+    /// Track position s on `span` whose projection on the chord lies at chord
+    /// coordinate ξ (Newton on ξ(s) = (P(s) − A)·t_c, ξ' = t_s·t_c; exact in one
+    /// step on straight track).
+    fn s_at_chord(&self, span: usize, xi: f64) -> f64 {
+        let chord = &self.frame.spans[span];
+        let al = &self.frame.alignment;
+        let t_c = chord.axis();
+        let mut s = chord.s_start + xi / chord.length() * (chord.s_end - chord.s_start);
+        for _ in 0..8 {
+            let f = (al.position(s) - chord.a).dot(&t_c) - xi;
+            s -= f / al.tangent(s).dot(&t_c);
         }
+        s.clamp(chord.s_start, chord.s_end)
     }
 
     /// Tables for the given modes.
@@ -171,19 +173,22 @@ impl BridgeModel {
             modes: modes.len(),
         };
         for (j, chord) in self.frame.spans.iter().enumerate() {
-            let count = 2 * chord.members.len() + 1;
-            let spacing = (chord.s_end - chord.s_start) / (count - 1) as f64;
-            tables.segments.push(TableSegment {
-                s_start: chord.s_start,
-                spacing,
-                first_station: tables.geometry.len(),
-                count,
-            });
-            for i in 0..count {
-                let s = if i + 1 == count { chord.s_end } else { chord.s_start + spacing * i as f64 };
-                tables.geometry.push([self.frame.alignment.curvature, cant, self.eccentricity(j, s)]);
-                for mode in modes {
-                    tables.values.push(self.shape_at(mode, j, s));
+            let n_el = chord.members.len();
+            let le = chord.length() / n_el as f64;
+            for e in 0..n_el {
+                let s0 = if e == 0 { chord.s_start } else { self.s_at_chord(j, le * e as f64) };
+                let s1 = if e + 1 == n_el { chord.s_end } else { self.s_at_chord(j, le * (e + 1) as f64) };
+                tables.segments.push(TableSegment {
+                    s_start: s0,
+                    spacing: s1 - s0,
+                    first_station: tables.geometry.len(),
+                    count: 2,
+                });
+                for s in [s0, s1] {
+                    tables.geometry.push([self.frame.alignment.curvature, cant, self.eccentricity(j, s)]);
+                    for mode in modes {
+                        tables.values.push(self.shape_on_element(mode, j, e, s));
+                    }
                 }
             }
         }
