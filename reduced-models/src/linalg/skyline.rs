@@ -202,7 +202,7 @@ mod tests {
     #[test]
     fn ldlt_solves_and_counts_like_the_dense_matrix() {
         let n = 12;
-        let first: Vec<usize> = (0..n).map(|j| j.saturating_sub(1 + j % 4)).collect();
+        let first: Vec<usize> = (0..n).map(|j: usize| j.saturating_sub(1 + j % 4)).collect();
         let mut a = Skyline::with_profile(first);
         let mut seed = 7u64;
         let mut rnd = || {
