@@ -7,6 +7,9 @@ const POLY: u32 = 0xEDB8_8320;
 
 const TABLE: [u32; 256] = build_table();
 
+// Evaluated at compile time only: an out-of-range index here would be a
+// compile error, not a run-time panic.
+#[allow(clippy::indexing_slicing)]
 const fn build_table() -> [u32; 256] {
     let mut table = [0u32; 256];
     let mut i = 0;

@@ -16,7 +16,8 @@ pub fn skew(d: Vector3<f64>) -> Matrix3<f64> {
 /// displacement of a point at offset `d` from that reference point.
 pub fn point_map(d: Vector3<f64>) -> SMatrix<f64, 3, 6> {
     let mut g = SMatrix::<f64, 3, 6>::zeros();
-    g.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
+    g.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&Matrix3::identity());
     g.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-skew(d)));
     g
 }
@@ -28,10 +29,12 @@ pub fn point_map(d: Vector3<f64>) -> SMatrix<f64, 3, 6> {
 pub fn rigid_mass(m: f64, i_cg: Matrix3<f64>, c: Vector3<f64>) -> SMatrix<f64, 6, 6> {
     let s = skew(c);
     let mut out = SMatrix::<f64, 6, 6>::zeros();
-    out.fixed_view_mut::<3, 3>(0, 0).copy_from(&(Matrix3::identity() * m));
+    out.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&(Matrix3::identity() * m));
     out.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-s * m));
     out.fixed_view_mut::<3, 3>(3, 0).copy_from(&(s * m));
-    out.fixed_view_mut::<3, 3>(3, 3).copy_from(&(i_cg + s.transpose() * s * m));
+    out.fixed_view_mut::<3, 3>(3, 3)
+        .copy_from(&(i_cg + s.transpose() * s * m));
     out
 }
 
@@ -56,7 +59,10 @@ mod tests {
         let (m, c) = (1813.0, Vector3::new(0.1, 0.2, 0.46));
         let i = Matrix3::from_diagonal(&Vector3::new(1120.0, 200.0, 1120.0));
         let v = nalgebra::Vector6::new(0.3, -0.1, 0.2, 0.05, -0.02, 0.07);
-        let (u, w) = (v.fixed_rows::<3>(0).into_owned(), v.fixed_rows::<3>(3).into_owned());
+        let (u, w) = (
+            v.fixed_rows::<3>(0).into_owned(),
+            v.fixed_rows::<3>(3).into_owned(),
+        );
         let v_cg = u + w.cross(&c);
         let direct = 0.5 * m * v_cg.norm_squared() + 0.5 * (w.transpose() * i * w)[0];
         let from_matrix = 0.5 * (v.transpose() * rigid_mass(m, i, c) * v)[0];

@@ -110,16 +110,33 @@ fn vehicle_record(v: &VehicleModel) -> Result<Vec<u8>, WriteError> {
         nt: v.track_bodies.len(),
         np: v.outputs.len(),
     };
-    check(&format!("{} free DOFs", v.spec.name), layout.nf, capacity::MAX_VEHICLE_FREE_DOFS)?;
-    check(&format!("{} track bodies", v.spec.name), layout.nt, capacity::MAX_TRACK_BODIES)?;
-    check(&format!("{} output points", v.spec.name), layout.np, capacity::MAX_CARBODY_POINTS)?;
+    check(
+        &format!("{} free DOFs", v.spec.name),
+        layout.nf,
+        capacity::MAX_VEHICLE_FREE_DOFS,
+    )?;
+    check(
+        &format!("{} track bodies", v.spec.name),
+        layout.nt,
+        capacity::MAX_TRACK_BODIES,
+    )?;
+    check(
+        &format!("{} output points", v.spec.name),
+        layout.np,
+        capacity::MAX_CARBODY_POINTS,
+    )?;
     let mut b = Buf::default();
     b.u32(layout.record_len());
     b.u32(layout.nf);
     b.u32(layout.nt);
     b.u32(layout.np);
     b.name(&v.spec.name)?;
-    b.f64s([v.spec.length, v.spec.wheel_radius, v.spec.contact_half_spacing, v.total_mass()]);
+    b.f64s([
+        v.spec.length,
+        v.spec.wheel_radius,
+        v.spec.contact_half_spacing,
+        v.total_mass(),
+    ]);
     for block in VehicleLayout::blocks() {
         match block {
             VehicleBlock::TrackOffsets => b.f64s((0..layout.nt).map(|t| v.track_offset(t))),
@@ -149,10 +166,26 @@ fn vehicle_record(v: &VehicleModel) -> Result<Vec<u8>, WriteError> {
 pub fn write(c: &PackageContents<'_>) -> Result<Vec<u8>, WriteError> {
     let n_modes = c.modes.modes.len();
     check("modes", n_modes, capacity::MAX_MODES)?;
-    check("track stations", c.tables.geometry.len(), capacity::MAX_STATIONS)?;
-    check("track segments", c.tables.segments.len(), capacity::MAX_SEGMENTS)?;
-    check("vehicle types", c.vehicles.len(), capacity::MAX_VEHICLE_TYPES)?;
-    check("observation points", c.bridge.spec.observe.len(), capacity::MAX_OBSERVE_POINTS)?;
+    check(
+        "track stations",
+        c.tables.geometry.len(),
+        capacity::MAX_STATIONS,
+    )?;
+    check(
+        "track segments",
+        c.tables.segments.len(),
+        capacity::MAX_SEGMENTS,
+    )?;
+    check(
+        "vehicle types",
+        c.vehicles.len(),
+        capacity::MAX_VEHICLE_TYPES,
+    )?;
+    check(
+        "observation points",
+        c.bridge.spec.observe.len(),
+        capacity::MAX_OBSERVE_POINTS,
+    )?;
     for (i, v) in c.vehicles.iter().enumerate() {
         if c.vehicles[..i].iter().any(|w| w.spec.name == v.spec.name) {
             return Err(WriteError::DuplicateVehicle(v.spec.name.clone()));
@@ -272,7 +305,12 @@ pub enum BuildError {
 
 /// Builds a package from bridge TOML text and vehicle types: modes, tables,
 /// serialisation.
-pub fn build(source_toml: &str, vehicles: &[VehicleModel], n_modes: usize, dt: f64) -> Result<Vec<u8>, BuildError> {
+pub fn build(
+    source_toml: &str,
+    vehicles: &[VehicleModel],
+    n_modes: usize,
+    dt: f64,
+) -> Result<Vec<u8>, BuildError> {
     let bridge = BridgeModel::from_toml(source_toml)?;
     let modes = bridge.modes(n_modes)?;
     let tables = bridge.track_tables(&modes.modes);

@@ -23,7 +23,13 @@ fn simply_supported(n: usize, l: f64, ei: f64, m: f64) -> f64 {
 }
 
 fn frequencies(m: &BridgeModel, count: usize, dir: Direction) -> Vec<f64> {
-    m.modes(count).unwrap().modes.iter().filter(|x| x.dominant == dir).map(|x| x.freq_hz()).collect()
+    m.modes(count)
+        .unwrap()
+        .modes
+        .iter()
+        .filter(|x| x.dominant == dir)
+        .map(|x| x.freq_hz())
+        .collect()
 }
 
 /// Relative error; the tolerances below are the (0.1 %, 0.5 %). With
@@ -41,7 +47,11 @@ fn yang_yau_beam_vertical_frequencies_match_euler_bernoulli() {
     let f = frequencies(&m, 12, Direction::Vertical);
     for n in 1..=3 {
         let exact = simply_supported(n, 25.0, 2.87e9 * 2.90, 2303.0);
-        assert!(rel(f[n - 1], exact) < 1e-3, "mode {n}: {} vs {exact}", f[n - 1]);
+        assert!(
+            rel(f[n - 1], exact) < 1e-3,
+            "mode {n}: {} vs {exact}",
+            f[n - 1]
+        );
     }
 }
 
@@ -53,8 +63,16 @@ fn ss32_vertical_and_lateral_frequencies_match_euler_bernoulli() {
     for n in 1..=3 {
         let fv = simply_supported(n, 32.0, 34.5e9 * 11.0, 30_000.0);
         let fl = simply_supported(n, 32.0, 34.5e9 * 95.0, 30_000.0);
-        assert!(rel(vertical[n - 1], fv) < 1e-3, "vertical {n}: {} vs {fv}", vertical[n - 1]);
-        assert!(rel(lateral[n - 1], fl) < 1e-3, "lateral {n}: {} vs {fl}", lateral[n - 1]);
+        assert!(
+            rel(vertical[n - 1], fv) < 1e-3,
+            "vertical {n}: {} vs {fv}",
+            vertical[n - 1]
+        );
+        assert!(
+            rel(lateral[n - 1], fl) < 1e-3,
+            "lateral {n}: {} vs {fl}",
+            lateral[n - 1]
+        );
     }
 }
 
@@ -108,15 +126,31 @@ fn cantilever_pier_first_bending_frequency() {
 /// clamped–pinned span).
 #[test]
 fn two_span_continuous_beam_matches_its_closed_form() {
-    let text = std::fs::read_to_string(format!("{}/models/bridges/ss32.toml", env!("CARGO_MANIFEST_DIR")))
-        .unwrap()
-        .replace("spans = [32.0]", "spans = [32.0, 32.0]\ncontinuous_units = [2]")
-        .replace("name = \"ss32\"", "name = \"two-span\"");
+    let text = std::fs::read_to_string(format!(
+        "{}/models/bridges/ss32.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+    .replace(
+        "spans = [32.0]",
+        "spans = [32.0, 32.0]\ncontinuous_units = [2]",
+    )
+    .replace("name = \"ss32\"", "name = \"two-span\"");
     let m = BridgeModel::from_toml(&text).unwrap();
     let f = frequencies(&m, 20, Direction::Vertical);
     let scale = (34.5e9 * 11.0 / 30_000.0f64).sqrt() / (2.0 * PI * 32.0 * 32.0);
-    assert!(rel(f[0], PI * PI * scale) < 1e-3, "{} vs {}", f[0], PI * PI * scale);
-    assert!(rel(f[1], 3.9266f64.powi(2) * scale) < 1e-3, "{} vs {}", f[1], 3.9266f64.powi(2) * scale);
+    assert!(
+        rel(f[0], PI * PI * scale) < 1e-3,
+        "{} vs {}",
+        f[0],
+        PI * PI * scale
+    );
+    assert!(
+        rel(f[1], 3.9266f64.powi(2) * scale) < 1e-3,
+        "{} vs {}",
+        f[1],
+        3.9266f64.powi(2) * scale
+    );
 }
 
 /// Σ_n Γ_n,d² = r_dᵀ M r_d over all modes (completeness of the mass-orthonormal
@@ -185,22 +219,46 @@ fn curved_bridge_mass_and_static_reactions_equal_hand_values() {
     let chord = 2.0 * (r + 0.5 * sagitta) * (l / (2.0 * r)).sin();
     let mg = spec.girder.mass_per_length + spec.girder.added_mass_per_length;
     let p = spec.piers.as_ref().unwrap();
-    let pier_mass: Vec<f64> = p.heights.iter().map(|h| p.density * (p.area * h + p.cap.area * p.cap.height)).collect();
+    let pier_mass: Vec<f64> = p
+        .heights
+        .iter()
+        .map(|h| p.density * (p.area * h + p.cap.area * p.cap.height))
+        .collect();
     let hand_total = 7.0 * chord * mg + pier_mass.iter().sum::<f64>();
-    assert!(rel(m.frame.total_mass(), hand_total) < 1e-12, "{} vs {hand_total}", m.frame.total_mass());
+    assert!(
+        rel(m.frame.total_mass(), hand_total) < 1e-12,
+        "{} vs {hand_total}",
+        m.frame.total_mass()
+    );
 
     let u = m.gravity_displacement().unwrap();
     let reactions = m.reactions(&u);
     let total_z: f64 = reactions.iter().map(|r| r.force.z).sum();
     assert!(rel(total_z, hand_total * GRAVITY) < 1e-9, "{total_z}");
     for (k, pm) in pier_mass.iter().enumerate() {
-        let r = reactions.iter().find(|r| r.support == format!("pier {} base", k + 1)).unwrap();
+        let r = reactions
+            .iter()
+            .find(|r| r.support == format!("pier {} base", k + 1))
+            .unwrap();
         let hand = (chord * mg + pm) * GRAVITY;
-        assert!(rel(r.force.z, hand) < 1e-9, "pier {}: {} vs {hand}", k + 1, r.force.z);
+        assert!(
+            rel(r.force.z, hand) < 1e-9,
+            "pier {}: {} vs {hand}",
+            k + 1,
+            r.force.z
+        );
     }
-    let abutments: Vec<_> = reactions.iter().filter(|r| r.support.starts_with("bearing")).collect();
+    let abutments: Vec<_> = reactions
+        .iter()
+        .filter(|r| r.support.starts_with("bearing"))
+        .collect();
     assert_eq!(abutments.len(), 2);
     for r in abutments {
-        assert!(rel(r.force.z, 0.5 * chord * mg * GRAVITY) < 1e-9, "{}: {}", r.support, r.force.z);
+        assert!(
+            rel(r.force.z, 0.5 * chord * mg * GRAVITY) < 1e-9,
+            "{}: {}",
+            r.support,
+            r.force.z
+        );
     }
 }

@@ -28,13 +28,19 @@ fn train(name: &str) -> Train {
 fn viaduct_package() -> &'static [u8] {
     static BYTES: OnceLock<Vec<u8>> = OnceLock::new();
     BYTES.get_or_init(|| {
-        railquake_rom::package::build(&bridge_text("viaduct-10x32"), &train("crh380a-8").vehicles, 60, 1e-3).unwrap()
+        railquake_rom::package::build(
+            &bridge_text("viaduct-10x32"),
+            &train("crh380a-8").vehicles,
+            60,
+            1e-3,
+        )
+        .unwrap()
     })
 }
 
 /// Rewrites the length field and the CRC so that a mutation reaches the
 /// section validation instead of stopping at the checksum.
-fn reseal(bytes: &mut Vec<u8>) {
+fn reseal(bytes: &mut [u8]) {
     let len = bytes.len() as u32;
     if bytes.len() >= 16 {
         bytes[8..12].copy_from_slice(&len.to_le_bytes());
@@ -71,7 +77,10 @@ fn the_reader_returns_what_the_writer_wrote() {
             assert_eq!(v.entry(VehicleBlock::Kvv, r, c), Some(model.k_vv[(r, c)]));
         }
     }
-    assert_eq!(v.entry(VehicleBlock::StaticLoads, 2, 1), Some(model.static_loads[2][1]));
+    assert_eq!(
+        v.entry(VehicleBlock::StaticLoads, 2, 1),
+        Some(model.static_loads[2][1])
+    );
     assert_eq!(p.track_length(), 320.0);
 }
 
@@ -82,7 +91,10 @@ fn a_flipped_byte_is_a_checksum_mismatch() {
         let mut bad = good.to_vec();
         bad[at] ^= 0x10;
         assert!(
-            matches!(ModelPackage::parse(&bad), Err(PackageError::ChecksumMismatch { .. })),
+            matches!(
+                ModelPackage::parse(&bad),
+                Err(PackageError::ChecksumMismatch { .. })
+            ),
             "byte {at}"
         );
     }
@@ -97,7 +109,10 @@ fn a_truncated_package_is_a_length_mismatch() {
             Err(PackageError::LengthMismatch { declared, actual }) if declared == good.len() && actual == keep
         ));
     }
-    assert!(matches!(ModelPackage::parse(&good[..10]), Err(PackageError::TooShort { len: 10 })));
+    assert!(matches!(
+        ModelPackage::parse(&good[..10]),
+        Err(PackageError::TooShort { len: 10 })
+    ));
 }
 
 #[test]
@@ -107,9 +122,16 @@ fn a_newer_format_version_is_refused_by_name() {
     reseal(&mut newer);
     assert_eq!(
         ModelPackage::parse(&newer).unwrap_err(),
-        PackageError::UnsupportedVersion { found: 2, supported: 1 }
+        PackageError::UnsupportedVersion {
+            found: 2,
+            supported: 1
+        }
     );
-    let message = PackageError::UnsupportedVersion { found: 2, supported: 1 }.to_string();
+    let message = PackageError::UnsupportedVersion {
+        found: 2,
+        supported: 1,
+    }
+    .to_string();
     assert!(message.contains("version 2"), "{message}");
 }
 
@@ -174,7 +196,8 @@ fn max_table_errors(bridge: &str, modes: usize) -> [f64; 3] {
     let text = bridge_text(bridge);
     let model = BridgeModel::from_toml(&text).unwrap();
     let m = model.modes(modes).unwrap();
-    let bytes = railquake_rom::package::build(&text, &train("moving-force").vehicles, modes, 1e-3).unwrap();
+    let bytes =
+        railquake_rom::package::build(&text, &train("moving-force").vehicles, modes, 1e-3).unwrap();
     let p = ModelPackage::parse(&bytes).unwrap();
     let mut err = [0.0f64; 3];
     for (n, mode) in m.modes.iter().enumerate() {
@@ -185,9 +208,13 @@ fn max_table_errors(bridge: &str, modes: usize) -> [f64; 3] {
             let span = model.span_at(s).unwrap();
             let direct = model.shape_at(mode, span, s);
             let table = p.shape_at(s, n).unwrap();
-            for (c, (t, d)) in [(table.y, &direct[0..3]), (table.z, &direct[3..6]), (table.theta, &direct[6..9])]
-                .into_iter()
-                .enumerate()
+            for (c, (t, d)) in [
+                (table.y, &direct[0..3]),
+                (table.z, &direct[3..6]),
+                (table.theta, &direct[6..9]),
+            ]
+            .into_iter()
+            .enumerate()
             {
                 let _ = c;
                 for order in 0..3 {
@@ -209,8 +236,13 @@ fn tables_reproduce_the_fe_shapes_on_straight_track() {
     // polynomial, so only rounding is left (φ'' divides by h², hence its
     // larger rounding).
     let [e0, e1, e2] = max_table_errors("viaduct-10x32", 60);
-    assert!(e0 < 1e-12 && e1 < 1e-12 && e2 < 1e-9, "φ {e0:e}, φ' {e1:e}, φ'' {e2:e}");
-    eprintln!("viaduct-10x32, 60 modes: max relative table error φ {e0:.1e}, φ' {e1:.1e}, φ'' {e2:.1e}");
+    assert!(
+        e0 < 1e-12 && e1 < 1e-12 && e2 < 1e-9,
+        "φ {e0:e}, φ' {e1:e}, φ'' {e2:e}"
+    );
+    eprintln!(
+        "viaduct-10x32, 60 modes: max relative table error φ {e0:.1e}, φ' {e1:.1e}, φ'' {e2:.1e}"
+    );
 }
 
 #[test]
@@ -220,6 +252,11 @@ fn tables_on_the_curved_bridge_stay_within_the_stated_error() {
     // the cubic absorbs but for terms of order (h/R)² ≈ 2e-5 and beyond:
     // measured 2.7e-7 (φ), 1.5e-6 (φ'), 6.5e-5 (φ'').
     let [e0, e1, e2] = max_table_errors("xia-miandian", 40);
-    eprintln!("xia-miandian, 40 modes: max relative table error φ {e0:.1e}, φ' {e1:.1e}, φ'' {e2:.1e}");
-    assert!(e0 < 2e-6 && e1 < 1e-5 && e2 < 5e-4, "φ {e0:e}, φ' {e1:e}, φ'' {e2:e}");
+    eprintln!(
+        "xia-miandian, 40 modes: max relative table error φ {e0:.1e}, φ' {e1:.1e}, φ'' {e2:.1e}"
+    );
+    assert!(
+        e0 < 2e-6 && e1 < 1e-5 && e2 < 5e-4,
+        "φ {e0:e}, φ' {e1:e}, φ'' {e2:e}"
+    );
 }

@@ -32,18 +32,31 @@ const ALL: [&str; 8] = [
 
 fn assert_symmetric(m: &nalgebra::DMatrix<f64>, what: &str) {
     let scale = m.amax().max(1.0);
-    assert!((m - m.transpose()).amax() <= 1e-12 * scale, "{what} not symmetric");
+    assert!(
+        (m - m.transpose()).amax() <= 1e-12 * scale,
+        "{what} not symmetric"
+    );
 }
 
 #[test]
 fn every_vehicle_has_symmetric_mass_damping_and_stiffness() {
     for name in ALL {
         let v = vehicle(name);
-        for (m, what) in [(&v.m_vv, "M_vv"), (&v.c_vv, "C_vv"), (&v.k_vv, "K_vv"), (&v.m_ww, "M_ww"), (&v.c_ww, "C_ww"), (&v.k_ww, "K_ww")] {
+        for (m, what) in [
+            (&v.m_vv, "M_vv"),
+            (&v.c_vv, "C_vv"),
+            (&v.k_vv, "K_vv"),
+            (&v.m_ww, "M_ww"),
+            (&v.c_ww, "C_ww"),
+            (&v.k_ww, "K_ww"),
+        ] {
             assert_symmetric(m, &format!("{name} {what}"));
         }
         if !v.free.is_empty() {
-            assert!(v.m_vv.clone().cholesky().is_some(), "{name}: M_vv not positive definite");
+            assert!(
+                v.m_vv.clone().cholesky().is_some(),
+                "{name}: M_vv not positive definite"
+            );
         }
     }
 }
@@ -59,8 +72,15 @@ fn every_vehicle_has_symmetric_mass_damping_and_stiffness() {
 fn free_floating_vehicle_has_six_rigid_body_modes() {
     let text = std::fs::read_to_string(models_dir().join("vehicles/manchester.toml")).unwrap();
     let mut spec: VehicleSpec = toml::from_str(&text).unwrap();
-    for s in spec.springs.iter_mut().filter(|s| s.name.starts_with("secondary")) {
-        s.at = s.at.iter().flat_map(|p| [[p[0] + 0.5, p[1], p[2]], [p[0] - 0.5, p[1], p[2]]]).collect();
+    for s in spec
+        .springs
+        .iter_mut()
+        .filter(|s| s.name.starts_with("secondary"))
+    {
+        s.at =
+            s.at.iter()
+                .flat_map(|p| [[p[0] + 0.5, p[1], p[2]], [p[0] - 0.5, p[1], p[2]]])
+                .collect();
     }
     for b in &mut spec.bodies {
         b.dofs = if b.follows == Follows::Track {
@@ -86,7 +106,10 @@ fn static_wheel_loads_add_up_to_the_train_weight() {
     for name in ["crh380a-8", "manchester-8", "xia-test-train"] {
         let t = Train::load(&models_dir().join(format!("trains/{name}.toml"))).unwrap();
         let weight = t.total_mass() * GRAVITY;
-        assert!((t.static_wheel_load_sum() - weight).abs() < 1e-9 * weight, "{name}");
+        assert!(
+            (t.static_wheel_load_sum() - weight).abs() < 1e-9 * weight,
+            "{name}"
+        );
     }
 }
 
@@ -99,13 +122,25 @@ fn axle_loads_equal_hand_statics() {
     let cases = [
         ("locomotive-6axle", 214e3),
         ("hopper", 204e3),
-        ("manchester", (32000.0 / 4.0 + 2615.0 / 2.0 + 1813.0) * GRAVITY),
+        (
+            "manchester",
+            (32000.0 / 4.0 + 2615.0 / 2.0 + 1813.0) * GRAVITY,
+        ),
     ];
     for (name, hand) in cases {
         let v = vehicle(name);
         for w in &v.static_loads {
-            assert!((w[1] - hand).abs() < 1e-9 * hand, "{name}: {} vs {hand}", w[1]);
-            assert!(w[0].abs() < 1e-6 && w[2].abs() < 1e-6, "{name}: H {} M {}", w[0], w[2]);
+            assert!(
+                (w[1] - hand).abs() < 1e-9 * hand,
+                "{name}: {} vs {hand}",
+                w[1]
+            );
+            assert!(
+                w[0].abs() < 1e-6 && w[2].abs() < 1e-6,
+                "{name}: H {} M {}",
+                w[0],
+                w[2]
+            );
         }
     }
 }
@@ -124,9 +159,25 @@ fn sprung_mass_frequency_is_sqrt_k_over_m() {
 #[test]
 fn truck_5dof_frequencies_match_the_published_values() {
     let modes = rigid_track_modes(&vehicle("truck-5dof")).unwrap();
-    let find = |dof: &str| modes.iter().find(|m| m.dominant == format!("body.{dof}")).unwrap().freq_hz;
-    for (dof, f) in [("x", 2.052), ("y", 2.052), ("z", 3.477), ("pitch", 2.697), ("roll", 1.739)] {
-        assert!((find(dof) - f).abs() < 5e-4 * f, "{dof}: {} vs {f}", find(dof));
+    let find = |dof: &str| {
+        modes
+            .iter()
+            .find(|m| m.dominant == format!("body.{dof}"))
+            .unwrap()
+            .freq_hz
+    };
+    for (dof, f) in [
+        ("x", 2.052),
+        ("y", 2.052),
+        ("z", 3.477),
+        ("pitch", 2.697),
+        ("roll", 1.739),
+    ] {
+        assert!(
+            (find(dof) - f).abs() < 5e-4 * f,
+            "{dof}: {} vs {f}",
+            find(dof)
+        );
     }
 }
 

@@ -11,7 +11,8 @@ use railquake_rom::vehicle::{Train, VehicleModel};
 pub fn load_vehicle_types(files: &[PathBuf]) -> anyhow::Result<Vec<VehicleModel>> {
     let mut out: Vec<VehicleModel> = Vec::new();
     for f in files {
-        let text = std::fs::read_to_string(f).with_context(|| format!("cannot read {}", f.display()))?;
+        let text =
+            std::fs::read_to_string(f).with_context(|| format!("cannot read {}", f.display()))?;
         let is_train = toml::from_str::<toml::Table>(&text)
             .with_context(|| format!("{} is not TOML", f.display()))?
             .contains_key("cars");
@@ -30,10 +31,20 @@ pub fn load_vehicle_types(files: &[PathBuf]) -> anyhow::Result<Vec<VehicleModel>
 }
 
 /// Builds and writes a model package.
-pub fn run(bridge: &Path, vehicles: &[PathBuf], modes: usize, dt: f64, output: &Path) -> anyhow::Result<()> {
-    anyhow::ensure!(dt.is_finite() && dt > 0.0, "--dt must be a positive number of seconds");
+pub fn run(
+    bridge: &Path,
+    vehicles: &[PathBuf],
+    modes: usize,
+    dt: f64,
+    output: &Path,
+) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        dt.is_finite() && dt > 0.0,
+        "--dt must be a positive number of seconds"
+    );
     let started = Instant::now();
-    let source = std::fs::read_to_string(bridge).with_context(|| format!("cannot read {}", bridge.display()))?;
+    let source = std::fs::read_to_string(bridge)
+        .with_context(|| format!("cannot read {}", bridge.display()))?;
     let types = load_vehicle_types(vehicles)?;
     let bytes = railquake_rom::package::build(&source, &types, modes, dt)
         .with_context(|| format!("building a package from {}", bridge.display()))?;

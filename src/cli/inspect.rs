@@ -61,15 +61,25 @@ pub fn summary(p: &ModelPackage<'_>) -> Value {
 /// Validates a package and prints its summary.
 pub fn run(path: &Path, as_json: bool) -> anyhow::Result<()> {
     let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let p = ModelPackage::parse(&bytes).map_err(|e| anyhow::anyhow!("{}: rejected: {e}", path.display()))?;
+    let p = ModelPackage::parse(&bytes)
+        .map_err(|e| anyhow::anyhow!("{}: rejected: {e}", path.display()))?;
     let s = summary(&p);
     if as_json {
         println!("{}", serde_json::to_string_pretty(&s)?);
         return Ok(());
     }
     let prov = &s["provenance"];
-    println!("{}: model package of bridge {}", path.display(), prov["bridge"].as_str().unwrap_or(""));
-    println!("  built by {}, dt {} s, source sha256 {}", prov["builder"].as_str().unwrap_or(""), prov["dt"], prov["source_sha256"].as_str().unwrap_or(""));
+    println!(
+        "{}: model package of bridge {}",
+        path.display(),
+        prov["bridge"].as_str().unwrap_or("")
+    );
+    println!(
+        "  built by {}, dt {} s, source sha256 {}",
+        prov["builder"].as_str().unwrap_or(""),
+        prov["dt"],
+        prov["source_sha256"].as_str().unwrap_or("")
+    );
     println!(
         "  track {:.1} m, {} stations in {} segments",
         p.track_length(),
@@ -87,7 +97,11 @@ pub fn run(path: &Path, as_json: bool) -> anyhow::Result<()> {
         );
     }
     for o in s["observe"].as_array().into_iter().flatten() {
-        println!("  observe {} at s = {} m", o["name"].as_str().unwrap_or(""), o["s"]);
+        println!(
+            "  observe {} at s = {} m",
+            o["name"].as_str().unwrap_or(""),
+            o["s"]
+        );
     }
     for v in s["vehicles"].as_array().into_iter().flatten() {
         println!(

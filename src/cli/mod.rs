@@ -90,6 +90,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
 /// Reads a bridge TOML into a model, naming the file on error.
 fn load_bridge(path: &std::path::Path) -> anyhow::Result<railquake_rom::bridge::BridgeModel> {
     use anyhow::Context;
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    railquake_rom::bridge::BridgeModel::from_toml(&text).with_context(|| format!("in {}", path.display()))
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    railquake_rom::bridge::BridgeModel::from_toml(&text)
+        .with_context(|| format!("in {}", path.display()))
 }

@@ -28,20 +28,27 @@ pub fn run(bridge: &Path, count: usize, as_json: bool) -> anyhow::Result<()> {
                 })
             })
             .collect();
-        println!("{}", serde_json::to_string_pretty(&json!({ "modes": list }))?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json!({ "modes": list }))?
+        );
         return Ok(());
     }
     println!(
-        "{}: {} DOFs, total mass {:.1} t",
+        "{}: {} DOFs, total mass {:.1} t ({:.1} t mobile vertically)",
         model.spec.name,
         model.assembled.dofs.count,
+        model.frame.total_mass() / 1000.0,
         modes.total_mass[2] / 1000.0
     );
-    println!("{:>4} {:>10} {:>8} {:>13} {:>24}", "n", "f [Hz]", "zeta", "dominant", "eff. mass x / y / z");
+    println!(
+        "{:>4} {:>10} {:>8} {:>13} {:>24}",
+        "n", "f [Hz]", "zeta", "dominant", "eff. mass x / y / z"
+    );
     let mut cumulative = [0.0; 3];
     for (i, m) in modes.modes.iter().enumerate() {
-        for d in 0..3 {
-            cumulative[d] += m.effective_mass_ratio[d];
+        for (c, e) in cumulative.iter_mut().zip(m.effective_mass_ratio) {
+            *c += e;
         }
         println!(
             "{:>4} {:>10.4} {:>8.4} {:>13} {:>7.4} {:>7.4} {:>7.4}",

@@ -21,14 +21,28 @@ pub fn run(vehicle: &Path, as_json: bool) -> anyhow::Result<()> {
             .collect();
         println!(
             "{}",
-            serde_json::to_string_pretty(&json!({"vehicle": v.spec.name, "free_dofs": v.free.len(), "modes": list}))?
+            serde_json::to_string_pretty(
+                &json!({"vehicle": v.spec.name, "free_dofs": v.free.len(), "modes": list})
+            )?
         );
         return Ok(());
     }
-    println!("{}: {} free DOFs, {:.0} kg, on rigid track", v.spec.name, v.free.len(), v.total_mass());
+    println!(
+        "{}: {} free DOFs, {:.0} kg, on rigid track",
+        v.spec.name,
+        v.free.len(),
+        v.total_mass()
+    );
     println!("{:>4} {:>9} {:>7}  dominant (share)", "n", "f [Hz]", "zeta");
     for (i, m) in modes.iter().enumerate() {
-        println!("{:>4} {:>9.4} {:>7.4}  {} ({:.2})", i + 1, m.freq_hz, m.damping_ratio, m.dominant, m.share);
+        println!(
+            "{:>4} {:>9.4} {:>7.4}  {} ({:.2})",
+            i + 1,
+            m.freq_hz,
+            m.damping_ratio,
+            m.dominant,
+            m.share
+        );
     }
     Ok(())
 }

@@ -112,7 +112,12 @@ fn check_capacity(section: SectionId, count: usize, max: usize) -> Result<(), Pa
 }
 
 /// Checks that the `n` floats from byte `start` are all finite.
-fn check_finite(bytes: &[u8], section: SectionId, start: usize, n: usize) -> Result<(), PackageError> {
+fn check_finite(
+    bytes: &[u8],
+    section: SectionId,
+    start: usize,
+    n: usize,
+) -> Result<(), PackageError> {
     for i in 0..n {
         let v = f64_at(bytes, start + 8 * i).ok_or(PackageError::SectionBounds(section))?;
         if !v.is_finite() {
@@ -189,7 +194,10 @@ impl<'a> ModelPackage<'a> {
         Ok(pkg)
     }
 
-    fn read_section_table(bytes: &[u8], body_len: usize) -> Result<[Option<Range>; 7], PackageError> {
+    fn read_section_table(
+        bytes: &[u8],
+        body_len: usize,
+    ) -> Result<[Option<Range>; 7], PackageError> {
         let too_short = PackageError::TooShort { len: bytes.len() };
         let count = u32_at(bytes, 12).ok_or(too_short)? as usize;
         check_capacity(SectionId::Provenance, count, SectionId::REQUIRED.len())
@@ -238,7 +246,10 @@ impl<'a> ModelPackage<'a> {
         check_finite(b, id, r.start + 32 + 2 * format::NAME_LEN + 8, 2)?;
         let dt = self.provenance().dt;
         if dt <= 0.0 {
-            return Err(PackageError::NonFinite { section: id, index: 0 });
+            return Err(PackageError::NonFinite {
+                section: id,
+                index: 0,
+            });
         }
         Ok(())
     }
@@ -249,8 +260,16 @@ impl<'a> ModelPackage<'a> {
         self.require_len(r, id, format::MODAL_HEADER_LEN)?;
         let n = count_at(self.bytes, r.start, id)?;
         check_capacity(id, n, capacity::MAX_MODES)?;
-        self.require_len(r, id, format::MODAL_HEADER_LEN + n * format::MODE_RECORD_LEN)?;
-        let declared = count_at(self.bytes, self.provenance.start + 32 + 2 * format::NAME_LEN, id)?;
+        self.require_len(
+            r,
+            id,
+            format::MODAL_HEADER_LEN + n * format::MODE_RECORD_LEN,
+        )?;
+        let declared = count_at(
+            self.bytes,
+            self.provenance.start + 32 + 2 * format::NAME_LEN,
+            id,
+        )?;
         if declared != n || n == 0 {
             return Err(PackageError::Inconsistent(id));
         }
@@ -344,7 +363,11 @@ impl<'a> ModelPackage<'a> {
         self.require_len(r, id, format::OBSERVE_HEADER_LEN)?;
         let n = count_at(self.bytes, r.start, id)?;
         check_capacity(id, n, capacity::MAX_OBSERVE_POINTS)?;
-        self.require_len(r, id, format::OBSERVE_HEADER_LEN + n * format::OBSERVE_RECORD_LEN)?;
+        self.require_len(
+            r,
+            id,
+            format::OBSERVE_HEADER_LEN + n * format::OBSERVE_RECORD_LEN,
+        )?;
         for i in 0..n {
             let rec = r.start + format::OBSERVE_HEADER_LEN + i * format::OBSERVE_RECORD_LEN;
             name_at(self.bytes, rec, format::NAME_LEN).ok_or(PackageError::BadName(id))?;
@@ -387,7 +410,12 @@ impl<'a> ModelPackage<'a> {
                 return Err(PackageError::SectionBounds(id));
             }
             name_at(self.bytes, at + 16, format::NAME_LEN).ok_or(PackageError::BadName(id))?;
-            check_finite(self.bytes, id, at + 16 + format::NAME_LEN, 4 + layout.total())?;
+            check_finite(
+                self.bytes,
+                id,
+                at + 16 + format::NAME_LEN,
+                4 + layout.total(),
+            )?;
             if let Some(slot) = self.vehicle_starts.get_mut(v) {
                 *slot = at;
             }

@@ -74,7 +74,7 @@ impl ModelPackage<'_> {
     /// the left station, spacing, fraction t in \[0, 1\]). At a joint the later
     /// segment wins. `None` off the bridge.
     pub fn locate(&self, s: f64) -> Option<(usize, f64, f64)> {
-        if !(s >= 0.0) {
+        if s.is_nan() || s < 0.0 {
             return None;
         }
         // Binary search for the last segment starting at or before s.
@@ -104,18 +104,12 @@ impl ModelPackage<'_> {
         let (k, h, t) = self.locate(s)?;
         let a = self.shape_values(k, mode)?;
         let b = self.shape_values(k + 1, mode)?;
-        let part = |i: usize| {
-            hermite(
-                [a[i], a[i + 1], a[i + 2]],
-                [b[i], b[i + 1], b[i + 2]],
-                h,
-                t,
-            )
-        };
+        let [ay, ay1, ay2, az, az1, az2, at, at1, at2] = a;
+        let [by, by1, by2, bz, bz1, bz2, bt, bt1, bt2] = b;
         Some(ShapeAt {
-            y: part(0),
-            z: part(3),
-            theta: part(6),
+            y: hermite([ay, ay1, ay2], [by, by1, by2], h, t),
+            z: hermite([az, az1, az2], [bz, bz1, bz2], h, t),
+            theta: hermite([at, at1, at2], [bt, bt1, bt2], h, t),
         })
     }
 }

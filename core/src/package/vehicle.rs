@@ -2,6 +2,8 @@
 //! DESIGN §3.2 over [free DOFs; track-following DOFs], with three track DOFs
 //! (Y, Z, Θ at the contact reference point) per track-following body.
 
+use core::cmp::Ordering::{Equal, Greater, Less};
+
 use super::bytes::{f64_at, name_at, u32_at};
 use super::format::{VehicleBlock, VehicleLayout, NAME_LEN, VEHICLE_FIXED_LEN};
 
@@ -74,11 +76,11 @@ impl<'a> VehicleView<'a> {
     pub fn entry(&self, block: VehicleBlock, r: usize, c: usize) -> Option<f64> {
         let cols = match block {
             VehicleBlock::TrackOffsets => 1,
-            VehicleBlock::StaticLoads
-            | VehicleBlock::GroundInfluence => 3,
-            VehicleBlock::Mvv | VehicleBlock::Cvv | VehicleBlock::Kvv | VehicleBlock::CarbodyRows => {
-                self.layout.nf
-            }
+            VehicleBlock::StaticLoads | VehicleBlock::GroundInfluence => 3,
+            VehicleBlock::Mvv
+            | VehicleBlock::Cvv
+            | VehicleBlock::Kvv
+            | VehicleBlock::CarbodyRows => self.layout.nf,
             VehicleBlock::Mww
             | VehicleBlock::Cww
             | VehicleBlock::Kww
@@ -111,12 +113,16 @@ impl<'a> VehicleView<'a> {
                 for c in 0..r {
                     let a = self.entry(block, r, c).unwrap_or(f64::NAN);
                     let b = self.entry(block, c, r).unwrap_or(f64::NAN);
-                    if !((a - b).abs() <= 1e-9 * scale) {
+                    if !matches!(
+                        (a - b).abs().partial_cmp(&(1e-9 * scale)),
+                        Some(Less | Equal)
+                    ) {
                         return false;
                     }
                 }
                 let is_mass = matches!(block, VehicleBlock::Mvv | VehicleBlock::Mww);
-                if is_mass && !(self.entry(block, r, r).unwrap_or(-1.0) >= 0.0) {
+                let diag = self.entry(block, r, r).unwrap_or(-1.0);
+                if is_mass && !matches!(diag.partial_cmp(&0.0), Some(Greater | Equal)) {
                     return false;
                 }
             }

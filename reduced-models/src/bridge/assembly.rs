@@ -55,7 +55,8 @@ pub struct DofMap {
 /// A = [[R, −R[d]×], [0, R]]: node DOFs → seat motion in bearing axes.
 fn seat_map(axes: &Matrix3<f64>, offset: Vector3<f64>) -> SMatrix<f64, 6, 6> {
     let mut a = SMatrix::<f64, 6, 6>::zeros();
-    a.fixed_view_mut::<3, 6>(0, 0).copy_from(&(axes * point_map(offset)));
+    a.fixed_view_mut::<3, 6>(0, 0)
+        .copy_from(&(axes * point_map(offset)));
     a.fixed_view_mut::<3, 3>(3, 3).copy_from(axes);
     a
 }
@@ -91,8 +92,8 @@ impl DofMap {
                     }
                 }
                 None if !node.fixed => {
-                    for comp in 0..6 {
-                        own[n][comp] = Some(equations.len());
+                    for (comp, slot) in own[n].iter_mut().enumerate() {
+                        *slot = Some(equations.len());
                         equations.push(Equation::Node { node: n, comp });
                     }
                 }
@@ -147,7 +148,10 @@ impl DofMap {
 
     /// Value of a node's component for equation values `x`.
     pub fn value(&self, node: usize, comp: usize, x: &[f64]) -> f64 {
-        self.of_node[node][comp].iter().map(|(e, c)| c * x[*e]).sum()
+        self.of_node[node][comp]
+            .iter()
+            .map(|(e, c)| c * x[*e])
+            .sum()
     }
 
     /// Tᵀ f: a force vector on the physical node DOFs as generalized forces
@@ -199,11 +203,17 @@ pub fn assemble(model: &FrameModel) -> Assembled {
     let dofs = DofMap::new(model);
     let rows_of = |i: usize| -> Vec<&Combination> {
         let [a, b] = model.members[i].nodes;
-        [a, b].iter().flat_map(|n| dofs.of_node[*n].iter()).collect()
+        [a, b]
+            .iter()
+            .flat_map(|n| dofs.of_node[*n].iter())
+            .collect()
     };
     let mut first: Vec<usize> = (0..dofs.count).collect();
     for i in 0..model.members.len() {
-        let eqs: Vec<usize> = rows_of(i).iter().flat_map(|c| c.iter().map(|(e, _)| *e)).collect();
+        let eqs: Vec<usize> = rows_of(i)
+            .iter()
+            .flat_map(|c| c.iter().map(|(e, _)| *e))
+            .collect();
         if let Some(lo) = eqs.iter().min() {
             for e in &eqs {
                 first[*e] = first[*e].min(*lo);

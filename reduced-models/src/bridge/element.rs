@@ -86,8 +86,14 @@ pub fn local_stiffness(s: &Section, l: f64) -> Mat12 {
     assemble(
         [(0, [[ea, -ea], [-ea, ea]]), (3, [[gj, -gj], [-gj, gj]])],
         [
-            ([1, 5, 7, 11], bending_stiffness(s.youngs_modulus * s.i_z, l, 1.0)),
-            ([2, 4, 8, 10], bending_stiffness(s.youngs_modulus * s.i_y, l, -1.0)),
+            (
+                [1, 5, 7, 11],
+                bending_stiffness(s.youngs_modulus * s.i_z, l, 1.0),
+            ),
+            (
+                [2, 4, 8, 10],
+                bending_stiffness(s.youngs_modulus * s.i_y, l, -1.0),
+            ),
         ],
     )
 }
@@ -112,7 +118,11 @@ pub fn local_mass(s: &Section, l: f64) -> Mat12 {
 /// `a` to `b`.
 pub fn local_axes(a: Vector3<f64>, b: Vector3<f64>) -> Matrix3<f64> {
     let x = (b - a).normalize();
-    let up = if x.z.abs() > 0.99 { Vector3::x() } else { Vector3::z() };
+    let up = if x.z.abs() > 0.99 {
+        Vector3::x()
+    } else {
+        Vector3::z()
+    };
     let y = up.cross(&x).normalize();
     let z = x.cross(&y);
     Matrix3::from_rows(&[x.transpose(), y.transpose(), z.transpose()])
@@ -140,7 +150,12 @@ pub fn to_global(local: &Mat12, axes: &Matrix3<f64>) -> Mat12 {
 pub fn interpolate(q: &[f64; 12], l: f64, xi: f64) -> [[f64; 6]; 3] {
     let (t, t2, t3) = (xi, xi * xi, xi * xi * xi);
     // Hermite basis, first and second derivatives with respect to x.
-    let n = [1.0 - 3.0 * t2 + 2.0 * t3, l * (t - 2.0 * t2 + t3), 3.0 * t2 - 2.0 * t3, l * (t3 - t2)];
+    let n = [
+        1.0 - 3.0 * t2 + 2.0 * t3,
+        l * (t - 2.0 * t2 + t3),
+        3.0 * t2 - 2.0 * t3,
+        l * (t3 - t2),
+    ];
     let dn = [
         (-6.0 * t + 6.0 * t2) / l,
         1.0 - 4.0 * t + 3.0 * t2,
@@ -153,7 +168,8 @@ pub fn interpolate(q: &[f64; 12], l: f64, xi: f64) -> [[f64; 6]; 3] {
         (6.0 - 12.0 * t) / (l * l),
         (6.0 * t - 2.0) / l,
     ];
-    let cubic = |basis: &[f64; 4], d: [f64; 4]| basis.iter().zip(d).map(|(b, v)| b * v).sum::<f64>();
+    let cubic =
+        |basis: &[f64; 4], d: [f64; 4]| basis.iter().zip(d).map(|(b, v)| b * v).sum::<f64>();
     let v_dofs = [q[1], q[5], q[7], q[11]];
     let w_dofs = [q[2], -q[4], q[8], -q[10]];
     let lin = |a: f64, b: f64| [a + (b - a) * t, (b - a) / l, 0.0];
@@ -161,7 +177,12 @@ pub fn interpolate(q: &[f64; 12], l: f64, xi: f64) -> [[f64; 6]; 3] {
     let v = [cubic(&n, v_dofs), cubic(&dn, v_dofs), cubic(&ddn, v_dofs)];
     let w = [cubic(&n, w_dofs), cubic(&dn, w_dofs), cubic(&ddn, w_dofs)];
     // θ_y = −w', θ_z = v'; their derivatives need w''' and v''' (constant).
-    let dddn = [12.0 / (l * l * l), 6.0 / (l * l), -12.0 / (l * l * l), 6.0 / (l * l)];
+    let dddn = [
+        12.0 / (l * l * l),
+        6.0 / (l * l),
+        -12.0 / (l * l * l),
+        6.0 / (l * l),
+    ];
     let v3 = cubic(&dddn, v_dofs);
     let w3 = cubic(&dddn, w_dofs);
     let mut out = [[0.0; 6]; 3];
@@ -208,7 +229,10 @@ mod tests {
         let (a, b) = skewed_member();
         let axes = local_axes(a, b);
         let l = (b - a).norm();
-        for m in [to_global(&local_stiffness(&girder(), l), &axes), to_global(&local_mass(&girder(), l), &axes)] {
+        for m in [
+            to_global(&local_stiffness(&girder(), l), &axes),
+            to_global(&local_mass(&girder(), l), &axes),
+        ] {
             let scale = m.amax();
             assert!((m - m.transpose()).amax() <= 1e-14 * scale);
         }
@@ -223,7 +247,10 @@ mod tests {
         let l = (b - a).norm();
         let k = to_global(&local_stiffness(&girder(), l), &axes);
         let m = to_global(&local_mass(&girder(), l), &axes);
-        let (k, m) = (DMatrix::from_iterator(12, 12, k.iter().copied()), DMatrix::from_iterator(12, 12, m.iter().copied()));
+        let (k, m) = (
+            DMatrix::from_iterator(12, 12, k.iter().copied()),
+            DMatrix::from_iterator(12, 12, m.iter().copied()),
+        );
         let eig = dense_generalized(&k, &m, 12).unwrap();
         let top = eig.values[11];
         let zeros = eig.values.iter().filter(|v| v.abs() < 1e-10 * top).count();
@@ -235,7 +262,9 @@ mod tests {
     /// deflection, and end values reproduce the nodal DOFs.
     #[test]
     fn interpolation_matches_nodal_values_and_slopes() {
-        let q = [0.1, 0.2, -0.3, 0.04, 0.05, -0.06, 0.7, -0.8, 0.9, -0.01, 0.02, 0.03];
+        let q = [
+            0.1, 0.2, -0.3, 0.04, 0.05, -0.06, 0.7, -0.8, 0.9, -0.01, 0.02, 0.03,
+        ];
         let l = 2.5;
         let start = interpolate(&q, l, 0.0);
         let end = interpolate(&q, l, 1.0);
@@ -244,7 +273,10 @@ mod tests {
             assert!((end[0][c] - q[c + 6]).abs() < 1e-14);
         }
         let h = 1e-6;
-        let (p, m) = (interpolate(&q, l, 0.4 + h / l), interpolate(&q, l, 0.4 - h / l));
+        let (p, m) = (
+            interpolate(&q, l, 0.4 + h / l),
+            interpolate(&q, l, 0.4 - h / l),
+        );
         for c in 0..6 {
             let fd = (p[0][c] - m[0][c]) / (2.0 * h);
             let mid = interpolate(&q, l, 0.4);

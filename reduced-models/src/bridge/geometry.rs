@@ -58,7 +58,9 @@ mod tests {
     /// Position differentiates to the tangent, and the tangent to κ n.
     #[test]
     fn derivatives_follow_the_frenet_relations() {
-        let a = Alignment { curvature: 1.0 / 450.0 };
+        let a = Alignment {
+            curvature: 1.0 / 450.0,
+        };
         let (s, h) = (57.0, 1e-4);
         let dp = (a.position(s + h) - a.position(s - h)) / (2.0 * h);
         assert!((dp - a.tangent(s)).norm() < 1e-9);
@@ -69,11 +71,17 @@ mod tests {
     /// The sagitta is the distance from the chord to the arc's midpoint.
     #[test]
     fn sagitta_is_the_chord_to_arc_distance() {
-        let a = Alignment { curvature: -1.0 / 300.0 };
+        let a = Alignment {
+            curvature: -1.0 / 300.0,
+        };
         let len = 40.0;
         let (p0, p1, pm) = (a.position(0.0), a.position(len), a.position(0.5 * len));
         let mid = (p0 + p1) * 0.5;
         let along_normal = (pm - mid).dot(&a.normal(0.5 * len));
-        assert!((along_normal + a.sagitta(len)).abs() < 1e-10, "{along_normal} {}", a.sagitta(len));
+        assert!(
+            (along_normal + a.sagitta(len)).abs() < 1e-10,
+            "{along_normal} {}",
+            a.sagitta(len)
+        );
     }
 }

@@ -315,7 +315,8 @@ impl FrameModel {
             .iter()
             .map(|mem| {
                 let [a, b] = mem.nodes;
-                mem.section.mass_per_length * (self.nodes[b].position - self.nodes[a].position).norm()
+                mem.section.mass_per_length
+                    * (self.nodes[b].position - self.nodes[a].position).norm()
             })
             .sum()
     }

@@ -106,7 +106,9 @@ impl BridgeModel {
                 let psi = frame.nodes[*n].heading;
                 let (c, s) = (psi.cos(), psi.sin());
                 let r = Matrix3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0);
-                let block = |v: &SVector<f64, 12>, at: usize| r * v.fixed_rows::<3>(6 * k + at).into_owned();
+                let block = |v: &SVector<f64, 12>, at: usize| {
+                    r * v.fixed_rows::<3>(6 * k + at).into_owned()
+                };
                 let (u, mu, t, mt) = (block(&q, 0), block(&mq, 0), block(&q, 3), block(&mq, 3));
                 for d in 0..3 {
                     energy[d] += u[d] * mu[d];
@@ -114,8 +116,15 @@ impl BridgeModel {
                 energy[3] += t[0] * mt[0];
             }
         }
-        let best = (0..4).max_by(|a, b| energy[*a].total_cmp(&energy[*b])).unwrap_or(2);
-        [Direction::Longitudinal, Direction::Lateral, Direction::Vertical, Direction::Torsion][best]
+        let best = (0..4)
+            .max_by(|a, b| energy[*a].total_cmp(&energy[*b]))
+            .unwrap_or(2);
+        [
+            Direction::Longitudinal,
+            Direction::Lateral,
+            Direction::Vertical,
+            Direction::Torsion,
+        ][best]
     }
 
     /// The lowest `count` modes (dense solver below 600 DOFs, subspace
@@ -142,7 +151,8 @@ impl BridgeModel {
                     omega,
                     damping_ratio: alpha / (2.0 * omega) + beta * omega / 2.0,
                     participation,
-                    effective_mass_ratio: [0, 1, 2].map(|d| participation[d].powi(2) / total_mass[d]),
+                    effective_mass_ratio: [0, 1, 2]
+                        .map(|d| participation[d].powi(2) / total_mass[d]),
                     dominant: self.dominant_direction(&shape),
                     shape,
                 }

@@ -151,7 +151,10 @@ pub struct DampingSpec {
 impl DampingSpec {
     /// (α, β) from ζ = α/(2ω) + βω/2 at the two points.
     pub fn rayleigh(&self) -> (f64, f64) {
-        let (w1, w2) = (2.0 * std::f64::consts::PI * self.f1_hz, 2.0 * std::f64::consts::PI * self.f2_hz);
+        let (w1, w2) = (
+            2.0 * std::f64::consts::PI * self.f1_hz,
+            2.0 * std::f64::consts::PI * self.f2_hz,
+        );
         let beta = 2.0 * (self.zeta2 * w2 - self.zeta1 * w1) / (w2 * w2 - w1 * w1);
         let alpha = 2.0 * self.zeta1 * w1 - beta * w1 * w1;
         (alpha, beta)
@@ -247,7 +250,10 @@ impl BridgeSpec {
 
     /// Girder units as ranges of span indices.
     pub fn units(&self) -> Vec<std::ops::Range<usize>> {
-        let sizes = self.continuous_units.clone().unwrap_or_else(|| vec![1; self.spans.len()]);
+        let sizes = self
+            .continuous_units
+            .clone()
+            .unwrap_or_else(|| vec![1; self.spans.len()]);
         let mut start = 0;
         sizes
             .into_iter()
@@ -291,10 +297,13 @@ impl BridgeSpec {
             positive(&format!("spans[{i}]"), *s)?;
         }
         if let Some(units) = &self.continuous_units {
-            if units.iter().any(|&n| n == 0) || units.iter().sum::<usize>() != self.spans.len() {
+            if units.contains(&0) || units.iter().sum::<usize>() != self.spans.len() {
                 return Err(fail(
                     "continuous_units",
-                    format!("must be positive counts adding up to the {} spans", self.spans.len()),
+                    format!(
+                        "must be positive counts adding up to the {} spans",
+                        self.spans.len()
+                    ),
                 ));
             }
         }
@@ -302,7 +311,12 @@ impl BridgeSpec {
             if p.heights.len() + 1 != self.spans.len() {
                 return Err(fail(
                     "piers.heights",
-                    format!("{} spans need {} piers, got {}", self.spans.len(), self.spans.len() - 1, p.heights.len()),
+                    format!(
+                        "{} spans need {} piers, got {}",
+                        self.spans.len(),
+                        self.spans.len() - 1,
+                        p.heights.len()
+                    ),
                 ));
             }
             for (i, h) in p.heights.iter().enumerate() {
@@ -318,7 +332,10 @@ impl BridgeSpec {
         }
         if let Some(r) = self.alignment.radius {
             if !r.is_finite() || r.abs() < 2.0 * self.spans.iter().copied().fold(0.0, f64::max) {
-                return Err(fail("alignment.radius", "must be finite and at least twice the longest span".into()));
+                return Err(fail(
+                    "alignment.radius",
+                    "must be finite and at least twice the longest span".into(),
+                ));
             }
         }
         non_negative("alignment.rail_height", self.alignment.rail_height)?;
@@ -333,14 +350,23 @@ impl BridgeSpec {
                 return Err(fail(f, "must lie in [0, 1)".into()));
             }
         }
-        positive("mesh.girder_element_length", self.mesh.girder_element_length)?;
+        positive(
+            "mesh.girder_element_length",
+            self.mesh.girder_element_length,
+        )?;
         positive("mesh.pier_element_length", self.mesh.pier_element_length)?;
         for (i, o) in self.observe.iter().enumerate() {
             if o.name.is_empty() || o.name.len() > 31 {
-                return Err(fail(&format!("observe[{i}].name"), "must be 1 to 31 bytes".into()));
+                return Err(fail(
+                    &format!("observe[{i}].name"),
+                    "must be 1 to 31 bytes".into(),
+                ));
             }
             if !(0.0..=self.length()).contains(&o.s) {
-                return Err(fail(&format!("observe[{i}].s"), format!("must lie on the bridge [0, {}]", self.length())));
+                return Err(fail(
+                    &format!("observe[{i}].s"),
+                    format!("must lie on the bridge [0, {}]", self.length()),
+                ));
             }
         }
         Ok(())

@@ -50,7 +50,10 @@ impl BridgeModel {
         let mut f = Vector3::zeros();
         for (i, mem) in self.frame.members.iter().enumerate() {
             if let Some(k) = mem.nodes.iter().position(|n| *n == node) {
-                f += self.member_end_forces(i, u).fixed_rows::<3>(6 * k).into_owned();
+                f += self
+                    .member_end_forces(i, u)
+                    .fixed_rows::<3>(6 * k)
+                    .into_owned();
             }
         }
         f
@@ -61,20 +64,29 @@ impl BridgeModel {
     /// members' end forces.
     pub fn reactions(&self, u: &DVector<f64>) -> Vec<Reaction> {
         let frame = &self.frame;
-        let bases = frame.nodes.iter().enumerate().filter(|(_, n)| n.fixed).map(|(i, _)| {
-            let pier = frame.members.iter().find_map(|m| match m.kind {
-                MemberKind::Column(p) if m.nodes.contains(&i) => Some(p + 1),
-                _ => None,
+        let bases = frame
+            .nodes
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| n.fixed)
+            .map(|(i, _)| {
+                let pier = frame.members.iter().find_map(|m| match m.kind {
+                    MemberKind::Column(p) if m.nodes.contains(&i) => Some(p + 1),
+                    _ => None,
+                });
+                Reaction {
+                    support: format!("pier {} base", pier.unwrap_or(0)),
+                    force: self.support_force(i, u),
+                }
             });
-            Reaction {
-                support: format!("pier {} base", pier.unwrap_or(0)),
-                force: self.support_force(i, u),
-            }
-        });
-        let ground = frame.bearings.iter().filter(|b| b.support_node.is_none()).map(|b| Reaction {
-            support: format!("bearing on ground at ({:.2}, {:.2}) m", b.seat.x, b.seat.y),
-            force: self.support_force(b.girder_node, u),
-        });
+        let ground = frame
+            .bearings
+            .iter()
+            .filter(|b| b.support_node.is_none())
+            .map(|b| Reaction {
+                support: format!("bearing on ground at ({:.2}, {:.2}) m", b.seat.x, b.seat.y),
+                force: self.support_force(b.girder_node, u),
+            });
         bases.chain(ground).collect()
     }
 }

@@ -59,7 +59,8 @@ impl BridgeModel {
     fn member_dofs(&self, member: usize, shape: &nalgebra::DVector<f64>) -> [f64; 12] {
         let mut q = [0.0; 12];
         for (k, node) in self.frame.members[member].nodes.iter().enumerate() {
-            q[6 * k..6 * k + 6].copy_from_slice(&self.assembled.dofs.node_values(*node, shape.as_slice()));
+            q[6 * k..6 * k + 6]
+                .copy_from_slice(&self.assembled.dofs.node_values(*node, shape.as_slice()));
         }
         q
     }
@@ -68,7 +69,8 @@ impl BridgeModel {
     pub fn span_at(&self, s: f64) -> Option<usize> {
         let spans = &self.frame.spans;
         let last = spans.len().checked_sub(1)?;
-        (s >= 0.0 && s <= spans[last].s_end).then(|| spans.iter().rposition(|c| c.s_start <= s).unwrap_or(0))
+        (s >= 0.0 && s <= spans[last].s_end)
+            .then(|| spans.iter().rposition(|c| c.s_start <= s).unwrap_or(0))
     }
 
     /// Eccentricity e(s) of the track centre left of the girder chord \[m\].
@@ -176,8 +178,16 @@ impl BridgeModel {
             let n_el = chord.members.len();
             let le = chord.length() / n_el as f64;
             for e in 0..n_el {
-                let s0 = if e == 0 { chord.s_start } else { self.s_at_chord(j, le * e as f64) };
-                let s1 = if e + 1 == n_el { chord.s_end } else { self.s_at_chord(j, le * (e + 1) as f64) };
+                let s0 = if e == 0 {
+                    chord.s_start
+                } else {
+                    self.s_at_chord(j, le * e as f64)
+                };
+                let s1 = if e + 1 == n_el {
+                    chord.s_end
+                } else {
+                    self.s_at_chord(j, le * (e + 1) as f64)
+                };
                 tables.segments.push(TableSegment {
                     s_start: s0,
                     spacing: s1 - s0,
@@ -185,7 +195,11 @@ impl BridgeModel {
                     count: 2,
                 });
                 for s in [s0, s1] {
-                    tables.geometry.push([self.frame.alignment.curvature, cant, self.eccentricity(j, s)]);
+                    tables.geometry.push([
+                        self.frame.alignment.curvature,
+                        cant,
+                        self.eccentricity(j, s),
+                    ]);
                     for mode in modes {
                         tables.values.push(self.shape_on_element(mode, j, e, s));
                     }

@@ -103,7 +103,10 @@ fn finish(mut pairs: Vec<(f64, DVector<f64>)>, count: usize) -> Eigenpairs {
     let mut vectors = DMatrix::zeros(n, pairs.len());
     let mut values = Vec::with_capacity(pairs.len());
     for (c, (lambda, v)) in pairs.into_iter().enumerate() {
-        let big = v.iter().copied().fold(0.0f64, |a, x| if x.abs() > a.abs() { x } else { a });
+        let big = v
+            .iter()
+            .copied()
+            .fold(0.0f64, |a, x| if x.abs() > a.abs() { x } else { a });
         let sign = if big < 0.0 { -1.0 } else { 1.0 };
         vectors.set_column(c, &(v * sign));
         values.push(lambda);
@@ -119,19 +122,31 @@ pub fn dense_generalized(
 ) -> Result<Eigenpairs, EigenError> {
     let n = k.nrows();
     if count > n {
-        return Err(EigenError::TooManyModes { asked: count, dofs: n });
+        return Err(EigenError::TooManyModes {
+            asked: count,
+            dofs: n,
+        });
     }
     let chol = m
         .clone()
         .cholesky()
-        .ok_or(EigenError::NotPositiveDefinite { column: 0, pivot: 0.0 })?;
+        .ok_or(EigenError::NotPositiveDefinite {
+            column: 0,
+            pivot: 0.0,
+        })?;
     let l = chol.l();
     let b = l
         .solve_lower_triangular(k)
-        .ok_or(EigenError::NotPositiveDefinite { column: 0, pivot: 0.0 })?;
+        .ok_or(EigenError::NotPositiveDefinite {
+            column: 0,
+            pivot: 0.0,
+        })?;
     let a = l
         .solve_lower_triangular(&b.transpose())
-        .ok_or(EigenError::NotPositiveDefinite { column: 0, pivot: 0.0 })?;
+        .ok_or(EigenError::NotPositiveDefinite {
+            column: 0,
+            pivot: 0.0,
+        })?;
     let a = (&a + a.transpose()) * 0.5;
     let eig = a.symmetric_eigen();
     let lt = l.transpose();
@@ -205,9 +220,16 @@ pub fn subspace_iteration(
         });
         previous.clone_from(&small.values);
         if converged {
-            let values: Vec<f64> = small.values.iter().take(p).map(|v| v + opts.shift).collect();
+            let values: Vec<f64> = small
+                .values
+                .iter()
+                .take(p)
+                .map(|v| v + opts.shift)
+                .collect();
             sturm_check(k, m, &values)?;
-            let pairs = (0..p).map(|i| (values[i], x.column(i).into_owned())).collect();
+            let pairs = (0..p)
+                .map(|i| (values[i], x.column(i).into_owned()))
+                .collect();
             return Ok(finish(pairs, p));
         }
         if iteration == opts.max_iterations {

@@ -142,7 +142,10 @@ impl Skyline {
                 d -= g * l;
             }
             if d == 0.0 || !d.is_finite() {
-                return Err(NotPositiveDefinite { column: j, pivot: d });
+                return Err(NotPositiveDefinite {
+                    column: j,
+                    pivot: d,
+                });
             }
             if d < 0.0 {
                 negatives += 1;
@@ -159,14 +162,19 @@ impl Skyline {
         for j in 0..self.n() {
             let d = self.get(j, j);
             if d <= 1e-14 * scale {
-                return Err(NotPositiveDefinite { column: j, pivot: d });
+                return Err(NotPositiveDefinite {
+                    column: j,
+                    pivot: d,
+                });
             }
         }
         Ok(())
     }
 
     fn max_abs_diag(&self) -> f64 {
-        (0..self.n()).map(|j| self.get(j, j).abs()).fold(0.0, f64::max)
+        (0..self.n())
+            .map(|j| self.get(j, j).abs())
+            .fold(0.0, f64::max)
     }
 
     /// Solves A x = b in place with a factor from [`Skyline::factor_ldlt`].
@@ -178,8 +186,8 @@ impl Skyline {
             let s: f64 = col.iter().enumerate().map(|(k, l)| l * b[f + k]).sum();
             b[j] -= s;
         }
-        for j in 0..n {
-            b[j] /= self.get(j, j);
+        for (j, v) in b.iter_mut().enumerate() {
+            *v /= self.get(j, j);
         }
         for j in (0..n).rev() {
             let f = self.first[j];
@@ -206,7 +214,9 @@ mod tests {
         let mut a = Skyline::with_profile(first);
         let mut seed = 7u64;
         let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
         };
         for j in 0..n {

@@ -1,8 +1,8 @@
 //! Data-defined multibody vehicles, their natural modes on rigid track, and
 //! trains.
 
-pub mod modes;
 pub mod model;
+pub mod modes;
 pub mod spec;
 pub mod train;
 

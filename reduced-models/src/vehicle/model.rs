@@ -110,8 +110,14 @@ impl VehicleModel {
         if !(spec.length.is_finite() && spec.length > 0.0) {
             return Err(err(spec, "length must be positive"));
         }
-        if !finite_non_negative(&[spec.wheel_radius]) || !(spec.contact_half_spacing > 0.0) {
-            return Err(err(spec, "wheel_radius must be ≥ 0 and contact_half_spacing > 0"));
+        if !finite_non_negative(&[spec.wheel_radius])
+            || spec.contact_half_spacing.is_nan()
+            || spec.contact_half_spacing <= 0.0
+        {
+            return Err(err(
+                spec,
+                "wheel_radius must be ≥ 0 and contact_half_spacing > 0",
+            ));
         }
         let mut index = HashMap::new();
         for (i, b) in spec.bodies.iter().enumerate() {
@@ -119,10 +125,16 @@ impl VehicleModel {
                 return Err(err(spec, format!("body name {} used twice", b.name)));
             }
             if !finite_non_negative(&[b.mass]) || !finite_non_negative(&b.inertia) {
-                return Err(err(spec, format!("body {}: mass and inertia must be ≥ 0", b.name)));
+                return Err(err(
+                    spec,
+                    format!("body {}: mass and inertia must be ≥ 0", b.name),
+                ));
             }
             if b.follows == Follows::Free && b.mass == 0.0 && !b.dofs.is_empty() {
-                return Err(err(spec, format!("body {}: a free body needs mass", b.name)));
+                return Err(err(
+                    spec,
+                    format!("body {}: a free body needs mass", b.name),
+                ));
             }
         }
         for s in &spec.springs {
@@ -131,15 +143,29 @@ impl VehicleModel {
                     return Err(err(spec, format!("spring {}: unknown body {name}", s.name)));
                 }
             }
-            let all = [s.stiffness, s.damping, s.rotational_stiffness, s.rotational_damping].concat();
+            let all = [
+                s.stiffness,
+                s.damping,
+                s.rotational_stiffness,
+                s.rotational_damping,
+            ]
+            .concat();
             if !finite_non_negative(&all) || s.at.is_empty() {
-                return Err(err(spec, format!("spring {}: needs attachment points and values ≥ 0", s.name)));
+                return Err(err(
+                    spec,
+                    format!("spring {}: needs attachment points and values ≥ 0", s.name),
+                ));
             }
         }
         for o in &spec.outputs {
             match index.get(o.body.as_str()) {
                 Some(&b) if spec.bodies[b].follows == Follows::Free => {}
-                _ => return Err(err(spec, format!("output {}: body {} is not a free body", o.name, o.body))),
+                _ => {
+                    return Err(err(
+                        spec,
+                        format!("output {}: body {} is not a free body", o.name, o.body),
+                    ))
+                }
             }
         }
         Ok(index)
@@ -148,10 +174,15 @@ impl VehicleModel {
     /// Mass and stiffness over the free DOFs of a description, without the
     /// partition into track DOFs or the statics: for a vehicle in which
     /// nothing follows the track (a free-floating multibody system).
-    pub fn free_dof_matrices(spec: &VehicleSpec) -> Result<(DMatrix<f64>, DMatrix<f64>), VehicleError> {
+    pub fn free_dof_matrices(
+        spec: &VehicleSpec,
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>), VehicleError> {
         let index = Self::validate(spec)?;
         let (m6, k6, _, _) = Self::body_matrices(spec, &index);
-        let vi: Vec<usize> = Self::free_dofs(spec).iter().map(|(b, d)| 6 * b + d.index()).collect();
+        let vi: Vec<usize> = Self::free_dofs(spec)
+            .iter()
+            .map(|(b, d)| 6 * b + d.index())
+            .collect();
         Ok((pick(&m6, &vi, &vi), pick(&k6, &vi, &vi)))
     }
 
@@ -185,8 +216,10 @@ impl VehicleModel {
             let o = Self::reference_point(spec, b);
             let c = Vector3::from(body.cg) - o;
             let i = Matrix3::from_diagonal(&Vector3::from(body.inertia));
-            m6.view_mut((6 * b, 6 * b), (6, 6)).copy_from(&rigid_mass(body.mass, i, c));
-            let force = Vector3::new(0.0, 0.0, -body.mass * GRAVITY) + Vector3::from(body.applied_force);
+            m6.view_mut((6 * b, 6 * b), (6, 6))
+                .copy_from(&rigid_mass(body.mass, i, c));
+            let force =
+                Vector3::new(0.0, 0.0, -body.mass * GRAVITY) + Vector3::from(body.applied_force);
             f6.rows_mut(6 * b, 3).copy_from(&force);
             f6.rows_mut(6 * b + 3, 3).copy_from(&c.cross(&force));
         }
@@ -223,7 +256,10 @@ impl VehicleModel {
             .filter(|&b| spec.bodies[b].follows == Follows::Track)
             .collect();
         if track_bodies.is_empty() {
-            return Err(err(&spec, "needs at least one body with follows = \"track\""));
+            return Err(err(
+                &spec,
+                "needs at least one body with follows = \"track\"",
+            ));
         }
         let (m6, k6, c6, f6) = Self::body_matrices(&spec, &index);
         let free = Self::free_dofs(&spec);
@@ -239,14 +275,27 @@ impl VehicleModel {
         let static_displacement = if vi.is_empty() {
             DVector::zeros(0)
         } else {
-            k_vv.clone().lu().solve(&f_v).filter(|x| x.iter().all(|v| v.is_finite())).ok_or_else(|| {
-                err(&spec, "K_vv is singular on rigid track: some free DOF has no spring to the track")
-            })?
+            k_vv.clone()
+                .lu()
+                .solve(&f_v)
+                .filter(|x| x.iter().all(|v| v.is_finite()))
+                .ok_or_else(|| {
+                    err(
+                        &spec,
+                        "K_vv is singular on rigid track: some free DOF has no spring to the track",
+                    )
+                })?
         };
         let w = &k_wv * &static_displacement - f_w;
-        let static_loads = (0..track_bodies.len()).map(|t| [w[3 * t], w[3 * t + 1], w[3 * t + 2]]).collect();
+        let static_loads = (0..track_bodies.len())
+            .map(|t| [w[3 * t], w[3 * t + 1], w[3 * t + 2]])
+            .collect();
         let ground_influence =
-            DMatrix::from_fn(vi.len(), 3, |r, d| if free[r].1.index() == d { 1.0 } else { 0.0 });
+            DMatrix::from_fn(
+                vi.len(),
+                3,
+                |r, d| if free[r].1.index() == d { 1.0 } else { 0.0 },
+            );
         let outputs = spec
             .outputs
             .iter()
@@ -256,7 +305,8 @@ impl VehicleModel {
                 let row = |r: usize| {
                     DVector::from_iterator(
                         free.len(),
-                        free.iter().map(|(fb, d)| if *fb == b { g[(r, d.index())] } else { 0.0 }),
+                        free.iter()
+                            .map(|(fb, d)| if *fb == b { g[(r, d.index())] } else { 0.0 }),
                     )
                 };
                 (o.name.clone(), row(1), row(2))

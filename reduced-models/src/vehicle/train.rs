@@ -99,30 +99,50 @@ impl Train {
         let mut cars = Vec::new();
         let mut front = 0.0;
         for (i, group) in spec.cars.iter().enumerate() {
-            let vehicle = keys.iter().position(|k| *k == group.vehicle).ok_or_else(|| TrainError::UnknownVehicle {
-                train: spec.name.clone(),
-                car: i,
-                vehicle: group.vehicle.clone(),
-            })?;
+            let vehicle = keys
+                .iter()
+                .position(|k| *k == group.vehicle)
+                .ok_or_else(|| TrainError::UnknownVehicle {
+                    train: spec.name.clone(),
+                    car: i,
+                    vehicle: group.vehicle.clone(),
+                })?;
             let length = group.length.unwrap_or(vehicles[vehicle].spec.length);
             for _ in 0..group.count {
-                cars.push(Car { vehicle, length, front });
+                cars.push(Car {
+                    vehicle,
+                    length,
+                    front,
+                });
                 front += length;
             }
         }
-        Ok(Self { spec, vehicles, cars })
+        Ok(Self {
+            spec,
+            vehicles,
+            cars,
+        })
     }
 
     /// Total mass \[kg\].
     pub fn total_mass(&self) -> f64 {
-        self.cars.iter().map(|c| self.vehicles[c.vehicle].total_mass()).sum()
+        self.cars
+            .iter()
+            .map(|c| self.vehicles[c.vehicle].total_mass())
+            .sum()
     }
 
     /// Sum of the static vertical rail reactions of all cars \[N\].
     pub fn static_wheel_load_sum(&self) -> f64 {
         self.cars
             .iter()
-            .map(|c| self.vehicles[c.vehicle].static_loads.iter().map(|w| w[1]).sum::<f64>())
+            .map(|c| {
+                self.vehicles[c.vehicle]
+                    .static_loads
+                    .iter()
+                    .map(|w| w[1])
+                    .sum::<f64>()
+            })
             .sum()
     }
 

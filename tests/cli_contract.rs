@@ -1,0 +1,157 @@
+//! The CLI contract of DESIGN §6 for the foundation commands: JSON keys that
+//! external checks rely on, the closed form through the whole pipeline, and
+//! clear errors for bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn railquake(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_railquake"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .unwrap()
+}
+
+fn json(out: &Output) -> Value {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// `modes --json` carries the contract's keys, and its first vertical
+/// frequency is the Euler–Bernoulli one (the closed-form tests cover the
+/// rest; this checks the numbers survive the CLI).
+#[test]
+fn modes_json_has_the_contract_keys() {
+    let v = json(&railquake(&[
+        "modes",
+        "reduced-models/models/bridges/yang-yau-beam.toml",
+        "--count",
+        "12",
+        "--json",
+    ]));
+    let modes = v["modes"].as_array().unwrap();
+    assert_eq!(modes.len(), 12);
+    for m in modes {
+        for key in [
+            "n",
+            "freq_hz",
+            "damping_ratio",
+            "participation",
+            "effective_mass_ratio",
+            "dominant",
+        ] {
+            assert!(m.get(key).is_some(), "missing {key}");
+        }
+        for d in ["x", "y", "z"] {
+            assert!(m["participation"][d].is_number() && m["effective_mass_ratio"][d].is_number());
+        }
+    }
+    let first_vertical = modes.iter().find(|m| m["dominant"] == "vertical").unwrap();
+    let exact = std::f64::consts::PI / (2.0 * 625.0) * (2.87e9 * 2.90 / 2303.0f64).sqrt();
+    let f = first_vertical["freq_hz"].as_f64().unwrap();
+    assert!((f - exact).abs() < 1e-3 * exact, "{f} vs {exact}");
+}
+
+#[test]
+fn build_then_inspect_round_trips() {
+    let dir = tempdir("build");
+    let pkg = dir.join("ss32.rqmp");
+    let out = railquake(&[
+        "build",
+        "reduced-models/models/bridges/ss32.toml",
+        "--vehicles",
+        "reduced-models/models/vehicles/manchester.toml",
+        "reduced-models/models/trains/yang-yau-sprung-mass.toml",
+        "--modes",
+        "10",
+        "-o",
+        pkg.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = json(&railquake(&["inspect", pkg.to_str().unwrap(), "--json"]));
+    assert_eq!(v["provenance"]["bridge"], "ss32");
+    assert_eq!(v["modes"].as_array().unwrap().len(), 10);
+    let names: Vec<&str> = v["vehicles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["manchester", "sprung-mass"]);
+    assert_eq!(v["observe"][0]["name"], "midspan");
+}
+
+#[test]
+fn a_corrupted_package_is_rejected_with_the_reason() {
+    let dir = tempdir("corrupt");
+    let pkg = dir.join("p.rqmp");
+    assert!(railquake(&[
+        "build",
+        "reduced-models/models/bridges/yang-yau-beam.toml",
+        "--vehicles",
+        "reduced-models/models/vehicles/moving-force.toml",
+        "--modes",
+        "4",
+        "-o",
+        pkg.to_str().unwrap()
+    ])
+    .status
+    .success());
+    let mut bytes = std::fs::read(&pkg).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 1;
+    std::fs::write(&pkg, &bytes).unwrap();
+    let out = railquake(&["inspect", pkg.to_str().unwrap()]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("checksum mismatch"));
+}
+
+#[test]
+fn a_bad_bridge_field_is_named() {
+    let dir = tempdir("badfield");
+    let text = std::fs::read_to_string(root().join("reduced-models/models/bridges/ss32.toml"))
+        .unwrap()
+        .replace("area = 8.9", "area = -8.9");
+    let file = dir.join("bad.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = railquake(&["modes", file.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("girder.area") && err.contains("positive"),
+        "{err}"
+    );
+}
+
+#[test]
+fn vehicle_modes_json_lists_the_sprung_mass_frequency() {
+    let v = json(&railquake(&[
+        "vehicle-modes",
+        "reduced-models/models/vehicles/sprung-mass.toml",
+        "--json",
+    ]));
+    let f = v["modes"][0]["freq_hz"].as_f64().unwrap();
+    let exact = (1595e3f64 / 5750.0).sqrt() / (2.0 * std::f64::consts::PI);
+    assert!((f - exact).abs() < 1e-12 * exact);
+}
+
+fn tempdir(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
