@@ -233,7 +233,12 @@ pub fn write(c: &PackageContents<'_>) -> Result<Vec<u8>, WriteError> {
     let mut s = Buf::default();
     s.u32(c.tables.geometry.len());
     s.u32(c.tables.modes);
-    s.f64s(c.tables.values.iter().flatten().copied());
+    // [station][row][mode]: the tables hold [station][mode][row].
+    for station in c.tables.values.chunks(c.tables.modes.max(1)) {
+        for row in 0..format::SHAPE_VALUES {
+            s.f64s(station.iter().map(|v| v[row]));
+        }
+    }
     sections.push((SectionId::Shapes, s.0));
 
     let mut o = Buf::default();

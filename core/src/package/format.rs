@@ -84,8 +84,11 @@ pub const STATION_RECORD_LEN: usize = 24;
 
 /// Shapes header: station count u32 | mode count u32.
 pub const SHAPES_HEADER_LEN: usize = 8;
-/// Values per (station, mode): φ_y φ_y' φ_y'' φ_z φ_z' φ_z'' φ_θ φ_θ' φ_θ''
-/// (m or rad per unit modal coordinate, derivatives per metre of s).
+/// Rows per station: φ_y φ_y' φ_y'' φ_z φ_z' φ_z'' φ_θ φ_θ' φ_θ'' (m or rad per
+/// unit modal coordinate, derivatives per metre of s). Each row holds one
+/// value per mode, so that a station is 9 contiguous rows over the modes
+/// (`[station][row][mode]`) and the engine's loops over modes run on
+/// contiguous memory.
 pub const SHAPE_VALUES: usize = 9;
 
 /// Observe header: point count u32 | reserved u32.

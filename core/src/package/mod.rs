@@ -526,12 +526,24 @@ impl<'a> ModelPackage<'a> {
         }
         let base = self.shapes.start
             + format::SHAPES_HEADER_LEN
-            + 8 * format::SHAPE_VALUES * (station * self.n_modes + mode);
+            + 8 * format::SHAPE_VALUES * station * self.n_modes;
         let mut out = [0.0; 9];
-        for (i, v) in out.iter_mut().enumerate() {
-            *v = f64_at(self.bytes, base + 8 * i)?;
+        for (row, v) in out.iter_mut().enumerate() {
+            *v = f64_at(self.bytes, base + 8 * (row * self.n_modes + mode))?;
         }
         Some(out)
+    }
+
+    /// The bytes of one shape row (`row` of [`format::SHAPE_VALUES`]) at
+    /// `station`: `mode_count()` little-endian `f64`, one per mode.
+    pub fn shape_row(&self, station: usize, row: usize) -> Option<&'a [u8]> {
+        if station >= self.n_stations || row >= format::SHAPE_VALUES {
+            return None;
+        }
+        let start = self.shapes.start
+            + format::SHAPES_HEADER_LEN
+            + 8 * self.n_modes * (format::SHAPE_VALUES * station + row);
+        self.bytes.get(start..start + 8 * self.n_modes)
     }
 
     /// Number of named observation points.
