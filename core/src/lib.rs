@@ -23,3 +23,4 @@ extern crate std;
 
 pub mod crc32;
 pub mod package;
+pub mod records;
