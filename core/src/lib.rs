@@ -18,9 +18,14 @@
     missing_docs
 )]
 
-#[cfg(feature = "std")]
+#[cfg(any(feature = "std", test))]
 extern crate std;
 
+pub mod advisory;
 pub mod crc32;
+pub mod engine;
+pub mod indicators;
+pub mod linalg;
 pub mod package;
 pub mod records;
+pub mod triggers;

@@ -1,0 +1,979 @@
+//! The reduced-order train–bridge engine (DESIGN §3.3–3.6).
+//!
+//! State: bridge modal coordinates q (mass-normalised modes, displacements
+//! relative to the moving ground and to the bridge's own-weight equilibrium)
+//! and, per car, its free DOFs x relative to static equilibrium on rigid
+//! track. Each ground sample advances the state to its time in steps of dt,
+//! the excitation interpolated linearly between samples.
+//!
+//! Equations (DESIGN §3.4), with u_w = [Y, Z, Θ] of each wheelset linked to the
+//! deck (§3.3) and ã = a_g + a_u ŷ (a_u = V²κ − g Δh/(2B₀), the unbalanced
+//! lateral acceleration of the curve, on every vehicle body):
+//!   vehicle:  M_v ẍ + C_vv ẋ + K_vv x + C_vw u̇ + K_vw u = −M_v r_v ã
+//!   rail:     R_w = M_w(ü_w + r_w ã) + K_wv x + K_ww u_w + C_wv ẋ + C_ww u̇_w + W_w
+//!   bridge:   q̈ + 2ζω q̇ + ω² q = −Γ a_g − Σ_w Φ_wᵀ R_w
+//! integrated by Newmark's average acceleration (β = 1/4, γ = 1/2) with all
+//! matrices at t_n+1.
+//!
+//! Solution of each step: the vehicles' effective matrices
+//! K̂ = K_vv + (2/dt) C_vv + (4/dt²) M_v are constant and factored once; the
+//! bridge is diagonal; they couple through rank-3 wheelset terms. The step is
+//! solved by a fixed-point iteration on q_n+1: for a trial q the wheelset
+//! kinematics follow, each car is solved exactly with its factor, the rail
+//! forces give the bridge residual, and q is corrected by the residual divided
+//! by the bridge's diagonal plus the wheelsets' inertia on it. The coupling
+//! is weak (a wheelset adds a few per cent to a mode's mass), so the
+//! iteration contracts by about that factor each pass; it stops when the
+//! correction falls below `coupling_tolerance` × |q|, and the accepted q is
+//! the one the vehicles were last solved with, so state and forces agree.
+
+mod config;
+pub mod wheelset;
+
+pub use config::{EngineConfig, EngineError, InputError};
+
+use crate::advisory::{Advisory, AdvisoryMachine, Assessment, Reasons};
+use crate::indicators::{wheelset_indicators, WheelsetIndicators};
+use crate::linalg::{mul_add, mul_add_transposed, values, Cholesky, MAX_N};
+use crate::package::format::capacity::{MAX_MODES, MAX_TRACK_BODIES};
+use crate::package::format::VehicleBlock;
+use crate::package::{ModelPackage, VehicleView};
+use crate::triggers::GroundTriggers;
+use wheelset::TablePosition;
+
+/// Cars an engine holds.
+pub const MAX_CARS: usize = 16;
+/// Distinct vehicle types in one consist.
+pub const MAX_TYPES: usize = 4;
+/// Wheelsets of one consist.
+pub const MAX_WHEELSETS: usize = MAX_CARS * MAX_TRACK_BODIES;
+const MAX_W: usize = 3 * MAX_TRACK_BODIES;
+/// Standard gravity \[m/s²\].
+const G: f64 = 9.80665;
+/// Half the distance between rail centres B₀ \[m\] (2B₀ = 1.5 m).
+const HALF_RAIL_CENTRES: f64 = 0.75;
+
+/// Train motion: head position s_head(t) = s₀ + V₀ (t − t₀) + ½ A (t − t₀)².
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TrainState {
+    /// Time of the state \[s\].
+    pub t: f64,
+    /// Head position on the track (s from the start of the bridge) \[m\].
+    pub s_head: f64,
+    /// Speed \[m/s\] (≥ 0).
+    pub speed: f64,
+    /// Acceleration \[m/s²\] (negative when braking).
+    pub acceleration: f64,
+}
+
+impl TrainState {
+    /// Head position, speed and acceleration at time t; a braking train stops
+    /// and stays stopped.
+    pub fn at(&self, t: f64) -> (f64, f64, f64) {
+        let dt = t - self.t;
+        let a = self.acceleration;
+        if a < 0.0 && self.speed + a * dt <= 0.0 {
+            let stop = -self.speed / a;
+            return (self.s_head + 0.5 * self.speed * stop, 0.0, 0.0);
+        }
+        (self.s_head + self.speed * dt + 0.5 * a * dt * dt, self.speed + a * dt, a)
+    }
+}
+
+/// One vehicle type of the consist, with its factored effective matrix.
+#[derive(Clone, Debug)]
+struct TypeData<'a> {
+    view: VehicleView<'a>,
+    nf: usize,
+    nt: usize,
+    chol: Cholesky,
+    static_axle: [f64; MAX_TRACK_BODIES],
+    offsets: [f64; MAX_TRACK_BODIES],
+}
+
+/// State of one car.
+#[derive(Clone, Copy, Debug)]
+struct Car {
+    ty: usize,
+    front: f64,
+    length: f64,
+    /// State at t_n.
+    x: [f64; MAX_N],
+    xd: [f64; MAX_N],
+    xdd: [f64; MAX_N],
+    /// Candidate at t_n+1.
+    x1: [f64; MAX_N],
+    xd1: [f64; MAX_N],
+    xdd1: [f64; MAX_N],
+    /// Part of the vehicle right-hand side that does not depend on u.
+    g: [f64; MAX_N],
+    /// Wheelset kinematics and rail forces at t_n+1.
+    u: [f64; MAX_W],
+    ud: [f64; MAX_W],
+    udd: [f64; MAX_W],
+    r: [f64; MAX_W],
+    /// ã for this car at t_n+1.
+    acc: [f64; 3],
+    on_bridge: bool,
+}
+
+impl Car {
+    fn new(ty: usize, front: f64, length: f64) -> Self {
+        Self {
+            ty,
+            front,
+            length,
+            x: [0.0; MAX_N],
+            xd: [0.0; MAX_N],
+            xdd: [0.0; MAX_N],
+            x1: [0.0; MAX_N],
+            xd1: [0.0; MAX_N],
+            xdd1: [0.0; MAX_N],
+            g: [0.0; MAX_N],
+            u: [0.0; MAX_W],
+            ud: [0.0; MAX_W],
+            udd: [0.0; MAX_W],
+            r: [0.0; MAX_W],
+            acc: [0.0; 3],
+            on_bridge: false,
+        }
+    }
+}
+
+/// A wheelset in one step: where it is, and its per-step modal constants.
+#[derive(Clone, Copy, Debug, Default)]
+struct WheelsetStep {
+    at: Option<TablePosition>,
+    /// P0, P1 of b1 and P0 of b0 per component (see the module docs).
+    p_b1: [[f64; 2]; 3],
+    p_b0: [f64; 3],
+}
+
+/// Peak of an indicator with where it happened.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Peak {
+    /// Largest value.
+    pub value: f64,
+    /// Time \[s\].
+    pub t: f64,
+    /// Car index (0 = front).
+    pub car: usize,
+    /// Wheelset index within the car, or car-body output point.
+    pub wheelset: usize,
+}
+
+impl Peak {
+    fn offer(&mut self, value: f64, t: f64, car: usize, wheelset: usize) {
+        if value > self.value {
+            *self = Self { value, t, car, wheelset };
+        }
+    }
+}
+
+/// Indicator peaks since the start.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Peaks {
+    /// Derailment factor.
+    pub derailment: Peak,
+    /// Offload factor.
+    pub offload: Peak,
+    /// Wheel unloading rate.
+    pub unloading: Peak,
+    /// Lateral axle force ratio.
+    pub lateral_force_ratio: Peak,
+    /// Car-body vertical acceleration (absolute) \[m/s²\].
+    pub carbody_acc_z: Peak,
+    /// Car-body lateral acceleration (absolute) \[m/s²\].
+    pub carbody_acc_y: Peak,
+    /// Transitions into contact loss.
+    pub contact_loss_events: u32,
+}
+
+/// The indicators of the last step, worst over the train.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepIndicators {
+    /// Time \[s\].
+    pub t: f64,
+    /// Worst wheelset values at this step (same meaning as [`Peaks`]).
+    pub worst: Peaks,
+    /// Coupling iterations of the step.
+    pub iterations: u32,
+}
+
+/// The engine.
+pub struct Engine<'a> {
+    pkg: ModelPackage<'a>,
+    cfg: EngineConfig,
+    a0: f64,
+    a1: f64,
+    a2: f64,
+    n: usize,
+    omega: [f64; MAX_MODES],
+    c_modal: [f64; MAX_MODES],
+    gamma: [[f64; 3]; MAX_MODES],
+    diag: [f64; MAX_MODES],
+    q: [f64; MAX_MODES],
+    qd: [f64; MAX_MODES],
+    qdd: [f64; MAX_MODES],
+    f_prev: [f64; MAX_MODES],
+    types: [Option<TypeData<'a>>; MAX_TYPES],
+    cars: [Option<Car>; MAX_CARS],
+    n_cars: usize,
+    ws: [WheelsetStep; MAX_WHEELSETS],
+    contact_lost: [bool; MAX_WHEELSETS],
+    train: TrainState,
+    t: f64,
+    a_now: [f64; 3],
+    last_sample: Option<(f64, [f64; 3])>,
+    fault_until: f64,
+    faults: u32,
+    triggers: GroundTriggers,
+    advisory: AdvisoryMachine,
+    peaks: Peaks,
+    step: StepIndicators,
+    steps: u64,
+}
+
+/// Newmark average acceleration: q̇₁ = a1 (q₁ − q₀) − q̇₀, q̈₁ = a0 (q₁ − q₀) − a2 q̇₀ − q̈₀.
+fn newmark(dt: f64) -> (f64, f64, f64) {
+    (4.0 / (dt * dt), 2.0 / dt, 4.0 / dt)
+}
+
+impl<'a> Engine<'a> {
+    /// Builds an engine on a validated package for a consist (vehicle type
+    /// names from the front), with the train's head at `train.s_head` at
+    /// `train.t`. The engine starts at rest at time `train.t`.
+    pub fn new(
+        pkg: ModelPackage<'a>,
+        consist: &[&str],
+        cfg: EngineConfig,
+        train: TrainState,
+    ) -> Result<Self, EngineError> {
+        cfg.validate()?;
+        if consist.is_empty() {
+            return Err(EngineError::EmptyConsist);
+        }
+        if consist.len() > MAX_CARS || train.speed.is_nan() || train.speed < 0.0 || ![train.t, train.s_head, train.acceleration].iter().all(|v| v.is_finite()) {
+            return Err(if consist.len() > MAX_CARS { EngineError::ConsistTooLarge } else { EngineError::BadConfig });
+        }
+        let (a0, a1, a2) = newmark(cfg.dt);
+        let n = pkg.mode_count().min(MAX_MODES);
+        let mut e = Self {
+            pkg,
+            cfg,
+            a0,
+            a1,
+            a2,
+            n,
+            omega: [0.0; MAX_MODES],
+            c_modal: [0.0; MAX_MODES],
+            gamma: [[0.0; 3]; MAX_MODES],
+            diag: [0.0; MAX_MODES],
+            q: [0.0; MAX_MODES],
+            qd: [0.0; MAX_MODES],
+            qdd: [0.0; MAX_MODES],
+            f_prev: [0.0; MAX_MODES],
+            types: [None, None, None, None],
+            cars: [None; MAX_CARS],
+            n_cars: 0,
+            ws: [WheelsetStep::default(); MAX_WHEELSETS],
+            contact_lost: [false; MAX_WHEELSETS],
+            train,
+            t: train.t,
+            a_now: [0.0; 3],
+            last_sample: None,
+            fault_until: f64::NEG_INFINITY,
+            faults: 0,
+            triggers: GroundTriggers::default(),
+            advisory: AdvisoryMachine::new(cfg.advisory),
+            peaks: Peaks::default(),
+            step: StepIndicators::default(),
+            steps: 0,
+        };
+        for m in 0..n {
+            let info = pkg.mode(m).ok_or(EngineError::BadConfig)?;
+            let (w, c) = (info.omega, 2.0 * info.zeta * info.omega);
+            if let (Some(o), Some(cm), Some(g), Some(d)) =
+                (e.omega.get_mut(m), e.c_modal.get_mut(m), e.gamma.get_mut(m), e.diag.get_mut(m))
+            {
+                *o = w;
+                *cm = c;
+                *g = info.participation;
+                *d = a0 + a1 * c + w * w;
+            }
+        }
+        let mut n_types = 0;
+        let mut front = 0.0;
+        for (car, name) in consist.iter().enumerate() {
+            let view = pkg.vehicle_by_name(name).ok_or(EngineError::UnknownVehicle { car })?;
+            let existing = e.types.iter().position(|t| t.as_ref().is_some_and(|t| t.view.name() == *name));
+            let ty = match existing {
+                Some(i) => i,
+                None => {
+                    let slot = e.types.get_mut(n_types).ok_or(EngineError::ConsistTooLarge)?;
+                    *slot = Some(Self::type_data(view, a0, a1).ok_or(EngineError::VehicleMatrix { car })?);
+                    n_types += 1;
+                    n_types - 1
+                }
+            };
+            let slot = e.cars.get_mut(car).ok_or(EngineError::ConsistTooLarge)?;
+            *slot = Some(Car::new(ty, front, view.length()));
+            front += view.length();
+            e.n_cars = car + 1;
+        }
+        Ok(e)
+    }
+
+    fn type_data(view: VehicleView<'a>, a0: f64, a1: f64) -> Option<TypeData<'a>> {
+        let l = view.layout();
+        let (nf, nt) = (l.nf, l.nt);
+        if nf > MAX_N || nt > MAX_TRACK_BODIES {
+            return None;
+        }
+        let at = |b: VehicleBlock, r: usize, c: usize| view.entry(b, r, c).unwrap_or(0.0);
+        let chol = Cholesky::new(nf, |r, c| {
+            at(VehicleBlock::Kvv, r, c) + a1 * at(VehicleBlock::Cvv, r, c) + a0 * at(VehicleBlock::Mvv, r, c)
+        })
+        .ok()?;
+        let mut static_axle = [0.0; MAX_TRACK_BODIES];
+        let mut offsets = [0.0; MAX_TRACK_BODIES];
+        for t in 0..nt {
+            if let (Some(s), Some(o)) = (static_axle.get_mut(t), offsets.get_mut(t)) {
+                *s = at(VehicleBlock::StaticLoads, t, 1);
+                *o = view.value(VehicleBlock::TrackOffsets, t).unwrap_or(0.0);
+            }
+        }
+        Some(TypeData {
+            view,
+            nf,
+            nt,
+            chol,
+            static_axle,
+            offsets,
+        })
+    }
+
+    /// The package the engine runs on.
+    pub fn package(&self) -> &ModelPackage<'a> {
+        &self.pkg
+    }
+
+    /// Time of the state \[s\].
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EngineConfig {
+        &self.cfg
+    }
+
+    /// Modal coordinates q, q̇, q̈ (first `mode_count` entries).
+    pub fn modal_state(&self) -> (&[f64], &[f64], &[f64]) {
+        let n = self.n;
+        (
+            self.q.get(..n).unwrap_or(&[]),
+            self.qd.get(..n).unwrap_or(&[]),
+            self.qdd.get(..n).unwrap_or(&[]),
+        )
+    }
+
+    /// Free-DOF displacements, velocities, accelerations of car `i`.
+    pub fn car_state(&self, i: usize) -> Option<(&[f64], &[f64], &[f64])> {
+        let car = self.cars.get(i)?.as_ref()?;
+        let nf = self.types.get(car.ty)?.as_ref()?.nf;
+        Some((car.x.get(..nf)?, car.xd.get(..nf)?, car.xdd.get(..nf)?))
+    }
+
+    /// Rail reactions (H, N, M_θ per wheelset, static load included) of car
+    /// `i` at the last step.
+    pub fn car_rail_forces(&self, i: usize) -> Option<&[f64]> {
+        let car = self.cars.get(i)?.as_ref()?;
+        let nt = self.types.get(car.ty)?.as_ref()?.nt;
+        car.r.get(..3 * nt)
+    }
+
+    /// Number of cars.
+    pub fn car_count(&self) -> usize {
+        self.n_cars
+    }
+
+    /// The current train motion.
+    pub fn train_state(&self) -> TrainState {
+        self.train
+    }
+
+    /// Replaces the train motion (from a train-state message).
+    pub fn set_train_state(&mut self, state: TrainState) -> Result<(), InputError> {
+        let finite = [state.t, state.s_head, state.speed, state.acceleration].iter().all(|v| v.is_finite());
+        if !finite {
+            self.fault(Reasons::NON_FINITE_INPUT);
+            return Err(InputError::NonFinite);
+        }
+        if state.speed < 0.0 {
+            self.fault(Reasons::NON_FINITE_INPUT);
+            return Err(InputError::BadTrainState);
+        }
+        self.train = state;
+        Ok(())
+    }
+
+    fn fault(&mut self, bits: u32) {
+        self.faults |= bits;
+        self.fault_until = self.t + self.cfg.fault_hold;
+    }
+
+    /// Current advisory.
+    pub fn advisory(&self) -> Advisory {
+        self.advisory.current()
+    }
+
+    /// Releases a latched emergency brake.
+    pub fn reset_advisory(&mut self) {
+        self.advisory.reset();
+    }
+
+    /// Peaks since the start.
+    pub fn peaks(&self) -> &Peaks {
+        &self.peaks
+    }
+
+    /// Indicators of the last step.
+    pub fn last_step(&self) -> &StepIndicators {
+        &self.step
+    }
+
+    /// The online legacy triggers (PGA, SI).
+    pub fn triggers(&self) -> &GroundTriggers {
+        &self.triggers
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Deck response at track position s: vertical displacement at the track
+    /// centre \[m\], lateral at the rail head \[m\], absolute vertical acceleration
+    /// \[m/s²\]. `None` off the bridge.
+    pub fn deck_response(&self, s: f64) -> Option<[f64; 3]> {
+        let at = TablePosition::at(&self.pkg, s)?;
+        let n = self.n;
+        let q = self.q.get(..n)?;
+        let qdd = self.qdd.get(..n)?;
+        let pq = wheelset::products(&self.pkg, &at, q);
+        let pa = wheelset::value_and_slope(&self.pkg, &at, qdd);
+        Some([pq[1][0], pq[0][0], pa[1][0] + self.a_now[2]])
+    }
+
+    /// Feeds a ground sample (track axes, m/s²) at time t: advances the state
+    /// to t in steps of dt. Errors leave the state as it was and degrade the
+    /// advisory; a time jump is bridged but degrades too.
+    pub fn push_ground(&mut self, t: f64, a: [f64; 3]) -> Result<Advisory, InputError> {
+        if !t.is_finite() || a.iter().any(|v| !v.is_finite()) {
+            self.fault(Reasons::NON_FINITE_INPUT);
+            self.assess_only();
+            return Err(InputError::NonFinite);
+        }
+        let Some((t_prev, a_prev)) = self.last_sample else {
+            self.last_sample = Some((t, a));
+            self.triggers.push(t, [a[0], a[1]]);
+            self.a_now = a;
+            if t > self.t {
+                // Rest until the first sample: the ground is still.
+                self.advance_to(t, (t, a), (t, a));
+            }
+            return Ok(self.advisory());
+        };
+        if t == t_prev {
+            self.fault(Reasons::OUT_OF_ORDER);
+            self.assess_only();
+            return Err(InputError::Duplicate);
+        }
+        if t < t_prev {
+            self.fault(Reasons::OUT_OF_ORDER);
+            self.assess_only();
+            return Err(InputError::OutOfOrder);
+        }
+        let jump = t - t_prev > self.cfg.max_sample_gap;
+        if jump {
+            self.fault(Reasons::SEQUENCE_GAP);
+        }
+        self.triggers.push(t, [a[0], a[1]]);
+        self.advance_to(t, (t_prev, a_prev), (t, a));
+        self.last_sample = Some((t, a));
+        if jump {
+            Err(InputError::TimeJump)
+        } else {
+            Ok(self.advisory())
+        }
+    }
+
+    fn advance_to(&mut self, t: f64, from: (f64, [f64; 3]), to: (f64, [f64; 3])) {
+        let dt = self.cfg.dt;
+        let span = to.0 - from.0;
+        while self.t + dt <= t + 1e-9 * dt {
+            let t1 = self.t + dt;
+            let w = if span > 0.0 { ((t1 - from.0) / span).clamp(0.0, 1.0) } else { 1.0 };
+            let a: [f64; 3] = core::array::from_fn(|i| {
+                let (p, q) = (from.1.get(i).copied().unwrap_or(0.0), to.1.get(i).copied().unwrap_or(0.0));
+                p + (q - p) * w
+            });
+            self.substep(t1, a);
+        }
+    }
+
+    /// Re-evaluates the advisory without stepping (after a refused input).
+    fn assess_only(&mut self) {
+        let mut assessment = self.assessment_of(&self.step.worst);
+        assessment.faults = self.active_faults();
+        self.advisory.update(self.t, &assessment);
+    }
+
+    fn active_faults(&mut self) -> u32 {
+        if self.t > self.fault_until {
+            self.faults = 0;
+        }
+        self.faults
+    }
+
+    fn assessment_of(&self, w: &Peaks) -> Assessment {
+        let l = &self.cfg.limits;
+        let ratios = [
+            (w.derailment.value / l.derailment_factor, Reasons::DERAILMENT),
+            (w.offload.value / l.offload_factor, Reasons::OFFLOAD),
+            (w.unloading.value / l.unloading_rate, Reasons::UNLOADING),
+            (w.lateral_force_ratio.value / l.lateral_axle_force_ratio, Reasons::LATERAL_FORCE),
+        ];
+        let (worst_ratio, worst_indicator) = ratios
+            .iter()
+            .copied()
+            .fold((0.0, 0), |acc, r| if r.0 > acc.0 { r } else { acc });
+        let mut carbody = 0;
+        if w.carbody_acc_z.value > l.carbody_acc_z {
+            carbody |= Reasons::CARBODY_Z;
+        }
+        if w.carbody_acc_y.value > l.carbody_acc_y {
+            carbody |= Reasons::CARBODY_Y;
+        }
+        let mut legacy = 0;
+        if self.triggers.pga() >= self.cfg.pga_trigger {
+            legacy |= Reasons::LEGACY_PGA;
+        }
+        if self.triggers.si_cmps() >= self.cfg.si_trigger {
+            legacy |= Reasons::LEGACY_SI;
+        }
+        Assessment {
+            worst_ratio,
+            worst_indicator,
+            carbody,
+            legacy,
+            faults: 0,
+            contact_loss: w.contact_loss_events > 0,
+        }
+    }
+
+    /// One Newmark step to t1 with ground acceleration a at t1.
+    fn substep(&mut self, t1: f64, a: [f64; 3]) {
+        self.a_now = a;
+        let (s_head, speed, accel) = self.train.at(t1);
+        let n = self.n;
+        let (a0, a1, a2) = (self.a0, self.a1, self.a2);
+        // Bridge predictors b1, b0 and right-hand side.
+        let mut b1 = [0.0; MAX_MODES];
+        let mut b0 = [0.0; MAX_MODES];
+        let mut rhs = [0.0; MAX_MODES];
+        for i in 0..n.min(MAX_MODES) {
+            let (q, qd, qdd) = (self.q.get(i), self.qd.get(i), self.qdd.get(i));
+            let (q, qd, qdd) = (q.copied().unwrap_or(0.0), qd.copied().unwrap_or(0.0), qdd.copied().unwrap_or(0.0));
+            let c = self.c_modal.get(i).copied().unwrap_or(0.0);
+            let g = self.gamma.get(i).copied().unwrap_or([0.0; 3]);
+            let (v1, v0) = (a1 * q + qd, a0 * q + a2 * qd + qdd);
+            if let (Some(x1), Some(x0), Some(r)) = (b1.get_mut(i), b0.get_mut(i), rhs.get_mut(i)) {
+                *x1 = v1;
+                *x0 = v0;
+                *r = v0 + c * v1 - (g[0] * a[0] + g[1] * a[1] + g[2] * a[2]);
+            }
+        }
+        let b1s = b1.get(..n).unwrap_or(&[]);
+        let b0s = b0.get(..n).unwrap_or(&[]);
+        // Wheelset positions and per-step constants; coupling diagonal.
+        let mut dc = [0.0; MAX_MODES];
+        let mut w_index = 0;
+        for c in 0..self.n_cars {
+            let Some(car) = self.cars.get(c).copied().flatten() else { continue };
+            let Some(ty) = self.types.get(car.ty).and_then(|t| t.as_ref()) else { continue };
+            let (nt, view, offsets) = (ty.nt, ty.view, ty.offsets);
+            let mut on_bridge = false;
+            for j in 0..nt {
+                let s = s_head - car.front - offsets.get(j).copied().unwrap_or(0.0);
+                let at = TablePosition::at(&self.pkg, s);
+                let mut step = WheelsetStep { at, ..WheelsetStep::default() };
+                if let Some(at) = &at {
+                    on_bridge = true;
+                    let p1 = wheelset::value_and_slope(&self.pkg, at, b1s);
+                    let p0 = wheelset::value_and_slope(&self.pkg, at, b0s);
+                    step.p_b1 = p1;
+                    step.p_b0 = [p0[0][0], p0[1][0], p0[2][0]];
+                    // a0 φᵀ M_w φ per mode: the wheelset's inertia on the diagonal.
+                    let mw = |r: usize, k: usize| view.entry(VehicleBlock::Mww, 3 * j + r, 3 * j + k).unwrap_or(0.0);
+                    for (m, d) in dc.iter_mut().enumerate().take(n) {
+                        let phi = wheelset::shape_of_mode(&self.pkg, at, m);
+                        let mut quad = 0.0;
+                        for (r, pr) in phi.iter().enumerate() {
+                            for (k, pk) in phi.iter().enumerate() {
+                                quad += pr * mw(r, k) * pk;
+                            }
+                        }
+                        *d += a0 * quad;
+                    }
+                }
+                if let Some(slot) = self.ws.get_mut(w_index + j) {
+                    *slot = step;
+                }
+            }
+            // Unbalanced lateral acceleration at the car's centre.
+            let centre = s_head - car.front - 0.5 * car.length;
+            let a_u = self.unbalanced_acceleration(centre, speed);
+            if let Some(Some(cm)) = self.cars.get_mut(c) {
+                cm.on_bridge = on_bridge;
+                cm.acc = [a[0], a[1] + a_u, a[2]];
+            }
+            self.prepare_car(c);
+            w_index += nt;
+        }
+        // Cars off the bridge: one exact solve.
+        for c in 0..self.n_cars {
+            if self.cars.get(c).copied().flatten().is_some_and(|car| !car.on_bridge) {
+                self.solve_car(c, None, speed, accel);
+            }
+        }
+        // Coupled iteration on q.
+        let mut q = [0.0; MAX_MODES];
+        for i in 0..n {
+            if let (Some(qi), Some(r), Some(f), Some(d)) = (q.get_mut(i), rhs.get(i), self.f_prev.get(i), self.diag.get(i)) {
+                *qi = (r - f) / d;
+            }
+        }
+        let any_on = (0..self.n_cars).any(|c| self.cars.get(c).copied().flatten().is_some_and(|car| car.on_bridge));
+        let mut force = [0.0; MAX_MODES];
+        let mut iterations = 0;
+        let mut converged = !any_on;
+        if any_on {
+            while iterations < self.cfg.max_coupling_iterations {
+                iterations += 1;
+                force = [0.0; MAX_MODES];
+                for c in 0..self.n_cars {
+                    if self.cars.get(c).copied().flatten().is_some_and(|car| car.on_bridge) {
+                        self.solve_car(c, Some(&q), speed, accel);
+                        self.scatter_car(c, &mut force);
+                    }
+                }
+                let mut max_dq = 0.0f64;
+                let mut max_q = 0.0f64;
+                for i in 0..n {
+                    let (r, d, f, c) = (
+                        rhs.get(i).copied().unwrap_or(0.0),
+                        self.diag.get(i).copied().unwrap_or(1.0),
+                        force.get(i).copied().unwrap_or(0.0),
+                        dc.get(i).copied().unwrap_or(0.0),
+                    );
+                    if let Some(qi) = q.get_mut(i) {
+                        let dq = (r - d * *qi - f) / (d + c);
+                        max_dq = max_dq.max(dq.abs());
+                        max_q = max_q.max(qi.abs());
+                        if iterations < self.cfg.max_coupling_iterations {
+                            *qi += dq;
+                        }
+                    }
+                }
+                if max_dq <= self.cfg.coupling_tolerance * max_q || max_dq == 0.0 {
+                    // The vehicles were solved with this q: keep it unchanged.
+                    for i in 0..n {
+                        let (r, d, f, c) = (
+                            rhs.get(i).copied().unwrap_or(0.0),
+                            self.diag.get(i).copied().unwrap_or(1.0),
+                            force.get(i).copied().unwrap_or(0.0),
+                            dc.get(i).copied().unwrap_or(0.0),
+                        );
+                        if let Some(qi) = q.get_mut(i) {
+                            *qi -= (r - d * *qi - f) / (d + c);
+                        }
+                    }
+                    converged = true;
+                    break;
+                }
+            }
+        }
+        let finite = q.iter().all(|v| v.is_finite());
+        if !converged || !finite {
+            self.fault(Reasons::NUMERICAL_DIVERGENCE);
+        }
+        if !finite {
+            // Fail safe: restart the bridge and the vehicles from rest.
+            q = [0.0; MAX_MODES];
+            self.q = [0.0; MAX_MODES];
+            self.qd = [0.0; MAX_MODES];
+            self.qdd = [0.0; MAX_MODES];
+            for car in self.cars.iter_mut().flatten() {
+                *car = Car::new(car.ty, car.front, car.length);
+            }
+            force = [0.0; MAX_MODES];
+        }
+        // Commit the step.
+        for i in 0..n {
+            let (qi, v1, v0) = (
+                q.get(i).copied().unwrap_or(0.0),
+                b1.get(i).copied().unwrap_or(0.0),
+                b0.get(i).copied().unwrap_or(0.0),
+            );
+            if let (Some(x), Some(xd), Some(xdd)) = (self.q.get_mut(i), self.qd.get_mut(i), self.qdd.get_mut(i)) {
+                if finite {
+                    *xd = a1 * qi - v1;
+                    *xdd = a0 * qi - v0;
+                    *x = qi;
+                }
+            }
+        }
+        self.f_prev = force;
+        if finite {
+            for car in self.cars.iter_mut().flatten() {
+                car.x = car.x1;
+                car.xd = car.xd1;
+                car.xdd = car.xdd1;
+            }
+        }
+        self.t = t1;
+        self.steps += 1;
+        self.evaluate_indicators(t1, iterations);
+    }
+
+    /// a_u = V²κ − g Δh / (2B₀) at s (zero off the bridge).
+    fn unbalanced_acceleration(&self, s: f64, speed: f64) -> f64 {
+        match self.pkg.locate(s) {
+            Some((k, _, t)) => {
+                let g0 = self.pkg.station_geometry(k).unwrap_or([0.0; 3]);
+                let g1 = self.pkg.station_geometry(k + 1).unwrap_or(g0);
+                let kappa = g0[0] + (g1[0] - g0[0]) * t;
+                let cant = g0[1] + (g1[1] - g0[1]) * t;
+                speed * speed * kappa - G * cant / (2.0 * HALF_RAIL_CENTRES)
+            }
+            None => 0.0,
+        }
+    }
+
+    /// The part of car c's right-hand side that does not depend on its
+    /// wheelsets: −M r ã + M(a0 x + a2 ẋ + ẍ) + C(a1 x + ẋ).
+    fn prepare_car(&mut self, c: usize) {
+        let (a0, a1, a2) = (self.a0, self.a1, self.a2);
+        let Some(Some(car)) = self.cars.get(c) else { return };
+        let Some(Some(ty)) = self.types.get(car.ty) else { return };
+        let nf = ty.nf;
+        let mut inertia = [0.0; MAX_N];
+        let mut damp = [0.0; MAX_N];
+        let ri = ty.view.block_bytes(VehicleBlock::GroundInfluence);
+        for (i, row) in ri.chunks_exact(24).enumerate().take(nf) {
+            let r: [f64; 3] = {
+                let mut it = values(row);
+                [it.next().unwrap_or(0.0), it.next().unwrap_or(0.0), it.next().unwrap_or(0.0)]
+            };
+            let (x, xd, xdd) = (car.x.get(i), car.xd.get(i), car.xdd.get(i));
+            let (x, xd, xdd) = (x.copied().unwrap_or(0.0), xd.copied().unwrap_or(0.0), xdd.copied().unwrap_or(0.0));
+            if let (Some(m), Some(d)) = (inertia.get_mut(i), damp.get_mut(i)) {
+                *m = a0 * x + a2 * xd + xdd - (r[0] * car.acc[0] + r[1] * car.acc[1] + r[2] * car.acc[2]);
+                *d = a1 * x + xd;
+            }
+        }
+        let mut g = [0.0; MAX_N];
+        if let (Some(gs), Some(ms), Some(ds)) = (g.get_mut(..nf), inertia.get(..nf), damp.get(..nf)) {
+            mul_add(ty.view.block_bytes(VehicleBlock::Mvv), ms, gs);
+            mul_add(ty.view.block_bytes(VehicleBlock::Cvv), ds, gs);
+        }
+        if let Some(Some(car)) = self.cars.get_mut(c) {
+            car.g = g;
+        }
+    }
+
+    /// Solves car c for its wheelsets' kinematics from trial modal coordinates
+    /// `q` (None: rigid track), and computes its rail forces.
+    fn solve_car(&mut self, c: usize, q: Option<&[f64; MAX_MODES]>, speed: f64, accel: f64) {
+        let (a0, a1, a2) = (self.a0, self.a1, self.a2);
+        let first_ws: usize = (0..c)
+            .filter_map(|i| self.cars.get(i).copied().flatten())
+            .filter_map(|car| self.types.get(car.ty).and_then(|t| t.as_ref()).map(|t| t.nt))
+            .sum();
+        let Some(Some(mut car)) = self.cars.get(c).copied() else { return };
+        let Some(Some(ty)) = self.types.get(car.ty) else { return };
+        let (nf, nt) = (ty.nf, ty.nt);
+        let n = self.n;
+        // Wheelset kinematics.
+        car.u = [0.0; MAX_W];
+        car.ud = [0.0; MAX_W];
+        car.udd = [0.0; MAX_W];
+        if let Some(q) = q {
+            let qs = q.get(..n).unwrap_or(&[]);
+            for j in 0..nt {
+                let Some(step) = self.ws.get(first_ws + j) else { continue };
+                let Some(at) = &step.at else { continue };
+                let p = wheelset::products(&self.pkg, at, qs);
+                for (comp, ((&[p0, p1, p2], &[b1v, b1s]), &b0v)) in
+                    p.iter().zip(step.p_b1.iter()).zip(step.p_b0.iter()).enumerate()
+                {
+                    let k = 3 * j + comp;
+                    if let (Some(u), Some(ud), Some(udd)) = (car.u.get_mut(k), car.ud.get_mut(k), car.udd.get_mut(k)) {
+                        *u = p0;
+                        *ud = a1 * p0 - b1v + speed * p1;
+                        *udd = a0 * p0 - b0v + 2.0 * speed * (a1 * p1 - b1s) + (speed * speed * p2 + accel * p1);
+                    }
+                }
+            }
+        }
+        let nw = 3 * nt;
+        let (us, uds, udds) = (car.u.get(..nw).unwrap_or(&[]), car.ud.get(..nw).unwrap_or(&[]), car.udd.get(..nw).unwrap_or(&[]));
+        // Vehicle: K̂ x₁ = g − C_vw u̇ − K_vw u.
+        let mut x1 = car.g;
+        let mut minus_u = [0.0; MAX_W];
+        let mut minus_ud = [0.0; MAX_W];
+        for k in 0..nw {
+            if let (Some(mu), Some(mud)) = (minus_u.get_mut(k), minus_ud.get_mut(k)) {
+                *mu = -us.get(k).copied().unwrap_or(0.0);
+                *mud = -uds.get(k).copied().unwrap_or(0.0);
+            }
+        }
+        if let Some(xs) = x1.get_mut(..nf) {
+            mul_add(ty.view.block_bytes(VehicleBlock::Kvw), minus_u.get(..nw).unwrap_or(&[]), xs);
+            mul_add(ty.view.block_bytes(VehicleBlock::Cvw), minus_ud.get(..nw).unwrap_or(&[]), xs);
+        }
+        ty.chol.solve(x1.get_mut(..nf).unwrap_or(&mut []));
+        let mut xd1 = [0.0; MAX_N];
+        let mut xdd1 = [0.0; MAX_N];
+        for i in 0..nf {
+            let (x, xd, xdd, xn) = (
+                car.x.get(i).copied().unwrap_or(0.0),
+                car.xd.get(i).copied().unwrap_or(0.0),
+                car.xdd.get(i).copied().unwrap_or(0.0),
+                x1.get(i).copied().unwrap_or(0.0),
+            );
+            if let (Some(v), Some(w)) = (xd1.get_mut(i), xdd1.get_mut(i)) {
+                *v = a1 * (xn - x) - xd;
+                *w = a0 * (xn - x) - a2 * xd - xdd;
+            }
+        }
+        // Rail forces R = M_ww(ü + r ã) + K_wv x + K_ww u + C_wv ẋ + C_ww u̇ + W.
+        let mut r = [0.0; MAX_W];
+        let mut acc = [0.0; MAX_W];
+        for j in 0..nt {
+            for comp in 0..3 {
+                let ground = match comp {
+                    0 => car.acc[1],
+                    1 => car.acc[2],
+                    _ => 0.0,
+                };
+                if let Some(v) = acc.get_mut(3 * j + comp) {
+                    *v = udds.get(3 * j + comp).copied().unwrap_or(0.0) + ground;
+                }
+            }
+        }
+        let statics = ty.view.block_bytes(VehicleBlock::StaticLoads);
+        if let Some(rs) = r.get_mut(..nw) {
+            for (ri, w) in rs.iter_mut().zip(values(statics)) {
+                *ri = w;
+            }
+            mul_add(ty.view.block_bytes(VehicleBlock::Mww), acc.get(..nw).unwrap_or(&[]), rs);
+            mul_add(ty.view.block_bytes(VehicleBlock::Kww), us, rs);
+            mul_add(ty.view.block_bytes(VehicleBlock::Cww), uds, rs);
+            mul_add_transposed(ty.view.block_bytes(VehicleBlock::Kvw), x1.get(..nf).unwrap_or(&[]), rs);
+            mul_add_transposed(ty.view.block_bytes(VehicleBlock::Cvw), xd1.get(..nf).unwrap_or(&[]), rs);
+        }
+        car.x1 = x1;
+        car.xd1 = xd1;
+        car.xdd1 = xdd1;
+        car.r = r;
+        if let Some(slot) = self.cars.get_mut(c) {
+            *slot = Some(car);
+        }
+    }
+
+    /// Adds car c's wheelset forces on the bridge, Σ_w Φ_wᵀ R_w, to `force`.
+    fn scatter_car(&self, c: usize, force: &mut [f64; MAX_MODES]) {
+        let first_ws: usize = (0..c)
+            .filter_map(|i| self.cars.get(i).copied().flatten())
+            .filter_map(|car| self.types.get(car.ty).and_then(|t| t.as_ref()).map(|t| t.nt))
+            .sum();
+        let Some(Some(car)) = self.cars.get(c) else { return };
+        let Some(Some(ty)) = self.types.get(car.ty) else { return };
+        let f = force.get_mut(..self.n).unwrap_or(&mut []);
+        for j in 0..ty.nt {
+            let Some(Some(at)) = self.ws.get(first_ws + j).map(|w| w.at) else { continue };
+            let r = [
+                car.r.get(3 * j).copied().unwrap_or(0.0),
+                car.r.get(3 * j + 1).copied().unwrap_or(0.0),
+                car.r.get(3 * j + 2).copied().unwrap_or(0.0),
+            ];
+            wheelset::scatter(&self.pkg, &at, r, f);
+        }
+    }
+
+    /// Indicators of every wheelset and car body at t, peaks, advisory.
+    fn evaluate_indicators(&mut self, t: f64, iterations: u32) {
+        let mut worst = Peaks::default();
+        let mut w_index = 0;
+        let mut new_losses = 0;
+        for c in 0..self.n_cars {
+            let Some(Some(car)) = self.cars.get(c).copied() else { continue };
+            let Some(Some(ty)) = self.types.get(car.ty) else { continue };
+            let b = ty.view.contact_half_spacing();
+            for j in 0..ty.nt {
+                let r = [
+                    car.r.get(3 * j).copied().unwrap_or(0.0),
+                    car.r.get(3 * j + 1).copied().unwrap_or(0.0),
+                    car.r.get(3 * j + 2).copied().unwrap_or(0.0),
+                ];
+                let wi: WheelsetIndicators = wheelset_indicators(r, ty.static_axle.get(j).copied().unwrap_or(0.0), b);
+                worst.derailment.offer(wi.derailment, t, c, j);
+                worst.offload.offer(wi.offload, t, c, j);
+                worst.unloading.offer(wi.unloading, t, c, j);
+                worst.lateral_force_ratio.offer(wi.lateral_force_ratio, t, c, j);
+                if let Some(lost) = self.contact_lost.get_mut(w_index + j) {
+                    if wi.contact_loss && !*lost {
+                        new_losses += 1;
+                    }
+                    *lost = wi.contact_loss;
+                }
+            }
+            let rows = ty.view.block_bytes(VehicleBlock::CarbodyRows);
+            let nf = ty.nf;
+            if nf > 0 {
+                for (p, point) in rows.chunks_exact(16 * nf).enumerate() {
+                    let (lat, vert) = point.split_at(8 * nf);
+                    let xdd = car.xdd.get(..nf).unwrap_or(&[]);
+                    let ay: f64 = values(lat).zip(xdd).map(|(a, b)| a * b).sum::<f64>() + self.a_now[1];
+                    let az: f64 = values(vert).zip(xdd).map(|(a, b)| a * b).sum::<f64>() + self.a_now[2];
+                    worst.carbody_acc_y.offer(ay.abs(), t, c, p);
+                    worst.carbody_acc_z.offer(az.abs(), t, c, p);
+                }
+            }
+            w_index += ty.nt;
+        }
+        worst.contact_loss_events = new_losses;
+        let p = &mut self.peaks;
+        for (peak, now) in [
+            (&mut p.derailment, worst.derailment),
+            (&mut p.offload, worst.offload),
+            (&mut p.unloading, worst.unloading),
+            (&mut p.lateral_force_ratio, worst.lateral_force_ratio),
+            (&mut p.carbody_acc_z, worst.carbody_acc_z),
+            (&mut p.carbody_acc_y, worst.carbody_acc_y),
+        ] {
+            if now.value > peak.value {
+                *peak = now;
+            }
+        }
+        p.contact_loss_events += new_losses;
+        self.step = StepIndicators { t, worst, iterations };
+        let mut assessment = self.assessment_of(&worst);
+        assessment.contact_loss = self.contact_lost.iter().any(|l| *l);
+        assessment.faults = self.active_faults();
+        self.advisory.update(t, &assessment);
+    }
+}

@@ -1,0 +1,140 @@
+//! Small dense kernels on fixed-capacity arrays: matrices stored row-major in
+//! little-endian package bytes (read in place), and a Cholesky factor of up to
+//! [`MAX_N`] unknowns kept in the engine state.
+
+/// Largest system a [`Cholesky`] factor holds.
+pub const MAX_N: usize = crate::package::format::capacity::MAX_VEHICLE_FREE_DOFS;
+
+/// `f64` values of little-endian bytes (a whole number of values).
+pub fn values(bytes: &[u8]) -> impl Iterator<Item = f64> + '_ {
+    bytes.chunks_exact(8).map(|c| {
+        let mut b = [0u8; 8];
+        b.copy_from_slice(c);
+        f64::from_le_bytes(b)
+    })
+}
+
+/// y += A x for a row-major `rows × x.len()` matrix in little-endian bytes.
+pub fn mul_add(a: &[u8], x: &[f64], y: &mut [f64]) {
+    let cols = x.len();
+    if cols == 0 {
+        return;
+    }
+    for (row, yi) in a.chunks_exact(8 * cols).zip(y.iter_mut()) {
+        *yi += values(row).zip(x).map(|(m, v)| m * v).sum::<f64>();
+    }
+}
+
+/// y += Aᵀ x for a row-major `x.len() × y.len()` matrix in little-endian bytes.
+pub fn mul_add_transposed(a: &[u8], x: &[f64], y: &mut [f64]) {
+    let cols = y.len();
+    if cols == 0 {
+        return;
+    }
+    for (row, xi) in a.chunks_exact(8 * cols).zip(x) {
+        for (yj, m) in y.iter_mut().zip(values(row)) {
+            *yj += m * xi;
+        }
+    }
+}
+
+/// A Cholesky factor L (A = L Lᵀ) of a symmetric positive definite matrix of
+/// order n ≤ [`MAX_N`], lower triangle row-major.
+#[derive(Clone, Debug)]
+pub struct Cholesky {
+    n: usize,
+    l: [[f64; MAX_N]; MAX_N],
+}
+
+/// The matrix was not positive definite (pivot index).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NotPositiveDefinite(pub usize);
+
+impl Cholesky {
+    /// Factors the n × n matrix `a(i, j)`.
+    pub fn new(n: usize, a: impl Fn(usize, usize) -> f64) -> Result<Self, NotPositiveDefinite> {
+        let mut l = [[0.0; MAX_N]; MAX_N];
+        if n > MAX_N {
+            return Err(NotPositiveDefinite(MAX_N));
+        }
+        for i in 0..n {
+            for j in 0..=i {
+                let mut s = a(i, j);
+                if let (Some(ri), Some(rj)) = (l.get(i), l.get(j)) {
+                    s -= ri.iter().zip(rj).take(j).map(|(p, q)| p * q).sum::<f64>();
+                }
+                let diag = l.get(j).and_then(|r| r.get(j)).copied().unwrap_or(0.0);
+                let v = if i == j {
+                    if s.is_nan() || s <= 0.0 {
+                        return Err(NotPositiveDefinite(i));
+                    }
+                    libm::sqrt(s)
+                } else {
+                    s / diag
+                };
+                if let Some(slot) = l.get_mut(i).and_then(|r| r.get_mut(j)) {
+                    *slot = v;
+                }
+            }
+        }
+        Ok(Self { n, l })
+    }
+
+    /// Solves A x = b in place (the first n entries of `b`).
+    pub fn solve(&self, b: &mut [f64]) {
+        let n = self.n.min(b.len());
+        for (i, row) in self.l.iter().enumerate().take(n) {
+            let s: f64 = row.iter().zip(b.iter()).take(i).map(|(l, x)| l * x).sum();
+            let d = row.get(i).copied().unwrap_or(1.0);
+            if let Some(x) = b.get_mut(i) {
+                *x = (*x - s) / d;
+            }
+        }
+        for i in (0..n).rev() {
+            let mut s = 0.0;
+            for k in i + 1..n {
+                let lki = self.l.get(k).and_then(|r| r.get(i)).copied().unwrap_or(0.0);
+                s += lki * b.get(k).copied().unwrap_or(0.0);
+            }
+            let d = self.l.get(i).and_then(|r| r.get(i)).copied().unwrap_or(1.0);
+            if let Some(x) = b.get_mut(i) {
+                *x = (*x - s) / d;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::indexing_slicing)]
+    use super::*;
+
+    #[test]
+    fn cholesky_solves_a_spd_system() {
+        let n = 5;
+        let a = |i: usize, j: usize| if i == j { 4.0 + i as f64 } else { 1.0 / (1.0 + (i + j) as f64) };
+        let c = Cholesky::new(n, a).unwrap();
+        let x = [1.0, -2.0, 0.5, 3.0, -1.0];
+        let mut b = [0.0; 5];
+        for (i, bi) in b.iter_mut().enumerate() {
+            *bi = (0..n).map(|j| a(i, j) * x[j]).sum();
+        }
+        c.solve(&mut b);
+        for i in 0..n {
+            assert!((b[i] - x[i]).abs() < 1e-13);
+        }
+        assert!(Cholesky::new(2, |i, j| if i == j { -1.0 } else { 0.0 }).is_err());
+    }
+
+    #[test]
+    fn byte_matrices_multiply_like_arrays() {
+        let m = [1.0f64, 2.0, 3.0, 4.0, 5.0, 6.0]; // 2 × 3
+        let bytes: std::vec::Vec<u8> = m.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let mut y = [0.0; 2];
+        mul_add(&bytes, &[1.0, 0.0, -1.0], &mut y);
+        assert_eq!(y, [-2.0, -2.0]);
+        let mut z = [0.0; 3];
+        mul_add_transposed(&bytes, &[1.0, 1.0], &mut z);
+        assert_eq!(z, [5.0, 7.0, 9.0]);
+    }
+}
