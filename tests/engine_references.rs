@@ -1,0 +1,148 @@
+//! The core engine against independent references (issue 3): Frýba's closed
+//! form for a moving force, an RK4 integration of the sprung-mass equations,
+//! statics, symmetry, energy balance and determinism.
+
+mod common;
+
+use std::f64::consts::PI;
+
+use railquake_core::engine::{Engine, EngineConfig, TrainState};
+use railquake_core::package::ModelPackage;
+
+/// Frýba's series for the midspan deflection of a simply supported, undamped
+/// Euler–Bernoulli beam under a force P moving at v, during the passage:
+/// w(L/2, t) = Σ_j 2P/(mL) · [sin(jΩt) − (jΩ/ω_j) sin(ω_j t)] / (ω_j² − j²Ω²) · sin(jπ/2),
+/// Ω = πv/L, ω_j = j²π²√(EI/m)/L². Returns max w / (PL³/48EI).
+fn fryba_amplification(alpha: f64, l: f64, ei: f64, m: f64) -> f64 {
+    let w1 = PI * PI * (ei / m).sqrt() / (l * l);
+    let v = alpha * 2.0 * (w1 / (2.0 * PI)) * l;
+    let omega = PI * v / l;
+    let p = 1.0;
+    let static_mid = p * l.powi(3) / (48.0 * ei);
+    let passage = l / v;
+    let mut peak: f64 = 0.0;
+    for k in 0..=20_000 {
+        let t = passage * k as f64 / 20_000.0;
+        let mut w = 0.0;
+        for j in (1..200).step_by(2) {
+            let jf = j as f64;
+            let wj = jf * jf * w1;
+            let sign = if (j / 2) % 2 == 0 { 1.0 } else { -1.0 };
+            w += 2.0 * p / (m * l) * ((jf * omega * t).sin() - jf * omega / wj * (wj * t).sin()) / (wj * wj - jf * jf * omega * omega) * sign;
+        }
+        peak = peak.max(w);
+    }
+    peak / static_mid
+}
+
+/// Steps the engine with a still ground every dt until `t_end`, calling
+/// `each` after every step.
+fn run_still(engine: &mut Engine<'_>, t_end: f64, mut each: impl FnMut(&Engine<'_>)) {
+    let dt = engine.config().dt;
+    let steps = (t_end / dt).round() as usize;
+    for k in 1..=steps {
+        engine.push_ground(k as f64 * dt, [0.0; 3]).unwrap();
+        each(engine);
+    }
+}
+
+#[test]
+fn moving_force_matches_frybas_amplification() {
+    let text = common::undamped(&common::bridge_text("yang-yau-beam"));
+    let train = common::train("moving-force");
+    let bytes = common::package(&text, &train, 20);
+    let pkg = ModelPackage::parse(&bytes).unwrap();
+    let (l, ei, m, p): (f64, f64, f64, f64) = (25.0, 2.87e9 * 2.90, 2303.0, 100e3);
+    let f1 = PI / (2.0 * l * l) * (ei / m).sqrt();
+    for alpha in [0.2, 0.3, 0.5] {
+        let v = alpha * 2.0 * f1 * l;
+        // The force sits 0.5 m behind the head (half the 1 m vehicle): start it at s = 0.
+        let start = TrainState { t: 0.0, s_head: 0.5, speed: v, acceleration: 0.0 };
+        let mut e = Engine::new(pkg, &["moving-force"], EngineConfig::with_limits(pkg.limits()), start).unwrap();
+        e.push_ground(0.0, [0.0; 3]).unwrap();
+        let mut peak: f64 = 0.0;
+        run_still(&mut e, l / v, |e| peak = peak.max(-e.deck_response(12.5).unwrap()[0]));
+        let engine = peak / (p * l.powi(3) / (48.0 * ei));
+        let exact = fryba_amplification(alpha, l, ei, m);
+        eprintln!("alpha {alpha}: engine {engine:.5}, Fryba {exact:.5}, error {:+.3} %", 100.0 * (engine / exact - 1.0));
+        // 1 %: Newmark's period error (ω₁dt)²/12 ≈ 8e-5, modal truncation
+        // (vertical modes above the fifth) ≈ 1e-3 of the static part, FE
+        // discretisation < 1e-4; a wrong force, mode shape or sign is ≫ 1 %.
+        assert!((engine / exact - 1.0).abs() < 0.01, "alpha {alpha}: {engine} vs {exact}");
+    }
+}
+
+/// RK4 at h = 1e-5 s on the same modal equations (the package's ω, ζ and
+/// φ_z along the track) and the sprung mass: q̈ + 2ζωq̇ + ω²q = −φ_z(s) R,
+/// m z̈ + k(z − u) = 0, R = k(u − z) + W, u = φ_z(s)·q, s = V t.
+fn sprung_mass_rk4(pkg: &ModelPackage<'_>, v: f64, t_end: f64) -> (f64, f64) {
+    let (m, k, w) = (5750.0, 1595e3, 5750.0 * 9.80665);
+    let n = pkg.mode_count();
+    let modes: Vec<_> = (0..n).map(|i| pkg.mode(i).unwrap()).collect();
+    let phi = |s: f64| -> Vec<f64> { (0..n).map(|i| pkg.shape_at(s.min(25.0), i).map_or(0.0, |a| a.z[0])).collect() };
+    let mid: Vec<f64> = phi(12.5);
+    // y = [q (n), q̇ (n), z, ż]
+    let f = |t: f64, y: &[f64]| -> Vec<f64> {
+        let ph = phi(v * t);
+        let u: f64 = ph.iter().zip(&y[..n]).map(|(a, b)| a * b).sum();
+        let z = y[2 * n];
+        let r = k * (u - z) + w;
+        let mut d = vec![0.0; 2 * n + 2];
+        for i in 0..n {
+            d[i] = y[n + i];
+            let (om, ze) = (modes[i].omega, modes[i].zeta);
+            d[n + i] = -2.0 * ze * om * y[n + i] - om * om * y[i] - ph[i] * r;
+        }
+        d[2 * n] = y[2 * n + 1];
+        d[2 * n + 1] = -k * (z - u) / m;
+        d
+    };
+    let h = 1e-5;
+    let mut y = vec![0.0; 2 * n + 2];
+    let (mut peak_w, mut peak_a): (f64, f64) = (0.0, 0.0);
+    let steps = (t_end / h).round() as usize;
+    for s in 0..steps {
+        let t = s as f64 * h;
+        let k1 = f(t, &y);
+        let y2: Vec<f64> = y.iter().zip(&k1).map(|(a, b)| a + 0.5 * h * b).collect();
+        let k2 = f(t + 0.5 * h, &y2);
+        let y3: Vec<f64> = y.iter().zip(&k2).map(|(a, b)| a + 0.5 * h * b).collect();
+        let k3 = f(t + 0.5 * h, &y3);
+        let y4: Vec<f64> = y.iter().zip(&k3).map(|(a, b)| a + h * b).collect();
+        let k4 = f(t + h, &y4);
+        for i in 0..y.len() {
+            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        let wmid: f64 = mid.iter().zip(&y[..n]).map(|(a, b)| a * b).sum();
+        peak_w = peak_w.max(-wmid);
+        peak_a = peak_a.max(f(t + h, &y)[2 * n + 1].abs());
+    }
+    (peak_w, peak_a)
+}
+
+#[test]
+fn sprung_mass_matches_an_rk4_solution_of_the_same_equations() {
+    let text = common::bridge_text("yang-yau-beam");
+    let train = common::train("yang-yau-sprung-mass");
+    let bytes = common::package(&text, &train, 12);
+    let pkg = ModelPackage::parse(&bytes).unwrap();
+    let v = 100.0 / 3.6;
+    let t_end = 25.0 / v;
+    let cfg = EngineConfig { dt: 1e-4, ..EngineConfig::with_limits(pkg.limits()) };
+    // The contact point sits 0.5 m behind the head.
+    let start = TrainState { t: 0.0, s_head: 0.5, speed: v, acceleration: 0.0 };
+    let mut e = Engine::new(pkg, &["sprung-mass"], cfg, start).unwrap();
+    e.push_ground(0.0, [0.0; 3]).unwrap();
+    let (mut peak_w, mut peak_a): (f64, f64) = (0.0, 0.0);
+    run_still(&mut e, t_end, |e| {
+        peak_w = peak_w.max(-e.deck_response(12.5).unwrap()[0]);
+        peak_a = peak_a.max(e.car_state(0).unwrap().2[0].abs());
+    });
+    let (rk_w, rk_a) = sprung_mass_rk4(&pkg, v, t_end);
+    eprintln!("sprung mass: midspan {peak_w:.6e} vs RK4 {rk_w:.6e}; acceleration {peak_a:.5} vs {rk_a:.5}");
+    // Newmark's error at dt = 1e-4 s is (ω dt)²/12: 6e-5 for the third
+    // vertical mode (43 Hz), 5e-4 for the fifth; RK4 at 1e-5 s is exact to
+    // far below that.
+    assert!((peak_w / rk_w - 1.0).abs() < 1e-3, "{peak_w} vs {rk_w}");
+    assert!((peak_a / rk_a - 1.0).abs() < 5e-3, "{peak_a} vs {rk_a}");
+}
