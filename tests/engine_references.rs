@@ -28,7 +28,9 @@ fn fryba_amplification(alpha: f64, l: f64, ei: f64, m: f64) -> f64 {
             let jf = j as f64;
             let wj = jf * jf * w1;
             let sign = if (j / 2) % 2 == 0 { 1.0 } else { -1.0 };
-            w += 2.0 * p / (m * l) * ((jf * omega * t).sin() - jf * omega / wj * (wj * t).sin()) / (wj * wj - jf * jf * omega * omega) * sign;
+            w += 2.0 * p / (m * l) * ((jf * omega * t).sin() - jf * omega / wj * (wj * t).sin())
+                / (wj * wj - jf * jf * omega * omega)
+                * sign;
         }
         peak = peak.max(w);
     }
@@ -57,18 +59,37 @@ fn moving_force_matches_frybas_amplification() {
     for alpha in [0.2, 0.3, 0.5] {
         let v = alpha * 2.0 * f1 * l;
         // The force sits 0.5 m behind the head (half the 1 m vehicle): start it at s = 0.
-        let start = TrainState { t: 0.0, s_head: 0.5, speed: v, acceleration: 0.0 };
-        let mut e = Engine::new(pkg, &["moving-force"], EngineConfig::with_limits(pkg.limits()), start).unwrap();
+        let start = TrainState {
+            t: 0.0,
+            s_head: 0.5,
+            speed: v,
+            acceleration: 0.0,
+        };
+        let mut e = Engine::new(
+            pkg,
+            &["moving-force"],
+            EngineConfig::with_limits(pkg.limits()),
+            start,
+        )
+        .unwrap();
         e.push_ground(0.0, [0.0; 3]).unwrap();
         let mut peak: f64 = 0.0;
-        run_still(&mut e, l / v, |e| peak = peak.max(-e.deck_response(12.5).unwrap()[0]));
+        run_still(&mut e, l / v, |e| {
+            peak = peak.max(-e.deck_response(12.5).unwrap()[0])
+        });
         let engine = peak / (p * l.powi(3) / (48.0 * ei));
         let exact = fryba_amplification(alpha, l, ei, m);
-        eprintln!("alpha {alpha}: engine {engine:.5}, Fryba {exact:.5}, error {:+.3} %", 100.0 * (engine / exact - 1.0));
+        eprintln!(
+            "alpha {alpha}: engine {engine:.5}, Fryba {exact:.5}, error {:+.3} %",
+            100.0 * (engine / exact - 1.0)
+        );
         // 1 %: Newmark's period error (ω₁dt)²/12 ≈ 8e-5, modal truncation
         // (vertical modes above the fifth) ≈ 1e-3 of the static part, FE
         // discretisation < 1e-4; a wrong force, mode shape or sign is ≫ 1 %.
-        assert!((engine / exact - 1.0).abs() < 0.01, "alpha {alpha}: {engine} vs {exact}");
+        assert!(
+            (engine / exact - 1.0).abs() < 0.01,
+            "alpha {alpha}: {engine} vs {exact}"
+        );
     }
 }
 
@@ -79,7 +100,11 @@ fn sprung_mass_rk4(pkg: &ModelPackage<'_>, v: f64, t_end: f64) -> (f64, f64) {
     let (m, k, w) = (5750.0, 1595e3, 5750.0 * 9.80665);
     let n = pkg.mode_count();
     let modes: Vec<_> = (0..n).map(|i| pkg.mode(i).unwrap()).collect();
-    let phi = |s: f64| -> Vec<f64> { (0..n).map(|i| pkg.shape_at(s.min(25.0), i).map_or(0.0, |a| a.z[0])).collect() };
+    let phi = |s: f64| -> Vec<f64> {
+        (0..n)
+            .map(|i| pkg.shape_at(s.min(25.0), i).map_or(0.0, |a| a.z[0]))
+            .collect()
+    };
     let mid: Vec<f64> = phi(12.5);
     // y = [q (n), q̇ (n), z, ż]
     let f = |t: f64, y: &[f64]| -> Vec<f64> {
@@ -128,9 +153,17 @@ fn sprung_mass_matches_an_rk4_solution_of_the_same_equations() {
     let pkg = ModelPackage::parse(&bytes).unwrap();
     let v = 100.0 / 3.6;
     let t_end = 25.0 / v;
-    let cfg = EngineConfig { dt: 1e-4, ..EngineConfig::with_limits(pkg.limits()) };
+    let cfg = EngineConfig {
+        dt: 1e-4,
+        ..EngineConfig::with_limits(pkg.limits())
+    };
     // The contact point sits 0.5 m behind the head.
-    let start = TrainState { t: 0.0, s_head: 0.5, speed: v, acceleration: 0.0 };
+    let start = TrainState {
+        t: 0.0,
+        s_head: 0.5,
+        speed: v,
+        acceleration: 0.0,
+    };
     let mut e = Engine::new(pkg, &["sprung-mass"], cfg, start).unwrap();
     e.push_ground(0.0, [0.0; 3]).unwrap();
     let (mut peak_w, mut peak_a): (f64, f64) = (0.0, 0.0);
@@ -145,4 +178,216 @@ fn sprung_mass_matches_an_rk4_solution_of_the_same_equations() {
     // far below that.
     assert!((peak_w / rk_w - 1.0).abs() < 1e-3, "{peak_w} vs {rk_w}");
     assert!((peak_a / rk_a - 1.0).abs() < 5e-3, "{peak_a} vs {rk_a}");
+}
+
+#[test]
+fn a_vehicle_standing_on_rigid_track_keeps_its_static_loads_exactly() {
+    let text = common::bridge_text("viaduct-10x32");
+    let train = common::train("crh380a-8");
+    let bytes = common::package(&text, &train, 20);
+    let pkg = ModelPackage::parse(&bytes).unwrap();
+    let standing = TrainState {
+        t: 0.0,
+        s_head: -300.0,
+        speed: 0.0,
+        acceleration: 0.0,
+    };
+    let mut e = Engine::new(
+        pkg,
+        &common::consist(&train),
+        EngineConfig::with_limits(pkg.limits()),
+        standing,
+    )
+    .unwrap();
+    e.push_ground(0.0, [0.0; 3]).unwrap();
+    run_still(&mut e, 0.5, |_| {});
+    let statics = &train.vehicles[0].static_loads;
+    for car in 0..8 {
+        let r = e.car_rail_forces(car).unwrap();
+        for (j, w) in statics.iter().enumerate() {
+            assert_eq!(
+                [r[3 * j], r[3 * j + 1], r[3 * j + 2]],
+                *w,
+                "car {car} wheelset {j}"
+            );
+        }
+    }
+    assert_eq!(e.peaks().derailment.value, 0.0);
+    assert_eq!(e.peaks().offload.value, 0.0);
+}
+
+/// A straight, laterally symmetric bridge shaken only vertically, under a
+/// symmetric train: nothing pushes sideways or rolls, so H and M_θ — and with
+/// them D and O — stay at rounding level.
+#[test]
+fn symmetric_vertical_shaking_gives_no_derailment_or_offload() {
+    let text = common::bridge_text("viaduct-10x32");
+    let train = common::train("crh380a-8");
+    let bytes = common::package(&text, &train, 40);
+    let pkg = ModelPackage::parse(&bytes).unwrap();
+    let v = 300.0 / 3.6;
+    let start = TrainState {
+        t: 0.0,
+        s_head: 0.0,
+        speed: v,
+        acceleration: 0.0,
+    };
+    let mut e = Engine::new(
+        pkg,
+        &common::consist(&train),
+        EngineConfig::with_limits(pkg.limits()),
+        start,
+    )
+    .unwrap();
+    for k in 0..=1000 {
+        let t = k as f64 * 5e-3;
+        e.push_ground(t, [0.0, 0.0, 1.5 * (2.0 * PI * 3.0 * t).sin()])
+            .unwrap();
+    }
+    let p = e.peaks();
+    assert!(
+        p.unloading.value > 1e-3,
+        "the shaking should unload wheels: {}",
+        p.unloading.value
+    );
+    eprintln!(
+        "symmetric: D {:e} O {:e} U {:e}",
+        p.derailment.value, p.offload.value, p.unloading.value
+    );
+    // Rounding: forces of 1e5 N carry ~1e-11 N of noise per operation, a few
+    // thousand operations a step: D and O of order 1e-15 (measured 5e-15,
+    // 1e-15); 1e-12 leaves room and would still catch a leak of lateral
+    // motion into the vertical modes (that was 1e-9 before the eigenvectors
+    // were polished past the eigenvalues' convergence).
+    assert!(
+        p.derailment.value < 1e-12 && p.offload.value < 1e-12,
+        "D {} O {}",
+        p.derailment.value,
+        p.offload.value
+    );
+}
+
+/// Undamped bridge and sprung mass: the energy E = ½Σ(q̇² + ω²q²) + ½mż² +
+/// ½k(z − u)² changes only by the work of the static load W on the moving
+/// contact and of the contact force along the deflected track,
+/// dE/dt = −W φ_z(s)·q̇ + (R − W) V φ_z'(s)·q (trapezoidal rule on the steps).
+#[test]
+fn energy_balance_of_the_undamped_coupled_system() {
+    let text = common::undamped(&common::bridge_text("yang-yau-beam"));
+    let train = common::train("yang-yau-sprung-mass");
+    let bytes = common::package(&text, &train, 12);
+    let pkg = ModelPackage::parse(&bytes).unwrap();
+    let (m, k, w) = (5750.0, 1595e3, 5750.0 * 9.80665);
+    let v = 100.0 / 3.6;
+    let n = pkg.mode_count();
+    let omega: Vec<f64> = (0..n).map(|i| pkg.mode(i).unwrap().omega).collect();
+    let cfg = EngineConfig {
+        dt: 2e-4,
+        ..EngineConfig::with_limits(pkg.limits())
+    };
+    let start = TrainState {
+        t: 0.0,
+        s_head: 0.5,
+        speed: v,
+        acceleration: 0.0,
+    };
+    let mut e = Engine::new(pkg, &["sprung-mass"], cfg, start).unwrap();
+    e.push_ground(0.0, [0.0; 3]).unwrap();
+    let state = |e: &Engine<'_>| {
+        let (q, qd, _) = e.modal_state();
+        let s = v * e.time();
+        let shape: Vec<_> = (0..n)
+            .map(|i| pkg.shape_at(s.min(25.0), i).unwrap().z)
+            .collect();
+        let u: f64 = shape.iter().zip(q).map(|(a, b)| a[0] * b).sum();
+        let (x, xd, _) = e.car_state(0).unwrap();
+        let energy = 0.5
+            * (0..n)
+                .map(|i| qd[i] * qd[i] + omega[i] * omega[i] * q[i] * q[i])
+                .sum::<f64>()
+            + 0.5 * m * xd[0] * xd[0]
+            + 0.5 * k * (x[0] - u).powi(2);
+        let r = e.car_rail_forces(0).unwrap()[1];
+        let power = -w * shape.iter().zip(qd).map(|(a, b)| a[0] * b).sum::<f64>()
+            + (r - w) * v * shape.iter().zip(q).map(|(a, b)| a[1] * b).sum::<f64>();
+        (energy, power)
+    };
+    let (e0, mut p_prev) = state(&e);
+    let mut work = 0.0;
+    let mut peak_energy: f64 = 0.0;
+    let mut worst: f64 = 0.0;
+    run_still(&mut e, 24.0 / v, |e| {
+        let (en, p) = state(e);
+        work += 0.5 * (p + p_prev) * 2e-4;
+        p_prev = p;
+        peak_energy = peak_energy.max(en);
+        worst = worst.max((en - e0 - work).abs());
+    });
+    eprintln!(
+        "energy: peak {peak_energy:.4e} J, worst imbalance {worst:.3e} J ({:.4} %)",
+        100.0 * worst / peak_energy
+    );
+    assert!(worst < 1e-3 * peak_energy);
+}
+
+#[test]
+fn identical_inputs_give_identical_bits() {
+    let text = common::bridge_text("viaduct-10x32");
+    let train = common::train("crh380a-8");
+    let bytes = common::package(&text, &train, 30);
+    let pkg = ModelPackage::parse(&bytes).unwrap();
+    let run = || {
+        let start = TrainState {
+            t: 0.0,
+            s_head: 100.0,
+            speed: 80.0,
+            acceleration: 0.0,
+        };
+        let mut e = Engine::new(
+            pkg,
+            &common::consist(&train),
+            EngineConfig::with_limits(pkg.limits()),
+            start,
+        )
+        .unwrap();
+        for k in 0..400 {
+            let t = k as f64 * 5e-3;
+            let _ = e.push_ground(
+                t,
+                [
+                    0.2 * (7.0 * t).sin(),
+                    1.3 * (11.0 * t).sin(),
+                    0.7 * (5.0 * t).cos(),
+                ],
+            );
+        }
+        let (q, qd, _) = e.modal_state();
+        let bits: Vec<u64> = q.iter().chain(qd).map(|v| v.to_bits()).collect();
+        (bits, *e.peaks())
+    };
+    let (a, pa) = run();
+    let (b, pb) = run();
+    assert_eq!(a, b);
+    assert_eq!(pa, pb);
+    assert!(pa.derailment.value > 0.0);
+}
+
+#[test]
+fn a_package_that_does_not_match_the_consist_is_refused() {
+    let text = common::bridge_text("ss32");
+    let bytes = common::package(&text, &common::train("moving-force"), 4);
+    let pkg = ModelPackage::parse(&bytes).unwrap();
+    let err = Engine::new(
+        pkg,
+        &["moving-force", "crh380a"],
+        EngineConfig::with_limits(pkg.limits()),
+        TrainState::default(),
+    )
+    .err()
+    .unwrap();
+    assert_eq!(
+        err,
+        railquake_core::engine::EngineError::UnknownVehicle { car: 1 }
+    );
+    assert!(err.to_string().contains("does not match the consist"));
 }

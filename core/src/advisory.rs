@@ -37,7 +37,12 @@ impl Level {
     }
 
     /// All levels, lowest first.
-    pub const ALL: [Level; 4] = [Level::Clear, Level::Caution, Level::ServiceBrake, Level::EmergencyBrake];
+    pub const ALL: [Level; 4] = [
+        Level::Clear,
+        Level::Caution,
+        Level::ServiceBrake,
+        Level::EmergencyBrake,
+    ];
 }
 
 /// Health of the decision.
@@ -88,7 +93,8 @@ impl Reasons {
     pub const LIMIT_EXCEEDED: u32 = 1 << 14;
 
     /// Set of the safety indicators.
-    pub const INDICATORS: u32 = Self::DERAILMENT | Self::OFFLOAD | Self::UNLOADING | Self::LATERAL_FORCE;
+    pub const INDICATORS: u32 =
+        Self::DERAILMENT | Self::OFFLOAD | Self::UNLOADING | Self::LATERAL_FORCE;
     /// Set of the health faults.
     pub const FAULTS: u32 = Self::STALE_STREAM
         | Self::NON_FINITE_INPUT
@@ -199,7 +205,11 @@ impl AdvisoryMachine {
         } else {
             Level::Clear
         };
-        let mut reasons = if level > Level::Clear { a.worst_indicator } else { 0 };
+        let mut reasons = if level > Level::Clear {
+            a.worst_indicator
+        } else {
+            0
+        };
         if level == Level::EmergencyBrake {
             reasons |= Reasons::LIMIT_EXCEEDED;
         }
@@ -241,7 +251,11 @@ impl AdvisoryMachine {
         };
         self.current = Advisory {
             level,
-            health: if a.faults != 0 { Health::Degraded } else { Health::Ok },
+            health: if a.faults != 0 {
+                Health::Degraded
+            } else {
+                Health::Ok
+            },
             reasons: Reasons(reasons),
         };
         self.current

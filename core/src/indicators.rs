@@ -52,7 +52,11 @@ pub fn wheelset_indicators(r: [f64; 3], static_axle: f64, b: f64) -> WheelsetInd
     } else {
         SATURATED
     };
-    let offload = if lifted { 1.0 } else { (pl - pr).abs() / (pl + pr) };
+    let offload = if lifted {
+        1.0
+    } else {
+        (pl - pr).abs() / (pl + pr)
+    };
     let p0 = 0.5 * static_axle;
     let unloading = if p0 > 0.0 {
         ((p0 - pl.min(pr)) / p0).clamp(-SATURATED, SATURATED)
@@ -96,7 +100,12 @@ mod tests {
 
     #[test]
     fn contact_loss_saturates_without_nan() {
-        for r in [[5e3, 0.0, 0.0], [5e3, -1e3, 0.0], [-5e3, 100e3, 200e3], [0.0, 0.0, 0.0]] {
+        for r in [
+            [5e3, 0.0, 0.0],
+            [5e3, -1e3, 0.0],
+            [-5e3, 100e3, 200e3],
+            [0.0, 0.0, 0.0],
+        ] {
             let w = wheelset_indicators(r, 140e3, 0.7465);
             assert!(w.contact_loss, "{r:?}");
             assert!(w.derailment.is_finite() && w.offload.is_finite() && w.unloading.is_finite());

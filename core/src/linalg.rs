@@ -112,7 +112,13 @@ mod tests {
     #[test]
     fn cholesky_solves_a_spd_system() {
         let n = 5;
-        let a = |i: usize, j: usize| if i == j { 4.0 + i as f64 } else { 1.0 / (1.0 + (i + j) as f64) };
+        let a = |i: usize, j: usize| {
+            if i == j {
+                4.0 + i as f64
+            } else {
+                1.0 / (1.0 + (i + j) as f64)
+            }
+        };
         let c = Cholesky::new(n, a).unwrap();
         let x = [1.0, -2.0, 0.5, 3.0, -1.0];
         let mut b = [0.0; 5];

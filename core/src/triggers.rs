@@ -35,7 +35,10 @@ impl SdofStep {
         let cs = c - zeta / zp * s;
         let ws = wd * s + zeta * omega * c;
         Self {
-            a: [[e * (zeta / zp * s + c), e * s / wd], [-omega / zp * e * s, e * cs]],
+            a: [
+                [e * (zeta / zp * s + c), e * s / wd],
+                [-omega / zp * e * s, e * cs],
+            ],
             b: [
                 [
                     e * ((t1 + zeta / omega) * s / wd + (t2 + 1.0 / w2) * c) - t2,
@@ -54,7 +57,10 @@ impl SdofStep {
         let [u, v] = state;
         let [[a11, a12], [a21, a22]] = self.a;
         let [[b11, b12], [b21, b22]] = self.b;
-        [a11 * u + a12 * v + b11 * a0 + b12 * a1, a21 * u + a22 * v + b21 * a0 + b22 * a1]
+        [
+            a11 * u + a12 * v + b11 * a0 + b12 * a1,
+            a21 * u + a22 * v + b21 * a0 + b22 * a1,
+        ]
     }
 }
 
@@ -100,9 +106,17 @@ impl GroundTriggers {
                         *s = SdofStep::new(2.0 * core::f64::consts::PI / period(i), SI_DAMPING, dt);
                     }
                 }
-                for ((step, st), peak) in self.steps.iter().zip(self.state.iter_mut()).zip(self.peak_sd.iter_mut()) {
+                for ((step, st), peak) in self
+                    .steps
+                    .iter()
+                    .zip(self.state.iter_mut())
+                    .zip(self.peak_sd.iter_mut())
+                {
                     for (c, comp) in st.iter_mut().enumerate() {
-                        let (from, to) = (a0.get(c).copied().unwrap_or(0.0), a.get(c).copied().unwrap_or(0.0));
+                        let (from, to) = (
+                            a0.get(c).copied().unwrap_or(0.0),
+                            a.get(c).copied().unwrap_or(0.0),
+                        );
                         *comp = step.advance(*comp, from, to);
                     }
                     let [[ux, _], [uy, _]] = *st;
@@ -120,7 +134,9 @@ impl GroundTriggers {
 
     /// Railway SI so far \[cm/s\].
     pub fn si_cmps(&self) -> f64 {
-        let psv = |i: usize| 2.0 * core::f64::consts::PI / period(i) * self.peak_sd.get(i).copied().unwrap_or(0.0);
+        let psv = |i: usize| {
+            2.0 * core::f64::consts::PI / period(i) * self.peak_sd.get(i).copied().unwrap_or(0.0)
+        };
         let mut integral = 0.0;
         for i in 0..SI_PERIODS - 1 {
             integral += 0.5 * (psv(i) + psv(i + 1)) * 0.1;
@@ -154,15 +170,24 @@ mod tests {
             for k in 0..sub {
                 let t = t0 + k as f64 * h;
                 let k1 = f(t, rk);
-                let k2 = f(t + h / 2.0, [rk[0] + h / 2.0 * k1[0], rk[1] + h / 2.0 * k1[1]]);
-                let k3 = f(t + h / 2.0, [rk[0] + h / 2.0 * k2[0], rk[1] + h / 2.0 * k2[1]]);
+                let k2 = f(
+                    t + h / 2.0,
+                    [rk[0] + h / 2.0 * k1[0], rk[1] + h / 2.0 * k1[1]],
+                );
+                let k3 = f(
+                    t + h / 2.0,
+                    [rk[0] + h / 2.0 * k2[0], rk[1] + h / 2.0 * k2[1]],
+                );
                 let k4 = f(t + h, [rk[0] + h * k3[0], rk[1] + h * k3[1]]);
                 for i in 0..2 {
                     rk[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
                 }
             }
         }
-        assert!((exact[0] - rk[0]).abs() < 1e-9 * rk[0].abs().max(1e-3), "{exact:?} {rk:?}");
+        assert!(
+            (exact[0] - rk[0]).abs() < 1e-9 * rk[0].abs().max(1e-3),
+            "{exact:?} {rk:?}"
+        );
         assert!((exact[1] - rk[1]).abs() < 1e-9 * rk[1].abs().max(1e-2));
     }
 

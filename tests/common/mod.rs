@@ -24,13 +24,23 @@ pub fn package(bridge_toml: &str, train: &Train, modes: usize) -> Vec<u8> {
 
 /// Vehicle type names of the train's cars, front first.
 pub fn consist(train: &Train) -> Vec<&str> {
-    train.cars.iter().map(|c| train.vehicles[c.vehicle].spec.name.as_str()).collect()
+    train
+        .cars
+        .iter()
+        .map(|c| train.vehicles[c.vehicle].spec.name.as_str())
+        .collect()
 }
 
 /// The bridge TOML with its Rayleigh damping set to zero.
 pub fn undamped(text: &str) -> String {
     text.lines()
-        .map(|l| if l.starts_with("zeta1") || l.starts_with("zeta2") { "zeta1 = 0.0".replace("zeta1", &l[..5]) } else { l.to_string() })
+        .map(|l| {
+            if l.starts_with("zeta1") || l.starts_with("zeta2") {
+                "zeta1 = 0.0".replace("zeta1", &l[..5])
+            } else {
+                l.to_string()
+            }
+        })
         .collect::<Vec<_>>()
         .join("\n")
 }

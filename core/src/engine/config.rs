@@ -61,7 +61,9 @@ impl EngineConfig {
             self.max_sample_gap,
             self.coupling_tolerance,
         ];
-        if positive.iter().any(|v| v.is_nan() || *v <= 0.0 || v.is_infinite())
+        if positive
+            .iter()
+            .any(|v| v.is_nan() || *v <= 0.0 || v.is_infinite())
             || self.dt > 0.05
             || self.fault_hold.is_nan()
             || self.fault_hold < 0.0
@@ -108,9 +110,15 @@ impl core::fmt::Display for EngineError {
             Self::UnknownVehicle { car } => {
                 write!(f, "car {car}: vehicle type not in the model package (package does not match the consist)")
             }
-            Self::ConsistTooLarge => write!(f, "consist has more cars or vehicle types than the engine holds"),
+            Self::ConsistTooLarge => write!(
+                f,
+                "consist has more cars or vehicle types than the engine holds"
+            ),
             Self::EmptyConsist => write!(f, "consist has no cars"),
-            Self::VehicleMatrix { car } => write!(f, "car {car}: effective vehicle matrix not positive definite"),
+            Self::VehicleMatrix { car } => write!(
+                f,
+                "car {car}: effective vehicle matrix not positive definite"
+            ),
         }
     }
 }

@@ -76,7 +76,11 @@ impl TrainState {
             let stop = -self.speed / a;
             return (self.s_head + 0.5 * self.speed * stop, 0.0, 0.0);
         }
-        (self.s_head + self.speed * dt + 0.5 * a * dt * dt, self.speed + a * dt, a)
+        (
+            self.s_head + self.speed * dt + 0.5 * a * dt * dt,
+            self.speed + a * dt,
+            a,
+        )
     }
 }
 
@@ -165,7 +169,12 @@ pub struct Peak {
 impl Peak {
     fn offer(&mut self, value: f64, t: f64, car: usize, wheelset: usize) {
         if value > self.value {
-            *self = Self { value, t, car, wheelset };
+            *self = Self {
+                value,
+                t,
+                car,
+                wheelset,
+            };
         }
     }
 }
@@ -253,8 +262,18 @@ impl<'a> Engine<'a> {
         if consist.is_empty() {
             return Err(EngineError::EmptyConsist);
         }
-        if consist.len() > MAX_CARS || train.speed.is_nan() || train.speed < 0.0 || ![train.t, train.s_head, train.acceleration].iter().all(|v| v.is_finite()) {
-            return Err(if consist.len() > MAX_CARS { EngineError::ConsistTooLarge } else { EngineError::BadConfig });
+        if consist.len() > MAX_CARS
+            || train.speed.is_nan()
+            || train.speed < 0.0
+            || ![train.t, train.s_head, train.acceleration]
+                .iter()
+                .all(|v| v.is_finite())
+        {
+            return Err(if consist.len() > MAX_CARS {
+                EngineError::ConsistTooLarge
+            } else {
+                EngineError::BadConfig
+            });
         }
         let (a0, a1, a2) = newmark(cfg.dt);
         let n = pkg.mode_count().min(MAX_MODES);
@@ -293,9 +312,12 @@ impl<'a> Engine<'a> {
         for m in 0..n {
             let info = pkg.mode(m).ok_or(EngineError::BadConfig)?;
             let (w, c) = (info.omega, 2.0 * info.zeta * info.omega);
-            if let (Some(o), Some(cm), Some(g), Some(d)) =
-                (e.omega.get_mut(m), e.c_modal.get_mut(m), e.gamma.get_mut(m), e.diag.get_mut(m))
-            {
+            if let (Some(o), Some(cm), Some(g), Some(d)) = (
+                e.omega.get_mut(m),
+                e.c_modal.get_mut(m),
+                e.gamma.get_mut(m),
+                e.diag.get_mut(m),
+            ) {
                 *o = w;
                 *cm = c;
                 *g = info.participation;
@@ -305,13 +327,23 @@ impl<'a> Engine<'a> {
         let mut n_types = 0;
         let mut front = 0.0;
         for (car, name) in consist.iter().enumerate() {
-            let view = pkg.vehicle_by_name(name).ok_or(EngineError::UnknownVehicle { car })?;
-            let existing = e.types.iter().position(|t| t.as_ref().is_some_and(|t| t.view.name() == *name));
+            let view = pkg
+                .vehicle_by_name(name)
+                .ok_or(EngineError::UnknownVehicle { car })?;
+            let existing = e
+                .types
+                .iter()
+                .position(|t| t.as_ref().is_some_and(|t| t.view.name() == *name));
             let ty = match existing {
                 Some(i) => i,
                 None => {
-                    let slot = e.types.get_mut(n_types).ok_or(EngineError::ConsistTooLarge)?;
-                    *slot = Some(Self::type_data(view, a0, a1).ok_or(EngineError::VehicleMatrix { car })?);
+                    let slot = e
+                        .types
+                        .get_mut(n_types)
+                        .ok_or(EngineError::ConsistTooLarge)?;
+                    *slot = Some(
+                        Self::type_data(view, a0, a1).ok_or(EngineError::VehicleMatrix { car })?,
+                    );
                     n_types += 1;
                     n_types - 1
                 }
@@ -332,7 +364,9 @@ impl<'a> Engine<'a> {
         }
         let at = |b: VehicleBlock, r: usize, c: usize| view.entry(b, r, c).unwrap_or(0.0);
         let chol = Cholesky::new(nf, |r, c| {
-            at(VehicleBlock::Kvv, r, c) + a1 * at(VehicleBlock::Cvv, r, c) + a0 * at(VehicleBlock::Mvv, r, c)
+            at(VehicleBlock::Kvv, r, c)
+                + a1 * at(VehicleBlock::Cvv, r, c)
+                + a0 * at(VehicleBlock::Mvv, r, c)
         })
         .ok()?;
         let mut static_axle = [0.0; MAX_TRACK_BODIES];
@@ -405,7 +439,9 @@ impl<'a> Engine<'a> {
 
     /// Replaces the train motion (from a train-state message).
     pub fn set_train_state(&mut self, state: TrainState) -> Result<(), InputError> {
-        let finite = [state.t, state.s_head, state.speed, state.acceleration].iter().all(|v| v.is_finite());
+        let finite = [state.t, state.s_head, state.speed, state.acceleration]
+            .iter()
+            .all(|v| v.is_finite());
         if !finite {
             self.fault(Reasons::NON_FINITE_INPUT);
             return Err(InputError::NonFinite);
@@ -514,9 +550,16 @@ impl<'a> Engine<'a> {
         let span = to.0 - from.0;
         while self.t + dt <= t + 1e-9 * dt {
             let t1 = self.t + dt;
-            let w = if span > 0.0 { ((t1 - from.0) / span).clamp(0.0, 1.0) } else { 1.0 };
+            let w = if span > 0.0 {
+                ((t1 - from.0) / span).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
             let a: [f64; 3] = core::array::from_fn(|i| {
-                let (p, q) = (from.1.get(i).copied().unwrap_or(0.0), to.1.get(i).copied().unwrap_or(0.0));
+                let (p, q) = (
+                    from.1.get(i).copied().unwrap_or(0.0),
+                    to.1.get(i).copied().unwrap_or(0.0),
+                );
                 p + (q - p) * w
             });
             self.substep(t1, a);
@@ -540,15 +583,22 @@ impl<'a> Engine<'a> {
     fn assessment_of(&self, w: &Peaks) -> Assessment {
         let l = &self.cfg.limits;
         let ratios = [
-            (w.derailment.value / l.derailment_factor, Reasons::DERAILMENT),
+            (
+                w.derailment.value / l.derailment_factor,
+                Reasons::DERAILMENT,
+            ),
             (w.offload.value / l.offload_factor, Reasons::OFFLOAD),
             (w.unloading.value / l.unloading_rate, Reasons::UNLOADING),
-            (w.lateral_force_ratio.value / l.lateral_axle_force_ratio, Reasons::LATERAL_FORCE),
+            (
+                w.lateral_force_ratio.value / l.lateral_axle_force_ratio,
+                Reasons::LATERAL_FORCE,
+            ),
         ];
-        let (worst_ratio, worst_indicator) = ratios
-            .iter()
-            .copied()
-            .fold((0.0, 0), |acc, r| if r.0 > acc.0 { r } else { acc });
+        let (worst_ratio, worst_indicator) =
+            ratios
+                .iter()
+                .copied()
+                .fold((0.0, 0), |acc, r| if r.0 > acc.0 { r } else { acc });
         let mut carbody = 0;
         if w.carbody_acc_z.value > l.carbody_acc_z {
             carbody |= Reasons::CARBODY_Z;
@@ -585,7 +635,11 @@ impl<'a> Engine<'a> {
         let mut rhs = [0.0; MAX_MODES];
         for i in 0..n.min(MAX_MODES) {
             let (q, qd, qdd) = (self.q.get(i), self.qd.get(i), self.qdd.get(i));
-            let (q, qd, qdd) = (q.copied().unwrap_or(0.0), qd.copied().unwrap_or(0.0), qdd.copied().unwrap_or(0.0));
+            let (q, qd, qdd) = (
+                q.copied().unwrap_or(0.0),
+                qd.copied().unwrap_or(0.0),
+                qdd.copied().unwrap_or(0.0),
+            );
             let c = self.c_modal.get(i).copied().unwrap_or(0.0);
             let g = self.gamma.get(i).copied().unwrap_or([0.0; 3]);
             let (v1, v0) = (a1 * q + qd, a0 * q + a2 * qd + qdd);
@@ -601,14 +655,21 @@ impl<'a> Engine<'a> {
         let mut dc = [0.0; MAX_MODES];
         let mut w_index = 0;
         for c in 0..self.n_cars {
-            let Some(car) = self.cars.get(c).copied().flatten() else { continue };
-            let Some(ty) = self.types.get(car.ty).and_then(|t| t.as_ref()) else { continue };
+            let Some(car) = self.cars.get(c).copied().flatten() else {
+                continue;
+            };
+            let Some(ty) = self.types.get(car.ty).and_then(|t| t.as_ref()) else {
+                continue;
+            };
             let (nt, view, offsets) = (ty.nt, ty.view, ty.offsets);
             let mut on_bridge = false;
             for j in 0..nt {
                 let s = s_head - car.front - offsets.get(j).copied().unwrap_or(0.0);
                 let at = TablePosition::at(&self.pkg, s);
-                let mut step = WheelsetStep { at, ..WheelsetStep::default() };
+                let mut step = WheelsetStep {
+                    at,
+                    ..WheelsetStep::default()
+                };
                 if let Some(at) = &at {
                     on_bridge = true;
                     let p1 = wheelset::value_and_slope(&self.pkg, at, b1s);
@@ -616,7 +677,10 @@ impl<'a> Engine<'a> {
                     step.p_b1 = p1;
                     step.p_b0 = [p0[0][0], p0[1][0], p0[2][0]];
                     // a0 φᵀ M_w φ per mode: the wheelset's inertia on the diagonal.
-                    let mw = |r: usize, k: usize| view.entry(VehicleBlock::Mww, 3 * j + r, 3 * j + k).unwrap_or(0.0);
+                    let mw = |r: usize, k: usize| {
+                        view.entry(VehicleBlock::Mww, 3 * j + r, 3 * j + k)
+                            .unwrap_or(0.0)
+                    };
                     for (m, d) in dc.iter_mut().enumerate().take(n) {
                         let phi = wheelset::shape_of_mode(&self.pkg, at, m);
                         let mut quad = 0.0;
@@ -644,18 +708,35 @@ impl<'a> Engine<'a> {
         }
         // Cars off the bridge: one exact solve.
         for c in 0..self.n_cars {
-            if self.cars.get(c).copied().flatten().is_some_and(|car| !car.on_bridge) {
+            if self
+                .cars
+                .get(c)
+                .copied()
+                .flatten()
+                .is_some_and(|car| !car.on_bridge)
+            {
                 self.solve_car(c, None, speed, accel);
             }
         }
         // Coupled iteration on q.
         let mut q = [0.0; MAX_MODES];
         for i in 0..n {
-            if let (Some(qi), Some(r), Some(f), Some(d)) = (q.get_mut(i), rhs.get(i), self.f_prev.get(i), self.diag.get(i)) {
+            if let (Some(qi), Some(r), Some(f), Some(d)) = (
+                q.get_mut(i),
+                rhs.get(i),
+                self.f_prev.get(i),
+                self.diag.get(i),
+            ) {
                 *qi = (r - f) / d;
             }
         }
-        let any_on = (0..self.n_cars).any(|c| self.cars.get(c).copied().flatten().is_some_and(|car| car.on_bridge));
+        let any_on = (0..self.n_cars).any(|c| {
+            self.cars
+                .get(c)
+                .copied()
+                .flatten()
+                .is_some_and(|car| car.on_bridge)
+        });
         let mut force = [0.0; MAX_MODES];
         let mut iterations = 0;
         let mut converged = !any_on;
@@ -664,7 +745,13 @@ impl<'a> Engine<'a> {
                 iterations += 1;
                 force = [0.0; MAX_MODES];
                 for c in 0..self.n_cars {
-                    if self.cars.get(c).copied().flatten().is_some_and(|car| car.on_bridge) {
+                    if self
+                        .cars
+                        .get(c)
+                        .copied()
+                        .flatten()
+                        .is_some_and(|car| car.on_bridge)
+                    {
                         self.solve_car(c, Some(&q), speed, accel);
                         self.scatter_car(c, &mut force);
                     }
@@ -727,7 +814,9 @@ impl<'a> Engine<'a> {
                 b1.get(i).copied().unwrap_or(0.0),
                 b0.get(i).copied().unwrap_or(0.0),
             );
-            if let (Some(x), Some(xd), Some(xdd)) = (self.q.get_mut(i), self.qd.get_mut(i), self.qdd.get_mut(i)) {
+            if let (Some(x), Some(xd), Some(xdd)) =
+                (self.q.get_mut(i), self.qd.get_mut(i), self.qdd.get_mut(i))
+            {
                 if finite {
                     *xd = a1 * qi - v1;
                     *xdd = a0 * qi - v0;
@@ -766,8 +855,12 @@ impl<'a> Engine<'a> {
     /// wheelsets: −M r ã + M(a0 x + a2 ẋ + ẍ) + C(a1 x + ẋ).
     fn prepare_car(&mut self, c: usize) {
         let (a0, a1, a2) = (self.a0, self.a1, self.a2);
-        let Some(Some(car)) = self.cars.get(c) else { return };
-        let Some(Some(ty)) = self.types.get(car.ty) else { return };
+        let Some(Some(car)) = self.cars.get(c) else {
+            return;
+        };
+        let Some(Some(ty)) = self.types.get(car.ty) else {
+            return;
+        };
         let nf = ty.nf;
         let mut inertia = [0.0; MAX_N];
         let mut damp = [0.0; MAX_N];
@@ -775,17 +868,27 @@ impl<'a> Engine<'a> {
         for (i, row) in ri.chunks_exact(24).enumerate().take(nf) {
             let r: [f64; 3] = {
                 let mut it = values(row);
-                [it.next().unwrap_or(0.0), it.next().unwrap_or(0.0), it.next().unwrap_or(0.0)]
+                [
+                    it.next().unwrap_or(0.0),
+                    it.next().unwrap_or(0.0),
+                    it.next().unwrap_or(0.0),
+                ]
             };
             let (x, xd, xdd) = (car.x.get(i), car.xd.get(i), car.xdd.get(i));
-            let (x, xd, xdd) = (x.copied().unwrap_or(0.0), xd.copied().unwrap_or(0.0), xdd.copied().unwrap_or(0.0));
+            let (x, xd, xdd) = (
+                x.copied().unwrap_or(0.0),
+                xd.copied().unwrap_or(0.0),
+                xdd.copied().unwrap_or(0.0),
+            );
             if let (Some(m), Some(d)) = (inertia.get_mut(i), damp.get_mut(i)) {
-                *m = a0 * x + a2 * xd + xdd - (r[0] * car.acc[0] + r[1] * car.acc[1] + r[2] * car.acc[2]);
+                *m = a0 * x + a2 * xd + xdd
+                    - (r[0] * car.acc[0] + r[1] * car.acc[1] + r[2] * car.acc[2]);
                 *d = a1 * x + xd;
             }
         }
         let mut g = [0.0; MAX_N];
-        if let (Some(gs), Some(ms), Some(ds)) = (g.get_mut(..nf), inertia.get(..nf), damp.get(..nf)) {
+        if let (Some(gs), Some(ms), Some(ds)) = (g.get_mut(..nf), inertia.get(..nf), damp.get(..nf))
+        {
             mul_add(ty.view.block_bytes(VehicleBlock::Mvv), ms, gs);
             mul_add(ty.view.block_bytes(VehicleBlock::Cvv), ds, gs);
         }
@@ -800,10 +903,19 @@ impl<'a> Engine<'a> {
         let (a0, a1, a2) = (self.a0, self.a1, self.a2);
         let first_ws: usize = (0..c)
             .filter_map(|i| self.cars.get(i).copied().flatten())
-            .filter_map(|car| self.types.get(car.ty).and_then(|t| t.as_ref()).map(|t| t.nt))
+            .filter_map(|car| {
+                self.types
+                    .get(car.ty)
+                    .and_then(|t| t.as_ref())
+                    .map(|t| t.nt)
+            })
             .sum();
-        let Some(Some(mut car)) = self.cars.get(c).copied() else { return };
-        let Some(Some(ty)) = self.types.get(car.ty) else { return };
+        let Some(Some(mut car)) = self.cars.get(c).copied() else {
+            return;
+        };
+        let Some(Some(ty)) = self.types.get(car.ty) else {
+            return;
+        };
         let (nf, nt) = (ty.nf, ty.nt);
         let n = self.n;
         // Wheelset kinematics.
@@ -813,23 +925,36 @@ impl<'a> Engine<'a> {
         if let Some(q) = q {
             let qs = q.get(..n).unwrap_or(&[]);
             for j in 0..nt {
-                let Some(step) = self.ws.get(first_ws + j) else { continue };
+                let Some(step) = self.ws.get(first_ws + j) else {
+                    continue;
+                };
                 let Some(at) = &step.at else { continue };
                 let p = wheelset::products(&self.pkg, at, qs);
-                for (comp, ((&[p0, p1, p2], &[b1v, b1s]), &b0v)) in
-                    p.iter().zip(step.p_b1.iter()).zip(step.p_b0.iter()).enumerate()
+                for (comp, ((&[p0, p1, p2], &[b1v, b1s]), &b0v)) in p
+                    .iter()
+                    .zip(step.p_b1.iter())
+                    .zip(step.p_b0.iter())
+                    .enumerate()
                 {
                     let k = 3 * j + comp;
-                    if let (Some(u), Some(ud), Some(udd)) = (car.u.get_mut(k), car.ud.get_mut(k), car.udd.get_mut(k)) {
+                    if let (Some(u), Some(ud), Some(udd)) =
+                        (car.u.get_mut(k), car.ud.get_mut(k), car.udd.get_mut(k))
+                    {
                         *u = p0;
                         *ud = a1 * p0 - b1v + speed * p1;
-                        *udd = a0 * p0 - b0v + 2.0 * speed * (a1 * p1 - b1s) + (speed * speed * p2 + accel * p1);
+                        *udd = a0 * p0 - b0v
+                            + 2.0 * speed * (a1 * p1 - b1s)
+                            + (speed * speed * p2 + accel * p1);
                     }
                 }
             }
         }
         let nw = 3 * nt;
-        let (us, uds, udds) = (car.u.get(..nw).unwrap_or(&[]), car.ud.get(..nw).unwrap_or(&[]), car.udd.get(..nw).unwrap_or(&[]));
+        let (us, uds, udds) = (
+            car.u.get(..nw).unwrap_or(&[]),
+            car.ud.get(..nw).unwrap_or(&[]),
+            car.udd.get(..nw).unwrap_or(&[]),
+        );
         // Vehicle: K̂ x₁ = g − C_vw u̇ − K_vw u.
         let mut x1 = car.g;
         let mut minus_u = [0.0; MAX_W];
@@ -841,8 +966,16 @@ impl<'a> Engine<'a> {
             }
         }
         if let Some(xs) = x1.get_mut(..nf) {
-            mul_add(ty.view.block_bytes(VehicleBlock::Kvw), minus_u.get(..nw).unwrap_or(&[]), xs);
-            mul_add(ty.view.block_bytes(VehicleBlock::Cvw), minus_ud.get(..nw).unwrap_or(&[]), xs);
+            mul_add(
+                ty.view.block_bytes(VehicleBlock::Kvw),
+                minus_u.get(..nw).unwrap_or(&[]),
+                xs,
+            );
+            mul_add(
+                ty.view.block_bytes(VehicleBlock::Cvw),
+                minus_ud.get(..nw).unwrap_or(&[]),
+                xs,
+            );
         }
         ty.chol.solve(x1.get_mut(..nf).unwrap_or(&mut []));
         let mut xd1 = [0.0; MAX_N];
@@ -879,11 +1012,23 @@ impl<'a> Engine<'a> {
             for (ri, w) in rs.iter_mut().zip(values(statics)) {
                 *ri = w;
             }
-            mul_add(ty.view.block_bytes(VehicleBlock::Mww), acc.get(..nw).unwrap_or(&[]), rs);
+            mul_add(
+                ty.view.block_bytes(VehicleBlock::Mww),
+                acc.get(..nw).unwrap_or(&[]),
+                rs,
+            );
             mul_add(ty.view.block_bytes(VehicleBlock::Kww), us, rs);
             mul_add(ty.view.block_bytes(VehicleBlock::Cww), uds, rs);
-            mul_add_transposed(ty.view.block_bytes(VehicleBlock::Kvw), x1.get(..nf).unwrap_or(&[]), rs);
-            mul_add_transposed(ty.view.block_bytes(VehicleBlock::Cvw), xd1.get(..nf).unwrap_or(&[]), rs);
+            mul_add_transposed(
+                ty.view.block_bytes(VehicleBlock::Kvw),
+                x1.get(..nf).unwrap_or(&[]),
+                rs,
+            );
+            mul_add_transposed(
+                ty.view.block_bytes(VehicleBlock::Cvw),
+                xd1.get(..nf).unwrap_or(&[]),
+                rs,
+            );
         }
         car.x1 = x1;
         car.xd1 = xd1;
@@ -898,13 +1043,24 @@ impl<'a> Engine<'a> {
     fn scatter_car(&self, c: usize, force: &mut [f64; MAX_MODES]) {
         let first_ws: usize = (0..c)
             .filter_map(|i| self.cars.get(i).copied().flatten())
-            .filter_map(|car| self.types.get(car.ty).and_then(|t| t.as_ref()).map(|t| t.nt))
+            .filter_map(|car| {
+                self.types
+                    .get(car.ty)
+                    .and_then(|t| t.as_ref())
+                    .map(|t| t.nt)
+            })
             .sum();
-        let Some(Some(car)) = self.cars.get(c) else { return };
-        let Some(Some(ty)) = self.types.get(car.ty) else { return };
+        let Some(Some(car)) = self.cars.get(c) else {
+            return;
+        };
+        let Some(Some(ty)) = self.types.get(car.ty) else {
+            return;
+        };
         let f = force.get_mut(..self.n).unwrap_or(&mut []);
         for j in 0..ty.nt {
-            let Some(Some(at)) = self.ws.get(first_ws + j).map(|w| w.at) else { continue };
+            let Some(Some(at)) = self.ws.get(first_ws + j).map(|w| w.at) else {
+                continue;
+            };
             let r = [
                 car.r.get(3 * j).copied().unwrap_or(0.0),
                 car.r.get(3 * j + 1).copied().unwrap_or(0.0),
@@ -920,8 +1076,12 @@ impl<'a> Engine<'a> {
         let mut w_index = 0;
         let mut new_losses = 0;
         for c in 0..self.n_cars {
-            let Some(Some(car)) = self.cars.get(c).copied() else { continue };
-            let Some(Some(ty)) = self.types.get(car.ty) else { continue };
+            let Some(Some(car)) = self.cars.get(c).copied() else {
+                continue;
+            };
+            let Some(Some(ty)) = self.types.get(car.ty) else {
+                continue;
+            };
             let b = ty.view.contact_half_spacing();
             for j in 0..ty.nt {
                 let r = [
@@ -929,11 +1089,14 @@ impl<'a> Engine<'a> {
                     car.r.get(3 * j + 1).copied().unwrap_or(0.0),
                     car.r.get(3 * j + 2).copied().unwrap_or(0.0),
                 ];
-                let wi: WheelsetIndicators = wheelset_indicators(r, ty.static_axle.get(j).copied().unwrap_or(0.0), b);
+                let wi: WheelsetIndicators =
+                    wheelset_indicators(r, ty.static_axle.get(j).copied().unwrap_or(0.0), b);
                 worst.derailment.offer(wi.derailment, t, c, j);
                 worst.offload.offer(wi.offload, t, c, j);
                 worst.unloading.offer(wi.unloading, t, c, j);
-                worst.lateral_force_ratio.offer(wi.lateral_force_ratio, t, c, j);
+                worst
+                    .lateral_force_ratio
+                    .offer(wi.lateral_force_ratio, t, c, j);
                 if let Some(lost) = self.contact_lost.get_mut(w_index + j) {
                     if wi.contact_loss && !*lost {
                         new_losses += 1;
@@ -947,8 +1110,10 @@ impl<'a> Engine<'a> {
                 for (p, point) in rows.chunks_exact(16 * nf).enumerate() {
                     let (lat, vert) = point.split_at(8 * nf);
                     let xdd = car.xdd.get(..nf).unwrap_or(&[]);
-                    let ay: f64 = values(lat).zip(xdd).map(|(a, b)| a * b).sum::<f64>() + self.a_now[1];
-                    let az: f64 = values(vert).zip(xdd).map(|(a, b)| a * b).sum::<f64>() + self.a_now[2];
+                    let ay: f64 =
+                        values(lat).zip(xdd).map(|(a, b)| a * b).sum::<f64>() + self.a_now[1];
+                    let az: f64 =
+                        values(vert).zip(xdd).map(|(a, b)| a * b).sum::<f64>() + self.a_now[2];
                     worst.carbody_acc_y.offer(ay.abs(), t, c, p);
                     worst.carbody_acc_z.offer(az.abs(), t, c, p);
                 }
@@ -970,7 +1135,11 @@ impl<'a> Engine<'a> {
             }
         }
         p.contact_loss_events += new_losses;
-        self.step = StepIndicators { t, worst, iterations };
+        self.step = StepIndicators {
+            t,
+            worst,
+            iterations,
+        };
         let mut assessment = self.assessment_of(&worst);
         assessment.contact_loss = self.contact_lost.iter().any(|l| *l);
         assessment.faults = self.active_faults();

@@ -32,8 +32,18 @@ impl TablePosition {
         let (t2, t3) = (t * t, t * t * t);
         Some(Self {
             station: k,
-            value: [2.0 * t3 - 3.0 * t2 + 1.0, h * (t3 - 2.0 * t2 + t), -2.0 * t3 + 3.0 * t2, h * (t3 - t2)],
-            slope: [(6.0 * t2 - 6.0 * t) / h, 3.0 * t2 - 4.0 * t + 1.0, (6.0 * t - 6.0 * t2) / h, 3.0 * t2 - 2.0 * t],
+            value: [
+                2.0 * t3 - 3.0 * t2 + 1.0,
+                h * (t3 - 2.0 * t2 + t),
+                -2.0 * t3 + 3.0 * t2,
+                h * (t3 - t2),
+            ],
+            slope: [
+                (6.0 * t2 - 6.0 * t) / h,
+                3.0 * t2 - 4.0 * t + 1.0,
+                (6.0 * t - 6.0 * t2) / h,
+                3.0 * t2 - 2.0 * t,
+            ],
             curvature: [1.0 - t, t],
         })
     }
@@ -59,7 +69,8 @@ pub fn products(pkg: &ModelPackage<'_>, at: &TablePosition, z: &[f64]) -> [[f64;
         let w = |wt: &[f64; 4]| wt.iter().zip(d).map(|(a, b)| a * b).sum::<f64>();
         o[0] = w(&at.value);
         o[1] = w(&at.slope);
-        o[2] = at.curvature[0] * dot(row(k0, 3 * c + 2), z) + at.curvature[1] * dot(row(k1, 3 * c + 2), z);
+        o[2] = at.curvature[0] * dot(row(k0, 3 * c + 2), z)
+            + at.curvature[1] * dot(row(k1, 3 * c + 2), z);
     }
     out
 }

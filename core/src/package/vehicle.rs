@@ -75,7 +75,9 @@ impl<'a> VehicleView<'a> {
     /// The little-endian bytes of a whole block (row-major for matrices).
     pub fn block_bytes(&self, block: VehicleBlock) -> &'a [u8] {
         let off = self.start + VEHICLE_FIXED_LEN + 8 * self.layout.offset(block);
-        self.bytes.get(off..off + 8 * self.layout.len(block)).unwrap_or(&[])
+        self.bytes
+            .get(off..off + 8 * self.layout.len(block))
+            .unwrap_or(&[])
     }
 
     /// Entry (r, c) of a matrix block with `cols` columns.

@@ -51,7 +51,10 @@ impl At2Reader {
     /// Feeds the next line.
     pub fn feed_line(&mut self, line: &str) -> Result<LineSamples, RecordError> {
         self.line += 1;
-        let err = |kind| RecordError { line: self.line, kind };
+        let err = |kind| RecordError {
+            line: self.line,
+            kind,
+        };
         let mut out = LineSamples::default();
         match self.line {
             1..=3 => Ok(out),

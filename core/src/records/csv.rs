@@ -36,7 +36,10 @@ impl Units {
             Some(Self::Gal)
         } else if contains_ignore_case(text, "m/s") || contains_ignore_case(text, "mps2") {
             Some(Self::MetresPerSecondSquared)
-        } else if contains_ignore_case(text, "_g") || contains_ignore_case(text, "(g)") || text.trim() == "g" {
+        } else if contains_ignore_case(text, "_g")
+            || contains_ignore_case(text, "(g)")
+            || text.trim() == "g"
+        {
             Some(Self::G)
         } else {
             None
@@ -55,7 +58,8 @@ pub struct CsvReader {
 }
 
 fn split(line: &str) -> impl Iterator<Item = &str> {
-    line.split(|c: char| c == ',' || c == ';' || c.is_whitespace()).filter(|f| !f.is_empty())
+    line.split(|c: char| c == ',' || c == ';' || c.is_whitespace())
+        .filter(|f| !f.is_empty())
 }
 
 impl CsvReader {
@@ -73,7 +77,10 @@ impl CsvReader {
     /// Feeds the next line.
     pub fn feed_line(&mut self, line: &str) -> Result<LineSamples, RecordError> {
         self.line += 1;
-        let err = |kind| RecordError { line: self.line, kind };
+        let err = |kind| RecordError {
+            line: self.line,
+            kind,
+        };
         let out = LineSamples::default();
         let trimmed = line.trim();
         if trimmed.is_empty() {
@@ -102,7 +109,9 @@ impl CsvReader {
         let mut values = [0.0f64; 4];
         let mut n = 0;
         for (i, field) in split(trimmed).enumerate() {
-            let slot = values.get_mut(i).ok_or(err(RecordErrorKind::TooManyFields))?;
+            let slot = values
+                .get_mut(i)
+                .ok_or(err(RecordErrorKind::TooManyFields))?;
             *slot = finite(field, i + 1).map_err(err)?;
             n = i + 1;
         }

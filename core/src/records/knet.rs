@@ -27,7 +27,10 @@ impl KnetReader {
     /// Feeds the next line.
     pub fn feed_line(&mut self, line: &str) -> Result<LineSamples, RecordError> {
         self.line += 1;
-        let err = |kind| RecordError { line: self.line, kind };
+        let err = |kind| RecordError {
+            line: self.line,
+            kind,
+        };
         let mut out = LineSamples::default();
         if self.line <= HEADER_LINES {
             if line.starts_with("Sampling Freq") {

@@ -41,7 +41,10 @@ pub struct LineSamples {
 
 impl LineSamples {
     fn push(&mut self, s: Sample) -> Result<(), RecordErrorKind> {
-        let slot = self.samples.get_mut(self.len).ok_or(RecordErrorKind::TooManyFields)?;
+        let slot = self
+            .samples
+            .get_mut(self.len)
+            .ok_or(RecordErrorKind::TooManyFields)?;
         *slot = s;
         self.len += 1;
         Ok(())
@@ -98,16 +101,29 @@ impl core::fmt::Display for RecordError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         let l = self.line;
         match self.kind {
-            RecordErrorKind::BadHeader => write!(f, "line {l}: header line not in the expected format"),
-            RecordErrorKind::BadNumber { field } => write!(f, "line {l}: field {field} is not a number"),
-            RecordErrorKind::NonFinite { field } => write!(f, "line {l}: field {field} is not finite"),
+            RecordErrorKind::BadHeader => {
+                write!(f, "line {l}: header line not in the expected format")
+            }
+            RecordErrorKind::BadNumber { field } => {
+                write!(f, "line {l}: field {field} is not a number")
+            }
+            RecordErrorKind::NonFinite { field } => {
+                write!(f, "line {l}: field {field} is not finite")
+            }
             RecordErrorKind::TooManyFields => write!(f, "line {l}: too many fields"),
             RecordErrorKind::FieldCountChanged { expected, found } => {
-                write!(f, "line {l}: {found} fields where earlier lines have {expected}")
+                write!(
+                    f,
+                    "line {l}: {found} fields where earlier lines have {expected}"
+                )
             }
             RecordErrorKind::TimeNotIncreasing => write!(f, "line {l}: time does not increase"),
-            RecordErrorKind::TooManySamples => write!(f, "line {l}: more samples than the header's NPTS"),
-            RecordErrorKind::BadSampling => write!(f, "line {l}: sampling interval is not positive"),
+            RecordErrorKind::TooManySamples => {
+                write!(f, "line {l}: more samples than the header's NPTS")
+            }
+            RecordErrorKind::BadSampling => {
+                write!(f, "line {l}: sampling interval is not positive")
+            }
         }
     }
 }

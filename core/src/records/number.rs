@@ -12,7 +12,9 @@ pub fn finite(text: &str, index: usize) -> Result<f64, RecordErrorKind> {
             // Fortran double-precision exponent.
             let mut buf = [0u8; 40];
             let bytes = t.as_bytes();
-            let out = buf.get_mut(..bytes.len()).ok_or(RecordErrorKind::BadNumber { field: index })?;
+            let out = buf
+                .get_mut(..bytes.len())
+                .ok_or(RecordErrorKind::BadNumber { field: index })?;
             for (o, b) in out.iter_mut().zip(bytes) {
                 *o = if *b == b'D' || *b == b'd' { b'E' } else { *b };
             }

@@ -81,16 +81,22 @@ pub struct EigenOptions {
     /// Shift σ \[rad²/s²\] (negative, so K − σM is positive definite even with
     /// rigid-body modes).
     pub shift: f64,
+    /// Iterations run after the eigenvalues have converged: vectors converge
+    /// at half the rate of the values (their error is the square root of the
+    /// values'), and each further pass shrinks it by λ_i/λ_q+1.
+    pub polish_iterations: usize,
 }
 
 impl EigenOptions {
-    /// `count` modes, tolerance 1e-12, 500 iterations, σ = −1 s⁻².
+    /// `count` modes, eigenvalue tolerance 1e-12 then 30 polishing passes,
+    /// 1000 iterations at most, σ = −1 s⁻².
     pub fn lowest(count: usize) -> Self {
         Self {
             count,
             tolerance: 1e-12,
-            max_iterations: 500,
+            max_iterations: 1000,
             shift: -1.0,
+            polish_iterations: 30,
         }
     }
 }
@@ -197,6 +203,7 @@ pub fn subspace_iteration(
     shifted.factor_spd()?;
     let mut x = start_vectors(n, q);
     let mut previous = vec![f64::INFINITY; q];
+    let mut polish: Option<usize> = None;
     for iteration in 1..=opts.max_iterations {
         // Inverse iteration on the whole block: (K − σM) X̄ = M X.
         let mx = mul_columns(m, &x);
@@ -219,13 +226,16 @@ pub fn subspace_iteration(
             ((now - before) / now).abs() <= opts.tolerance
         });
         previous.clone_from(&small.values);
-        if converged {
-            let values: Vec<f64> = small
-                .values
-                .iter()
-                .take(p)
-                .map(|v| v + opts.shift)
-                .collect();
+        let values: Vec<f64> = small
+            .values
+            .iter()
+            .take(p)
+            .map(|v| v + opts.shift)
+            .collect();
+        if converged && polish.is_none() {
+            polish = Some(iteration + opts.polish_iterations);
+        }
+        if polish.is_some_and(|end| iteration >= end) {
             sturm_check(k, m, &values)?;
             let pairs = (0..p)
                 .map(|i| (values[i], x.column(i).into_owned()))

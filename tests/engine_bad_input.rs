@@ -1,0 +1,103 @@
+//! Bad input never panics: NaN and infinite samples, samples out of order or
+//! duplicated, time jumps and bad train states become typed errors and a
+//! degraded advisory, and the engine goes on (issue 3).
+
+mod common;
+
+use proptest::prelude::*;
+use railquake_core::advisory::{Health, Level};
+use railquake_core::engine::{Engine, EngineConfig, InputError, TrainState};
+use railquake_core::package::ModelPackage;
+use std::sync::OnceLock;
+
+fn bytes() -> &'static [u8] {
+    static B: OnceLock<Vec<u8>> = OnceLock::new();
+    B.get_or_init(|| {
+        common::package(
+            &common::bridge_text("ss32"),
+            &common::train("manchester-8"),
+            10,
+        )
+    })
+}
+
+fn engine() -> Engine<'static> {
+    let pkg = ModelPackage::parse(bytes()).unwrap();
+    let start = TrainState {
+        t: 0.0,
+        s_head: 10.0,
+        speed: 50.0,
+        acceleration: 0.0,
+    };
+    Engine::new(
+        pkg,
+        &["manchester"; 3],
+        EngineConfig::with_limits(pkg.limits()),
+        start,
+    )
+    .unwrap()
+}
+
+#[test]
+fn each_fault_is_typed_and_degrades_the_advisory() {
+    let mut e = engine();
+    e.push_ground(0.0, [0.0; 3]).unwrap();
+    e.push_ground(0.01, [0.1, 0.0, 0.0]).unwrap();
+    assert_eq!(
+        e.push_ground(0.02, [f64::NAN, 0.0, 0.0]),
+        Err(InputError::NonFinite)
+    );
+    assert_eq!(e.advisory().health, Health::Degraded);
+    assert!(e.advisory().level >= Level::Caution);
+    assert_eq!(e.push_ground(0.01, [0.0; 3]), Err(InputError::Duplicate));
+    assert_eq!(e.push_ground(0.005, [0.0; 3]), Err(InputError::OutOfOrder));
+    assert_eq!(
+        e.push_ground(f64::INFINITY, [0.0; 3]),
+        Err(InputError::NonFinite)
+    );
+    assert_eq!(e.push_ground(2.0, [0.0; 3]), Err(InputError::TimeJump));
+    assert!((e.time() - 2.0).abs() < 1e-9, "the jump is bridged");
+    let bad = TrainState {
+        speed: -1.0,
+        ..e.train_state()
+    };
+    assert_eq!(e.set_train_state(bad), Err(InputError::BadTrainState));
+    // Faults clear after the hold, the advisory steps down after its own.
+    let mut t = 2.0;
+    while t < 20.0 {
+        t += 0.01;
+        e.push_ground(t, [0.0; 3]).unwrap();
+    }
+    assert_eq!(e.advisory().health, Health::Ok);
+    assert_eq!(e.advisory().level, Level::Clear);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn random_input_never_panics(
+        samples in proptest::collection::vec(
+            (prop_oneof![Just(0.0), -0.01f64..0.02, Just(f64::NAN), Just(1.0)],
+             prop_oneof![-20.0f64..20.0, Just(f64::INFINITY), Just(f64::NAN)],
+             -20.0f64..20.0, -20.0f64..20.0),
+            1..120),
+        states in proptest::collection::vec((0usize..120, -5.0f64..400.0, -10.0f64..120.0, -5.0f64..2.0), 0..4),
+    ) {
+        let mut e = engine();
+        let mut t = 0.0;
+        for (i, (dt, ax, ay, az)) in samples.into_iter().enumerate() {
+            for (at, s, v, a) in &states {
+                if *at == i {
+                    let _ = e.set_train_state(TrainState { t, s_head: *s, speed: *v, acceleration: *a });
+                }
+            }
+            t += dt;
+            let _ = e.push_ground(t, [ax, ay, az]);
+            let adv = e.advisory();
+            prop_assert!(adv.level >= Level::Clear);
+            let (q, _, _) = e.modal_state();
+            prop_assert!(q.iter().all(|v| v.is_finite()));
+        }
+    }
+}
