@@ -90,15 +90,20 @@ impl Cholesky {
                 *x = (*x - s) / d;
             }
         }
-        for i in (0..n).rev() {
-            let mut s = 0.0;
-            for k in i + 1..n {
-                let lki = self.l.get(k).and_then(|r| r.get(i)).copied().unwrap_or(0.0);
-                s += lki * b.get(k).copied().unwrap_or(0.0);
-            }
-            let d = self.l.get(i).and_then(|r| r.get(i)).copied().unwrap_or(1.0);
-            if let Some(x) = b.get_mut(i) {
-                *x = (*x - s) / d;
+        // Lᵀ x = y by columns of Lᵀ, i.e. rows of L: once x_i is known,
+        // subtract L_ik x_i from every b_k, k < i.
+        for (i, row) in self.l.iter().enumerate().take(n).rev() {
+            let d = row.get(i).copied().unwrap_or(1.0);
+            let Some((head, tail)) = b.split_at_mut_checked(i) else {
+                continue;
+            };
+            let Some(xi) = tail.first_mut() else {
+                continue;
+            };
+            *xi /= d;
+            let x = *xi;
+            for (bk, l) in head.iter_mut().zip(row.iter()) {
+                *bk -= l * x;
             }
         }
     }

@@ -3,6 +3,8 @@
 mod build;
 mod inspect;
 mod modes;
+mod record;
+mod simulate;
 mod vehicle_modes;
 
 use std::path::PathBuf;
@@ -63,6 +65,8 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run the reduced model on a record; writes summary.json and timeseries.csv.
+    Simulate(simulate::SimulateArgs),
     /// The one-command demo (not built yet: it arrives with the runtime).
     Demo,
 }
@@ -80,9 +84,10 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         } => build::run(&bridge, &vehicles, modes, dt, &output),
         Command::Inspect { package, json } => inspect::run(&package, json),
         Command::VehicleModes { vehicle, json } => vehicle_modes::run(&vehicle, json),
+        Command::Simulate(args) => simulate::run(&args),
         Command::Demo => anyhow::bail!(
             "the demo is not built yet: it needs the core engine and the iceoryx2 runtime \
-             (see README, 'Status'). `railquake modes`, `build`, `inspect` and `vehicle-modes` work."
+             (see README, 'Status'). `railquake modes`, `build`, `inspect`, `vehicle-modes` and `simulate` work."
         ),
     }
 }

@@ -99,6 +99,8 @@ struct TypeData<'a> {
 #[derive(Clone, Copy, Debug)]
 struct Car {
     ty: usize,
+    /// Index of its first wheelset in the train.
+    first_ws: usize,
     front: f64,
     length: f64,
     /// State at t_n.
@@ -122,9 +124,10 @@ struct Car {
 }
 
 impl Car {
-    fn new(ty: usize, front: f64, length: f64) -> Self {
+    fn new(ty: usize, first_ws: usize, front: f64, length: f64) -> Self {
         Self {
             ty,
+            first_ws,
             front,
             length,
             x: [0.0; MAX_N],
@@ -326,6 +329,7 @@ impl<'a> Engine<'a> {
         }
         let mut n_types = 0;
         let mut front = 0.0;
+        let mut first_ws = 0;
         for (car, name) in consist.iter().enumerate() {
             let view = pkg
                 .vehicle_by_name(name)
@@ -349,8 +353,9 @@ impl<'a> Engine<'a> {
                 }
             };
             let slot = e.cars.get_mut(car).ok_or(EngineError::ConsistTooLarge)?;
-            *slot = Some(Car::new(ty, front, view.length()));
+            *slot = Some(Car::new(ty, first_ws, front, view.length()));
             front += view.length();
+            first_ws += view.layout().nt;
             e.n_cars = car + 1;
         }
         Ok(e)
@@ -385,6 +390,10 @@ impl<'a> Engine<'a> {
             static_axle,
             offsets,
         })
+    }
+
+    fn car(&self, c: usize) -> Option<&Car> {
+        self.cars.get(c).and_then(Option::as_ref)
     }
 
     /// The package the engine runs on.
@@ -655,16 +664,16 @@ impl<'a> Engine<'a> {
         let mut dc = [0.0; MAX_MODES];
         let mut w_index = 0;
         for c in 0..self.n_cars {
-            let Some(car) = self.cars.get(c).copied().flatten() else {
+            let Some((ty_index, front, length)) = self.car(c).map(|car| (car.ty, car.front, car.length)) else {
                 continue;
             };
-            let Some(ty) = self.types.get(car.ty).and_then(|t| t.as_ref()) else {
+            let Some(ty) = self.types.get(ty_index).and_then(|t| t.as_ref()) else {
                 continue;
             };
             let (nt, view, offsets) = (ty.nt, ty.view, ty.offsets);
             let mut on_bridge = false;
             for j in 0..nt {
-                let s = s_head - car.front - offsets.get(j).copied().unwrap_or(0.0);
+                let s = s_head - front - offsets.get(j).copied().unwrap_or(0.0);
                 let at = TablePosition::at(&self.pkg, s);
                 let mut step = WheelsetStep {
                     at,
@@ -697,7 +706,7 @@ impl<'a> Engine<'a> {
                 }
             }
             // Unbalanced lateral acceleration at the car's centre.
-            let centre = s_head - car.front - 0.5 * car.length;
+            let centre = s_head - front - 0.5 * length;
             let a_u = self.unbalanced_acceleration(centre, speed);
             if let Some(Some(cm)) = self.cars.get_mut(c) {
                 cm.on_bridge = on_bridge;
@@ -803,7 +812,7 @@ impl<'a> Engine<'a> {
             self.qd = [0.0; MAX_MODES];
             self.qdd = [0.0; MAX_MODES];
             for car in self.cars.iter_mut().flatten() {
-                *car = Car::new(car.ty, car.front, car.length);
+                *car = Car::new(car.ty, car.first_ws, car.front, car.length);
             }
             force = [0.0; MAX_MODES];
         }
@@ -900,24 +909,18 @@ impl<'a> Engine<'a> {
     /// Solves car c for its wheelsets' kinematics from trial modal coordinates
     /// `q` (None: rigid track), and computes its rail forces.
     fn solve_car(&mut self, c: usize, q: Option<&[f64; MAX_MODES]>, speed: f64, accel: f64) {
-        let (a0, a1, a2) = (self.a0, self.a1, self.a2);
-        let first_ws: usize = (0..c)
-            .filter_map(|i| self.cars.get(i).copied().flatten())
-            .filter_map(|car| {
-                self.types
-                    .get(car.ty)
-                    .and_then(|t| t.as_ref())
-                    .map(|t| t.nt)
-            })
-            .sum();
-        let Some(Some(mut car)) = self.cars.get(c).copied() else {
+        let Self {
+            cars, types, ws, pkg, n, a0, a1, a2, ..
+        } = self;
+        let (n, a0, a1, a2) = (*n, *a0, *a1, *a2);
+        let Some(Some(car)) = cars.get_mut(c) else {
             return;
         };
-        let Some(Some(ty)) = self.types.get(car.ty) else {
+        let Some(Some(ty)) = types.get(car.ty) else {
             return;
         };
+        let first_ws = car.first_ws;
         let (nf, nt) = (ty.nf, ty.nt);
-        let n = self.n;
         // Wheelset kinematics.
         car.u = [0.0; MAX_W];
         car.ud = [0.0; MAX_W];
@@ -925,11 +928,11 @@ impl<'a> Engine<'a> {
         if let Some(q) = q {
             let qs = q.get(..n).unwrap_or(&[]);
             for j in 0..nt {
-                let Some(step) = self.ws.get(first_ws + j) else {
+                let Some(step) = ws.get(first_ws + j) else {
                     continue;
                 };
                 let Some(at) = &step.at else { continue };
-                let p = wheelset::products(&self.pkg, at, qs);
+                let p = wheelset::products(pkg, at, qs);
                 for (comp, ((&[p0, p1, p2], &[b1v, b1s]), &b0v)) in p
                     .iter()
                     .zip(step.p_b1.iter())
@@ -1034,22 +1037,10 @@ impl<'a> Engine<'a> {
         car.xd1 = xd1;
         car.xdd1 = xdd1;
         car.r = r;
-        if let Some(slot) = self.cars.get_mut(c) {
-            *slot = Some(car);
-        }
     }
 
     /// Adds car c's wheelset forces on the bridge, Σ_w Φ_wᵀ R_w, to `force`.
     fn scatter_car(&self, c: usize, force: &mut [f64; MAX_MODES]) {
-        let first_ws: usize = (0..c)
-            .filter_map(|i| self.cars.get(i).copied().flatten())
-            .filter_map(|car| {
-                self.types
-                    .get(car.ty)
-                    .and_then(|t| t.as_ref())
-                    .map(|t| t.nt)
-            })
-            .sum();
         let Some(Some(car)) = self.cars.get(c) else {
             return;
         };
@@ -1058,7 +1049,7 @@ impl<'a> Engine<'a> {
         };
         let f = force.get_mut(..self.n).unwrap_or(&mut []);
         for j in 0..ty.nt {
-            let Some(Some(at)) = self.ws.get(first_ws + j).map(|w| w.at) else {
+            let Some(Some(at)) = self.ws.get(car.first_ws + j).map(|w| w.at) else {
                 continue;
             };
             let r = [
@@ -1072,11 +1063,12 @@ impl<'a> Engine<'a> {
 
     /// Indicators of every wheelset and car body at t, peaks, advisory.
     fn evaluate_indicators(&mut self, t: f64, iterations: u32) {
+        let mut contact_lost = self.contact_lost;
         let mut worst = Peaks::default();
         let mut w_index = 0;
         let mut new_losses = 0;
         for c in 0..self.n_cars {
-            let Some(Some(car)) = self.cars.get(c).copied() else {
+            let Some(car) = self.cars.get(c).and_then(Option::as_ref) else {
                 continue;
             };
             let Some(Some(ty)) = self.types.get(car.ty) else {
@@ -1097,7 +1089,7 @@ impl<'a> Engine<'a> {
                 worst
                     .lateral_force_ratio
                     .offer(wi.lateral_force_ratio, t, c, j);
-                if let Some(lost) = self.contact_lost.get_mut(w_index + j) {
+                if let Some(lost) = contact_lost.get_mut(w_index + j) {
                     if wi.contact_loss && !*lost {
                         new_losses += 1;
                     }
@@ -1120,6 +1112,7 @@ impl<'a> Engine<'a> {
             }
             w_index += ty.nt;
         }
+        self.contact_lost = contact_lost;
         worst.contact_loss_events = new_losses;
         let p = &mut self.peaks;
         for (peak, now) in [

@@ -1,0 +1,112 @@
+//! Ground motion for the CLI: a record file read with the core's streaming
+//! readers, its components mapped to track axes, scaled, and the vertical
+//! completed from a ratio when the record has none.
+
+use std::path::Path;
+
+use anyhow::{bail, Context};
+use railquake_core::records::{Format, RecordReader, Sample, Units, G};
+
+/// A ground-motion history in track axes \[s, m/s²\].
+#[derive(Clone, Debug, Default)]
+pub struct GroundMotion {
+    /// Sample times.
+    pub t: Vec<f64>,
+    /// (a_x, a_y, a_z) per sample.
+    pub a: Vec<[f64; 3]>,
+}
+
+/// Which track axis each record component drives: `h1=y,h2=x` maps the first
+/// component to lateral and the second to longitudinal; `v` or `h3` names a
+/// vertical column.
+pub fn parse_components(spec: &str) -> anyhow::Result<[Option<usize>; 3]> {
+    let mut map = [None; 3];
+    for part in spec.split(',').filter(|p| !p.trim().is_empty()) {
+        let (name, axis) = part
+            .split_once('=')
+            .with_context(|| format!("component map entry {part:?} is not NAME=AXIS"))?;
+        let index = match name.trim() {
+            "h1" => 0,
+            "h2" => 1,
+            "v" | "h3" | "up" => 2,
+            other => bail!("unknown record component {other:?} (use h1, h2, v)"),
+        };
+        let slot = match axis.trim() {
+            "x" => 0,
+            "y" => 1,
+            "z" => 2,
+            other => bail!("unknown track axis {other:?} (use x, y, z)"),
+        };
+        if map[slot].is_some() {
+            bail!("track axis {} given twice in {spec:?}", axis.trim());
+        }
+        map[slot] = Some(index);
+    }
+    Ok(map)
+}
+
+/// Reads a record (format detected from its first line; CSV without units
+/// taken as g) and returns its samples in m/s².
+pub fn read_samples(path: &Path) -> anyhow::Result<Vec<Sample>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read record {}", path.display()))?;
+    let first = text.lines().next().unwrap_or("");
+    let mut reader = RecordReader::new(Format::detect(first), Units::G);
+    let mut out = Vec::new();
+    for line in text.lines() {
+        let samples = reader
+            .feed_line(line)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        out.extend_from_slice(samples.as_slice());
+    }
+    if out.len() < 2 {
+        bail!("{}: fewer than two samples", path.display());
+    }
+    Ok(out)
+}
+
+/// Peak of the horizontal vector √(a_x² + a_y²) and its time.
+pub fn horizontal_peak(g: &GroundMotion) -> (f64, f64) {
+    g.t.iter()
+        .zip(&g.a)
+        .map(|(t, a)| ((a[0] * a[0] + a[1] * a[1]).sqrt(), *t))
+        .fold((0.0, 0.0), |best, x| if x.0 > best.0 { x } else { best })
+}
+
+/// Maps, scales (to a horizontal-vector PGA `pga_g` in g, if given) and
+/// completes the vertical (`vertical_ratio` × the first component, if the map
+/// has no vertical).
+pub fn ground_motion(
+    samples: &[Sample],
+    map: [Option<usize>; 3],
+    pga_g: Option<f64>,
+    vertical_ratio: Option<f64>,
+) -> anyhow::Result<GroundMotion> {
+    let components = samples.first().map_or(0, |s| usize::from(s.components));
+    for i in map.iter().flatten() {
+        if *i >= components {
+            bail!("the record has {components} component(s); the component map asks for component {}", i + 1);
+        }
+    }
+    let mut g = GroundMotion::default();
+    for s in samples {
+        let mut a = [0.0; 3];
+        for (axis, src) in map.iter().enumerate() {
+            if let Some(i) = src {
+                a[axis] = s.a[*i];
+            }
+        }
+        if let (None, Some(r)) = (map[2], vertical_ratio) {
+            a[2] = r * s.a[0];
+        }
+        g.t.push(s.t);
+        g.a.push(a);
+    }
+    if let Some(target) = pga_g {
+        anyhow::ensure!(target.is_finite() && target > 0.0, "--pga must be a positive number of g");
+        let (peak, _) = horizontal_peak(&g);
+        anyhow::ensure!(peak > 0.0, "the record has no horizontal motion to scale");
+        let k = target * G / peak;
+        g.a.iter_mut().for_each(|a| a.iter_mut().for_each(|v| *v *= k));
+    }
+    Ok(g)
+}
