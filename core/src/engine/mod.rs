@@ -34,7 +34,7 @@ pub use config::{EngineConfig, EngineError, InputError};
 
 use crate::advisory::{Advisory, AdvisoryMachine, Assessment, Reasons};
 use crate::indicators::{wheelset_indicators, WheelsetIndicators};
-use crate::linalg::{mul_add, mul_add_transposed, values, Cholesky, MAX_N};
+use crate::linalg::{mul_add_transposed, values, Cholesky, MAX_N};
 use crate::package::format::capacity::{MAX_MODES, MAX_TRACK_BODIES};
 use crate::package::format::VehicleBlock;
 use crate::package::{ModelPackage, VehicleView};
@@ -44,12 +44,16 @@ use wheelset::TablePosition;
 /// Cars an engine holds.
 pub const MAX_CARS: usize = 16;
 /// Distinct vehicle types in one consist.
-pub const MAX_TYPES: usize = 4;
+pub const MAX_TYPES: usize = 3;
 /// Wheelsets of one consist.
 pub const MAX_WHEELSETS: usize = MAX_CARS * MAX_TRACK_BODIES;
 const MAX_W: usize = 3 * MAX_TRACK_BODIES;
 /// Standard gravity \[m/s²\].
 const G: f64 = 9.80665;
+/// Steps between refreshes of the coupled iteration's preconditioner (it
+/// only sets the convergence rate, never the converged state; it is also
+/// refreshed whenever a wheelset enters or leaves the bridge).
+const PRECONDITIONER_REFRESH: u64 = 16;
 /// Half the distance between rail centres B₀ \[m\] (2B₀ = 1.5 m).
 const HALF_RAIL_CENTRES: f64 = 0.75;
 
@@ -84,15 +88,61 @@ impl TrainState {
     }
 }
 
-/// One vehicle type of the consist, with its factored effective matrix.
+/// A dense matrix over the track DOFs of one vehicle type.
+type TrackMatrix = [[f64; MAX_W]; MAX_W];
+/// A dense matrix over the free DOFs of one vehicle type.
+type FreeMatrix = [[f64; MAX_N]; MAX_N];
+/// A dense free × track matrix.
+type CouplingMatrix = [[f64; MAX_W]; MAX_N];
+
+/// One vehicle type of the consist: its factored effective matrix, and the
+/// vehicle condensed onto its wheelsets. With S_u = K̂⁻¹ K_vw, S_d = K̂⁻¹ C_vw
+/// and B = K_wv + (2/dt) C_wv, the rail force of a step is
+/// R = R₀ + A_u u + A_d u̇ + M_ww ü with A_u = K_ww − B S_u, A_d = C_ww − B S_d
+/// and R₀ from the state at t_n (see `prepare_car`): constant matrices, so
+/// the coupled iteration never solves a vehicle.
 #[derive(Clone, Debug)]
 struct TypeData<'a> {
     view: VehicleView<'a>,
     nf: usize,
     nt: usize,
-    chol: Cholesky,
     static_axle: [f64; MAX_TRACK_BODIES],
     offsets: [f64; MAX_TRACK_BODIES],
+    /// K̂⁻¹ M_v and K̂⁻¹ C_vv.
+    kim: FreeMatrix,
+    kic: FreeMatrix,
+    /// S_u = K̂⁻¹ K_vw and S_d = K̂⁻¹ C_vw.
+    su: CouplingMatrix,
+    sd: CouplingMatrix,
+    au: TrackMatrix,
+    ad: TrackMatrix,
+    mww: TrackMatrix,
+}
+
+/// y += A x over the leading rows and columns of a fixed-size matrix, each
+/// row product in four interleaved partial sums (so that it vectorises).
+fn dense_mul_add<const C: usize>(a: &[[f64; C]], x: &[f64], y: &mut [f64]) {
+    for (row, yi) in a.iter().zip(y.iter_mut()) {
+        let row = row.get(..x.len()).unwrap_or(&[]);
+        let mut acc = [0.0f64; 4];
+        let mut rc = row.chunks_exact(4);
+        let mut xc = x.chunks_exact(4);
+        for (r, v) in (&mut rc).zip(&mut xc) {
+            for ((a, m), p) in acc.iter_mut().zip(r).zip(v) {
+                *a += m * p;
+            }
+        }
+        let mut s = acc.iter().sum::<f64>();
+        for (m, p) in rc.remainder().iter().zip(xc.remainder()) {
+            s += m * p;
+        }
+        *yi += s;
+    }
+}
+
+/// y += A x for the leading block of a track matrix.
+fn track_mul_add(a: &TrackMatrix, x: &[f64], y: &mut [f64]) {
+    dense_mul_add(a, x, y);
 }
 
 /// State of one car.
@@ -111,8 +161,11 @@ struct Car {
     x1: [f64; MAX_N],
     xd1: [f64; MAX_N],
     xdd1: [f64; MAX_N],
-    /// Part of the vehicle right-hand side that does not depend on u.
-    g: [f64; MAX_N],
+    /// K̂⁻¹ times the part of the vehicle right-hand side that does not
+    /// depend on u: the car's response on rigid track this step.
+    x_g: [f64; MAX_N],
+    /// R₀: the rail force of this step for u = u̇ = ü = 0.
+    r_const: [f64; MAX_W],
     /// Wheelset kinematics and rail forces at t_n+1.
     u: [f64; MAX_W],
     ud: [f64; MAX_W],
@@ -136,7 +189,8 @@ impl Car {
             x1: [0.0; MAX_N],
             xd1: [0.0; MAX_N],
             xdd1: [0.0; MAX_N],
-            g: [0.0; MAX_N],
+            x_g: [0.0; MAX_N],
+            r_const: [0.0; MAX_W],
             u: [0.0; MAX_W],
             ud: [0.0; MAX_W],
             udd: [0.0; MAX_W],
@@ -228,6 +282,10 @@ pub struct Engine<'a> {
     qd: [f64; MAX_MODES],
     qdd: [f64; MAX_MODES],
     f_prev: [f64; MAX_MODES],
+    /// (4/dt²) Σ_w φ_wᵀ M_w φ_w per mode: the linked wheelsets' inertia on the
+    /// bridge diagonal, the coupled iteration's preconditioner.
+    coupling_diag: [f64; MAX_MODES],
+    linked_wheelsets: usize,
     types: [Option<TypeData<'a>>; MAX_TYPES],
     cars: [Option<Car>; MAX_CARS],
     n_cars: usize,
@@ -295,7 +353,9 @@ impl<'a> Engine<'a> {
             qd: [0.0; MAX_MODES],
             qdd: [0.0; MAX_MODES],
             f_prev: [0.0; MAX_MODES],
-            types: [None, None, None, None],
+            coupling_diag: [0.0; MAX_MODES],
+            linked_wheelsets: 0,
+            types: [None, None, None],
             cars: [None; MAX_CARS],
             n_cars: 0,
             ws: [WheelsetStep::default(); MAX_WHEELSETS],
@@ -382,13 +442,65 @@ impl<'a> Engine<'a> {
                 *o = view.value(VehicleBlock::TrackOffsets, t).unwrap_or(0.0);
             }
         }
+        // K̂⁻¹ times the columns of a block, into a fixed-size matrix.
+        fn solve_columns<const C: usize>(chol: &Cholesky, nf: usize, cols: usize, col: impl Fn(usize, usize) -> f64) -> [[f64; C]; MAX_N] {
+            let mut out = [[0.0; C]; MAX_N];
+            for k in 0..cols {
+                let mut x = [0.0; MAX_N];
+                for (j, v) in x.iter_mut().enumerate().take(nf) {
+                    *v = col(j, k);
+                }
+                chol.solve(x.get_mut(..nf).unwrap_or(&mut []));
+                for (row, v) in out.iter_mut().zip(x).take(nf) {
+                    if let Some(slot) = row.get_mut(k) {
+                        *slot = v;
+                    }
+                }
+            }
+            out
+        }
+        let nw = 3 * nt;
+        let kim: FreeMatrix = solve_columns(&chol, nf, nf, |j, k| at(VehicleBlock::Mvv, j, k));
+        let kic: FreeMatrix = solve_columns(&chol, nf, nf, |j, k| at(VehicleBlock::Cvv, j, k));
+        let su_m: CouplingMatrix = solve_columns(&chol, nf, nw, |j, k| at(VehicleBlock::Kvw, j, k));
+        let sd_m: CouplingMatrix = solve_columns(&chol, nf, nw, |j, k| at(VehicleBlock::Cvw, j, k));
+        // Condensation onto the wheelsets (see TypeData).
+        let mut au = [[0.0; MAX_W]; MAX_W];
+        let mut ad = [[0.0; MAX_W]; MAX_W];
+        let mut mww = [[0.0; MAX_W]; MAX_W];
+        for k in 0..nw {
+            let su: [f64; MAX_N] = core::array::from_fn(|j| su_m.get(j).and_then(|r| r.get(k)).copied().unwrap_or(0.0));
+            let sd: [f64; MAX_N] = core::array::from_fn(|j| sd_m.get(j).and_then(|r| r.get(k)).copied().unwrap_or(0.0));
+            for i in 0..nw {
+                let (mut bu, mut bd) = (0.0, 0.0);
+                for (j, (u, d)) in su.iter().zip(&sd).enumerate().take(nf) {
+                    let b = at(VehicleBlock::Kvw, j, i) + a1 * at(VehicleBlock::Cvw, j, i);
+                    bu += b * u;
+                    bd += b * d;
+                }
+                let cell = |m: &mut TrackMatrix, v: f64| {
+                    if let Some(x) = m.get_mut(i).and_then(|r| r.get_mut(k)) {
+                        *x = v;
+                    }
+                };
+                cell(&mut au, at(VehicleBlock::Kww, i, k) - bu);
+                cell(&mut ad, at(VehicleBlock::Cww, i, k) - bd);
+                cell(&mut mww, at(VehicleBlock::Mww, i, k));
+            }
+        }
         Some(TypeData {
             view,
             nf,
             nt,
-            chol,
             static_axle,
             offsets,
+            kim,
+            kic,
+            su: su_m,
+            sd: sd_m,
+            au,
+            ad,
+            mww,
         })
     }
 
@@ -507,7 +619,7 @@ impl<'a> Engine<'a> {
         let q = self.q.get(..n)?;
         let qdd = self.qdd.get(..n)?;
         let pq = wheelset::products(&self.pkg, &at, q);
-        let pa = wheelset::value_and_slope(&self.pkg, &at, qdd);
+        let pa = wheelset::products(&self.pkg, &at, qdd);
         Some([pq[1][0], pq[0][0], pa[1][0] + self.a_now[2]])
     }
 
@@ -660,8 +772,9 @@ impl<'a> Engine<'a> {
         }
         let b1s = b1.get(..n).unwrap_or(&[]);
         let b0s = b0.get(..n).unwrap_or(&[]);
-        // Wheelset positions and per-step constants; coupling diagonal.
-        let mut dc = [0.0; MAX_MODES];
+        // Wheelset positions and their per-step constants; per-car constants.
+        let refresh_preconditioner = self.steps % PRECONDITIONER_REFRESH == 0;
+        let mut on_count = 0usize;
         let mut w_index = 0;
         for c in 0..self.n_cars {
             let Some((ty_index, front, length)) = self.car(c).map(|car| (car.ty, car.front, car.length)) else {
@@ -670,7 +783,7 @@ impl<'a> Engine<'a> {
             let Some(ty) = self.types.get(ty_index).and_then(|t| t.as_ref()) else {
                 continue;
             };
-            let (nt, view, offsets) = (ty.nt, ty.view, ty.offsets);
+            let (nt, offsets) = (ty.nt, ty.offsets);
             let mut on_bridge = false;
             for j in 0..nt {
                 let s = s_head - front - offsets.get(j).copied().unwrap_or(0.0);
@@ -681,25 +794,10 @@ impl<'a> Engine<'a> {
                 };
                 if let Some(at) = &at {
                     on_bridge = true;
-                    let p1 = wheelset::value_and_slope(&self.pkg, at, b1s);
-                    let p0 = wheelset::value_and_slope(&self.pkg, at, b0s);
+                    on_count += 1;
+                    let [p1, p0] = wheelset::value_and_slope_of_two(&self.pkg, at, b1s, b0s);
                     step.p_b1 = p1;
                     step.p_b0 = [p0[0][0], p0[1][0], p0[2][0]];
-                    // a0 φᵀ M_w φ per mode: the wheelset's inertia on the diagonal.
-                    let mw = |r: usize, k: usize| {
-                        view.entry(VehicleBlock::Mww, 3 * j + r, 3 * j + k)
-                            .unwrap_or(0.0)
-                    };
-                    for (m, d) in dc.iter_mut().enumerate().take(n) {
-                        let phi = wheelset::shape_of_mode(&self.pkg, at, m);
-                        let mut quad = 0.0;
-                        for (r, pr) in phi.iter().enumerate() {
-                            for (k, pk) in phi.iter().enumerate() {
-                                quad += pr * mw(r, k) * pk;
-                            }
-                        }
-                        *d += a0 * quad;
-                    }
                 }
                 if let Some(slot) = self.ws.get_mut(w_index + j) {
                     *slot = step;
@@ -715,53 +813,27 @@ impl<'a> Engine<'a> {
             self.prepare_car(c);
             w_index += nt;
         }
-        // Cars off the bridge: one exact solve.
-        for c in 0..self.n_cars {
-            if self
-                .cars
-                .get(c)
-                .copied()
-                .flatten()
-                .is_some_and(|car| !car.on_bridge)
-            {
-                self.solve_car(c, None, speed, accel);
-            }
+        if refresh_preconditioner || on_count != self.linked_wheelsets {
+            self.refresh_coupling_diagonal();
+            self.linked_wheelsets = on_count;
         }
-        // Coupled iteration on q.
+        // Coupled iteration on q, from the predictor q⁰ = (rhs − F_n)/D.
         let mut q = [0.0; MAX_MODES];
         for i in 0..n {
-            if let (Some(qi), Some(r), Some(f), Some(d)) = (
-                q.get_mut(i),
-                rhs.get(i),
-                self.f_prev.get(i),
-                self.diag.get(i),
-            ) {
+            if let (Some(qi), Some(r), Some(f), Some(d)) = (q.get_mut(i), rhs.get(i), self.f_prev.get(i), self.diag.get(i)) {
                 *qi = (r - f) / d;
             }
         }
-        let any_on = (0..self.n_cars).any(|c| {
-            self.cars
-                .get(c)
-                .copied()
-                .flatten()
-                .is_some_and(|car| car.on_bridge)
-        });
         let mut force = [0.0; MAX_MODES];
         let mut iterations = 0;
-        let mut converged = !any_on;
-        if any_on {
+        let mut converged = on_count == 0;
+        if on_count > 0 {
             while iterations < self.cfg.max_coupling_iterations {
                 iterations += 1;
                 force = [0.0; MAX_MODES];
                 for c in 0..self.n_cars {
-                    if self
-                        .cars
-                        .get(c)
-                        .copied()
-                        .flatten()
-                        .is_some_and(|car| car.on_bridge)
-                    {
-                        self.solve_car(c, Some(&q), speed, accel);
+                    if self.car(c).is_some_and(|car| car.on_bridge) {
+                        self.car_forces(c, &q, speed, accel);
                         self.scatter_car(c, &mut force);
                     }
                 }
@@ -772,34 +844,23 @@ impl<'a> Engine<'a> {
                         rhs.get(i).copied().unwrap_or(0.0),
                         self.diag.get(i).copied().unwrap_or(1.0),
                         force.get(i).copied().unwrap_or(0.0),
-                        dc.get(i).copied().unwrap_or(0.0),
+                        self.coupling_diag.get(i).copied().unwrap_or(0.0),
                     );
                     if let Some(qi) = q.get_mut(i) {
                         let dq = (r - d * *qi - f) / (d + c);
+                        *qi += dq;
                         max_dq = max_dq.max(dq.abs());
                         max_q = max_q.max(qi.abs());
-                        if iterations < self.cfg.max_coupling_iterations {
-                            *qi += dq;
-                        }
                     }
                 }
                 if max_dq <= self.cfg.coupling_tolerance * max_q || max_dq == 0.0 {
-                    // The vehicles were solved with this q: keep it unchanged.
-                    for i in 0..n {
-                        let (r, d, f, c) = (
-                            rhs.get(i).copied().unwrap_or(0.0),
-                            self.diag.get(i).copied().unwrap_or(1.0),
-                            force.get(i).copied().unwrap_or(0.0),
-                            dc.get(i).copied().unwrap_or(0.0),
-                        );
-                        if let Some(qi) = q.get_mut(i) {
-                            *qi -= (r - d * *qi - f) / (d + c);
-                        }
-                    }
                     converged = true;
                     break;
                 }
             }
+        }
+        for c in 0..self.n_cars {
+            self.finish_car(c);
         }
         let finite = q.iter().all(|v| v.is_finite());
         if !converged || !finite {
@@ -846,6 +907,34 @@ impl<'a> Engine<'a> {
         self.evaluate_indicators(t1, iterations);
     }
 
+    /// Recomputes [`Self::coupling_diag`] from the wheelsets' positions.
+    fn refresh_coupling_diagonal(&mut self) {
+        let mut dc = [0.0; MAX_MODES];
+        for car in self.cars.iter().flatten() {
+            let Some(Some(ty)) = self.types.get(car.ty) else {
+                continue;
+            };
+            for j in 0..ty.nt {
+                let Some(Some(at)) = self.ws.get(car.first_ws + j).map(|w| w.at) else {
+                    continue;
+                };
+                let phi = wheelset::shapes_of_all_modes(&self.pkg, &at);
+                let m = |r: usize, k: usize| ty.mww.get(3 * j + r).and_then(|row| row.get(3 * j + k)).copied().unwrap_or(0.0);
+                for (d, (py, (pz, pt))) in dc.iter_mut().zip(phi[0].iter().zip(phi[1].iter().zip(phi[2].iter()))).take(self.n) {
+                    let p = [*py, *pz, *pt];
+                    let mut quad = 0.0;
+                    for (r, pr) in p.iter().enumerate() {
+                        for (k, pk) in p.iter().enumerate() {
+                            quad += pr * m(r, k) * pk;
+                        }
+                    }
+                    *d += self.a0 * quad;
+                }
+            }
+        }
+        self.coupling_diag = dc;
+    }
+
     /// a_u = V²κ − g Δh / (2B₀) at s (zero off the bridge).
     fn unbalanced_acceleration(&self, s: f64, speed: f64) -> f64 {
         match self.pkg.locate(s) {
@@ -860,29 +949,24 @@ impl<'a> Engine<'a> {
         }
     }
 
-    /// The part of car c's right-hand side that does not depend on its
-    /// wheelsets: −M r ã + M(a0 x + a2 ẋ + ẍ) + C(a1 x + ẋ).
+    /// Per-step constants of car c: x_g = K̂⁻¹ g with
+    /// g = −M r ã + M(a0 x + a2 ẋ + ẍ) + C(a1 x + ẋ), and
+    /// R₀ = W + M_ww r_w ã + K_wv x_g + C_wv (a1 (x_g − x) − ẋ).
     fn prepare_car(&mut self, c: usize) {
         let (a0, a1, a2) = (self.a0, self.a1, self.a2);
-        let Some(Some(car)) = self.cars.get(c) else {
+        let Self { cars, types, .. } = self;
+        let Some(Some(car)) = cars.get_mut(c) else {
             return;
         };
-        let Some(Some(ty)) = self.types.get(car.ty) else {
+        let Some(Some(ty)) = types.get(car.ty) else {
             return;
         };
-        let nf = ty.nf;
+        let (nf, nw) = (ty.nf, 3 * ty.nt);
         let mut inertia = [0.0; MAX_N];
         let mut damp = [0.0; MAX_N];
         let ri = ty.view.block_bytes(VehicleBlock::GroundInfluence);
         for (i, row) in ri.chunks_exact(24).enumerate().take(nf) {
-            let r: [f64; 3] = {
-                let mut it = values(row);
-                [
-                    it.next().unwrap_or(0.0),
-                    it.next().unwrap_or(0.0),
-                    it.next().unwrap_or(0.0),
-                ]
-            };
+            let r: f64 = values(row).zip(car.acc).map(|(r, a)| r * a).sum();
             let (x, xd, xdd) = (car.x.get(i), car.xd.get(i), car.xdd.get(i));
             let (x, xd, xdd) = (
                 x.copied().unwrap_or(0.0),
@@ -890,153 +974,125 @@ impl<'a> Engine<'a> {
                 xdd.copied().unwrap_or(0.0),
             );
             if let (Some(m), Some(d)) = (inertia.get_mut(i), damp.get_mut(i)) {
-                *m = a0 * x + a2 * xd + xdd
-                    - (r[0] * car.acc[0] + r[1] * car.acc[1] + r[2] * car.acc[2]);
+                *m = a0 * x + a2 * xd + xdd - r;
                 *d = a1 * x + xd;
             }
         }
-        let mut g = [0.0; MAX_N];
-        if let (Some(gs), Some(ms), Some(ds)) = (g.get_mut(..nf), inertia.get(..nf), damp.get(..nf))
-        {
-            mul_add(ty.view.block_bytes(VehicleBlock::Mvv), ms, gs);
-            mul_add(ty.view.block_bytes(VehicleBlock::Cvv), ds, gs);
+        let mut xg = [0.0; MAX_N];
+        if let (Some(gs), Some(ms), Some(ds)) = (xg.get_mut(..nf), inertia.get(..nf), damp.get(..nf)) {
+            dense_mul_add(ty.kim.get(..nf).unwrap_or(&[]), ms, gs);
+            dense_mul_add(ty.kic.get(..nf).unwrap_or(&[]), ds, gs);
         }
-        if let Some(Some(car)) = self.cars.get_mut(c) {
-            car.g = g;
+        let mut rel = [0.0; MAX_N];
+        for (i, r) in rel.iter_mut().enumerate().take(nf) {
+            let (g, x, xd) = (
+                xg.get(i).copied().unwrap_or(0.0),
+                car.x.get(i).copied().unwrap_or(0.0),
+                car.xd.get(i).copied().unwrap_or(0.0),
+            );
+            *r = a1 * (g - x) - xd;
         }
+        let mut ground = [0.0; MAX_W];
+        for (j, chunk) in ground.chunks_exact_mut(3).enumerate().take(ty.nt) {
+            let _ = j;
+            if let [y, z, _] = chunk {
+                *y = car.acc[1];
+                *z = car.acc[2];
+            }
+        }
+        let mut r0 = [0.0; MAX_W];
+        if let Some(rs) = r0.get_mut(..nw) {
+            for (ri, w) in rs.iter_mut().zip(values(ty.view.block_bytes(VehicleBlock::StaticLoads))) {
+                *ri = w;
+            }
+            track_mul_add(&ty.mww, ground.get(..nw).unwrap_or(&[]), rs);
+            mul_add_transposed(ty.view.block_bytes(VehicleBlock::Kvw), xg.get(..nf).unwrap_or(&[]), rs);
+            mul_add_transposed(ty.view.block_bytes(VehicleBlock::Cvw), rel.get(..nf).unwrap_or(&[]), rs);
+        }
+        car.x_g = xg;
+        car.r_const = r0;
+        car.u = [0.0; MAX_W];
+        car.ud = [0.0; MAX_W];
+        car.udd = [0.0; MAX_W];
+        car.r = r0;
     }
 
-    /// Solves car c for its wheelsets' kinematics from trial modal coordinates
-    /// `q` (None: rigid track), and computes its rail forces.
-    fn solve_car(&mut self, c: usize, q: Option<&[f64; MAX_MODES]>, speed: f64, accel: f64) {
+    /// Rail forces of car c for trial modal coordinates q:
+    /// R = R₀ + A_u u + A_d u̇ + M_ww ü, with the wheelsets' motion linked to
+    /// the deck.
+    fn car_forces(&mut self, c: usize, q: &[f64; MAX_MODES], speed: f64, accel: f64) {
         let Self {
-            cars, types, ws, pkg, n, a0, a1, a2, ..
+            cars, types, ws, pkg, n, a0, a1, ..
         } = self;
-        let (n, a0, a1, a2) = (*n, *a0, *a1, *a2);
+        let (n, a0, a1) = (*n, *a0, *a1);
         let Some(Some(car)) = cars.get_mut(c) else {
             return;
         };
         let Some(Some(ty)) = types.get(car.ty) else {
             return;
         };
-        let first_ws = car.first_ws;
-        let (nf, nt) = (ty.nf, ty.nt);
-        // Wheelset kinematics.
-        car.u = [0.0; MAX_W];
-        car.ud = [0.0; MAX_W];
-        car.udd = [0.0; MAX_W];
-        if let Some(q) = q {
-            let qs = q.get(..n).unwrap_or(&[]);
-            for j in 0..nt {
-                let Some(step) = ws.get(first_ws + j) else {
-                    continue;
-                };
-                let Some(at) = &step.at else { continue };
-                let p = wheelset::products(pkg, at, qs);
-                for (comp, ((&[p0, p1, p2], &[b1v, b1s]), &b0v)) in p
-                    .iter()
-                    .zip(step.p_b1.iter())
-                    .zip(step.p_b0.iter())
-                    .enumerate()
-                {
-                    let k = 3 * j + comp;
-                    if let (Some(u), Some(ud), Some(udd)) =
-                        (car.u.get_mut(k), car.ud.get_mut(k), car.udd.get_mut(k))
-                    {
-                        *u = p0;
-                        *ud = a1 * p0 - b1v + speed * p1;
-                        *udd = a0 * p0 - b0v
-                            + 2.0 * speed * (a1 * p1 - b1s)
-                            + (speed * speed * p2 + accel * p1);
-                    }
+        let (first_ws, nw) = (car.first_ws, 3 * ty.nt);
+        let qs = q.get(..n).unwrap_or(&[]);
+        for j in 0..ty.nt {
+            let Some(step) = ws.get(first_ws + j) else {
+                continue;
+            };
+            let Some(at) = &step.at else {
+                continue;
+            };
+            let p = wheelset::products(pkg, at, qs);
+            for (comp, ((&[p0, p1, p2], &[b1v, b1s]), &b0v)) in
+                p.iter().zip(step.p_b1.iter()).zip(step.p_b0.iter()).enumerate()
+            {
+                let k = 3 * j + comp;
+                if let (Some(u), Some(ud), Some(udd)) = (car.u.get_mut(k), car.ud.get_mut(k), car.udd.get_mut(k)) {
+                    *u = p0;
+                    *ud = a1 * p0 - b1v + speed * p1;
+                    *udd = a0 * p0 - b0v + 2.0 * speed * (a1 * p1 - b1s) + (speed * speed * p2 + accel * p1);
                 }
             }
         }
-        let nw = 3 * nt;
-        let (us, uds, udds) = (
-            car.u.get(..nw).unwrap_or(&[]),
-            car.ud.get(..nw).unwrap_or(&[]),
-            car.udd.get(..nw).unwrap_or(&[]),
-        );
-        // Vehicle: K̂ x₁ = g − C_vw u̇ − K_vw u.
-        let mut x1 = car.g;
-        let mut minus_u = [0.0; MAX_W];
-        let mut minus_ud = [0.0; MAX_W];
-        for k in 0..nw {
-            if let (Some(mu), Some(mud)) = (minus_u.get_mut(k), minus_ud.get_mut(k)) {
-                *mu = -us.get(k).copied().unwrap_or(0.0);
-                *mud = -uds.get(k).copied().unwrap_or(0.0);
+        let mut r = car.r_const;
+        if let Some(rs) = r.get_mut(..nw) {
+            track_mul_add(&ty.au, car.u.get(..nw).unwrap_or(&[]), rs);
+            track_mul_add(&ty.ad, car.ud.get(..nw).unwrap_or(&[]), rs);
+            track_mul_add(&ty.mww, car.udd.get(..nw).unwrap_or(&[]), rs);
+        }
+        car.r = r;
+    }
+
+    /// The car's state at t_n+1 from its wheelsets' final motion:
+    /// x₁ = x_g − S_u u − S_d u̇, then Newmark for ẋ₁, ẍ₁.
+    fn finish_car(&mut self, c: usize) {
+        let (a0, a1, a2) = (self.a0, self.a1, self.a2);
+        let Self { cars, types, .. } = self;
+        let Some(Some(car)) = cars.get_mut(c) else {
+            return;
+        };
+        let Some(Some(ty)) = types.get(car.ty) else {
+            return;
+        };
+        let (nf, nw) = (ty.nf, 3 * ty.nt);
+        let mut d = [0.0; MAX_N];
+        if car.on_bridge {
+            if let Some(ds) = d.get_mut(..nf) {
+                dense_mul_add(ty.su.get(..nf).unwrap_or(&[]), car.u.get(..nw).unwrap_or(&[]), ds);
+                dense_mul_add(ty.sd.get(..nf).unwrap_or(&[]), car.ud.get(..nw).unwrap_or(&[]), ds);
             }
         }
-        if let Some(xs) = x1.get_mut(..nf) {
-            mul_add(
-                ty.view.block_bytes(VehicleBlock::Kvw),
-                minus_u.get(..nw).unwrap_or(&[]),
-                xs,
-            );
-            mul_add(
-                ty.view.block_bytes(VehicleBlock::Cvw),
-                minus_ud.get(..nw).unwrap_or(&[]),
-                xs,
-            );
-        }
-        ty.chol.solve(x1.get_mut(..nf).unwrap_or(&mut []));
-        let mut xd1 = [0.0; MAX_N];
-        let mut xdd1 = [0.0; MAX_N];
         for i in 0..nf {
-            let (x, xd, xdd, xn) = (
+            let (x, xd, xdd) = (
                 car.x.get(i).copied().unwrap_or(0.0),
                 car.xd.get(i).copied().unwrap_or(0.0),
                 car.xdd.get(i).copied().unwrap_or(0.0),
-                x1.get(i).copied().unwrap_or(0.0),
             );
-            if let (Some(v), Some(w)) = (xd1.get_mut(i), xdd1.get_mut(i)) {
-                *v = a1 * (xn - x) - xd;
-                *w = a0 * (xn - x) - a2 * xd - xdd;
+            let x1 = car.x_g.get(i).copied().unwrap_or(0.0) - d.get(i).copied().unwrap_or(0.0);
+            if let (Some(a), Some(b), Some(cc)) = (car.x1.get_mut(i), car.xd1.get_mut(i), car.xdd1.get_mut(i)) {
+                *a = x1;
+                *b = a1 * (x1 - x) - xd;
+                *cc = a0 * (x1 - x) - a2 * xd - xdd;
             }
         }
-        // Rail forces R = M_ww(ü + r ã) + K_wv x + K_ww u + C_wv ẋ + C_ww u̇ + W.
-        let mut r = [0.0; MAX_W];
-        let mut acc = [0.0; MAX_W];
-        for j in 0..nt {
-            for comp in 0..3 {
-                let ground = match comp {
-                    0 => car.acc[1],
-                    1 => car.acc[2],
-                    _ => 0.0,
-                };
-                if let Some(v) = acc.get_mut(3 * j + comp) {
-                    *v = udds.get(3 * j + comp).copied().unwrap_or(0.0) + ground;
-                }
-            }
-        }
-        let statics = ty.view.block_bytes(VehicleBlock::StaticLoads);
-        if let Some(rs) = r.get_mut(..nw) {
-            for (ri, w) in rs.iter_mut().zip(values(statics)) {
-                *ri = w;
-            }
-            mul_add(
-                ty.view.block_bytes(VehicleBlock::Mww),
-                acc.get(..nw).unwrap_or(&[]),
-                rs,
-            );
-            mul_add(ty.view.block_bytes(VehicleBlock::Kww), us, rs);
-            mul_add(ty.view.block_bytes(VehicleBlock::Cww), uds, rs);
-            mul_add_transposed(
-                ty.view.block_bytes(VehicleBlock::Kvw),
-                x1.get(..nf).unwrap_or(&[]),
-                rs,
-            );
-            mul_add_transposed(
-                ty.view.block_bytes(VehicleBlock::Cvw),
-                xd1.get(..nf).unwrap_or(&[]),
-                rs,
-            );
-        }
-        car.x1 = x1;
-        car.xd1 = xd1;
-        car.xdd1 = xdd1;
-        car.r = r;
     }
 
     /// Adds car c's wheelset forces on the bridge, Σ_w Φ_wᵀ R_w, to `force`.
@@ -1137,5 +1193,40 @@ impl<'a> Engine<'a> {
         assessment.contact_loss = self.contact_lost.iter().any(|l| *l);
         assessment.faults = self.active_faults();
         self.advisory.update(t, &assessment);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::indexing_slicing, clippy::unwrap_used)]
+    use super::*;
+
+    /// Regression: the four-lane row product once zipped whole-row chunks with
+    /// the vector's chunks, so for a vector shorter than the fixed row (nf <
+    /// 32) the vector's tail was never multiplied (a sprung mass lost its
+    /// inertia term).
+    #[test]
+    fn dense_mul_add_uses_every_entry_of_a_short_vector() {
+        let mut a = [[0.0; MAX_N]; 3];
+        for (i, row) in a.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = (i * 100 + j) as f64;
+            }
+        }
+        for n in [1, 3, 4, 5, 7, 15] {
+            let x: std::vec::Vec<f64> = (0..n).map(|j| 1.0 + j as f64).collect();
+            let mut y = [0.5; 3];
+            dense_mul_add(&a, &x, &mut y);
+            for i in 0..3 {
+                let direct: f64 = 0.5 + (0..n).map(|j| a[i][j] * x[j]).sum::<f64>();
+                assert_eq!(y[i], direct, "n = {n}, row {i}");
+            }
+        }
+    }
+
+    /// The engine state stays within the 256 KiB budget of the issue.
+    #[test]
+    fn engine_state_fits_its_budget() {
+        assert!(core::mem::size_of::<Engine<'static>>() < 256 * 1024, "{}", core::mem::size_of::<Engine<'static>>());
     }
 }

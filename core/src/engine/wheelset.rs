@@ -10,6 +10,7 @@
 //!   u = P0(q), u̇ = P0(q̇) + V P1(q), ü = P0(q̈) + 2V P1(q̇) + (V² P2 + V̇ P1)(q).
 
 use crate::linalg::values;
+use crate::package::format::capacity::MAX_MODES;
 use crate::package::ModelPackage;
 
 /// Position of a wheelset in the tables, with its interpolation weights.
@@ -49,9 +50,24 @@ impl TablePosition {
     }
 }
 
-/// Dot product of a table row (little-endian bytes) with a modal vector.
+/// Dot product of a table row (little-endian bytes) with a modal vector, in
+/// four interleaved partial sums so that the loop vectorises (a fixed order:
+/// the result is the same on every run).
 fn dot(row: &[u8], z: &[f64]) -> f64 {
-    values(row).zip(z).map(|(a, b)| a * b).sum()
+    let row = row.get(..8 * z.len()).unwrap_or(row);
+    let mut acc = [0.0f64; 4];
+    let mut chunks = row.chunks_exact(32);
+    let mut zs = z.chunks_exact(4);
+    for (bytes, x) in (&mut chunks).zip(&mut zs) {
+        for ((a, v), p) in acc.iter_mut().zip(values(bytes)).zip(x) {
+            *a += v * p;
+        }
+    }
+    let mut s = acc.iter().sum::<f64>();
+    for (v, p) in values(chunks.remainder()).zip(zs.remainder()) {
+        s += v * p;
+    }
+    s
 }
 
 /// P0, P1, P2 of each component for modal vector `z` (first `n` modes).
@@ -75,22 +91,54 @@ pub fn products(pkg: &ModelPackage<'_>, at: &TablePosition, z: &[f64]) -> [[f64;
     out
 }
 
-/// P0 and P1 only (for the per-step constants).
-pub fn value_and_slope(pkg: &ModelPackage<'_>, at: &TablePosition, z: &[f64]) -> [[f64; 2]; 3] {
-    let mut out = [[0.0; 2]; 3];
+/// P0 and P1 of two modal vectors (the per-step constants), reading each
+/// table row once.
+pub fn value_and_slope_of_two(pkg: &ModelPackage<'_>, at: &TablePosition, z1: &[f64], z2: &[f64]) -> [[[f64; 2]; 3]; 2] {
+    let mut out = [[[0.0; 2]; 3]; 2];
     let row = |station: usize, r: usize| pkg.shape_row(station, r).unwrap_or(&[]);
-    for (c, o) in out.iter_mut().enumerate() {
+    for c in 0..3 {
         let (k0, k1) = (at.station, at.station + 1);
-        let d = [
-            dot(row(k0, 3 * c), z),
-            dot(row(k0, 3 * c + 1), z),
-            dot(row(k1, 3 * c), z),
-            dot(row(k1, 3 * c + 1), z),
-        ];
-        o[0] = at.value.iter().zip(d).map(|(a, b)| a * b).sum();
-        o[1] = at.slope.iter().zip(d).map(|(a, b)| a * b).sum();
+        let rows = [row(k0, 3 * c), row(k0, 3 * c + 1), row(k1, 3 * c), row(k1, 3 * c + 1)];
+        let mut d1 = [0.0; 4];
+        let mut d2 = [0.0; 4];
+        for (i, r) in rows.iter().enumerate() {
+            let (a, b) = dot2(r, z1, z2);
+            if let (Some(x), Some(y)) = (d1.get_mut(i), d2.get_mut(i)) {
+                *x = a;
+                *y = b;
+            }
+        }
+        for (o, d) in out.iter_mut().zip([d1, d2]) {
+            if let Some(slot) = o.get_mut(c) {
+                slot[0] = at.value.iter().zip(d).map(|(a, b)| a * b).sum();
+                slot[1] = at.slope.iter().zip(d).map(|(a, b)| a * b).sum();
+            }
+        }
     }
     out
+}
+
+/// Dot products of one table row with two vectors at once.
+fn dot2(row: &[u8], z1: &[f64], z2: &[f64]) -> (f64, f64) {
+    let n = z1.len().min(z2.len());
+    let (row, z1, z2) = (row.get(..8 * n).unwrap_or(row), z1.get(..n).unwrap_or(z1), z2.get(..n).unwrap_or(z2));
+    let (mut a, mut b) = ([0.0f64; 4], [0.0f64; 4]);
+    let mut chunks = row.chunks_exact(32);
+    let (mut c1, mut c2) = (z1.chunks_exact(4), z2.chunks_exact(4));
+    for ((bytes, x1), x2) in (&mut chunks).zip(&mut c1).zip(&mut c2) {
+        for (i, v) in values(bytes).enumerate() {
+            if let (Some(aa), Some(bb), Some(p), Some(q)) = (a.get_mut(i), b.get_mut(i), x1.get(i), x2.get(i)) {
+                *aa += v * p;
+                *bb += v * q;
+            }
+        }
+    }
+    let (mut sa, mut sb) = (a.iter().sum::<f64>(), b.iter().sum::<f64>());
+    for ((v, p), q) in values(chunks.remainder()).zip(c1.remainder()).zip(c2.remainder()) {
+        sa += v * p;
+        sb += v * q;
+    }
+    (sa, sb)
 }
 
 /// f_n += Σ_c r_c φ_c,n(s): the modal force of a wheelset force `r` (y, z, θ).
@@ -112,19 +160,21 @@ pub fn scatter(pkg: &ModelPackage<'_>, at: &TablePosition, r: [f64; 3], f: &mut 
     }
 }
 
-/// φ_c,n(s) for mode n and the three components.
-pub fn shape_of_mode(pkg: &ModelPackage<'_>, at: &TablePosition, n: usize) -> [f64; 3] {
-    let v = |station: usize, r: usize| {
-        pkg.shape_row(station, r)
-            .and_then(|b| b.get(8 * n..8 * n + 8))
-            .map_or(0.0, |b| values(b).next().unwrap_or(0.0))
-    };
-    let mut out = [0.0; 3];
+/// φ_c,n(s) of every mode for the three components.
+pub fn shapes_of_all_modes(pkg: &ModelPackage<'_>, at: &TablePosition) -> [[f64; MAX_MODES]; 3] {
+    let mut out = [[0.0; MAX_MODES]; 3];
     for (c, o) in out.iter_mut().enumerate() {
-        *o = at.value[0] * v(at.station, 3 * c)
-            + at.value[1] * v(at.station, 3 * c + 1)
-            + at.value[2] * v(at.station + 1, 3 * c)
-            + at.value[3] * v(at.station + 1, 3 * c + 1);
+        let parts = [
+            (pkg.shape_row(at.station, 3 * c), at.value[0]),
+            (pkg.shape_row(at.station, 3 * c + 1), at.value[1]),
+            (pkg.shape_row(at.station + 1, 3 * c), at.value[2]),
+            (pkg.shape_row(at.station + 1, 3 * c + 1), at.value[3]),
+        ];
+        for (bytes, w) in parts {
+            for (x, phi) in o.iter_mut().zip(values(bytes.unwrap_or(&[]))) {
+                *x += w * phi;
+            }
+        }
     }
     out
 }
