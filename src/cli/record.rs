@@ -48,7 +48,8 @@ pub fn parse_components(spec: &str) -> anyhow::Result<[Option<usize>; 3]> {
 /// Reads a record (format detected from its first line; CSV without units
 /// taken as g) and returns its samples in m/s².
 pub fn read_samples(path: &Path) -> anyhow::Result<Vec<Sample>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read record {}", path.display()))?;
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read record {}", path.display()))?;
     let first = text.lines().next().unwrap_or("");
     let mut reader = RecordReader::new(Format::detect(first), Units::G);
     let mut out = Vec::new();
@@ -84,7 +85,10 @@ pub fn ground_motion(
     let components = samples.first().map_or(0, |s| usize::from(s.components));
     for i in map.iter().flatten() {
         if *i >= components {
-            bail!("the record has {components} component(s); the component map asks for component {}", i + 1);
+            bail!(
+                "the record has {components} component(s); the component map asks for component {}",
+                i + 1
+            );
         }
     }
     let mut g = GroundMotion::default();
@@ -102,11 +106,15 @@ pub fn ground_motion(
         g.a.push(a);
     }
     if let Some(target) = pga_g {
-        anyhow::ensure!(target.is_finite() && target > 0.0, "--pga must be a positive number of g");
+        anyhow::ensure!(
+            target.is_finite() && target > 0.0,
+            "--pga must be a positive number of g"
+        );
         let (peak, _) = horizontal_peak(&g);
         anyhow::ensure!(peak > 0.0, "the record has no horizontal motion to scale");
         let k = target * G / peak;
-        g.a.iter_mut().for_each(|a| a.iter_mut().for_each(|v| *v *= k));
+        g.a.iter_mut()
+            .for_each(|a| a.iter_mut().for_each(|v| *v *= k));
     }
     Ok(g)
 }

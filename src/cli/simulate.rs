@@ -67,8 +67,11 @@ fn load_package(args: &SimulateArgs, train: &Train) -> anyhow::Result<Vec<u8>> {
     if let Some(model) = &args.model {
         return std::fs::read(model).with_context(|| format!("cannot read {}", model.display()));
     }
-    let Some(bridge) = &args.bridge else { bail!("give --bridge or --model") };
-    let text = std::fs::read_to_string(bridge).with_context(|| format!("cannot read {}", bridge.display()))?;
+    let Some(bridge) = &args.bridge else {
+        bail!("give --bridge or --model")
+    };
+    let text = std::fs::read_to_string(bridge)
+        .with_context(|| format!("cannot read {}", bridge.display()))?;
     railquake_rom::package::build(&text, &train.vehicles, args.modes, args.dt)
         .with_context(|| format!("building the reduced model of {}", bridge.display()))
 }
@@ -82,16 +85,28 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     if args.full {
         bail!("--full: the full-order solver is not built yet (issue 4); the reduced model runs without --full");
     }
-    anyhow::ensure!(args.speed.is_finite() && args.speed > 0.0, "--speed must be a positive number of km/h");
+    anyhow::ensure!(
+        args.speed.is_finite() && args.speed > 0.0,
+        "--speed must be a positive number of km/h"
+    );
     let train = Train::load(&args.train)?;
     let bytes = load_package(args, &train)?;
-    let pkg = ModelPackage::parse(&bytes).map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
-    let consist: Vec<&str> = train.cars.iter().map(|c| train.vehicles[c.vehicle].spec.name.as_str()).collect();
+    let pkg =
+        ModelPackage::parse(&bytes).map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
+    let consist: Vec<&str> = train
+        .cars
+        .iter()
+        .map(|c| train.vehicles[c.vehicle].spec.name.as_str())
+        .collect();
     let v = args.speed / 3.6;
     let ground = match &args.record {
         Some(path) => {
             let samples = read_samples(path)?;
-            let default = if samples[0].components >= 2 { "h1=y,h2=x" } else { "h1=y" };
+            let default = if samples[0].components >= 2 {
+                "h1=y,h2=x"
+            } else {
+                "h1=y"
+            };
             let map = parse_components(args.components.as_deref().unwrap_or(default))?;
             ground_motion(&samples, map, args.pga, args.vertical_ratio)?
         }
@@ -104,19 +119,39 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
             t_peak - (0.5 * bridge_len + 0.5 * train_len) / v
         }
         None | Some("auto") => 0.0,
-        Some(text) => text.parse::<f64>().with_context(|| format!("--entry-time {text:?} is neither a number nor auto"))?,
+        Some(text) => text
+            .parse::<f64>()
+            .with_context(|| format!("--entry-time {text:?} is neither a number nor auto"))?,
     };
     let duration = args.duration.unwrap_or_else(|| {
-        ground.t.last().copied().unwrap_or((bridge_len + train_len) / v + entry.max(0.0))
+        ground
+            .t
+            .last()
+            .copied()
+            .unwrap_or((bridge_len + train_len) / v + entry.max(0.0))
     });
-    anyhow::ensure!(duration.is_finite() && duration > 0.0, "--duration must be positive");
-    let cfg = EngineConfig { dt: args.dt, ..EngineConfig::with_limits(pkg.limits()) };
-    let start = TrainState { t: 0.0, s_head: -v * entry, speed: v, acceleration: 0.0 };
+    anyhow::ensure!(
+        duration.is_finite() && duration > 0.0,
+        "--duration must be positive"
+    );
+    let cfg = EngineConfig {
+        dt: args.dt,
+        ..EngineConfig::with_limits(pkg.limits())
+    };
+    let start = TrainState {
+        t: 0.0,
+        s_head: -v * entry,
+        speed: v,
+        acceleration: 0.0,
+    };
     let mut engine = Engine::new(pkg, &consist, cfg, start).map_err(|e| anyhow::anyhow!("{e}"))?;
 
-    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
-    let observe: Vec<(String, f64)> =
-        (0..pkg.observe_count()).filter_map(|i| pkg.observe_point(i)).map(|(n, s)| (n.to_string(), s)).collect();
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let observe: Vec<(String, f64)> = (0..pkg.observe_count())
+        .filter_map(|i| pkg.observe_point(i))
+        .map(|(n, s)| (n.to_string(), s))
+        .collect();
     let mut csv = String::from("t_s,ag_x_mps2,ag_y_mps2,ag_z_mps2,s_head_m,D,O,U,H_ratio,carbody_acc_z_mps2,carbody_acc_y_mps2,advisory,health");
     for (name, _) in &observe {
         let _ = write!(csv, ",{name}_disp_z_m,{name}_disp_y_m,{name}_acc_z_mps2");
@@ -128,8 +163,18 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let mut first_si = None;
     let mut stepping = Duration::ZERO;
     // Samples to feed: the record, then still ground at its rate to the duration.
-    let rate_dt = if ground.t.len() >= 2 { ground.t[1] - ground.t[0] } else { 0.01 };
-    let mut feed: Vec<(f64, [f64; 3])> = ground.t.iter().copied().zip(ground.a.iter().copied()).take_while(|(t, _)| *t <= duration).collect();
+    let rate_dt = if ground.t.len() >= 2 {
+        ground.t[1] - ground.t[0]
+    } else {
+        0.01
+    };
+    let mut feed: Vec<(f64, [f64; 3])> = ground
+        .t
+        .iter()
+        .copied()
+        .zip(ground.a.iter().copied())
+        .take_while(|(t, _)| *t <= duration)
+        .collect();
     let mut t = feed.last().map_or(0.0, |s| s.0);
     if feed.is_empty() {
         feed.push((0.0, [0.0; 3]));
@@ -200,9 +245,16 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
             json!({"s_m": s, "peak_disp_z": obs_peaks[i][0], "peak_disp_y": obs_peaks[i][1], "peak_acc_z": obs_peaks[i][2]}),
         );
     }
-    let max_level = (1..4).rev().find(|i| first_level[*i].is_some()).map_or(Level::Clear, |i| Level::ALL[i]);
-    let first_times: serde_json::Map<String, Value> =
-        Level::ALL.iter().enumerate().skip(1).map(|(i, l)| (l.name().to_string(), json!(first_level[i]))).collect();
+    let max_level = (1..4)
+        .rev()
+        .find(|i| first_level[*i].is_some())
+        .map_or(Level::Clear, |i| Level::ALL[i]);
+    let first_times: serde_json::Map<String, Value> = Level::ALL
+        .iter()
+        .enumerate()
+        .skip(1)
+        .map(|(i, l)| (l.name().to_string(), json!(first_level[i])))
+        .collect();
     let summary = json!({
         "model": "reduced",
         "modes": pkg.mode_count(),
@@ -235,7 +287,8 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     });
     let write = |name: &str, text: &str| -> anyhow::Result<()> {
         let path: PathBuf = args.out.join(name);
-        let mut f = std::fs::File::create(&path).with_context(|| format!("cannot write {}", path.display()))?;
+        let mut f = std::fs::File::create(&path)
+            .with_context(|| format!("cannot write {}", path.display()))?;
         f.write_all(text.as_bytes())?;
         Ok(())
     };

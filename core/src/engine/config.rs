@@ -40,7 +40,7 @@ impl EngineConfig {
             si_trigger: 18.0,
             max_sample_gap: 0.5,
             fault_hold: 2.0,
-            coupling_tolerance: 1e-10,
+            coupling_tolerance: 1e-8,
             max_coupling_iterations: 50,
         }
     }

@@ -34,12 +34,18 @@ pub use config::{EngineConfig, EngineError, InputError};
 
 use crate::advisory::{Advisory, AdvisoryMachine, Assessment, Reasons};
 use crate::indicators::{wheelset_indicators, WheelsetIndicators};
-use crate::linalg::{mul_add_transposed, values, Cholesky, MAX_N};
+use crate::linalg::Cholesky;
 use crate::package::format::capacity::{MAX_MODES, MAX_TRACK_BODIES};
 use crate::package::format::VehicleBlock;
 use crate::package::{ModelPackage, VehicleView};
 use crate::triggers::GroundTriggers;
 use wheelset::TablePosition;
+
+/// Free DOFs of one vehicle type the engine holds (the package allows more;
+/// such a type is refused as too large).
+pub const MAX_FREE_DOFS: usize = 24;
+const MAX_N: usize = MAX_FREE_DOFS;
+const MAX_POINTS: usize = crate::package::format::capacity::MAX_CARBODY_POINTS;
 
 /// Cars an engine holds.
 pub const MAX_CARS: usize = 16;
@@ -95,6 +101,43 @@ type FreeMatrix = [[f64; MAX_N]; MAX_N];
 /// A dense free × track matrix.
 type CouplingMatrix = [[f64; MAX_W]; MAX_N];
 
+/// Rows of blocks laid side by side, each block packed to its used width:
+/// row i of the result is [b₀(i, 0..w₀), b₁(i, 0..w₁), …].
+fn side_by_side<const C: usize, const R: usize>(
+    rows: usize,
+    blocks: &[(&dyn Fn(usize, usize) -> f64, usize)],
+) -> [[f64; C]; R] {
+    let mut out = [[0.0; C]; R];
+    for (i, row) in out.iter_mut().enumerate().take(rows) {
+        let mut at = 0;
+        for (block, width) in blocks {
+            for k in 0..*width {
+                if let Some(slot) = row.get_mut(at + k) {
+                    *slot = block(i, k);
+                }
+            }
+            at += width;
+        }
+    }
+    out
+}
+
+/// Concatenates slices into a fixed-size vector (the layout of
+/// [`side_by_side`]); returns it with its used length.
+fn stacked<const C: usize>(parts: &[&[f64]]) -> ([f64; C], usize) {
+    let mut out = [0.0; C];
+    let mut at = 0;
+    for part in parts {
+        for v in part.iter() {
+            if let Some(slot) = out.get_mut(at) {
+                *slot = *v;
+            }
+            at += 1;
+        }
+    }
+    (out, at.min(C))
+}
+
 /// One vehicle type of the consist: its factored effective matrix, and the
 /// vehicle condensed onto its wheelsets. With S_u = K̂⁻¹ K_vw, S_d = K̂⁻¹ C_vw
 /// and B = K_wv + (2/dt) C_wv, the rail force of a step is
@@ -108,15 +151,21 @@ struct TypeData<'a> {
     nt: usize,
     static_axle: [f64; MAX_TRACK_BODIES],
     offsets: [f64; MAX_TRACK_BODIES],
-    /// K̂⁻¹ M_v and K̂⁻¹ C_vv.
-    kim: FreeMatrix,
-    kic: FreeMatrix,
-    /// S_u = K̂⁻¹ K_vw and S_d = K̂⁻¹ C_vw.
-    su: CouplingMatrix,
-    sd: CouplingMatrix,
-    au: TrackMatrix,
-    ad: TrackMatrix,
-    mww: TrackMatrix,
+    /// [K̂⁻¹M_v | K̂⁻¹C_vv] (nf × 2nf): x_g from [a0x + a2ẋ + ẍ − r ã; a1x + ẋ].
+    xg_map: [[f64; 2 * MAX_N]; MAX_N],
+    /// [M_ww | K_wv | C_wv] (3nt × (3nt + 2nf)): R₀ − W from [r_w ã; x_g; a1(x_g − x) − ẋ].
+    r0_map: [[f64; MAX_W + 2 * MAX_N]; MAX_W],
+    /// [A_u | A_d | M_ww] (3nt × 9nt): R − R₀ from [u; u̇; ü].
+    force_map: [[f64; 3 * MAX_W]; MAX_W],
+    /// [S_u | S_d] (nf × 6nt): x_g − x₁ from [u; u̇].
+    finish_map: [[f64; 2 * MAX_W]; MAX_N],
+    /// Ground influence r_v (x, y, z) of each free DOF.
+    ground: [[f64; 3]; MAX_N],
+    /// Static rail reactions W.
+    statics: [f64; MAX_W],
+    /// Car-body output rows (lateral, vertical per point) over the free DOFs.
+    rows: [[f64; MAX_N]; 2 * MAX_POINTS],
+    points: usize,
 }
 
 /// y += A x over the leading rows and columns of a fixed-size matrix, each
@@ -138,11 +187,6 @@ fn dense_mul_add<const C: usize>(a: &[[f64; C]], x: &[f64], y: &mut [f64]) {
         }
         *yi += s;
     }
-}
-
-/// y += A x for the leading block of a track matrix.
-fn track_mul_add(a: &TrackMatrix, x: &[f64], y: &mut [f64]) {
-    dense_mul_add(a, x, y);
 }
 
 /// State of one car.
@@ -282,6 +326,8 @@ pub struct Engine<'a> {
     qd: [f64; MAX_MODES],
     qdd: [f64; MAX_MODES],
     f_prev: [f64; MAX_MODES],
+    /// The coupling force of the step before (for the predictor).
+    f_prev2: [f64; MAX_MODES],
     /// (4/dt²) Σ_w φ_wᵀ M_w φ_w per mode: the linked wheelsets' inertia on the
     /// bridge diagonal, the coupled iteration's preconditioner.
     coupling_diag: [f64; MAX_MODES],
@@ -353,6 +399,7 @@ impl<'a> Engine<'a> {
             qd: [0.0; MAX_MODES],
             qdd: [0.0; MAX_MODES],
             f_prev: [0.0; MAX_MODES],
+            f_prev2: [0.0; MAX_MODES],
             coupling_diag: [0.0; MAX_MODES],
             linked_wheelsets: 0,
             types: [None, None, None],
@@ -443,7 +490,12 @@ impl<'a> Engine<'a> {
             }
         }
         // K̂⁻¹ times the columns of a block, into a fixed-size matrix.
-        fn solve_columns<const C: usize>(chol: &Cholesky, nf: usize, cols: usize, col: impl Fn(usize, usize) -> f64) -> [[f64; C]; MAX_N] {
+        fn solve_columns<const C: usize>(
+            chol: &Cholesky,
+            nf: usize,
+            cols: usize,
+            col: impl Fn(usize, usize) -> f64,
+        ) -> [[f64; C]; MAX_N] {
             let mut out = [[0.0; C]; MAX_N];
             for k in 0..cols {
                 let mut x = [0.0; MAX_N];
@@ -469,8 +521,12 @@ impl<'a> Engine<'a> {
         let mut ad = [[0.0; MAX_W]; MAX_W];
         let mut mww = [[0.0; MAX_W]; MAX_W];
         for k in 0..nw {
-            let su: [f64; MAX_N] = core::array::from_fn(|j| su_m.get(j).and_then(|r| r.get(k)).copied().unwrap_or(0.0));
-            let sd: [f64; MAX_N] = core::array::from_fn(|j| sd_m.get(j).and_then(|r| r.get(k)).copied().unwrap_or(0.0));
+            let su: [f64; MAX_N] = core::array::from_fn(|j| {
+                su_m.get(j).and_then(|r| r.get(k)).copied().unwrap_or(0.0)
+            });
+            let sd: [f64; MAX_N] = core::array::from_fn(|j| {
+                sd_m.get(j).and_then(|r| r.get(k)).copied().unwrap_or(0.0)
+            });
             for i in 0..nw {
                 let (mut bu, mut bd) = (0.0, 0.0);
                 for (j, (u, d)) in su.iter().zip(&sd).enumerate().take(nf) {
@@ -488,19 +544,63 @@ impl<'a> Engine<'a> {
                 cell(&mut mww, at(VehicleBlock::Mww, i, k));
             }
         }
+        let get = |m: &[[f64; MAX_W]], i: usize, k: usize| {
+            m.get(i).and_then(|r| r.get(k)).copied().unwrap_or(0.0)
+        };
+        let getf = |m: &FreeMatrix, i: usize, k: usize| {
+            m.get(i).and_then(|r| r.get(k)).copied().unwrap_or(0.0)
+        };
+        let xg_map = side_by_side(
+            nf,
+            &[
+                (&|i, k| getf(&kim, i, k), nf),
+                (&|i, k| getf(&kic, i, k), nf),
+            ],
+        );
+        let r0_map = side_by_side(
+            nw,
+            &[
+                (&|i, k| get(&mww, i, k), nw),
+                (&|i, k| at(VehicleBlock::Kvw, k, i), nf),
+                (&|i, k| at(VehicleBlock::Cvw, k, i), nf),
+            ],
+        );
+        let force_map = side_by_side(
+            nw,
+            &[
+                (&|i, k| get(&au, i, k), nw),
+                (&|i, k| get(&ad, i, k), nw),
+                (&|i, k| get(&mww, i, k), nw),
+            ],
+        );
+        let finish_map = side_by_side(
+            nf,
+            &[
+                (&|i, k| get(&su_m, i, k), nw),
+                (&|i, k| get(&sd_m, i, k), nw),
+            ],
+        );
+        let ground = core::array::from_fn(|j| {
+            core::array::from_fn(|d| at(VehicleBlock::GroundInfluence, j, d))
+        });
+        let statics =
+            core::array::from_fn(|k| view.value(VehicleBlock::StaticLoads, k).unwrap_or(0.0));
+        let rows =
+            core::array::from_fn(|r| core::array::from_fn(|j| at(VehicleBlock::CarbodyRows, r, j)));
         Some(TypeData {
             view,
             nf,
             nt,
             static_axle,
             offsets,
-            kim,
-            kic,
-            su: su_m,
-            sd: sd_m,
-            au,
-            ad,
-            mww,
+            xg_map,
+            r0_map,
+            force_map,
+            finish_map,
+            ground,
+            statics,
+            rows,
+            points: view.layout().np,
         })
     }
 
@@ -777,7 +877,9 @@ impl<'a> Engine<'a> {
         let mut on_count = 0usize;
         let mut w_index = 0;
         for c in 0..self.n_cars {
-            let Some((ty_index, front, length)) = self.car(c).map(|car| (car.ty, car.front, car.length)) else {
+            let Some((ty_index, front, length)) =
+                self.car(c).map(|car| (car.ty, car.front, car.length))
+            else {
                 continue;
             };
             let Some(ty) = self.types.get(ty_index).and_then(|t| t.as_ref()) else {
@@ -817,11 +919,18 @@ impl<'a> Engine<'a> {
             self.refresh_coupling_diagonal();
             self.linked_wheelsets = on_count;
         }
-        // Coupled iteration on q, from the predictor q⁰ = (rhs − F_n)/D.
+        // Coupled iteration on q, from the predictor q⁰ = (rhs − F̃)/D with the
+        // coupling force extrapolated linearly, F̃ = 2F_n − F_n−1.
         let mut q = [0.0; MAX_MODES];
         for i in 0..n {
-            if let (Some(qi), Some(r), Some(f), Some(d)) = (q.get_mut(i), rhs.get(i), self.f_prev.get(i), self.diag.get(i)) {
-                *qi = (r - f) / d;
+            if let (Some(qi), Some(r), Some(f), Some(f2), Some(d)) = (
+                q.get_mut(i),
+                rhs.get(i),
+                self.f_prev.get(i),
+                self.f_prev2.get(i),
+                self.diag.get(i),
+            ) {
+                *qi = (r - (2.0 * f - f2)) / d;
             }
         }
         let mut force = [0.0; MAX_MODES];
@@ -894,6 +1003,7 @@ impl<'a> Engine<'a> {
                 }
             }
         }
+        self.f_prev2 = self.f_prev;
         self.f_prev = force;
         if finite {
             for car in self.cars.iter_mut().flatten() {
@@ -919,8 +1029,19 @@ impl<'a> Engine<'a> {
                     continue;
                 };
                 let phi = wheelset::shapes_of_all_modes(&self.pkg, &at);
-                let m = |r: usize, k: usize| ty.mww.get(3 * j + r).and_then(|row| row.get(3 * j + k)).copied().unwrap_or(0.0);
-                for (d, (py, (pz, pt))) in dc.iter_mut().zip(phi[0].iter().zip(phi[1].iter().zip(phi[2].iter()))).take(self.n) {
+                let nw = 3 * ty.nt;
+                let m = |r: usize, k: usize| {
+                    ty.force_map
+                        .get(3 * j + r)
+                        .and_then(|row| row.get(2 * nw + 3 * j + k))
+                        .copied()
+                        .unwrap_or(0.0)
+                };
+                for (d, (py, (pz, pt))) in dc
+                    .iter_mut()
+                    .zip(phi[0].iter().zip(phi[1].iter().zip(phi[2].iter())))
+                    .take(self.n)
+                {
                     let p = [*py, *pz, *pt];
                     let mut quad = 0.0;
                     for (r, pr) in p.iter().enumerate() {
@@ -964,9 +1085,8 @@ impl<'a> Engine<'a> {
         let (nf, nw) = (ty.nf, 3 * ty.nt);
         let mut inertia = [0.0; MAX_N];
         let mut damp = [0.0; MAX_N];
-        let ri = ty.view.block_bytes(VehicleBlock::GroundInfluence);
-        for (i, row) in ri.chunks_exact(24).enumerate().take(nf) {
-            let r: f64 = values(row).zip(car.acc).map(|(r, a)| r * a).sum();
+        for (i, row) in ty.ground.iter().enumerate().take(nf) {
+            let r: f64 = row.iter().zip(car.acc).map(|(r, a)| r * a).sum();
             let (x, xd, xdd) = (car.x.get(i), car.xd.get(i), car.xdd.get(i));
             let (x, xd, xdd) = (
                 x.copied().unwrap_or(0.0),
@@ -979,10 +1099,15 @@ impl<'a> Engine<'a> {
             }
         }
         let mut xg = [0.0; MAX_N];
-        if let (Some(gs), Some(ms), Some(ds)) = (xg.get_mut(..nf), inertia.get(..nf), damp.get(..nf)) {
-            dense_mul_add(ty.kim.get(..nf).unwrap_or(&[]), ms, gs);
-            dense_mul_add(ty.kic.get(..nf).unwrap_or(&[]), ds, gs);
-        }
+        let (v, used): ([f64; 2 * MAX_N], usize) = stacked(&[
+            inertia.get(..nf).unwrap_or(&[]),
+            damp.get(..nf).unwrap_or(&[]),
+        ]);
+        dense_mul_add(
+            ty.xg_map.get(..nf).unwrap_or(&[]),
+            v.get(..used).unwrap_or(&[]),
+            xg.get_mut(..nf).unwrap_or(&mut []),
+        );
         let mut rel = [0.0; MAX_N];
         for (i, r) in rel.iter_mut().enumerate().take(nf) {
             let (g, x, xd) = (
@@ -1000,15 +1125,17 @@ impl<'a> Engine<'a> {
                 *z = car.acc[2];
             }
         }
-        let mut r0 = [0.0; MAX_W];
-        if let Some(rs) = r0.get_mut(..nw) {
-            for (ri, w) in rs.iter_mut().zip(values(ty.view.block_bytes(VehicleBlock::StaticLoads))) {
-                *ri = w;
-            }
-            track_mul_add(&ty.mww, ground.get(..nw).unwrap_or(&[]), rs);
-            mul_add_transposed(ty.view.block_bytes(VehicleBlock::Kvw), xg.get(..nf).unwrap_or(&[]), rs);
-            mul_add_transposed(ty.view.block_bytes(VehicleBlock::Cvw), rel.get(..nf).unwrap_or(&[]), rs);
-        }
+        let mut r0 = ty.statics;
+        let (v, used): ([f64; MAX_W + 2 * MAX_N], usize) = stacked(&[
+            ground.get(..nw).unwrap_or(&[]),
+            xg.get(..nf).unwrap_or(&[]),
+            rel.get(..nf).unwrap_or(&[]),
+        ]);
+        dense_mul_add(
+            ty.r0_map.get(..nw).unwrap_or(&[]),
+            v.get(..used).unwrap_or(&[]),
+            r0.get_mut(..nw).unwrap_or(&mut []),
+        );
         car.x_g = xg;
         car.r_const = r0;
         car.u = [0.0; MAX_W];
@@ -1022,7 +1149,14 @@ impl<'a> Engine<'a> {
     /// the deck.
     fn car_forces(&mut self, c: usize, q: &[f64; MAX_MODES], speed: f64, accel: f64) {
         let Self {
-            cars, types, ws, pkg, n, a0, a1, ..
+            cars,
+            types,
+            ws,
+            pkg,
+            n,
+            a0,
+            a1,
+            ..
         } = self;
         let (n, a0, a1) = (*n, *a0, *a1);
         let Some(Some(car)) = cars.get_mut(c) else {
@@ -1041,23 +1175,35 @@ impl<'a> Engine<'a> {
                 continue;
             };
             let p = wheelset::products(pkg, at, qs);
-            for (comp, ((&[p0, p1, p2], &[b1v, b1s]), &b0v)) in
-                p.iter().zip(step.p_b1.iter()).zip(step.p_b0.iter()).enumerate()
+            for (comp, ((&[p0, p1, p2], &[b1v, b1s]), &b0v)) in p
+                .iter()
+                .zip(step.p_b1.iter())
+                .zip(step.p_b0.iter())
+                .enumerate()
             {
                 let k = 3 * j + comp;
-                if let (Some(u), Some(ud), Some(udd)) = (car.u.get_mut(k), car.ud.get_mut(k), car.udd.get_mut(k)) {
+                if let (Some(u), Some(ud), Some(udd)) =
+                    (car.u.get_mut(k), car.ud.get_mut(k), car.udd.get_mut(k))
+                {
                     *u = p0;
                     *ud = a1 * p0 - b1v + speed * p1;
-                    *udd = a0 * p0 - b0v + 2.0 * speed * (a1 * p1 - b1s) + (speed * speed * p2 + accel * p1);
+                    *udd = a0 * p0 - b0v
+                        + 2.0 * speed * (a1 * p1 - b1s)
+                        + (speed * speed * p2 + accel * p1);
                 }
             }
         }
         let mut r = car.r_const;
-        if let Some(rs) = r.get_mut(..nw) {
-            track_mul_add(&ty.au, car.u.get(..nw).unwrap_or(&[]), rs);
-            track_mul_add(&ty.ad, car.ud.get(..nw).unwrap_or(&[]), rs);
-            track_mul_add(&ty.mww, car.udd.get(..nw).unwrap_or(&[]), rs);
-        }
+        let (v, used): ([f64; 3 * MAX_W], usize) = stacked(&[
+            car.u.get(..nw).unwrap_or(&[]),
+            car.ud.get(..nw).unwrap_or(&[]),
+            car.udd.get(..nw).unwrap_or(&[]),
+        ]);
+        dense_mul_add(
+            ty.force_map.get(..nw).unwrap_or(&[]),
+            v.get(..used).unwrap_or(&[]),
+            r.get_mut(..nw).unwrap_or(&mut []),
+        );
         car.r = r;
     }
 
@@ -1075,10 +1221,15 @@ impl<'a> Engine<'a> {
         let (nf, nw) = (ty.nf, 3 * ty.nt);
         let mut d = [0.0; MAX_N];
         if car.on_bridge {
-            if let Some(ds) = d.get_mut(..nf) {
-                dense_mul_add(ty.su.get(..nf).unwrap_or(&[]), car.u.get(..nw).unwrap_or(&[]), ds);
-                dense_mul_add(ty.sd.get(..nf).unwrap_or(&[]), car.ud.get(..nw).unwrap_or(&[]), ds);
-            }
+            let (v, used): ([f64; 2 * MAX_W], usize) = stacked(&[
+                car.u.get(..nw).unwrap_or(&[]),
+                car.ud.get(..nw).unwrap_or(&[]),
+            ]);
+            dense_mul_add(
+                ty.finish_map.get(..nf).unwrap_or(&[]),
+                v.get(..used).unwrap_or(&[]),
+                d.get_mut(..nf).unwrap_or(&mut []),
+            );
         }
         for i in 0..nf {
             let (x, xd, xdd) = (
@@ -1087,7 +1238,9 @@ impl<'a> Engine<'a> {
                 car.xdd.get(i).copied().unwrap_or(0.0),
             );
             let x1 = car.x_g.get(i).copied().unwrap_or(0.0) - d.get(i).copied().unwrap_or(0.0);
-            if let (Some(a), Some(b), Some(cc)) = (car.x1.get_mut(i), car.xd1.get_mut(i), car.xdd1.get_mut(i)) {
+            if let (Some(a), Some(b), Some(cc)) =
+                (car.x1.get_mut(i), car.xd1.get_mut(i), car.xdd1.get_mut(i))
+            {
                 *a = x1;
                 *b = a1 * (x1 - x) - xd;
                 *cc = a0 * (x1 - x) - a2 * xd - xdd;
@@ -1152,16 +1305,15 @@ impl<'a> Engine<'a> {
                     *lost = wi.contact_loss;
                 }
             }
-            let rows = ty.view.block_bytes(VehicleBlock::CarbodyRows);
             let nf = ty.nf;
             if nf > 0 {
-                for (p, point) in rows.chunks_exact(16 * nf).enumerate() {
-                    let (lat, vert) = point.split_at(8 * nf);
-                    let xdd = car.xdd.get(..nf).unwrap_or(&[]);
-                    let ay: f64 =
-                        values(lat).zip(xdd).map(|(a, b)| a * b).sum::<f64>() + self.a_now[1];
-                    let az: f64 =
-                        values(vert).zip(xdd).map(|(a, b)| a * b).sum::<f64>() + self.a_now[2];
+                let xdd = car.xdd.get(..nf).unwrap_or(&[]);
+                let dot = |r: Option<&[f64; MAX_N]>| {
+                    r.map_or(0.0, |r| r.iter().zip(xdd).map(|(a, b)| a * b).sum::<f64>())
+                };
+                for (p, point) in ty.rows.chunks_exact(2).enumerate().take(ty.points) {
+                    let ay = dot(point.first()) + self.a_now[1];
+                    let az = dot(point.get(1)) + self.a_now[2];
                     worst.carbody_acc_y.offer(ay.abs(), t, c, p);
                     worst.carbody_acc_z.offer(az.abs(), t, c, p);
                 }
@@ -1227,6 +1379,8 @@ mod tests {
     /// The engine state stays within the 256 KiB budget of the issue.
     #[test]
     fn engine_state_fits_its_budget() {
-        assert!(core::mem::size_of::<Engine<'static>>() < 256 * 1024, "{}", core::mem::size_of::<Engine<'static>>());
+        let size = core::mem::size_of::<Engine<'static>>();
+        std::eprintln!("engine state: {size} bytes");
+        assert!(size < 256 * 1024, "{size}");
     }
 }

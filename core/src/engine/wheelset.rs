@@ -93,12 +93,22 @@ pub fn products(pkg: &ModelPackage<'_>, at: &TablePosition, z: &[f64]) -> [[f64;
 
 /// P0 and P1 of two modal vectors (the per-step constants), reading each
 /// table row once.
-pub fn value_and_slope_of_two(pkg: &ModelPackage<'_>, at: &TablePosition, z1: &[f64], z2: &[f64]) -> [[[f64; 2]; 3]; 2] {
+pub fn value_and_slope_of_two(
+    pkg: &ModelPackage<'_>,
+    at: &TablePosition,
+    z1: &[f64],
+    z2: &[f64],
+) -> [[[f64; 2]; 3]; 2] {
     let mut out = [[[0.0; 2]; 3]; 2];
     let row = |station: usize, r: usize| pkg.shape_row(station, r).unwrap_or(&[]);
     for c in 0..3 {
         let (k0, k1) = (at.station, at.station + 1);
-        let rows = [row(k0, 3 * c), row(k0, 3 * c + 1), row(k1, 3 * c), row(k1, 3 * c + 1)];
+        let rows = [
+            row(k0, 3 * c),
+            row(k0, 3 * c + 1),
+            row(k1, 3 * c),
+            row(k1, 3 * c + 1),
+        ];
         let mut d1 = [0.0; 4];
         let mut d2 = [0.0; 4];
         for (i, r) in rows.iter().enumerate() {
@@ -121,20 +131,29 @@ pub fn value_and_slope_of_two(pkg: &ModelPackage<'_>, at: &TablePosition, z1: &[
 /// Dot products of one table row with two vectors at once.
 fn dot2(row: &[u8], z1: &[f64], z2: &[f64]) -> (f64, f64) {
     let n = z1.len().min(z2.len());
-    let (row, z1, z2) = (row.get(..8 * n).unwrap_or(row), z1.get(..n).unwrap_or(z1), z2.get(..n).unwrap_or(z2));
+    let (row, z1, z2) = (
+        row.get(..8 * n).unwrap_or(row),
+        z1.get(..n).unwrap_or(z1),
+        z2.get(..n).unwrap_or(z2),
+    );
     let (mut a, mut b) = ([0.0f64; 4], [0.0f64; 4]);
     let mut chunks = row.chunks_exact(32);
     let (mut c1, mut c2) = (z1.chunks_exact(4), z2.chunks_exact(4));
     for ((bytes, x1), x2) in (&mut chunks).zip(&mut c1).zip(&mut c2) {
         for (i, v) in values(bytes).enumerate() {
-            if let (Some(aa), Some(bb), Some(p), Some(q)) = (a.get_mut(i), b.get_mut(i), x1.get(i), x2.get(i)) {
+            if let (Some(aa), Some(bb), Some(p), Some(q)) =
+                (a.get_mut(i), b.get_mut(i), x1.get(i), x2.get(i))
+            {
                 *aa += v * p;
                 *bb += v * q;
             }
         }
     }
     let (mut sa, mut sb) = (a.iter().sum::<f64>(), b.iter().sum::<f64>());
-    for ((v, p), q) in values(chunks.remainder()).zip(c1.remainder()).zip(c2.remainder()) {
+    for ((v, p), q) in values(chunks.remainder())
+        .zip(c1.remainder())
+        .zip(c2.remainder())
+    {
         sa += v * p;
         sb += v * q;
     }

@@ -74,7 +74,7 @@ impl ModelPackage<'_> {
     /// the left station, spacing, fraction t in \[0, 1\]). At a joint the later
     /// segment wins. `None` off the bridge.
     pub fn locate(&self, s: f64) -> Option<(usize, f64, f64)> {
-        if s.is_nan() || s < 0.0 {
+        if s.is_nan() || s < 0.0 || s > self.track_length() {
             return None;
         }
         // Binary search for the last segment starting at or before s.
