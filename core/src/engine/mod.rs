@@ -101,11 +101,14 @@ type FreeMatrix = [[f64; MAX_N]; MAX_N];
 /// A dense free × track matrix.
 type CouplingMatrix = [[f64; MAX_W]; MAX_N];
 
+/// A matrix block given by its entries, and its used width.
+type Block<'f> = (&'f dyn Fn(usize, usize) -> f64, usize);
+
 /// Rows of blocks laid side by side, each block packed to its used width:
 /// row i of the result is [b₀(i, 0..w₀), b₁(i, 0..w₁), …].
 fn side_by_side<const C: usize, const R: usize>(
     rows: usize,
-    blocks: &[(&dyn Fn(usize, usize) -> f64, usize)],
+    blocks: &[Block<'_>],
 ) -> [[f64; C]; R] {
     let mut out = [[0.0; C]; R];
     for (i, row) in out.iter_mut().enumerate().take(rows) {
@@ -902,7 +905,10 @@ impl<'a> Engine<'a> {
                     step.p_b0 = [p0[0][0], p0[1][0], p0[2][0]];
                 }
                 if let Some(slot) = self.ws.get_mut(w_index + j) {
-                    *slot = step;
+                    // Off the bridge before and after: nothing to write.
+                    if step.at.is_some() || slot.at.is_some() {
+                        *slot = step;
+                    }
                 }
             }
             // Unbalanced lateral acceleration at the car's centre.
