@@ -248,13 +248,12 @@ impl Car {
     }
 }
 
-/// A wheelset in one step: where it is, and its per-step modal constants.
+/// A wheelset in one step: where it is, and its per-step modal constants
+/// (computed in the step's first coupled pass).
 #[derive(Clone, Copy, Debug, Default)]
 struct WheelsetStep {
     at: Option<TablePosition>,
-    /// P0, P1 of b1 and P0 of b0 per component (see the module docs).
-    p_b1: [[f64; 2]; 3],
-    p_b0: [f64; 3],
+    constants: Option<wheelset::StepConstants>,
 }
 
 /// Peak of an indicator with where it happened.
@@ -329,6 +328,9 @@ pub struct Engine<'a> {
     qd: [f64; MAX_MODES],
     qdd: [f64; MAX_MODES],
     f_prev: [f64; MAX_MODES],
+    /// This step's b1 = a1 q_n + q̇_n and b0 = a0 q_n + a2 q̇_n + q̈_n.
+    b1: [f64; MAX_MODES],
+    b0: [f64; MAX_MODES],
     /// The coupling force of the step before (for the predictor).
     f_prev2: [f64; MAX_MODES],
     /// (4/dt²) Σ_w φ_wᵀ M_w φ_w per mode: the linked wheelsets' inertia on the
@@ -402,6 +404,8 @@ impl<'a> Engine<'a> {
             qd: [0.0; MAX_MODES],
             qdd: [0.0; MAX_MODES],
             f_prev: [0.0; MAX_MODES],
+            b1: [0.0; MAX_MODES],
+            b0: [0.0; MAX_MODES],
             f_prev2: [0.0; MAX_MODES],
             coupling_diag: [0.0; MAX_MODES],
             linked_wheelsets: 0,
@@ -873,8 +877,8 @@ impl<'a> Engine<'a> {
                 *r = v0 + c * v1 - (g[0] * a[0] + g[1] * a[1] + g[2] * a[2]);
             }
         }
-        let b1s = b1.get(..n).unwrap_or(&[]);
-        let b0s = b0.get(..n).unwrap_or(&[]);
+        self.b1 = b1;
+        self.b0 = b0;
         // Wheelset positions and their per-step constants; per-car constants.
         let refresh_preconditioner = self.steps % PRECONDITIONER_REFRESH == 0;
         let mut on_count = 0usize;
@@ -893,16 +897,13 @@ impl<'a> Engine<'a> {
             for j in 0..nt {
                 let s = s_head - front - offsets.get(j).copied().unwrap_or(0.0);
                 let at = TablePosition::at(&self.pkg, s);
-                let mut step = WheelsetStep {
+                let step = WheelsetStep {
                     at,
                     ..WheelsetStep::default()
                 };
-                if let Some(at) = &at {
+                if at.is_some() {
                     on_bridge = true;
                     on_count += 1;
-                    let [p1, p0] = wheelset::value_and_slope_of_two(&self.pkg, at, b1s, b0s);
-                    step.p_b1 = p1;
-                    step.p_b0 = [p0[0][0], p0[1][0], p0[2][0]];
                 }
                 if let Some(slot) = self.ws.get_mut(w_index + j) {
                     // Off the bridge before and after: nothing to write.
@@ -1162,9 +1163,12 @@ impl<'a> Engine<'a> {
             n,
             a0,
             a1,
+            b1,
+            b0,
             ..
         } = self;
         let (n, a0, a1) = (*n, *a0, *a1);
+        let (b1, b0) = (b1.get(..n).unwrap_or(&[]), b0.get(..n).unwrap_or(&[]));
         let Some(Some(car)) = cars.get_mut(c) else {
             return;
         };
@@ -1174,28 +1178,28 @@ impl<'a> Engine<'a> {
         let (first_ws, nw) = (car.first_ws, 3 * ty.nt);
         let qs = q.get(..n).unwrap_or(&[]);
         for j in 0..ty.nt {
-            let Some(step) = ws.get(first_ws + j) else {
+            let Some(step) = ws.get_mut(first_ws + j) else {
                 continue;
             };
-            let Some(at) = &step.at else {
+            let Some(at) = step.at else {
                 continue;
             };
-            let p = wheelset::products(pkg, at, qs);
-            for (comp, ((&[p0, p1, p2], &[b1v, b1s]), &b0v)) in p
-                .iter()
-                .zip(step.p_b1.iter())
-                .zip(step.p_b0.iter())
-                .enumerate()
+            let (p, constants) = match step.constants {
+                Some(k) => (wheelset::products(pkg, &at, qs), k),
+                None => {
+                    let (p, k) = wheelset::products_with_constants(pkg, &at, qs, b1, b0);
+                    step.constants = Some(k);
+                    (p, k)
+                }
+            };
+            for (comp, ((&[p0, p1, p2], &[b1v, b1s]), &b0v)) in
+                p.iter().zip(constants.b1.iter()).zip(constants.b0.iter()).enumerate()
             {
                 let k = 3 * j + comp;
-                if let (Some(u), Some(ud), Some(udd)) =
-                    (car.u.get_mut(k), car.ud.get_mut(k), car.udd.get_mut(k))
-                {
+                if let (Some(u), Some(ud), Some(udd)) = (car.u.get_mut(k), car.ud.get_mut(k), car.udd.get_mut(k)) {
                     *u = p0;
                     *ud = a1 * p0 - b1v + speed * p1;
-                    *udd = a0 * p0 - b0v
-                        + 2.0 * speed * (a1 * p1 - b1s)
-                        + (speed * speed * p2 + accel * p1);
+                    *udd = a0 * p0 - b0v + 2.0 * speed * (a1 * p1 - b1s) + (speed * speed * p2 + accel * p1);
                 }
             }
         }

@@ -91,73 +91,75 @@ pub fn products(pkg: &ModelPackage<'_>, at: &TablePosition, z: &[f64]) -> [[f64;
     out
 }
 
-/// P0 and P1 of two modal vectors (the per-step constants), reading each
-/// table row once.
-pub fn value_and_slope_of_two(
-    pkg: &ModelPackage<'_>,
-    at: &TablePosition,
-    z1: &[f64],
-    z2: &[f64],
-) -> [[[f64; 2]; 3]; 2] {
-    let mut out = [[[0.0; 2]; 3]; 2];
-    let row = |station: usize, r: usize| pkg.shape_row(station, r).unwrap_or(&[]);
-    for c in 0..3 {
-        let (k0, k1) = (at.station, at.station + 1);
-        let rows = [
-            row(k0, 3 * c),
-            row(k0, 3 * c + 1),
-            row(k1, 3 * c),
-            row(k1, 3 * c + 1),
-        ];
-        let mut d1 = [0.0; 4];
-        let mut d2 = [0.0; 4];
-        for (i, r) in rows.iter().enumerate() {
-            let (a, b) = dot2(r, z1, z2);
-            if let (Some(x), Some(y)) = (d1.get_mut(i), d2.get_mut(i)) {
-                *x = a;
-                *y = b;
-            }
-        }
-        for (o, d) in out.iter_mut().zip([d1, d2]) {
-            if let Some(slot) = o.get_mut(c) {
-                slot[0] = at.value.iter().zip(d).map(|(a, b)| a * b).sum();
-                slot[1] = at.slope.iter().zip(d).map(|(a, b)| a * b).sum();
-            }
-        }
-    }
-    out
+/// The step's constants of a wheelset: P0, P1 of b1 and P0 of b0 per
+/// component (see the engine: q̇ = a1 q − b1, q̈ = a0 q − b0).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepConstants {
+    /// (P0, P1) of b1 per component.
+    pub b1: [[f64; 2]; 3],
+    /// P0 of b0 per component.
+    pub b0: [f64; 3],
 }
 
-/// Dot products of one table row with two vectors at once.
-fn dot2(row: &[u8], z1: &[f64], z2: &[f64]) -> (f64, f64) {
-    let n = z1.len().min(z2.len());
-    let (row, z1, z2) = (
-        row.get(..8 * n).unwrap_or(row),
-        z1.get(..n).unwrap_or(z1),
-        z2.get(..n).unwrap_or(z2),
-    );
-    let (mut a, mut b) = ([0.0f64; 4], [0.0f64; 4]);
+/// [`products`] of q together with the step's constants of b1 and b0,
+/// reading each table row once.
+pub fn products_with_constants(
+    pkg: &ModelPackage<'_>,
+    at: &TablePosition,
+    q: &[f64],
+    b1: &[f64],
+    b0: &[f64],
+) -> ([[f64; 3]; 3], StepConstants) {
+    let mut out = [[0.0; 3]; 3];
+    let mut k = StepConstants::default();
+    let row = |station: usize, r: usize| pkg.shape_row(station, r).unwrap_or(&[]);
+    for (c, (o, (kb1, kb0))) in out.iter_mut().zip(k.b1.iter_mut().zip(k.b0.iter_mut())).enumerate() {
+        let (k0, k1) = (at.station, at.station + 1);
+        let rows = [row(k0, 3 * c), row(k0, 3 * c + 1), row(k1, 3 * c), row(k1, 3 * c + 1)];
+        let mut dq = [0.0; 4];
+        let mut d1 = [0.0; 4];
+        let mut d0 = [0.0; 4];
+        for (i, r) in rows.iter().enumerate() {
+            let [a, b, cc] = dot3(r, [q, b1, b0]);
+            if let (Some(x), Some(y), Some(z)) = (dq.get_mut(i), d1.get_mut(i), d0.get_mut(i)) {
+                (*x, *y, *z) = (a, b, cc);
+            }
+        }
+        let w = |wt: &[f64; 4], d: [f64; 4]| wt.iter().zip(d).map(|(a, b)| a * b).sum::<f64>();
+        o[0] = w(&at.value, dq);
+        o[1] = w(&at.slope, dq);
+        o[2] = at.curvature[0] * dot(row(k0, 3 * c + 2), q) + at.curvature[1] * dot(row(k1, 3 * c + 2), q);
+        *kb1 = [w(&at.value, d1), w(&at.slope, d1)];
+        *kb0 = w(&at.value, d0);
+    }
+    (out, k)
+}
+
+/// Dot products of one table row with three vectors at once, each in four
+/// interleaved partial sums.
+fn dot3(row: &[u8], z: [&[f64]; 3]) -> [f64; 3] {
+    let n = z.iter().map(|v| v.len()).min().unwrap_or(0);
+    let row = row.get(..8 * n).unwrap_or(&[]);
+    let [z0, z1, z2] = z.map(|v| v.get(..n).unwrap_or(&[]));
+    let mut acc = [[0.0f64; 4]; 3];
     let mut chunks = row.chunks_exact(32);
-    let (mut c1, mut c2) = (z1.chunks_exact(4), z2.chunks_exact(4));
-    for ((bytes, x1), x2) in (&mut chunks).zip(&mut c1).zip(&mut c2) {
+    let (mut c0, mut c1, mut c2) = (z0.chunks_exact(4), z1.chunks_exact(4), z2.chunks_exact(4));
+    for (((bytes, x0), x1), x2) in (&mut chunks).zip(&mut c0).zip(&mut c1).zip(&mut c2) {
         for (i, v) in values(bytes).enumerate() {
-            if let (Some(aa), Some(bb), Some(p), Some(q)) =
-                (a.get_mut(i), b.get_mut(i), x1.get(i), x2.get(i))
-            {
-                *aa += v * p;
-                *bb += v * q;
+            for (a, x) in acc.iter_mut().zip([x0, x1, x2]) {
+                if let (Some(slot), Some(p)) = (a.get_mut(i), x.get(i)) {
+                    *slot += v * p;
+                }
             }
         }
     }
-    let (mut sa, mut sb) = (a.iter().sum::<f64>(), b.iter().sum::<f64>());
-    for ((v, p), q) in values(chunks.remainder())
-        .zip(c1.remainder())
-        .zip(c2.remainder())
-    {
-        sa += v * p;
-        sb += v * q;
+    let mut s = acc.map(|a| a.iter().sum::<f64>());
+    for (((v, p0), p1), p2) in values(chunks.remainder()).zip(c0.remainder()).zip(c1.remainder()).zip(c2.remainder()) {
+        s[0] += v * p0;
+        s[1] += v * p1;
+        s[2] += v * p2;
     }
-    (sa, sb)
+    s
 }
 
 /// f_n += Σ_c r_c φ_c,n(s): the modal force of a wheelset force `r` (y, z, θ).
