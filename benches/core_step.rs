@@ -65,6 +65,29 @@ fn scenario() -> Scenario {
     }
 }
 
+/// Floating-point operations of one step, counted from the algorithm (see
+/// the engine's module docs): per linked wheelset and coupled pass, 14
+/// length-N dot products per component (rows φ, φ' at both stations against
+/// q, b1, b0; φ'' against q) and 12 length-N axpys for its force; per car,
+/// the four condensed maps; the bridge's own O(N) work. One FMA = 2 flops.
+fn flops_per_step(
+    modes: usize,
+    linked_wheelsets: usize,
+    passes: f64,
+    cars: usize,
+    nf: usize,
+    nt: usize,
+) -> f64 {
+    let (n, w) = (modes as f64, linked_wheelsets as f64);
+    let (nf, nw) = (nf as f64, 3.0 * nt as f64);
+    let wheelset = 2.0 * (3.0 * 14.0 * n + 12.0 * n);
+    let car_rigid = 2.0 * (nf * 2.0 * nf + nw * (nw + 2.0 * nf)) + 300.0;
+    let car_linked = 2.0 * (nw * 3.0 * nw * passes + nf * 2.0 * nw);
+    let linked_cars = (w / nt as f64).ceil();
+    let bridge = 20.0 * n;
+    w * wheelset * passes.max(1.0) + cars as f64 * car_rigid + linked_cars * car_linked + bridge
+}
+
 fn engine<'a>(pkg: ModelPackage<'a>, consist: &[&str], s_head: f64) -> Engine<'a> {
     let start = TrainState {
         t: 0.0,
@@ -104,10 +127,10 @@ fn bench(c: &mut Criterion) {
                 iterations += u64::from(e.last_step().iterations);
             })
         });
-        eprintln!(
-            "{name}: mean coupling iterations per step {:.2}",
-            iterations as f64 / e.steps().max(1) as f64
-        );
+        let passes = iterations as f64 / e.steps().max(1) as f64;
+        let linked = if s_head > 0.0 { 32 } else { 0 };
+        let flops = flops_per_step(pkg.mode_count(), linked, passes, consist.len(), 15, 4);
+        eprintln!("{name}: {passes:.2} coupled passes per step, {flops:.0} flops per step (counted; divide by the time above for GFLOP/s)");
     }
     group.finish();
     let mut group = c.benchmark_group("scenario");

@@ -1192,14 +1192,21 @@ impl<'a> Engine<'a> {
                     (p, k)
                 }
             };
-            for (comp, ((&[p0, p1, p2], &[b1v, b1s]), &b0v)) in
-                p.iter().zip(constants.b1.iter()).zip(constants.b0.iter()).enumerate()
+            for (comp, ((&[p0, p1, p2], &[b1v, b1s]), &b0v)) in p
+                .iter()
+                .zip(constants.b1.iter())
+                .zip(constants.b0.iter())
+                .enumerate()
             {
                 let k = 3 * j + comp;
-                if let (Some(u), Some(ud), Some(udd)) = (car.u.get_mut(k), car.ud.get_mut(k), car.udd.get_mut(k)) {
+                if let (Some(u), Some(ud), Some(udd)) =
+                    (car.u.get_mut(k), car.ud.get_mut(k), car.udd.get_mut(k))
+                {
                     *u = p0;
                     *ud = a1 * p0 - b1v + speed * p1;
-                    *udd = a0 * p0 - b0v + 2.0 * speed * (a1 * p1 - b1s) + (speed * speed * p2 + accel * p1);
+                    *udd = a0 * p0 - b0v
+                        + 2.0 * speed * (a1 * p1 - b1s)
+                        + (speed * speed * p2 + accel * p1);
                 }
             }
         }

@@ -113,9 +113,18 @@ pub fn products_with_constants(
     let mut out = [[0.0; 3]; 3];
     let mut k = StepConstants::default();
     let row = |station: usize, r: usize| pkg.shape_row(station, r).unwrap_or(&[]);
-    for (c, (o, (kb1, kb0))) in out.iter_mut().zip(k.b1.iter_mut().zip(k.b0.iter_mut())).enumerate() {
+    for (c, (o, (kb1, kb0))) in out
+        .iter_mut()
+        .zip(k.b1.iter_mut().zip(k.b0.iter_mut()))
+        .enumerate()
+    {
         let (k0, k1) = (at.station, at.station + 1);
-        let rows = [row(k0, 3 * c), row(k0, 3 * c + 1), row(k1, 3 * c), row(k1, 3 * c + 1)];
+        let rows = [
+            row(k0, 3 * c),
+            row(k0, 3 * c + 1),
+            row(k1, 3 * c),
+            row(k1, 3 * c + 1),
+        ];
         let mut dq = [0.0; 4];
         let mut d1 = [0.0; 4];
         let mut d0 = [0.0; 4];
@@ -128,7 +137,8 @@ pub fn products_with_constants(
         let w = |wt: &[f64; 4], d: [f64; 4]| wt.iter().zip(d).map(|(a, b)| a * b).sum::<f64>();
         o[0] = w(&at.value, dq);
         o[1] = w(&at.slope, dq);
-        o[2] = at.curvature[0] * dot(row(k0, 3 * c + 2), q) + at.curvature[1] * dot(row(k1, 3 * c + 2), q);
+        o[2] = at.curvature[0] * dot(row(k0, 3 * c + 2), q)
+            + at.curvature[1] * dot(row(k1, 3 * c + 2), q);
         *kb1 = [w(&at.value, d1), w(&at.slope, d1)];
         *kb0 = w(&at.value, d0);
     }
@@ -154,7 +164,11 @@ fn dot3(row: &[u8], z: [&[f64]; 3]) -> [f64; 3] {
         }
     }
     let mut s = acc.map(|a| a.iter().sum::<f64>());
-    for (((v, p0), p1), p2) in values(chunks.remainder()).zip(c0.remainder()).zip(c1.remainder()).zip(c2.remainder()) {
+    for (((v, p0), p1), p2) in values(chunks.remainder())
+        .zip(c0.remainder())
+        .zip(c1.remainder())
+        .zip(c2.remainder())
+    {
         s[0] += v * p0;
         s[1] += v * p1;
         s[2] += v * p2;
