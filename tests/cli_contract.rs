@@ -155,3 +155,98 @@ fn tempdir(name: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
+
+/// `simulate` writes the summary keys of DESIGN §6 and a time series, for a
+/// real record through the whole pipeline (build in memory, read, map, scale).
+#[test]
+fn simulate_writes_the_contract_outputs() {
+    let dir = tempdir("simulate");
+    let out = railquake(&[
+        "simulate",
+        "--bridge",
+        "reduced-models/models/bridges/ss32.toml",
+        "--train",
+        "reduced-models/models/trains/manchester-8.toml",
+        "--speed",
+        "200",
+        "--record",
+        "data/ground-motions/el-centro-1940/elcentro-ns-chopra.csv",
+        "--pga",
+        "0.2",
+        "--vertical-ratio",
+        "0.5",
+        "--modes",
+        "12",
+        "--duration",
+        "12",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "peak_derailment_factor",
+        "peak_offload_factor",
+        "peak_unloading_rate",
+        "peak_lateral_axle_force_ratio",
+        "peak_carbody_acc_z",
+        "peak_carbody_acc_y",
+        "max_advisory",
+        "contact_loss_events",
+        "modes",
+        "dt",
+        "wall_time_s",
+        "realtime_factor",
+    ] {
+        assert!(s.get(key).is_some(), "summary.json lacks {key}");
+    }
+    assert_eq!(s["model"], "reduced");
+    assert!(
+        s["observations"]["midspan"]["peak_disp_z"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
+    for level in ["Caution", "ServiceBrake", "EmergencyBrake"] {
+        assert!(s["first_advisory_time_s"].get(level).is_some());
+    }
+    // PGA scaled to 0.2 g of the horizontal (single) component.
+    assert!((s["legacy"]["pga_mps2"].as_f64().unwrap() - 0.2 * 9.80665).abs() < 1e-9);
+    let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(header.starts_with("t_s,") && header.contains("midspan_disp_z_m"));
+    assert!(csv.lines().count() > 500);
+}
+
+#[test]
+fn simulate_names_a_bad_record_line() {
+    let dir = tempdir("badrecord");
+    let record = dir.join("bad.csv");
+    std::fs::write(&record, "time,acc (g)\n0,0\n0.01,0.1\n0.02,oops\n").unwrap();
+    let out = railquake(&[
+        "simulate",
+        "--bridge",
+        "reduced-models/models/bridges/ss32.toml",
+        "--train",
+        "reduced-models/models/trains/moving-force.toml",
+        "--speed",
+        "100",
+        "--record",
+        record.to_str().unwrap(),
+        "--modes",
+        "4",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("line 4") && err.contains("not a number"),
+        "{err}"
+    );
+}

@@ -343,6 +343,8 @@ pub struct Engine<'a> {
     ws: [WheelsetStep; MAX_WHEELSETS],
     contact_lost: [bool; MAX_WHEELSETS],
     train: TrainState,
+    /// Time of step 0.
+    t_start: f64,
     t: f64,
     a_now: [f64; 3],
     last_sample: Option<(f64, [f64; 3])>,
@@ -415,6 +417,7 @@ impl<'a> Engine<'a> {
             ws: [WheelsetStep::default(); MAX_WHEELSETS],
             contact_lost: [false; MAX_WHEELSETS],
             train,
+            t_start: train.t,
             t: train.t,
             a_now: [0.0; 3],
             last_sample: None,
@@ -776,8 +779,11 @@ impl<'a> Engine<'a> {
     fn advance_to(&mut self, t: f64, from: (f64, [f64; 3]), to: (f64, [f64; 3])) {
         let dt = self.cfg.dt;
         let span = to.0 - from.0;
-        while self.t + dt <= t + 1e-9 * dt {
-            let t1 = self.t + dt;
+        // Step k ends at t₀ + k·dt exactly (no drift from repeated additions).
+        let t_start = self.t_start;
+        let at = |k: u64| t_start + k as f64 * dt;
+        while at(self.steps + 1) <= t + 1e-9 * dt {
+            let t1 = at(self.steps + 1);
             let w = if span > 0.0 {
                 ((t1 - from.0) / span).clamp(0.0, 1.0)
             } else {
