@@ -73,6 +73,7 @@ pub struct GroundTriggers {
     steps: [SdofStep; SI_PERIODS],
     state: [[[f64; 2]; 2]; SI_PERIODS],
     peak_sd: [f64; SI_PERIODS],
+    si: f64,
 }
 
 impl Default for GroundTriggers {
@@ -84,6 +85,7 @@ impl Default for GroundTriggers {
             steps: [SdofStep::default(); SI_PERIODS],
             state: [[[0.0; 2]; 2]; SI_PERIODS],
             peak_sd: [0.0; SI_PERIODS],
+            si: 0.0,
         }
     }
 }
@@ -125,6 +127,7 @@ impl GroundTriggers {
             }
         }
         self.last = Some((t, a));
+        self.si = self.integrate_si();
     }
 
     /// PGA so far \[m/s²\].
@@ -132,8 +135,12 @@ impl GroundTriggers {
         self.pga
     }
 
-    /// Railway SI so far \[cm/s\].
+    /// Railway SI so far \[cm/s\] (updated with every sample).
     pub fn si_cmps(&self) -> f64 {
+        self.si
+    }
+
+    fn integrate_si(&self) -> f64 {
         let psv = |i: usize| {
             2.0 * core::f64::consts::PI / period(i) * self.peak_sd.get(i).copied().unwrap_or(0.0)
         };

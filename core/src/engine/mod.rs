@@ -101,6 +101,62 @@ type FreeMatrix = [[f64; MAX_N]; MAX_N];
 /// A dense free × track matrix.
 type CouplingMatrix = [[f64; MAX_W]; MAX_N];
 
+/// The rows of a fixed-capacity matrix without their exact zeros.
+#[derive(Clone, Debug)]
+struct SparseRows<const C: usize, const R: usize> {
+    values: [[f64; C]; R],
+    cols: [[u8; C]; R],
+    lens: [u8; R],
+}
+
+impl<const C: usize, const R: usize> SparseRows<C, R> {
+    /// Keeps the nonzero entries of each row (C ≤ 256).
+    fn from_dense(dense: &[[f64; C]; R]) -> Self {
+        let mut out = Self {
+            values: [[0.0; C]; R],
+            cols: [[0; C]; R],
+            lens: [0; R],
+        };
+        for (((row, vals), cols), len) in dense
+            .iter()
+            .zip(out.values.iter_mut())
+            .zip(out.cols.iter_mut())
+            .zip(out.lens.iter_mut())
+        {
+            let mut k = 0;
+            for (c, v) in row.iter().enumerate() {
+                if *v != 0.0 {
+                    if let (Some(slot), Some(col), Ok(index)) =
+                        (vals.get_mut(k), cols.get_mut(k), u8::try_from(c))
+                    {
+                        *slot = *v;
+                        *col = index;
+                        k += 1;
+                    }
+                }
+            }
+            *len = u8::try_from(k).unwrap_or(u8::MAX);
+        }
+        out
+    }
+
+    /// y += A x over the first `y.len()` rows.
+    fn mul_add(&self, x: &[f64], y: &mut [f64]) {
+        for ((vals, (cols, len)), yi) in self
+            .values
+            .iter()
+            .zip(self.cols.iter().zip(self.lens.iter()))
+            .zip(y.iter_mut())
+        {
+            let mut s = 0.0;
+            for (v, c) in vals.iter().zip(cols.iter()).take(usize::from(*len)) {
+                s += v * x.get(usize::from(*c)).copied().unwrap_or(0.0);
+            }
+            *yi += s;
+        }
+    }
+}
+
 /// A matrix block given by its entries, and its used width.
 type Block<'f> = (&'f dyn Fn(usize, usize) -> f64, usize);
 
@@ -157,9 +213,13 @@ struct TypeData<'a> {
     /// [K̂⁻¹M_v | K̂⁻¹C_vv] (nf × 2nf): x_g from [a0x + a2ẋ + ẍ − r ã; a1x + ẋ].
     xg_map: [[f64; 2 * MAX_N]; MAX_N],
     /// [M_ww | K_wv | C_wv] (3nt × (3nt + 2nf)): R₀ − W from [r_w ã; x_g; a1(x_g − x) − ẋ].
-    r0_map: [[f64; MAX_W + 2 * MAX_N]; MAX_W],
-    /// [A_u | A_d | M_ww] (3nt × 9nt): R − R₀ from [u; u̇; ü].
-    force_map: [[f64; 3 * MAX_W]; MAX_W],
+    /// Mostly zeros (a wheelset's rows reach only its own bogie), so kept sparse.
+    r0_map: SparseRows<{ MAX_W + 2 * MAX_N }, MAX_W>,
+    /// [A_u | A_d | M_ww] (3nt × 9nt): R − R₀ from [u; u̇; ü] (the M_ww third
+    /// is block-diagonal, hence sparse rows).
+    force_map: SparseRows<{ 3 * MAX_W }, MAX_W>,
+    /// M_ww (for the coupled iteration's preconditioner).
+    mww: TrackMatrix,
     /// [S_u | S_d] (nf × 6nt): x_g − x₁ from [u; u̇].
     finish_map: [[f64; 2 * MAX_W]; MAX_N],
     /// Ground influence r_v (x, y, z) of each free DOF.
@@ -567,7 +627,7 @@ impl<'a> Engine<'a> {
                 (&|i, k| getf(&kic, i, k), nf),
             ],
         );
-        let r0_map = side_by_side(
+        let r0_dense: [[f64; MAX_W + 2 * MAX_N]; MAX_W] = side_by_side(
             nw,
             &[
                 (&|i, k| get(&mww, i, k), nw),
@@ -575,7 +635,7 @@ impl<'a> Engine<'a> {
                 (&|i, k| at(VehicleBlock::Cvw, k, i), nf),
             ],
         );
-        let force_map = side_by_side(
+        let force_dense: [[f64; 3 * MAX_W]; MAX_W] = side_by_side(
             nw,
             &[
                 (&|i, k| get(&au, i, k), nw),
@@ -604,8 +664,9 @@ impl<'a> Engine<'a> {
             static_axle,
             offsets,
             xg_map,
-            r0_map,
-            force_map,
+            r0_map: SparseRows::from_dense(&r0_dense),
+            force_map: SparseRows::from_dense(&force_dense),
+            mww,
             finish_map,
             ground,
             statics,
@@ -864,8 +925,6 @@ impl<'a> Engine<'a> {
         let n = self.n;
         let (a0, a1, a2) = (self.a0, self.a1, self.a2);
         // Bridge predictors b1, b0 and right-hand side.
-        let mut b1 = [0.0; MAX_MODES];
-        let mut b0 = [0.0; MAX_MODES];
         let mut rhs = [0.0; MAX_MODES];
         for i in 0..n.min(MAX_MODES) {
             let (q, qd, qdd) = (self.q.get(i), self.qd.get(i), self.qdd.get(i));
@@ -877,14 +936,14 @@ impl<'a> Engine<'a> {
             let c = self.c_modal.get(i).copied().unwrap_or(0.0);
             let g = self.gamma.get(i).copied().unwrap_or([0.0; 3]);
             let (v1, v0) = (a1 * q + qd, a0 * q + a2 * qd + qdd);
-            if let (Some(x1), Some(x0), Some(r)) = (b1.get_mut(i), b0.get_mut(i), rhs.get_mut(i)) {
+            if let (Some(x1), Some(x0), Some(r)) =
+                (self.b1.get_mut(i), self.b0.get_mut(i), rhs.get_mut(i))
+            {
                 *x1 = v1;
                 *x0 = v0;
                 *r = v0 + c * v1 - (g[0] * a[0] + g[1] * a[1] + g[2] * a[2]);
             }
         }
-        self.b1 = b1;
-        self.b0 = b0;
         // Wheelset positions and their per-step constants; per-car constants.
         let refresh_preconditioner = self.steps % PRECONDITIONER_REFRESH == 0;
         let mut on_count = 0usize;
@@ -1003,8 +1062,8 @@ impl<'a> Engine<'a> {
         for i in 0..n {
             let (qi, v1, v0) = (
                 q.get(i).copied().unwrap_or(0.0),
-                b1.get(i).copied().unwrap_or(0.0),
-                b0.get(i).copied().unwrap_or(0.0),
+                self.b1.get(i).copied().unwrap_or(0.0),
+                self.b0.get(i).copied().unwrap_or(0.0),
             );
             if let (Some(x), Some(xd), Some(xdd)) =
                 (self.q.get_mut(i), self.qd.get_mut(i), self.qdd.get_mut(i))
@@ -1042,11 +1101,10 @@ impl<'a> Engine<'a> {
                     continue;
                 };
                 let phi = wheelset::shapes_of_all_modes(&self.pkg, &at);
-                let nw = 3 * ty.nt;
                 let m = |r: usize, k: usize| {
-                    ty.force_map
+                    ty.mww
                         .get(3 * j + r)
-                        .and_then(|row| row.get(2 * nw + 3 * j + k))
+                        .and_then(|row| row.get(3 * j + k))
                         .copied()
                         .unwrap_or(0.0)
                 };
@@ -1144,8 +1202,7 @@ impl<'a> Engine<'a> {
             xg.get(..nf).unwrap_or(&[]),
             rel.get(..nf).unwrap_or(&[]),
         ]);
-        dense_mul_add(
-            ty.r0_map.get(..nw).unwrap_or(&[]),
+        ty.r0_map.mul_add(
             v.get(..used).unwrap_or(&[]),
             r0.get_mut(..nw).unwrap_or(&mut []),
         );
@@ -1222,8 +1279,7 @@ impl<'a> Engine<'a> {
             car.ud.get(..nw).unwrap_or(&[]),
             car.udd.get(..nw).unwrap_or(&[]),
         ]);
-        dense_mul_add(
-            ty.force_map.get(..nw).unwrap_or(&[]),
+        ty.force_map.mul_add(
             v.get(..used).unwrap_or(&[]),
             r.get_mut(..nw).unwrap_or(&mut []),
         );
