@@ -1075,13 +1075,29 @@ impl<'a> Engine<'a> {
                 }
             }
         }
-        self.f_prev2 = self.f_prev;
-        self.f_prev = force;
+        // Keep F_n and F_n−1 for the predictor (only the n modes in use).
+        if let (Some(p2), Some(p1)) = (self.f_prev2.get_mut(..n), self.f_prev.get(..n)) {
+            p2.copy_from_slice(p1);
+        }
+        if let (Some(p1), Some(f)) = (self.f_prev.get_mut(..n), force.get(..n)) {
+            p1.copy_from_slice(f);
+        }
         if finite {
             for car in self.cars.iter_mut().flatten() {
-                car.x = car.x1;
-                car.xd = car.xd1;
-                car.xdd = car.xdd1;
+                let nf = self
+                    .types
+                    .get(car.ty)
+                    .and_then(|t| t.as_ref())
+                    .map_or(0, |t| t.nf);
+                for (to, from) in [
+                    (&mut car.x, &car.x1),
+                    (&mut car.xd, &car.xd1),
+                    (&mut car.xdd, &car.xdd1),
+                ] {
+                    if let (Some(t), Some(f)) = (to.get_mut(..nf), from.get(..nf)) {
+                        t.copy_from_slice(f);
+                    }
+                }
             }
         }
         self.t = t1;
@@ -1208,9 +1224,9 @@ impl<'a> Engine<'a> {
         );
         car.x_g = xg;
         car.r_const = r0;
-        car.u = [0.0; MAX_W];
-        car.ud = [0.0; MAX_W];
-        car.udd = [0.0; MAX_W];
+        for v in [&mut car.u, &mut car.ud, &mut car.udd] {
+            v.iter_mut().take(nw).for_each(|x| *x = 0.0);
+        }
         car.r = r0;
     }
 
