@@ -69,7 +69,9 @@ fn scenario() -> Scenario {
 /// the engine's module docs): per linked wheelset and coupled pass, 14
 /// length-N dot products per component (rows φ, φ' at both stations against
 /// q, b1, b0; φ'' against q) and 12 length-N axpys for its force; per car,
-/// the four condensed maps; the bridge's own O(N) work. One FMA = 2 flops.
+/// the four condensed maps counted as dense (two of them are stored sparse
+/// and skip their zeros, so the executed count is somewhat lower); the
+/// bridge's own O(N) work. One FMA = 2 flops.
 fn flops_per_step(
     modes: usize,
     linked_wheelsets: usize,
