@@ -391,3 +391,51 @@ fn a_package_that_does_not_match_the_consist_is_refused() {
     );
     assert!(err.to_string().contains("does not match the consist"));
 }
+
+/// On a curve the rails carry the unbalanced lateral force: a train standing
+/// (V = 0) on the canted xia-miandian curve has a_u = −g Δh / (2B₀) on every
+/// body, and once its transients have died out the lateral rail forces of
+/// all wheelsets add up to m_train · a_u (equilibrium of the vehicles; the
+/// bridge's own deflection does not change the sum; tolerance 1e-3 for the
+/// last of the decaying transients after 30 s).
+#[test]
+fn lateral_rail_forces_balance_the_unbalanced_acceleration() {
+    let text = common::bridge_text("xia-miandian");
+    let train = common::train("manchester-8");
+    let bytes = common::package(&text, &train, 30);
+    let pkg = ModelPackage::parse(&bytes).unwrap();
+    let mass = train.total_mass();
+    let cars = common::consist(&train);
+    let cfg = EngineConfig {
+        dt: 2e-3,
+        ..EngineConfig::with_limits(pkg.limits())
+    };
+    // The first four cars (head at s = 100 m, 25 m cars) stand on the bridge; the rest are on the
+    // straight approach, where a_u = 0.
+    let standing = TrainState {
+        t: 0.0,
+        s_head: 100.0,
+        speed: 0.0,
+        acceleration: 0.0,
+    };
+    let mut e = Engine::new(pkg, &cars, cfg, standing).unwrap();
+    e.push_ground(0.0, [0.0; 3]).unwrap();
+    for k in 1..=3000 {
+        e.push_ground(k as f64 * 0.01, [0.0; 3]).unwrap();
+    }
+    let a_u = -9.80665 * 0.055 / 1.5;
+    let expected = mass / 8.0 * a_u;
+    for car in 0..8 {
+        let h: f64 = e
+            .car_rail_forces(car)
+            .unwrap()
+            .chunks(3)
+            .map(|r| r[0])
+            .sum();
+        let want = if car < 4 { expected } else { 0.0 };
+        assert!(
+            (h - want).abs() < 1e-3 * expected.abs(),
+            "car {car}: ΣH {h} vs {want}"
+        );
+    }
+}
