@@ -1,6 +1,6 @@
-//! Small dense kernels on fixed-capacity arrays: matrices stored row-major in
-//! little-endian package bytes (read in place), and a Cholesky factor of up to
-//! [`MAX_N`] unknowns kept in the engine state.
+//! Small dense kernels: decoding little-endian `f64` read in place from
+//! package bytes, and a Cholesky factor of up to [`MAX_N`] unknowns (used when
+//! the engine condenses a vehicle type).
 
 /// Largest system a [`Cholesky`] factor holds.
 pub const MAX_N: usize = crate::package::format::capacity::MAX_VEHICLE_FREE_DOFS;
@@ -12,30 +12,6 @@ pub fn values(bytes: &[u8]) -> impl Iterator<Item = f64> + '_ {
         b.copy_from_slice(c);
         f64::from_le_bytes(b)
     })
-}
-
-/// y += A x for a row-major `rows × x.len()` matrix in little-endian bytes.
-pub fn mul_add(a: &[u8], x: &[f64], y: &mut [f64]) {
-    let cols = x.len();
-    if cols == 0 {
-        return;
-    }
-    for (row, yi) in a.chunks_exact(8 * cols).zip(y.iter_mut()) {
-        *yi += values(row).zip(x).map(|(m, v)| m * v).sum::<f64>();
-    }
-}
-
-/// y += Aᵀ x for a row-major `x.len() × y.len()` matrix in little-endian bytes.
-pub fn mul_add_transposed(a: &[u8], x: &[f64], y: &mut [f64]) {
-    let cols = y.len();
-    if cols == 0 {
-        return;
-    }
-    for (row, xi) in a.chunks_exact(8 * cols).zip(x) {
-        for (yj, m) in y.iter_mut().zip(values(row)) {
-            *yj += m * xi;
-        }
-    }
 }
 
 /// A Cholesky factor L (A = L Lᵀ) of a symmetric positive definite matrix of
@@ -135,17 +111,5 @@ mod tests {
             assert!((b[i] - x[i]).abs() < 1e-13);
         }
         assert!(Cholesky::new(2, |i, j| if i == j { -1.0 } else { 0.0 }).is_err());
-    }
-
-    #[test]
-    fn byte_matrices_multiply_like_arrays() {
-        let m = [1.0f64, 2.0, 3.0, 4.0, 5.0, 6.0]; // 2 × 3
-        let bytes: std::vec::Vec<u8> = m.iter().flat_map(|v| v.to_le_bytes()).collect();
-        let mut y = [0.0; 2];
-        mul_add(&bytes, &[1.0, 0.0, -1.0], &mut y);
-        assert_eq!(y, [-2.0, -2.0]);
-        let mut z = [0.0; 3];
-        mul_add_transposed(&bytes, &[1.0, 1.0], &mut z);
-        assert_eq!(z, [5.0, 7.0, 9.0]);
     }
 }

@@ -72,14 +72,6 @@ impl<'a> VehicleView<'a> {
         f64_at(self.bytes, off)
     }
 
-    /// The little-endian bytes of a whole block (row-major for matrices).
-    pub fn block_bytes(&self, block: VehicleBlock) -> &'a [u8] {
-        let off = self.start + VEHICLE_FIXED_LEN + 8 * self.layout.offset(block);
-        self.bytes
-            .get(off..off + 8 * self.layout.len(block))
-            .unwrap_or(&[])
-    }
-
     /// Entry (r, c) of a matrix block with `cols` columns.
     pub fn entry(&self, block: VehicleBlock, r: usize, c: usize) -> Option<f64> {
         let cols = match block {

@@ -52,11 +52,6 @@ impl Skyline {
         self.first.len()
     }
 
-    /// Stored entries.
-    pub fn stored(&self) -> usize {
-        self.data.len()
-    }
-
     fn slot(&self, i: usize, j: usize) -> Option<usize> {
         let (i, j) = if i <= j { (i, j) } else { (j, i) };
         let f = *self.first.get(j)?;
