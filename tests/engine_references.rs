@@ -8,6 +8,7 @@ use std::f64::consts::PI;
 
 use railquake_core::engine::{Engine, EngineConfig, TrainState};
 use railquake_core::package::ModelPackage;
+use railquake_rom::vehicle::Train;
 
 /// Frýba's series for the midspan deflection of a simply supported, undamped
 /// Euler–Bernoulli beam under a force P moving at v, during the passage:
@@ -35,6 +36,42 @@ fn fryba_amplification(alpha: f64, l: f64, ei: f64, m: f64) -> f64 {
         peak = peak.max(w);
     }
     peak / static_mid
+}
+
+/// The sprung mass on `pkg` at 100 km/h with step `dt`, its contact point
+/// (0.5 m behind the head) at s = 0 at t = 0, the ground still at t = 0.
+fn sprung_mass_engine<'a>(pkg: ModelPackage<'a>, dt: f64) -> Engine<'a> {
+    let cfg = EngineConfig {
+        dt,
+        ..EngineConfig::with_limits(pkg.limits())
+    };
+    let start = TrainState {
+        t: 0.0,
+        s_head: 0.5,
+        speed: 100.0 / 3.6,
+        acceleration: 0.0,
+    };
+    let mut e = Engine::new(pkg, &["sprung-mass"], cfg, start).unwrap();
+    e.push_ground(0.0, [0.0; 3]).unwrap();
+    e
+}
+
+/// An engine for the whole train with the package's limits, the head at
+/// `s_head` at t = 0 moving at `speed`.
+fn train_engine<'a>(pkg: ModelPackage<'a>, train: &Train, s_head: f64, speed: f64) -> Engine<'a> {
+    let start = TrainState {
+        t: 0.0,
+        s_head,
+        speed,
+        acceleration: 0.0,
+    };
+    Engine::new(
+        pkg,
+        &common::consist(train),
+        EngineConfig::with_limits(pkg.limits()),
+        start,
+    )
+    .unwrap()
 }
 
 /// Steps the engine with a still ground every dt until `t_end`, calling
@@ -153,19 +190,7 @@ fn sprung_mass_matches_an_rk4_solution_of_the_same_equations() {
     let pkg = ModelPackage::parse(&bytes).unwrap();
     let v = 100.0 / 3.6;
     let t_end = 25.0 / v;
-    let cfg = EngineConfig {
-        dt: 1e-4,
-        ..EngineConfig::with_limits(pkg.limits())
-    };
-    // The contact point sits 0.5 m behind the head.
-    let start = TrainState {
-        t: 0.0,
-        s_head: 0.5,
-        speed: v,
-        acceleration: 0.0,
-    };
-    let mut e = Engine::new(pkg, &["sprung-mass"], cfg, start).unwrap();
-    e.push_ground(0.0, [0.0; 3]).unwrap();
+    let mut e = sprung_mass_engine(pkg, 1e-4);
     let (mut peak_w, mut peak_a): (f64, f64) = (0.0, 0.0);
     run_still(&mut e, t_end, |e| {
         peak_w = peak_w.max(-e.deck_response(12.5).unwrap()[0]);
@@ -186,19 +211,7 @@ fn a_vehicle_standing_on_rigid_track_keeps_its_static_loads_exactly() {
     let train = common::train("crh380a-8");
     let bytes = common::package(&text, &train, 20);
     let pkg = ModelPackage::parse(&bytes).unwrap();
-    let standing = TrainState {
-        t: 0.0,
-        s_head: -300.0,
-        speed: 0.0,
-        acceleration: 0.0,
-    };
-    let mut e = Engine::new(
-        pkg,
-        &common::consist(&train),
-        EngineConfig::with_limits(pkg.limits()),
-        standing,
-    )
-    .unwrap();
+    let mut e = train_engine(pkg, &train, -300.0, 0.0);
     e.push_ground(0.0, [0.0; 3]).unwrap();
     run_still(&mut e, 0.5, |_| {});
     let statics = &train.vehicles[0].static_loads;
@@ -226,19 +239,7 @@ fn symmetric_vertical_shaking_gives_no_derailment_or_offload() {
     let bytes = common::package(&text, &train, 40);
     let pkg = ModelPackage::parse(&bytes).unwrap();
     let v = 300.0 / 3.6;
-    let start = TrainState {
-        t: 0.0,
-        s_head: 0.0,
-        speed: v,
-        acceleration: 0.0,
-    };
-    let mut e = Engine::new(
-        pkg,
-        &common::consist(&train),
-        EngineConfig::with_limits(pkg.limits()),
-        start,
-    )
-    .unwrap();
+    let mut e = train_engine(pkg, &train, 0.0, v);
     for k in 0..=1000 {
         let t = k as f64 * 5e-3;
         e.push_ground(t, [0.0, 0.0, 1.5 * (2.0 * PI * 3.0 * t).sin()])
@@ -281,18 +282,7 @@ fn energy_balance_of_the_undamped_coupled_system() {
     let v = 100.0 / 3.6;
     let n = pkg.mode_count();
     let omega: Vec<f64> = (0..n).map(|i| pkg.mode(i).unwrap().omega).collect();
-    let cfg = EngineConfig {
-        dt: 2e-4,
-        ..EngineConfig::with_limits(pkg.limits())
-    };
-    let start = TrainState {
-        t: 0.0,
-        s_head: 0.5,
-        speed: v,
-        acceleration: 0.0,
-    };
-    let mut e = Engine::new(pkg, &["sprung-mass"], cfg, start).unwrap();
-    e.push_ground(0.0, [0.0; 3]).unwrap();
+    let mut e = sprung_mass_engine(pkg, 2e-4);
     let state = |e: &Engine<'_>| {
         let (q, qd, _) = e.modal_state();
         let s = v * e.time();
@@ -337,19 +327,7 @@ fn identical_inputs_give_identical_bits() {
     let bytes = common::package(&text, &train, 30);
     let pkg = ModelPackage::parse(&bytes).unwrap();
     let run = || {
-        let start = TrainState {
-            t: 0.0,
-            s_head: 100.0,
-            speed: 80.0,
-            acceleration: 0.0,
-        };
-        let mut e = Engine::new(
-            pkg,
-            &common::consist(&train),
-            EngineConfig::with_limits(pkg.limits()),
-            start,
-        )
-        .unwrap();
+        let mut e = train_engine(pkg, &train, 100.0, 80.0);
         for k in 0..400 {
             let t = k as f64 * 5e-3;
             let _ = e.push_ground(

@@ -417,6 +417,17 @@ pub struct Engine<'a> {
     steps: u64,
 }
 
+/// Car `c` with its type, borrowed from the engine's two tables.
+fn car_with_type<'s, 'a>(
+    cars: &'s mut [Option<Car>; MAX_CARS],
+    types: &'s [Option<TypeData<'a>>; MAX_TYPES],
+    c: usize,
+) -> Option<(&'s mut Car, &'s TypeData<'a>)> {
+    let car = cars.get_mut(c)?.as_mut()?;
+    let ty = types.get(car.ty)?.as_ref()?;
+    Some((car, ty))
+}
+
 /// Newmark average acceleration: q̇₁ = a1 (q₁ − q₀) − q̇₀, q̈₁ = a0 (q₁ − q₀) − a2 q̇₀ − q̈₀.
 fn newmark(dt: f64) -> (f64, f64, f64) {
     (4.0 / (dt * dt), 2.0 / dt, 4.0 / dt)
@@ -1163,10 +1174,7 @@ impl<'a> Engine<'a> {
     fn prepare_car(&mut self, c: usize) {
         let (a0, a1, a2) = (self.a0, self.a1, self.a2);
         let Self { cars, types, .. } = self;
-        let Some(Some(car)) = cars.get_mut(c) else {
-            return;
-        };
-        let Some(Some(ty)) = types.get(car.ty) else {
+        let Some((car, ty)) = car_with_type(cars, types, c) else {
             return;
         };
         let (nf, nw) = (ty.nf, 3 * ty.nt);
@@ -1248,10 +1256,7 @@ impl<'a> Engine<'a> {
         } = self;
         let (n, a0, a1) = (*n, *a0, *a1);
         let (b1, b0) = (b1.get(..n).unwrap_or(&[]), b0.get(..n).unwrap_or(&[]));
-        let Some(Some(car)) = cars.get_mut(c) else {
-            return;
-        };
-        let Some(Some(ty)) = types.get(car.ty) else {
+        let Some((car, ty)) = car_with_type(cars, types, c) else {
             return;
         };
         let (first_ws, nw) = (car.first_ws, 3 * ty.nt);
@@ -1307,10 +1312,7 @@ impl<'a> Engine<'a> {
     fn finish_car(&mut self, c: usize) {
         let (a0, a1, a2) = (self.a0, self.a1, self.a2);
         let Self { cars, types, .. } = self;
-        let Some(Some(car)) = cars.get_mut(c) else {
-            return;
-        };
-        let Some(Some(ty)) = types.get(car.ty) else {
+        let Some((car, ty)) = car_with_type(cars, types, c) else {
             return;
         };
         let (nf, nw) = (ty.nf, 3 * ty.nt);

@@ -50,11 +50,7 @@ pub(super) fn contains_ignore_case(haystack: &str, key: &str) -> bool {
 impl At2Reader {
     /// Feeds the next line.
     pub fn feed_line(&mut self, line: &str) -> Result<LineSamples, RecordError> {
-        self.line += 1;
-        let err = |kind| RecordError {
-            line: self.line,
-            kind,
-        };
+        let err = super::next_line(&mut self.line);
         let mut out = LineSamples::default();
         match self.line {
             1..=3 => Ok(out),

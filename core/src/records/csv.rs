@@ -76,11 +76,7 @@ impl CsvReader {
 
     /// Feeds the next line.
     pub fn feed_line(&mut self, line: &str) -> Result<LineSamples, RecordError> {
-        self.line += 1;
-        let err = |kind| RecordError {
-            line: self.line,
-            kind,
-        };
+        let err = super::next_line(&mut self.line);
         let out = LineSamples::default();
         let trimmed = line.trim();
         if trimmed.is_empty() {

@@ -26,11 +26,7 @@ fn value(line: &str) -> &str {
 impl KnetReader {
     /// Feeds the next line.
     pub fn feed_line(&mut self, line: &str) -> Result<LineSamples, RecordError> {
-        self.line += 1;
-        let err = |kind| RecordError {
-            line: self.line,
-            kind,
-        };
+        let err = super::next_line(&mut self.line);
         let mut out = LineSamples::default();
         if self.line <= HEADER_LINES {
             if line.starts_with("Sampling Freq") {

@@ -131,6 +131,13 @@ impl core::fmt::Display for RecordError {
 #[cfg(feature = "std")]
 impl std::error::Error for RecordError {}
 
+/// Counts one more line and returns the error constructor for it.
+fn next_line(line: &mut usize) -> impl Fn(RecordErrorKind) -> RecordError + Copy {
+    *line += 1;
+    let line = *line;
+    move |kind| RecordError { line, kind }
+}
+
 /// A record format, recognised from the first line.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
