@@ -38,11 +38,35 @@ pub struct WheelsetIndicators {
     pub flange_right: bool,
 }
 
-/// Computes the indicators from R = [H, N, M_θ], the static vertical axle load
-/// `static_axle` (N, > 0) and the contact half-spacing `b` (m, > 0).
-pub fn wheelset_indicators(r: [f64; 3], static_axle: f64, b: f64) -> WheelsetIndicators {
+/// The static quantities of one wheelset the indicators divide by, computed
+/// once: 1/(2b), P₀ = P_axle/2, 1/P₀ and 1/H_lim.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WheelsetStatics {
+    inv_2b: f64,
+    p0: f64,
+    inv_p0: f64,
+    inv_h_lim: f64,
+}
+
+impl WheelsetStatics {
+    /// From the static vertical axle load `static_axle` (N) and the contact
+    /// half-spacing `b` (m, > 0).
+    pub fn new(static_axle: f64, b: f64) -> Self {
+        let p0 = 0.5 * static_axle;
+        Self {
+            inv_2b: 1.0 / (2.0 * b),
+            p0,
+            inv_p0: if p0 > 0.0 { 1.0 / p0 } else { 0.0 },
+            inv_h_lim: 1.0 / (10e3 + static_axle / 3.0),
+        }
+    }
+}
+
+/// Computes the indicators from R = [H, N, M_θ] and the wheelset's statics.
+pub fn wheelset_indicators(r: [f64; 3], statics: &WheelsetStatics) -> WheelsetIndicators {
     let [h, n, m] = r;
-    let (pl, pr) = (0.5 * n + m / (2.0 * b), 0.5 * n - m / (2.0 * b));
+    let half_moment = m * statics.inv_2b;
+    let (pl, pr) = (0.5 * n + half_moment, 0.5 * n - half_moment);
     let flange_right = h > 0.0;
     let pf = if flange_right { pr } else { pl };
     let lifted = pl <= 0.0 || pr <= 0.0;
@@ -52,23 +76,13 @@ pub fn wheelset_indicators(r: [f64; 3], static_axle: f64, b: f64) -> WheelsetInd
     } else {
         SATURATED
     };
-    let offload = if lifted {
-        1.0
-    } else {
-        (pl - pr).abs() / (pl + pr)
-    };
-    let p0 = 0.5 * static_axle;
-    let unloading = if p0 > 0.0 {
-        ((p0 - pl.min(pr)) / p0).clamp(-SATURATED, SATURATED)
-    } else {
-        0.0
-    };
-    let h_lim = 10e3 + static_axle / 3.0;
+    let offload = if lifted { 1.0 } else { (pl - pr).abs() / (pl + pr) };
+    let unloading = ((statics.p0 - pl.min(pr)) * statics.inv_p0).clamp(-SATURATED, SATURATED);
     WheelsetIndicators {
         derailment,
         offload,
         unloading,
-        lateral_force_ratio: h.abs() / h_lim,
+        lateral_force_ratio: h.abs() * statics.inv_h_lim,
         wheel_loads: [pl, pr],
         contact_loss,
         flange_right,
@@ -81,7 +95,7 @@ mod tests {
 
     #[test]
     fn static_load_gives_zero_indicators() {
-        let w = wheelset_indicators([0.0, 140e3, 0.0], 140e3, 0.7465);
+        let w = wheelset_indicators([0.0, 140e3, 0.0], &WheelsetStatics::new(140e3, 0.7465));
         assert_eq!((w.derailment, w.offload, w.unloading), (0.0, 0.0, 0.0));
         assert!(!w.contact_loss);
     }
@@ -90,7 +104,7 @@ mod tests {
     fn hand_values() {
         // H = 30 kN to the left, roll moment unloading the right wheel by 20 kN.
         let b = 0.75;
-        let w = wheelset_indicators([30e3, 140e3, 2.0 * b * 20e3], 140e3, b);
+        let w = wheelset_indicators([30e3, 140e3, 2.0 * b * 20e3], &WheelsetStatics::new(140e3, b));
         assert_eq!(w.wheel_loads, [90e3, 50e3]);
         assert!((w.derailment - 30e3 / 50e3).abs() < 1e-15);
         assert!((w.offload - 40e3 / 140e3).abs() < 1e-15);
@@ -106,7 +120,7 @@ mod tests {
             [-5e3, 100e3, 200e3],
             [0.0, 0.0, 0.0],
         ] {
-            let w = wheelset_indicators(r, 140e3, 0.7465);
+            let w = wheelset_indicators(r, &WheelsetStatics::new(140e3, 0.7465));
             assert!(w.contact_loss, "{r:?}");
             assert!(w.derailment.is_finite() && w.offload.is_finite() && w.unloading.is_finite());
             assert!(w.derailment <= SATURATED && w.offload <= 1.0);

@@ -33,7 +33,7 @@ pub mod wheelset;
 pub use config::{EngineConfig, EngineError, InputError};
 
 use crate::advisory::{Advisory, AdvisoryMachine, Assessment, Reasons};
-use crate::indicators::{wheelset_indicators, WheelsetIndicators};
+use crate::indicators::{wheelset_indicators, WheelsetIndicators, WheelsetStatics};
 use crate::linalg::Cholesky;
 use crate::package::format::capacity::{MAX_MODES, MAX_TRACK_BODIES};
 use crate::package::format::VehicleBlock;
@@ -208,7 +208,7 @@ struct TypeData<'a> {
     view: VehicleView<'a>,
     nf: usize,
     nt: usize,
-    static_axle: [f64; MAX_TRACK_BODIES],
+    statics_w: [WheelsetStatics; MAX_TRACK_BODIES],
     offsets: [f64; MAX_TRACK_BODIES],
     /// [K̂⁻¹M_v | K̂⁻¹C_vv] (nf × 2nf): x_g from [a0x + a2ẋ + ẍ − r ã; a1x + ẋ].
     xg_map: [[f64; 2 * MAX_N]; MAX_N],
@@ -562,11 +562,12 @@ impl<'a> Engine<'a> {
                 + a0 * at(VehicleBlock::Mvv, r, c)
         })
         .ok()?;
-        let mut static_axle = [0.0; MAX_TRACK_BODIES];
+        let mut statics_w = [WheelsetStatics::default(); MAX_TRACK_BODIES];
+        let b = view.contact_half_spacing();
         let mut offsets = [0.0; MAX_TRACK_BODIES];
         for t in 0..nt {
-            if let (Some(s), Some(o)) = (static_axle.get_mut(t), offsets.get_mut(t)) {
-                *s = at(VehicleBlock::StaticLoads, t, 1);
+            if let (Some(s), Some(o)) = (statics_w.get_mut(t), offsets.get_mut(t)) {
+                *s = WheelsetStatics::new(at(VehicleBlock::StaticLoads, t, 1), b);
                 *o = view.value(VehicleBlock::TrackOffsets, t).unwrap_or(0.0);
             }
         }
@@ -672,7 +673,7 @@ impl<'a> Engine<'a> {
             view,
             nf,
             nt,
-            static_axle,
+            statics_w,
             offsets,
             xg_map,
             r0_map: SparseRows::from_dense(&r0_dense),
@@ -1380,7 +1381,6 @@ impl<'a> Engine<'a> {
             let Some(Some(ty)) = self.types.get(car.ty) else {
                 continue;
             };
-            let b = ty.view.contact_half_spacing();
             for j in 0..ty.nt {
                 let r = [
                     car.r.get(3 * j).copied().unwrap_or(0.0),
@@ -1388,7 +1388,7 @@ impl<'a> Engine<'a> {
                     car.r.get(3 * j + 2).copied().unwrap_or(0.0),
                 ];
                 let wi: WheelsetIndicators =
-                    wheelset_indicators(r, ty.static_axle.get(j).copied().unwrap_or(0.0), b);
+                    wheelset_indicators(r, ty.statics_w.get(j).unwrap_or(&WheelsetStatics::default()));
                 worst.derailment.offer(wi.derailment, t, c, j);
                 worst.offload.offer(wi.offload, t, c, j);
                 worst.unloading.offer(wi.unloading, t, c, j);
