@@ -76,7 +76,11 @@ pub fn wheelset_indicators(r: [f64; 3], statics: &WheelsetStatics) -> WheelsetIn
     } else {
         SATURATED
     };
-    let offload = if lifted { 1.0 } else { (pl - pr).abs() / (pl + pr) };
+    let offload = if lifted {
+        1.0
+    } else {
+        (pl - pr).abs() / (pl + pr)
+    };
     let unloading = ((statics.p0 - pl.min(pr)) * statics.inv_p0).clamp(-SATURATED, SATURATED);
     WheelsetIndicators {
         derailment,
@@ -104,7 +108,10 @@ mod tests {
     fn hand_values() {
         // H = 30 kN to the left, roll moment unloading the right wheel by 20 kN.
         let b = 0.75;
-        let w = wheelset_indicators([30e3, 140e3, 2.0 * b * 20e3], &WheelsetStatics::new(140e3, b));
+        let w = wheelset_indicators(
+            [30e3, 140e3, 2.0 * b * 20e3],
+            &WheelsetStatics::new(140e3, b),
+        );
         assert_eq!(w.wheel_loads, [90e3, 50e3]);
         assert!((w.derailment - 30e3 / 50e3).abs() < 1e-15);
         assert!((w.offload - 40e3 / 140e3).abs() < 1e-15);

@@ -7,11 +7,11 @@ pub const MAX_N: usize = crate::package::format::capacity::MAX_VEHICLE_FREE_DOFS
 
 /// `f64` values of little-endian bytes (a whole number of values).
 pub fn values(bytes: &[u8]) -> impl Iterator<Item = f64> + '_ {
-    bytes.chunks_exact(8).map(|c| {
-        let mut b = [0u8; 8];
-        b.copy_from_slice(c);
-        f64::from_le_bytes(b)
-    })
+    bytes
+        .as_chunks::<8>()
+        .0
+        .iter()
+        .map(|c| f64::from_le_bytes(*c))
 }
 
 /// A Cholesky factor L (A = L Lᵀ) of a symmetric positive definite matrix of

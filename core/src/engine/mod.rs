@@ -1387,8 +1387,10 @@ impl<'a> Engine<'a> {
                     car.r.get(3 * j + 1).copied().unwrap_or(0.0),
                     car.r.get(3 * j + 2).copied().unwrap_or(0.0),
                 ];
-                let wi: WheelsetIndicators =
-                    wheelset_indicators(r, ty.statics_w.get(j).unwrap_or(&WheelsetStatics::default()));
+                let wi: WheelsetIndicators = wheelset_indicators(
+                    r,
+                    ty.statics_w.get(j).unwrap_or(&WheelsetStatics::default()),
+                );
                 worst.derailment.offer(wi.derailment, t, c, j);
                 worst.offload.offer(wi.offload, t, c, j);
                 worst.unloading.offer(wi.unloading, t, c, j);

@@ -54,18 +54,19 @@ impl TablePosition {
 /// four interleaved partial sums so that the loop vectorises (a fixed order:
 /// the result is the same on every run).
 fn dot(row: &[u8], z: &[f64]) -> f64 {
-    let row = row.get(..8 * z.len()).unwrap_or(row);
+    let n = z.len().min(row.len() / 8);
+    let (row8, _) = row.get(..8 * n).unwrap_or(&[]).as_chunks::<8>();
+    let (row4, row_tail) = row8.as_chunks::<4>();
+    let (z4, z_tail) = z.get(..n).unwrap_or(&[]).as_chunks::<4>();
     let mut acc = [0.0f64; 4];
-    let mut chunks = row.chunks_exact(32);
-    let mut zs = z.chunks_exact(4);
-    for (bytes, x) in (&mut chunks).zip(&mut zs) {
-        for ((a, v), p) in acc.iter_mut().zip(values(bytes)).zip(x) {
+    for (r, x) in row4.iter().zip(z4) {
+        for ((a, v), p) in acc.iter_mut().zip(r.map(f64::from_le_bytes)).zip(x) {
             *a += v * p;
         }
     }
     let mut s = acc.iter().sum::<f64>();
-    for (v, p) in values(chunks.remainder()).zip(zs.remainder()) {
-        s += v * p;
+    for (r, p) in row_tail.iter().zip(z_tail) {
+        s += f64::from_le_bytes(*r) * p;
     }
     s
 }
@@ -148,30 +149,36 @@ pub fn products_with_constants(
 /// Dot products of one table row with three vectors at once, each in four
 /// interleaved partial sums.
 fn dot3(row: &[u8], z: [&[f64]; 3]) -> [f64; 3] {
-    let n = z.iter().map(|v| v.len()).min().unwrap_or(0);
-    let row = row.get(..8 * n).unwrap_or(&[]);
-    let [z0, z1, z2] = z.map(|v| v.get(..n).unwrap_or(&[]));
-    let mut acc = [[0.0f64; 4]; 3];
-    let mut chunks = row.chunks_exact(32);
-    let (mut c0, mut c1, mut c2) = (z0.chunks_exact(4), z1.chunks_exact(4), z2.chunks_exact(4));
-    for (((bytes, x0), x1), x2) in (&mut chunks).zip(&mut c0).zip(&mut c1).zip(&mut c2) {
-        for (i, v) in values(bytes).enumerate() {
-            for (a, x) in acc.iter_mut().zip([x0, x1, x2]) {
-                if let (Some(slot), Some(p)) = (a.get_mut(i), x.get(i)) {
-                    *slot += v * p;
-                }
-            }
+    let n = z.iter().map(|v| v.len()).fold(row.len() / 8, usize::min);
+    let (row8, _) = row.get(..8 * n).unwrap_or(&[]).as_chunks::<8>();
+    let (row4, row_tail) = row8.as_chunks::<4>();
+    let [(x4, xt), (y4, yt), (w4, wt)] = z.map(|v| v.get(..n).unwrap_or(&[]).as_chunks::<4>());
+    let (mut ax, mut ay, mut aw) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
+    for (((r, x), y), w) in row4.iter().zip(x4).zip(y4).zip(w4) {
+        let v = r.map(f64::from_le_bytes);
+        for (((((sx, sy), sw), v), x), (y, w)) in ax
+            .iter_mut()
+            .zip(ay.iter_mut())
+            .zip(aw.iter_mut())
+            .zip(v)
+            .zip(x)
+            .zip(y.iter().zip(w))
+        {
+            *sx += v * x;
+            *sy += v * y;
+            *sw += v * w;
         }
     }
-    let mut s = acc.map(|a| a.iter().sum::<f64>());
-    for (((v, p0), p1), p2) in values(chunks.remainder())
-        .zip(c0.remainder())
-        .zip(c1.remainder())
-        .zip(c2.remainder())
-    {
-        s[0] += v * p0;
-        s[1] += v * p1;
-        s[2] += v * p2;
+    let mut s = [
+        ax.iter().sum::<f64>(),
+        ay.iter().sum::<f64>(),
+        aw.iter().sum::<f64>(),
+    ];
+    for (((r, x), y), w) in row_tail.iter().zip(xt).zip(yt).zip(wt) {
+        let v = f64::from_le_bytes(*r);
+        s[0] += v * x;
+        s[1] += v * y;
+        s[2] += v * w;
     }
     s
 }
