@@ -957,7 +957,7 @@ impl<'a> Engine<'a> {
             }
         }
         // Wheelset positions and their per-step constants; per-car constants.
-        let refresh_preconditioner = self.steps % PRECONDITIONER_REFRESH == 0;
+        let refresh_preconditioner = self.steps.is_multiple_of(PRECONDITIONER_REFRESH);
         let mut on_count = 0usize;
         let mut w_index = 0;
         for c in 0..self.n_cars {
