@@ -533,6 +533,9 @@ impl<'a> Engine<'a> {
                         .types
                         .get_mut(n_types)
                         .ok_or(EngineError::ConsistTooLarge)?;
+                    if view.layout().nf > MAX_FREE_DOFS || view.layout().nt > MAX_TRACK_BODIES {
+                        return Err(EngineError::ConsistTooLarge);
+                    }
                     *slot = Some(
                         Self::type_data(view, a0, a1).ok_or(EngineError::VehicleMatrix { car })?,
                     );
