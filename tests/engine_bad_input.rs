@@ -56,15 +56,24 @@ fn each_fault_is_typed_and_degrades_the_advisory() {
         Err(InputError::NonFinite)
     );
     assert_eq!(e.push_ground(2.0, [0.0; 3]), Err(InputError::TimeJump));
-    assert!((e.time() - 2.0).abs() < 1e-9, "the jump is bridged");
+    assert!(
+        (e.time() - 2.0).abs() < 1e-9,
+        "the clock resumes at the new sample"
+    );
+    // A jump of an hour costs no hour of integration.
+    let steps = e.steps();
+    assert_eq!(e.push_ground(3602.0, [0.0; 3]), Err(InputError::TimeJump));
+    assert_eq!(e.steps(), steps);
+    e.push_ground(3602.01, [0.0; 3]).unwrap();
+    assert_eq!(e.steps(), steps + 10);
     let bad = TrainState {
         speed: -1.0,
         ..e.train_state()
     };
     assert_eq!(e.set_train_state(bad), Err(InputError::BadTrainState));
     // Faults clear after the hold, the advisory steps down after its own.
-    let mut t = 2.0;
-    while t < 20.0 {
+    let mut t = 3602.01;
+    while t < 3620.0 {
         t += 0.01;
         e.push_ground(t, [0.0; 3]).unwrap();
     }

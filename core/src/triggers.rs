@@ -130,6 +130,14 @@ impl GroundTriggers {
         self.si = self.integrate_si();
     }
 
+    /// Resumes after a gap in the stream: the oscillators keep their state and
+    /// peaks, and the next step starts from this sample (the gap's motion is
+    /// unknown and not integrated).
+    pub fn resume(&mut self, t: f64, a: [f64; 2]) {
+        self.pga = self.pga.max(libm::sqrt(a[0] * a[0] + a[1] * a[1]));
+        self.last = Some((t, a));
+    }
+
     /// PGA so far \[m/s²\].
     pub fn pga(&self) -> f64 {
         self.pga

@@ -133,8 +133,9 @@ pub enum InputError {
     OutOfOrder,
     /// Same time as the previous sample.
     Duplicate,
-    /// A gap longer than the configured maximum: the sample is used (the gap
-    /// is bridged by linear interpolation) but the advisory degrades.
+    /// A gap longer than the configured maximum: the state is held over the
+    /// gap (its ground motion is unknown), the clock resumes at the new
+    /// sample, and the advisory degrades.
     TimeJump,
     /// A train state with negative speed.
     BadTrainState,

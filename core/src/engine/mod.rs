@@ -811,7 +811,8 @@ impl<'a> Engine<'a> {
 
     /// Feeds a ground sample (track axes, m/s²) at time t: advances the state
     /// to t in steps of dt. Errors leave the state as it was and degrade the
-    /// advisory; a time jump is bridged but degrades too.
+    /// advisory; after a time jump (a gap longer than `max_sample_gap`) the
+    /// state is held and the clock moves on to the new sample.
     pub fn push_ground(&mut self, t: f64, a: [f64; 3]) -> Result<Advisory, InputError> {
         if !t.is_finite() || a.iter().any(|v| !v.is_finite()) {
             self.fault(Reasons::NON_FINITE_INPUT);
@@ -838,18 +839,23 @@ impl<'a> Engine<'a> {
             self.assess_only();
             return Err(InputError::OutOfOrder);
         }
-        let jump = t - t_prev > self.cfg.max_sample_gap;
-        if jump {
+        if t - t_prev > self.cfg.max_sample_gap {
+            // The ground motion of the gap is unknown: do not invent it (nor
+            // spend the time integrating a long gap). The state is held, the
+            // clock moves to the new sample, the advisory degrades.
             self.fault(Reasons::SEQUENCE_GAP);
+            let dt = self.cfg.dt;
+            self.t_start = t - self.steps as f64 * dt;
+            self.t = t;
+            self.last_sample = Some((t, a));
+            self.triggers.resume(t, [a[0], a[1]]);
+            self.assess_only();
+            return Err(InputError::TimeJump);
         }
         self.triggers.push(t, [a[0], a[1]]);
         self.advance_to(t, (t_prev, a_prev), (t, a));
         self.last_sample = Some((t, a));
-        if jump {
-            Err(InputError::TimeJump)
-        } else {
-            Ok(self.advisory())
-        }
+        Ok(self.advisory())
     }
 
     fn advance_to(&mut self, t: f64, from: (f64, [f64; 3]), to: (f64, [f64; 3])) {
