@@ -66,9 +66,9 @@ fn scenario() -> Scenario {
 }
 
 /// Floating-point operations of one step, counted from the algorithm (see
-/// the engine's module docs): per linked wheelset and coupled pass, 14
+/// the engine's module docs): per linked wheelset and coupled pass, 12
 /// length-N dot products per component (rows φ, φ' at both stations against
-/// q, b1, b0; φ'' against q) and 12 length-N axpys for its force; per car,
+/// q, b1, b0) and 12 length-N axpys for its force; per car,
 /// the four condensed maps counted as dense (two of them are stored sparse
 /// and skip their zeros, so the executed count is somewhat lower); the
 /// bridge's own O(N) work. One FMA = 2 flops.
@@ -82,7 +82,7 @@ fn flops_per_step(
 ) -> f64 {
     let (n, w) = (modes as f64, linked_wheelsets as f64);
     let (nf, nw) = (nf as f64, 3.0 * nt as f64);
-    let wheelset = 2.0 * (3.0 * 14.0 * n + 12.0 * n);
+    let wheelset = 2.0 * (3.0 * 12.0 * n + 12.0 * n);
     let car_rigid = 2.0 * (nf * 2.0 * nf + nw * (nw + 2.0 * nf)) + 300.0;
     let car_linked = 2.0 * (nw * 3.0 * nw * passes + nf * 2.0 * nw);
     let linked_cars = (w / nt as f64).ceil();

@@ -5,7 +5,12 @@
 //! With Hermite weights at the wheelset's position, a modal vector z gives
 //! for each component c ∈ {y, z, θ}:
 //!   P0_c(z) = Σ_n z_n φ_c,n(s), P1_c(z) = Σ_n z_n φ'_c,n(s), P2_c(z) = Σ_n z_n φ''_c,n(s),
-//! from nine dot products with the table rows of the two stations around s.
+//! from four dot products per component with the value and slope rows of the
+//! two stations around s: P2 is the second derivative of the same cubic
+//! Hermite polynomial. Inside a table segment (one finite element) the FE
+//! shape is that cubic, so this equals the stored φ'' interpolated linearly
+//! on straight track (tested to 1e-9 in tests/engine_kinematics.rs) and
+//! spares two dot products per component.
 //! The wheelset's motion then follows by the convective derivatives:
 //!   u = P0(q), u̇ = P0(q̇) + V P1(q), ü = P0(q̈) + 2V P1(q̇) + (V² P2 + V̇ P1)(q).
 
@@ -22,8 +27,8 @@ pub struct TablePosition {
     pub value: [f64; 4],
     /// Weights of the same for the first derivative.
     pub slope: [f64; 4],
-    /// Weights of (φ''_k, φ''_k+1) for the second derivative.
-    pub curvature: [f64; 2],
+    /// Weights of the same for the second derivative.
+    pub curvature: [f64; 4],
 }
 
 impl TablePosition {
@@ -45,7 +50,12 @@ impl TablePosition {
                 (6.0 * t - 6.0 * t2) / h,
                 3.0 * t2 - 2.0 * t,
             ],
-            curvature: [1.0 - t, t],
+            curvature: [
+                (12.0 * t - 6.0) / (h * h),
+                (6.0 * t - 4.0) / h,
+                (6.0 - 12.0 * t) / (h * h),
+                (6.0 * t - 2.0) / h,
+            ],
         })
     }
 }
@@ -86,8 +96,7 @@ pub fn products(pkg: &ModelPackage<'_>, at: &TablePosition, z: &[f64]) -> [[f64;
         let w = |wt: &[f64; 4]| wt.iter().zip(d).map(|(a, b)| a * b).sum::<f64>();
         o[0] = w(&at.value);
         o[1] = w(&at.slope);
-        o[2] = at.curvature[0] * dot(row(k0, 3 * c + 2), z)
-            + at.curvature[1] * dot(row(k1, 3 * c + 2), z);
+        o[2] = w(&at.curvature);
     }
     out
 }
@@ -138,8 +147,7 @@ pub fn products_with_constants(
         let w = |wt: &[f64; 4], d: [f64; 4]| wt.iter().zip(d).map(|(a, b)| a * b).sum::<f64>();
         o[0] = w(&at.value, dq);
         o[1] = w(&at.slope, dq);
-        o[2] = at.curvature[0] * dot(row(k0, 3 * c + 2), q)
-            + at.curvature[1] * dot(row(k1, 3 * c + 2), q);
+        o[2] = w(&at.curvature, dq);
         *kb1 = [w(&at.value, d1), w(&at.slope, d1)];
         *kb0 = w(&at.value, d0);
     }
