@@ -45,3 +45,34 @@ fn hermite_curvature_equals_the_stored_curvature_on_straight_track() {
         );
     }
 }
+
+/// On a curve ξ(s) and e(s) bend the shape away from one cubic per station
+/// interval; the engine's φ'' is then compared with the FE shapes evaluated
+/// directly (reduced-models), relative to each mode's largest curvature.
+#[test]
+fn hermite_curvature_on_the_curved_bridge_stays_close_to_the_fe_shapes() {
+    let text = common::bridge_text("xia-miandian");
+    let model = railquake_rom::bridge::BridgeModel::from_toml(&text).unwrap();
+    let modes = model.modes(30).unwrap();
+    let bytes = common::package(&text, &common::train("moving-force"), 30);
+    let pkg = ModelPackage::parse(&bytes).unwrap();
+    let mut worst_rel: f64 = 0.0;
+    for (m, mode) in modes.modes.iter().enumerate() {
+        let mut unit = vec![0.0; 30];
+        unit[m] = 1.0;
+        let (mut peak, mut worst): (f64, f64) = (0.0, 0.0);
+        for k in 0..2000 {
+            let s = model.spec.length() * (k as f64 + 0.37) / 2000.0;
+            let direct = model.shape_at(mode, model.span_at(s).unwrap(), s);
+            let engine = products(&pkg, &TablePosition::at(&pkg, s).unwrap(), &unit);
+            for c in 0..3 {
+                peak = peak.max(direct[3 * c + 2].abs());
+                worst = worst.max((engine[c][2] - direct[3 * c + 2]).abs());
+            }
+        }
+        worst_rel = worst_rel.max(worst / peak);
+    }
+    eprintln!("xia-miandian: engine φ'' within {worst_rel:.1e} of each mode's peak curvature");
+    // (h/R)² ≈ 2e-5 is the order of the chord/arc mismatch over a 2 m element.
+    assert!(worst_rel < 1e-4, "{worst_rel:e}");
+}
