@@ -402,6 +402,8 @@ pub struct Engine<'a> {
     n_cars: usize,
     ws: [WheelsetStep; MAX_WHEELSETS],
     contact_lost: [bool; MAX_WHEELSETS],
+    /// Some station has curvature or cant (else a_u = 0 everywhere).
+    curved: bool,
     train: TrainState,
     /// Time of step 0.
     t_start: f64,
@@ -487,6 +489,9 @@ impl<'a> Engine<'a> {
             n_cars: 0,
             ws: [WheelsetStep::default(); MAX_WHEELSETS],
             contact_lost: [false; MAX_WHEELSETS],
+            curved: (0..pkg.station_count())
+                .filter_map(|i| pkg.station_geometry(i))
+                .any(|[kappa, cant, _]| kappa != 0.0 || cant != 0.0),
             train,
             t_start: train.t,
             t: train.t,
@@ -1166,6 +1171,9 @@ impl<'a> Engine<'a> {
 
     /// a_u = V²κ − g Δh / (2B₀) at s (zero off the bridge).
     fn unbalanced_acceleration(&self, s: f64, speed: f64) -> f64 {
+        if !self.curved {
+            return 0.0;
+        }
         match self.pkg.locate(s) {
             Some((k, _, t)) => {
                 let g0 = self.pkg.station_geometry(k).unwrap_or([0.0; 3]);
