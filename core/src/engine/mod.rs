@@ -952,23 +952,18 @@ impl<'a> Engine<'a> {
         let (a0, a1, a2) = (self.a0, self.a1, self.a2);
         // Bridge predictors b1, b0 and right-hand side.
         let mut rhs = [0.0; MAX_MODES];
-        for i in 0..n.min(MAX_MODES) {
-            let (q, qd, qdd) = (self.q.get(i), self.qd.get(i), self.qdd.get(i));
-            let (q, qd, qdd) = (
-                q.copied().unwrap_or(0.0),
-                qd.copied().unwrap_or(0.0),
-                qdd.copied().unwrap_or(0.0),
-            );
-            let c = self.c_modal.get(i).copied().unwrap_or(0.0);
-            let g = self.gamma.get(i).copied().unwrap_or([0.0; 3]);
+        let state = self.q.iter().zip(self.qd.iter()).zip(self.qdd.iter());
+        let modal = self.c_modal.iter().zip(self.gamma.iter());
+        let outputs = self
+            .b1
+            .iter_mut()
+            .zip(self.b0.iter_mut())
+            .zip(rhs.iter_mut());
+        for ((((q, qd), qdd), (c, g)), ((x1, x0), r)) in state.zip(modal).zip(outputs).take(n) {
             let (v1, v0) = (a1 * q + qd, a0 * q + a2 * qd + qdd);
-            if let (Some(x1), Some(x0), Some(r)) =
-                (self.b1.get_mut(i), self.b0.get_mut(i), rhs.get_mut(i))
-            {
-                *x1 = v1;
-                *x0 = v0;
-                *r = v0 + c * v1 - (g[0] * a[0] + g[1] * a[1] + g[2] * a[2]);
-            }
+            *x1 = v1;
+            *x0 = v0;
+            *r = v0 + c * v1 - (g[0] * a[0] + g[1] * a[1] + g[2] * a[2]);
         }
         // Wheelset positions and their per-step constants; per-car constants.
         let refresh_preconditioner = self.steps.is_multiple_of(PRECONDITIONER_REFRESH);
@@ -1020,16 +1015,12 @@ impl<'a> Engine<'a> {
         // Coupled iteration on q, from the predictor q⁰ = (rhs − F̃)/D with the
         // coupling force extrapolated linearly, F̃ = 2F_n − F_n−1.
         let mut q = [0.0; MAX_MODES];
-        for i in 0..n {
-            if let (Some(qi), Some(r), Some(f), Some(f2), Some(d)) = (
-                q.get_mut(i),
-                rhs.get(i),
-                self.f_prev.get(i),
-                self.f_prev2.get(i),
-                self.diag.get(i),
-            ) {
-                *qi = (r - (2.0 * f - f2)) / d;
-            }
+        let known = rhs
+            .iter()
+            .zip(self.f_prev.iter().zip(self.f_prev2.iter()))
+            .zip(self.diag.iter());
+        for (qi, ((r, (f, f2)), d)) in q.iter_mut().zip(known).take(n) {
+            *qi = (r - (2.0 * f - f2)) / d;
         }
         let mut force = [0.0; MAX_MODES];
         let mut iterations = 0;
@@ -1046,19 +1037,15 @@ impl<'a> Engine<'a> {
                 }
                 let mut max_dq = 0.0f64;
                 let mut max_q = 0.0f64;
-                for i in 0..n {
-                    let (r, d, f, c) = (
-                        rhs.get(i).copied().unwrap_or(0.0),
-                        self.diag.get(i).copied().unwrap_or(1.0),
-                        force.get(i).copied().unwrap_or(0.0),
-                        self.coupling_diag.get(i).copied().unwrap_or(0.0),
-                    );
-                    if let Some(qi) = q.get_mut(i) {
-                        let dq = (r - d * *qi - f) / (d + c);
-                        *qi += dq;
-                        max_dq = max_dq.max(dq.abs());
-                        max_q = max_q.max(qi.abs());
-                    }
+                let known = rhs
+                    .iter()
+                    .zip(self.diag.iter())
+                    .zip(force.iter().zip(self.coupling_diag.iter()));
+                for (qi, ((r, d), (f, c))) in q.iter_mut().zip(known).take(n) {
+                    let dq = (r - d * *qi - f) / (d + c);
+                    *qi += dq;
+                    max_dq = max_dq.max(dq.abs());
+                    max_q = max_q.max(qi.abs());
                 }
                 if max_dq <= self.cfg.coupling_tolerance * max_q || max_dq == 0.0 {
                     converged = true;
@@ -1085,20 +1072,19 @@ impl<'a> Engine<'a> {
             force = [0.0; MAX_MODES];
         }
         // Commit the step.
-        for i in 0..n {
-            let (qi, v1, v0) = (
-                q.get(i).copied().unwrap_or(0.0),
-                self.b1.get(i).copied().unwrap_or(0.0),
-                self.b0.get(i).copied().unwrap_or(0.0),
-            );
-            if let (Some(x), Some(xd), Some(xdd)) =
-                (self.q.get_mut(i), self.qd.get_mut(i), self.qdd.get_mut(i))
+        if finite {
+            let state = self
+                .q
+                .iter_mut()
+                .zip(self.qd.iter_mut())
+                .zip(self.qdd.iter_mut());
+            for (((x, xd), xdd), (qi, (v1, v0))) in state
+                .zip(q.iter().zip(self.b1.iter().zip(self.b0.iter())))
+                .take(n)
             {
-                if finite {
-                    *xd = a1 * qi - v1;
-                    *xdd = a0 * qi - v0;
-                    *x = qi;
-                }
+                *xd = a1 * qi - v1;
+                *xdd = a0 * qi - v0;
+                *x = *qi;
             }
         }
         // Keep F_n and F_n−1 for the predictor (only the n modes in use).
