@@ -157,6 +157,20 @@ impl<const C: usize, const R: usize> SparseRows<C, R> {
     }
 }
 
+/// y += A x with A given by fixed-length columns (`cols[j]` is column j):
+/// whole-column axpys, which vectorise without remainders.
+fn columns_mul_add<const R: usize>(cols: &[[f64; R]], x: &[f64], y: &mut [f64; R]) {
+    let mut acc = [0.0f64; R];
+    for (col, xj) in cols.iter().zip(x) {
+        for (a, c) in acc.iter_mut().zip(col) {
+            *a += c * xj;
+        }
+    }
+    for (yi, a) in y.iter_mut().zip(acc) {
+        *yi += a;
+    }
+}
+
 /// A matrix block given by its entries, and its used width.
 type Block<'f> = (&'f dyn Fn(usize, usize) -> f64, usize);
 
@@ -211,7 +225,9 @@ struct TypeData<'a> {
     statics_w: [WheelsetStatics; MAX_TRACK_BODIES],
     offsets: [f64; MAX_TRACK_BODIES],
     /// [K̂⁻¹M_v | K̂⁻¹C_vv] (nf × 2nf): x_g from [a0x + a2ẋ + ẍ − r ã; a1x + ẋ].
-    xg_map: [[f64; 2 * MAX_N]; MAX_N],
+    /// Stored by columns (`xg_cols[j]` is column j, zero past nf) so that
+    /// x_g accumulates as whole-column axpys of fixed length.
+    xg_cols: [[f64; MAX_N]; 2 * MAX_N],
     /// [M_ww | K_wv | C_wv] (3nt × (3nt + 2nf)): R₀ − W from [r_w ã; x_g; a1(x_g − x) − ẋ].
     /// Mostly zeros (a wheelset's rows reach only its own bogie), so kept sparse.
     r0_map: SparseRows<{ MAX_W + 2 * MAX_N }, MAX_W>,
@@ -220,8 +236,8 @@ struct TypeData<'a> {
     force_map: SparseRows<{ 3 * MAX_W }, MAX_W>,
     /// M_ww (for the coupled iteration's preconditioner).
     mww: TrackMatrix,
-    /// [S_u | S_d] (nf × 6nt): x_g − x₁ from [u; u̇].
-    finish_map: [[f64; 2 * MAX_W]; MAX_N],
+    /// [S_u | S_d] (nf × 6nt) by columns: x_g − x₁ from [u; u̇].
+    finish_cols: [[f64; MAX_N]; 2 * MAX_W],
     /// Ground influence r_v (x, y, z) of each free DOF.
     ground: [[f64; 3]; MAX_N],
     /// Static rail reactions W.
@@ -229,27 +245,6 @@ struct TypeData<'a> {
     /// Car-body output rows (lateral, vertical per point) over the free DOFs.
     rows: [[f64; MAX_N]; 2 * MAX_POINTS],
     points: usize,
-}
-
-/// y += A x over the leading rows and columns of a fixed-size matrix, each
-/// row product in four interleaved partial sums (so that it vectorises).
-fn dense_mul_add<const C: usize>(a: &[[f64; C]], x: &[f64], y: &mut [f64]) {
-    for (row, yi) in a.iter().zip(y.iter_mut()) {
-        let row = row.get(..x.len()).unwrap_or(&[]);
-        let mut acc = [0.0f64; 4];
-        let mut rc = row.chunks_exact(4);
-        let mut xc = x.chunks_exact(4);
-        for (r, v) in (&mut rc).zip(&mut xc) {
-            for ((a, m), p) in acc.iter_mut().zip(r).zip(v) {
-                *a += m * p;
-            }
-        }
-        let mut s = acc.iter().sum::<f64>();
-        for (m, p) in rc.remainder().iter().zip(xc.remainder()) {
-            s += m * p;
-        }
-        *yi += s;
-    }
 }
 
 /// State of one car.
@@ -640,13 +635,22 @@ impl<'a> Engine<'a> {
         let getf = |m: &FreeMatrix, i: usize, k: usize| {
             m.get(i).and_then(|r| r.get(k)).copied().unwrap_or(0.0)
         };
-        let xg_map = side_by_side(
+        let xg_rows: [[f64; 2 * MAX_N]; MAX_N] = side_by_side(
             nf,
             &[
                 (&|i, k| getf(&kim, i, k), nf),
                 (&|i, k| getf(&kic, i, k), nf),
             ],
         );
+        let xg_cols = core::array::from_fn(|j| {
+            core::array::from_fn(|i| {
+                xg_rows
+                    .get(i)
+                    .and_then(|r| r.get(j))
+                    .copied()
+                    .unwrap_or(0.0)
+            })
+        });
         let r0_dense: [[f64; MAX_W + 2 * MAX_N]; MAX_W] = side_by_side(
             nw,
             &[
@@ -663,13 +667,22 @@ impl<'a> Engine<'a> {
                 (&|i, k| get(&mww, i, k), nw),
             ],
         );
-        let finish_map = side_by_side(
+        let finish_rows: [[f64; 2 * MAX_W]; MAX_N] = side_by_side(
             nf,
             &[
                 (&|i, k| get(&su_m, i, k), nw),
                 (&|i, k| get(&sd_m, i, k), nw),
             ],
         );
+        let finish_cols = core::array::from_fn(|j| {
+            core::array::from_fn(|i| {
+                finish_rows
+                    .get(i)
+                    .and_then(|r| r.get(j))
+                    .copied()
+                    .unwrap_or(0.0)
+            })
+        });
         let ground = core::array::from_fn(|j| {
             core::array::from_fn(|d| at(VehicleBlock::GroundInfluence, j, d))
         });
@@ -683,11 +696,11 @@ impl<'a> Engine<'a> {
             nt,
             statics_w,
             offsets,
-            xg_map,
+            xg_cols,
             r0_map: SparseRows::from_dense(&r0_dense),
             force_map: SparseRows::from_dense(&force_dense),
             mww,
-            finish_map,
+            finish_cols,
             ground,
             statics,
             rows,
@@ -1202,11 +1215,7 @@ impl<'a> Engine<'a> {
             inertia.get(..nf).unwrap_or(&[]),
             damp.get(..nf).unwrap_or(&[]),
         ]);
-        dense_mul_add(
-            ty.xg_map.get(..nf).unwrap_or(&[]),
-            v.get(..used).unwrap_or(&[]),
-            xg.get_mut(..nf).unwrap_or(&mut []),
-        );
+        columns_mul_add(&ty.xg_cols, v.get(..used).unwrap_or(&[]), &mut xg);
         let mut rel = [0.0; MAX_N];
         for (i, r) in rel.iter_mut().enumerate().take(nf) {
             let (g, x, xd) = (
@@ -1326,11 +1335,7 @@ impl<'a> Engine<'a> {
                 car.u.get(..nw).unwrap_or(&[]),
                 car.ud.get(..nw).unwrap_or(&[]),
             ]);
-            dense_mul_add(
-                ty.finish_map.get(..nf).unwrap_or(&[]),
-                v.get(..used).unwrap_or(&[]),
-                d.get_mut(..nf).unwrap_or(&mut []),
-            );
+            columns_mul_add(&ty.finish_cols, v.get(..used).unwrap_or(&[]), &mut d);
         }
         for i in 0..nf {
             let (x, xd, xdd) = (
@@ -1455,26 +1460,27 @@ mod tests {
     #![allow(clippy::indexing_slicing, clippy::unwrap_used)]
     use super::*;
 
-    /// Regression: the four-lane row product once zipped whole-row chunks with
-    /// the vector's chunks, so for a vector shorter than the fixed row (nf <
-    /// 32) the vector's tail was never multiplied (a sprung mass lost its
-    /// inertia term).
+    /// Regression (named after the bug of an earlier row-wise kernel, which
+    /// dropped the tail of a vector shorter than the fixed row): the column
+    /// product uses every entry of a short vector, and rows past the used
+    /// ones stay zero.
     #[test]
-    fn dense_mul_add_uses_every_entry_of_a_short_vector() {
-        let mut a = [[0.0; MAX_N]; 3];
-        for (i, row) in a.iter_mut().enumerate() {
-            for (j, v) in row.iter_mut().enumerate() {
+    fn columns_mul_add_uses_every_entry_of_a_short_vector() {
+        let mut cols = [[0.0; MAX_N]; 2 * MAX_N];
+        for (j, col) in cols.iter_mut().enumerate() {
+            for (i, v) in col.iter_mut().enumerate().take(3) {
                 *v = (i * 100 + j) as f64;
             }
         }
-        for n in [1, 3, 4, 5, 7, 15] {
+        for n in [1, 3, 4, 5, 7, 15, 30] {
             let x: std::vec::Vec<f64> = (0..n).map(|j| 1.0 + j as f64).collect();
-            let mut y = [0.5; 3];
-            dense_mul_add(&a, &x, &mut y);
+            let mut y = [0.5; MAX_N];
+            columns_mul_add(&cols, &x, &mut y);
             for i in 0..3 {
-                let direct: f64 = 0.5 + (0..n).map(|j| a[i][j] * x[j]).sum::<f64>();
+                let direct: f64 = 0.5 + (0..n).map(|j| cols[j][i] * x[j]).sum::<f64>();
                 assert_eq!(y[i], direct, "n = {n}, row {i}");
             }
+            assert!(y[3..].iter().all(|v| *v == 0.5));
         }
     }
 
