@@ -44,6 +44,34 @@ pub const DEFAULT_LIMITS: Limits = Limits {
     carbody_acc_y: 1.5,
 };
 
+/// Track input for the optional irregularity section: samples of the
+/// vertical profile z, alignment y and cross level c (m) at `spacing` from
+/// `s_start` (negative on the approach), and wheel hunting.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TrackIrregularity {
+    /// s of the first sample \[m\].
+    pub s_start: f64,
+    /// Sample spacing \[m\].
+    pub spacing: f64,
+    /// (z, y, c) per sample \[m\].
+    pub samples: Vec<[f64; 3]>,
+    /// Hunting, if any.
+    pub hunting: Option<Hunting>,
+}
+
+/// Wheel hunting y_h = A sin(2πs/L + α), θ_h = λ y_h / b.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hunting {
+    /// A_h \[m\].
+    pub amplitude: f64,
+    /// L_h \[m\].
+    pub wavelength: f64,
+    /// α \[rad\].
+    pub phase: f64,
+    /// Conicity λ.
+    pub conicity: f64,
+}
+
 /// Everything a package holds.
 pub struct PackageContents<'a> {
     /// The bridge.
@@ -60,6 +88,8 @@ pub struct PackageContents<'a> {
     pub dt: f64,
     /// Default limits.
     pub limits: Limits,
+    /// Optional track irregularities and hunting.
+    pub irregularity: Option<&'a TrackIrregularity>,
 }
 
 #[derive(Default)]
@@ -270,6 +300,32 @@ pub fn write(c: &PackageContents<'_>) -> Result<Vec<u8>, WriteError> {
     }
     sections.push((SectionId::Vehicles, v.0));
 
+    if let Some(irr) = c.irregularity {
+        check(
+            "irregularity samples",
+            irr.samples.len(),
+            capacity::MAX_IRREGULARITY_SAMPLES,
+        )?;
+        let mut b = Buf::default();
+        b.u32(irr.samples.len());
+        b.u32(0);
+        let h = irr.hunting.unwrap_or(Hunting {
+            amplitude: 0.0,
+            wavelength: 1.0,
+            phase: 0.0,
+            conicity: 0.0,
+        });
+        b.f64s([
+            irr.s_start,
+            irr.spacing,
+            h.amplitude,
+            h.wavelength,
+            h.phase,
+            h.conicity,
+        ]);
+        b.f64s(irr.samples.iter().flatten().copied());
+        sections.push((SectionId::Irregularity, b.0));
+    }
     let table_len = sections.len() * format::SECTION_ENTRY_LEN;
     let mut offset = format::HEADER_LEN + table_len;
     let body_len = offset + sections.iter().map(|(_, b)| b.len()).sum::<usize>();
@@ -316,6 +372,17 @@ pub fn build(
     n_modes: usize,
     dt: f64,
 ) -> Result<Vec<u8>, BuildError> {
+    build_with_track(source_toml, vehicles, n_modes, dt, None)
+}
+
+/// [`build`] with track irregularities and hunting.
+pub fn build_with_track(
+    source_toml: &str,
+    vehicles: &[VehicleModel],
+    n_modes: usize,
+    dt: f64,
+    irregularity: Option<&TrackIrregularity>,
+) -> Result<Vec<u8>, BuildError> {
     let bridge = BridgeModel::from_toml(source_toml)?;
     let modes = bridge.modes(n_modes)?;
     let tables = bridge.track_tables(&modes.modes);
@@ -327,5 +394,6 @@ pub fn build(
         source_toml,
         dt,
         limits: DEFAULT_LIMITS,
+        irregularity,
     })?)
 }

@@ -37,7 +37,7 @@ use crate::indicators::{wheelset_indicators, WheelsetIndicators, WheelsetStatics
 use crate::linalg::Cholesky;
 use crate::package::format::capacity::{MAX_MODES, MAX_TRACK_BODIES};
 use crate::package::format::VehicleBlock;
-use crate::package::{ModelPackage, VehicleView};
+use crate::package::{ModelPackage, TrackInput, VehicleView};
 use crate::triggers::GroundTriggers;
 use wheelset::TablePosition;
 
@@ -222,6 +222,8 @@ struct TypeData<'a> {
     view: VehicleView<'a>,
     nf: usize,
     nt: usize,
+    /// Contact half-spacing b \[m\].
+    b: f64,
     statics_w: [WheelsetStatics; MAX_TRACK_BODIES],
     offsets: [f64; MAX_TRACK_BODIES],
     /// [K̂⁻¹M_v | K̂⁻¹C_vv] (nf × 2nf): x_g from [a0x + a2ẋ + ẍ − r ã; a1x + ẋ].
@@ -307,6 +309,8 @@ impl Car {
 /// (computed in the step's first coupled pass).
 #[derive(Clone, Copy, Debug, Default)]
 struct WheelsetStep {
+    /// Track position \[m\].
+    s: f64,
     at: Option<TablePosition>,
     constants: Option<wheelset::StepConstants>,
 }
@@ -399,6 +403,8 @@ pub struct Engine<'a> {
     contact_lost: [bool; MAX_WHEELSETS],
     /// Some station has curvature or cant (else a_u = 0 everywhere).
     curved: bool,
+    /// The package carries track irregularities or hunting.
+    track_input: bool,
     train: TrainState,
     /// Time of step 0.
     t_start: f64,
@@ -484,6 +490,7 @@ impl<'a> Engine<'a> {
             n_cars: 0,
             ws: [WheelsetStep::default(); MAX_WHEELSETS],
             contact_lost: [false; MAX_WHEELSETS],
+            track_input: pkg.has_track_input(),
             curved: (0..pkg.station_count())
                 .filter_map(|i| pkg.station_geometry(i))
                 .any(|[kappa, cant, _]| kappa != 0.0 || cant != 0.0),
@@ -694,6 +701,7 @@ impl<'a> Engine<'a> {
             view,
             nf,
             nt,
+            b,
             statics_w,
             offsets,
             xg_cols,
@@ -997,6 +1005,7 @@ impl<'a> Engine<'a> {
                 let s = s_head - front - offsets.get(j).copied().unwrap_or(0.0);
                 let at = TablePosition::at(&self.pkg, s);
                 let step = WheelsetStep {
+                    s,
                     at,
                     ..WheelsetStep::default()
                 };
@@ -1005,8 +1014,8 @@ impl<'a> Engine<'a> {
                     on_count += 1;
                 }
                 if let Some(slot) = self.ws.get_mut(w_index + j) {
-                    // Off the bridge before and after: nothing to write.
-                    if step.at.is_some() || slot.at.is_some() {
+                    // Off the bridge before and after, on smooth track: nothing to write.
+                    if step.at.is_some() || slot.at.is_some() || self.track_input {
                         *slot = step;
                     }
                 }
@@ -1034,6 +1043,15 @@ impl<'a> Engine<'a> {
             .zip(self.diag.iter());
         for (qi, ((r, (f, f2)), d)) in q.iter_mut().zip(known).take(n) {
             *qi = (r - (2.0 * f - f2)) / d;
+        }
+        // Cars off the bridge move only with the track's own input.
+        if self.track_input {
+            let rest = [0.0; MAX_MODES];
+            for c in 0..self.n_cars {
+                if self.car(c).is_some_and(|car| !car.on_bridge) {
+                    self.car_forces(c, &rest, speed, accel);
+                }
+            }
         }
         let mut force = [0.0; MAX_MODES];
         let mut iterations = 0;
@@ -1265,6 +1283,7 @@ impl<'a> Engine<'a> {
             a1,
             b1,
             b0,
+            track_input,
             ..
         } = self;
         let (n, a0, a1) = (*n, *a0, *a1);
@@ -1278,6 +1297,22 @@ impl<'a> Engine<'a> {
             let Some(step) = ws.get_mut(first_ws + j) else {
                 continue;
             };
+            // The rail's own motion: irregularities and hunting (d/dt = V d/ds).
+            let track = if *track_input {
+                pkg.track_input(step.s, ty.b)
+            } else {
+                TrackInput::default()
+            };
+            for (comp, [v, d1, d2]) in [track.y, track.z, track.theta].into_iter().enumerate() {
+                let k = 3 * j + comp;
+                if let (Some(u), Some(ud), Some(udd)) =
+                    (car.u.get_mut(k), car.ud.get_mut(k), car.udd.get_mut(k))
+                {
+                    *u = v;
+                    *ud = speed * d1;
+                    *udd = speed * speed * d2 + accel * d1;
+                }
+            }
             let Some(at) = step.at else {
                 continue;
             };
@@ -1299,9 +1334,9 @@ impl<'a> Engine<'a> {
                 if let (Some(u), Some(ud), Some(udd)) =
                     (car.u.get_mut(k), car.ud.get_mut(k), car.udd.get_mut(k))
                 {
-                    *u = p0;
-                    *ud = a1 * p0 - b1v + speed * p1;
-                    *udd = a0 * p0 - b0v
+                    *u += p0;
+                    *ud += a1 * p0 - b1v + speed * p1;
+                    *udd += a0 * p0 - b0v
                         + 2.0 * speed * (a1 * p1 - b1s)
                         + (speed * speed * p2 + accel * p1);
                 }
@@ -1324,13 +1359,14 @@ impl<'a> Engine<'a> {
     /// x₁ = x_g − S_u u − S_d u̇, then Newmark for ẋ₁, ẍ₁.
     fn finish_car(&mut self, c: usize) {
         let (a0, a1, a2) = (self.a0, self.a1, self.a2);
+        let track_input = self.track_input;
         let Self { cars, types, .. } = self;
         let Some((car, ty)) = car_with_type(cars, types, c) else {
             return;
         };
         let (nf, nw) = (ty.nf, 3 * ty.nt);
         let mut d = [0.0; MAX_N];
-        if car.on_bridge {
+        if car.on_bridge || track_input {
             let (v, used): ([f64; 2 * MAX_W], usize) = stacked(&[
                 car.u.get(..nw).unwrap_or(&[]),
                 car.ud.get(..nw).unwrap_or(&[]),

@@ -42,6 +42,9 @@ pub enum SectionId {
     Limits = 6,
     /// Vehicle types (matrices, static loads, car-body output points).
     Vehicles = 7,
+    /// Optional: track irregularities along the bridge and its approaches, and
+    /// wheel hunting.
+    Irregularity = 8,
 }
 
 impl SectionId {
@@ -56,9 +59,21 @@ impl SectionId {
         SectionId::Vehicles,
     ];
 
+    /// Every section a version-1 package may carry.
+    pub const ALL: [SectionId; 8] = [
+        SectionId::Provenance,
+        SectionId::Modal,
+        SectionId::Track,
+        SectionId::Shapes,
+        SectionId::Observe,
+        SectionId::Limits,
+        SectionId::Vehicles,
+        SectionId::Irregularity,
+    ];
+
     /// The id for a raw table value, if known.
     pub fn from_raw(raw: u32) -> Option<Self> {
-        Self::REQUIRED.into_iter().find(|s| *s as u32 == raw)
+        Self::ALL.into_iter().find(|s| *s as u32 == raw)
     }
 }
 
@@ -99,6 +114,15 @@ pub const OBSERVE_RECORD_LEN: usize = NAME_LEN + 8;
 /// Limits: D | O | U | H/H_lim | car-body vertical \[m/s²\] | car-body lateral \[m/s²\].
 pub const LIMITS_LEN: usize = 6 * 8;
 
+/// Irregularity header: sample count u32 | reserved u32 | s of the first
+/// sample \[m\] (negative on the approach) | sample spacing \[m\] | hunting
+/// amplitude A_h \[m\] (0: no hunting) | hunting wavelength L_h \[m\] | hunting
+/// phase α \[rad\] | conicity λ; then per sample: vertical profile z, alignment
+/// y, cross level c \[m\].
+pub const IRREGULARITY_HEADER_LEN: usize = 8 + 6 * 8;
+/// Per irregularity sample: z, y, c.
+pub const IRREGULARITY_RECORD_LEN: usize = 24;
+
 /// Vehicles header: type count u32 | reserved u32.
 pub const VEHICLES_HEADER_LEN: usize = 8;
 /// Per vehicle type, fixed part: record length u32 | free DOFs u32 |
@@ -124,6 +148,8 @@ pub mod capacity {
     pub const MAX_VEHICLE_TYPES: usize = 16;
     /// Observation points on the deck.
     pub const MAX_OBSERVE_POINTS: usize = 64;
+    /// Irregularity samples.
+    pub const MAX_IRREGULARITY_SAMPLES: usize = 1 << 20;
 }
 
 /// Layout of one vehicle-type record's variable part, all `f64`, in order.

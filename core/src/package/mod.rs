@@ -7,10 +7,12 @@
 mod bytes;
 mod error;
 pub mod format;
+mod irregularity;
 mod shapes;
 mod vehicle;
 
 pub use error::PackageError;
+pub use irregularity::TrackInput;
 pub use shapes::{ShapeAt, TrackSegment};
 pub use vehicle::VehicleView;
 
@@ -82,6 +84,8 @@ pub struct ModelPackage<'a> {
     observe: Range,
     limits: Range,
     vehicles: Range,
+    irregularity: Option<Range>,
+    n_irregularity: usize,
     n_modes: usize,
     n_segments: usize,
     n_stations: usize,
@@ -90,7 +94,7 @@ pub struct ModelPackage<'a> {
     vehicle_starts: [usize; capacity::MAX_VEHICLE_TYPES],
 }
 
-fn section_of(table: &[Option<Range>; 7], id: SectionId) -> Result<Range, PackageError> {
+fn section_of(table: &[Option<Range>; 8], id: SectionId) -> Result<Range, PackageError> {
     table
         .get(id as usize - 1)
         .copied()
@@ -177,6 +181,11 @@ impl<'a> ModelPackage<'a> {
             observe: section_of(&table, SectionId::Observe)?,
             limits: section_of(&table, SectionId::Limits)?,
             vehicles: section_of(&table, SectionId::Vehicles)?,
+            irregularity: table
+                .get(SectionId::Irregularity as usize - 1)
+                .copied()
+                .flatten(),
+            n_irregularity: 0,
             n_modes: 0,
             n_segments: 0,
             n_stations: 0,
@@ -191,22 +200,23 @@ impl<'a> ModelPackage<'a> {
         pkg.validate_observe()?;
         pkg.validate_limits()?;
         pkg.validate_vehicles()?;
+        pkg.validate_irregularity()?;
         Ok(pkg)
     }
 
     fn read_section_table(
         bytes: &[u8],
         body_len: usize,
-    ) -> Result<[Option<Range>; 7], PackageError> {
+    ) -> Result<[Option<Range>; 8], PackageError> {
         let too_short = PackageError::TooShort { len: bytes.len() };
         let count = u32_at(bytes, 12).ok_or(too_short)? as usize;
-        check_capacity(SectionId::Provenance, count, SectionId::REQUIRED.len())
+        check_capacity(SectionId::Provenance, count, SectionId::ALL.len())
             .map_err(|_| PackageError::UnknownSection { id: count as u32 })?;
         let table_end = format::HEADER_LEN + count * format::SECTION_ENTRY_LEN;
         if table_end > body_len {
             return Err(too_short);
         }
-        let mut table: [Option<Range>; 7] = [None; 7];
+        let mut table: [Option<Range>; 8] = [None; 8];
         for i in 0..count {
             let e = format::HEADER_LEN + i * format::SECTION_ENTRY_LEN;
             let raw = u32_at(bytes, e).ok_or(too_short)?;
@@ -431,6 +441,34 @@ impl<'a> ModelPackage<'a> {
         if n == 0 {
             return Err(PackageError::Inconsistent(id));
         }
+        Ok(())
+    }
+
+    fn validate_irregularity(&mut self) -> Result<(), PackageError> {
+        let Some(r) = self.irregularity else {
+            return Ok(());
+        };
+        let id = SectionId::Irregularity;
+        self.require_len(r, id, format::IRREGULARITY_HEADER_LEN)?;
+        let n = count_at(self.bytes, r.start, id)?;
+        check_capacity(id, n, capacity::MAX_IRREGULARITY_SAMPLES)?;
+        self.require_len(
+            r,
+            id,
+            format::IRREGULARITY_HEADER_LEN + n * format::IRREGULARITY_RECORD_LEN,
+        )?;
+        check_finite(self.bytes, id, r.start + 8, 6 + 3 * n)?;
+        let h = |i: usize| f64_at(self.bytes, r.start + 8 + 8 * i).unwrap_or(f64::NAN);
+        let (spacing, amplitude, wavelength, conicity) = (h(1), h(2), h(3), h(5));
+        if n < 4
+            || spacing <= 0.0
+            || amplitude < 0.0
+            || (amplitude > 0.0 && wavelength <= 0.0)
+            || conicity < 0.0
+        {
+            return Err(PackageError::Inconsistent(id));
+        }
+        self.n_irregularity = n;
         Ok(())
     }
 
