@@ -48,18 +48,8 @@ pub enum SectionId {
 }
 
 impl SectionId {
-    /// Every section a version-1 package must carry.
-    pub const REQUIRED: [SectionId; 7] = [
-        SectionId::Provenance,
-        SectionId::Modal,
-        SectionId::Track,
-        SectionId::Shapes,
-        SectionId::Observe,
-        SectionId::Limits,
-        SectionId::Vehicles,
-    ];
-
-    /// Every section a version-1 package may carry.
+    /// Every section a version-1 package may carry; all but the last
+    /// (`Irregularity`) are required.
     pub const ALL: [SectionId; 8] = [
         SectionId::Provenance,
         SectionId::Modal,
