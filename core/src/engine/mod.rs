@@ -157,6 +157,16 @@ impl<const C: usize, const R: usize> SparseRows<C, R> {
     }
 }
 
+/// Entry (i, k) of a fixed-size matrix, 0 outside it.
+fn entry<const C: usize>(m: &[[f64; C]], i: usize, k: usize) -> f64 {
+    m.get(i).and_then(|r| r.get(k)).copied().unwrap_or(0.0)
+}
+
+/// The transpose of a fixed-size matrix.
+fn transposed<const R: usize, const C: usize>(m: &[[f64; C]; R]) -> [[f64; R]; C] {
+    core::array::from_fn(|j| core::array::from_fn(|i| entry(m, i, j)))
+}
+
 /// y += A x with A given by fixed-length columns (`cols[j]` is column j):
 /// whole-column axpys, which vectorise without remainders.
 fn columns_mul_add<const R: usize>(cols: &[[f64; R]], x: &[f64], y: &mut [f64; R]) {
@@ -636,32 +646,18 @@ impl<'a> Engine<'a> {
                 cell(&mut mww, at(VehicleBlock::Mww, i, k));
             }
         }
-        let get = |m: &[[f64; MAX_W]], i: usize, k: usize| {
-            m.get(i).and_then(|r| r.get(k)).copied().unwrap_or(0.0)
-        };
-        let getf = |m: &FreeMatrix, i: usize, k: usize| {
-            m.get(i).and_then(|r| r.get(k)).copied().unwrap_or(0.0)
-        };
         let xg_rows: [[f64; 2 * MAX_N]; MAX_N] = side_by_side(
             nf,
             &[
-                (&|i, k| getf(&kim, i, k), nf),
-                (&|i, k| getf(&kic, i, k), nf),
+                (&|i, k| entry(&kim, i, k), nf),
+                (&|i, k| entry(&kic, i, k), nf),
             ],
         );
-        let xg_cols = core::array::from_fn(|j| {
-            core::array::from_fn(|i| {
-                xg_rows
-                    .get(i)
-                    .and_then(|r| r.get(j))
-                    .copied()
-                    .unwrap_or(0.0)
-            })
-        });
+        let xg_cols = transposed(&xg_rows);
         let r0_dense: [[f64; MAX_W + 2 * MAX_N]; MAX_W] = side_by_side(
             nw,
             &[
-                (&|i, k| get(&mww, i, k), nw),
+                (&|i, k| entry(&mww, i, k), nw),
                 (&|i, k| at(VehicleBlock::Kvw, k, i), nf),
                 (&|i, k| at(VehicleBlock::Cvw, k, i), nf),
             ],
@@ -669,27 +665,19 @@ impl<'a> Engine<'a> {
         let force_dense: [[f64; 3 * MAX_W]; MAX_W] = side_by_side(
             nw,
             &[
-                (&|i, k| get(&au, i, k), nw),
-                (&|i, k| get(&ad, i, k), nw),
-                (&|i, k| get(&mww, i, k), nw),
+                (&|i, k| entry(&au, i, k), nw),
+                (&|i, k| entry(&ad, i, k), nw),
+                (&|i, k| entry(&mww, i, k), nw),
             ],
         );
         let finish_rows: [[f64; 2 * MAX_W]; MAX_N] = side_by_side(
             nf,
             &[
-                (&|i, k| get(&su_m, i, k), nw),
-                (&|i, k| get(&sd_m, i, k), nw),
+                (&|i, k| entry(&su_m, i, k), nw),
+                (&|i, k| entry(&sd_m, i, k), nw),
             ],
         );
-        let finish_cols = core::array::from_fn(|j| {
-            core::array::from_fn(|i| {
-                finish_rows
-                    .get(i)
-                    .and_then(|r| r.get(j))
-                    .copied()
-                    .unwrap_or(0.0)
-            })
-        });
+        let finish_cols = transposed(&finish_rows);
         let ground = core::array::from_fn(|j| {
             core::array::from_fn(|d| at(VehicleBlock::GroundInfluence, j, d))
         });
@@ -1160,13 +1148,7 @@ impl<'a> Engine<'a> {
                     continue;
                 };
                 let phi = wheelset::shapes_of_all_modes(&self.pkg, &at);
-                let m = |r: usize, k: usize| {
-                    ty.mww
-                        .get(3 * j + r)
-                        .and_then(|row| row.get(3 * j + k))
-                        .copied()
-                        .unwrap_or(0.0)
-                };
+                let m = |r: usize, k: usize| entry(&ty.mww, 3 * j + r, 3 * j + k);
                 for (d, (py, (pz, pt))) in dc
                     .iter_mut()
                     .zip(phi[0].iter().zip(phi[1].iter().zip(phi[2].iter())))

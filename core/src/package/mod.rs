@@ -237,6 +237,24 @@ impl<'a> ModelPackage<'a> {
         Ok(table)
     }
 
+    /// A section of a header with a u32 count at its start followed by
+    /// `count` records: checks the header, the count against `max` and the
+    /// records' bounds, and returns the count.
+    fn counted_records(
+        &self,
+        r: Range,
+        id: SectionId,
+        header: usize,
+        record: usize,
+        max: usize,
+    ) -> Result<usize, PackageError> {
+        self.require_len(r, id, header)?;
+        let n = count_at(self.bytes, r.start, id)?;
+        check_capacity(id, n, max)?;
+        self.require_len(r, id, header + n * record)?;
+        Ok(n)
+    }
+
     fn require_len(&self, r: Range, id: SectionId, needed: usize) -> Result<(), PackageError> {
         if r.len < needed {
             Err(PackageError::SectionBounds(id))
@@ -267,13 +285,12 @@ impl<'a> ModelPackage<'a> {
     fn validate_modal(&mut self) -> Result<(), PackageError> {
         let id = SectionId::Modal;
         let r = self.modal;
-        self.require_len(r, id, format::MODAL_HEADER_LEN)?;
-        let n = count_at(self.bytes, r.start, id)?;
-        check_capacity(id, n, capacity::MAX_MODES)?;
-        self.require_len(
+        let n = self.counted_records(
             r,
             id,
-            format::MODAL_HEADER_LEN + n * format::MODE_RECORD_LEN,
+            format::MODAL_HEADER_LEN,
+            format::MODE_RECORD_LEN,
+            capacity::MAX_MODES,
         )?;
         let declared = count_at(
             self.bytes,
@@ -370,13 +387,12 @@ impl<'a> ModelPackage<'a> {
     fn validate_observe(&mut self) -> Result<(), PackageError> {
         let id = SectionId::Observe;
         let r = self.observe;
-        self.require_len(r, id, format::OBSERVE_HEADER_LEN)?;
-        let n = count_at(self.bytes, r.start, id)?;
-        check_capacity(id, n, capacity::MAX_OBSERVE_POINTS)?;
-        self.require_len(
+        let n = self.counted_records(
             r,
             id,
-            format::OBSERVE_HEADER_LEN + n * format::OBSERVE_RECORD_LEN,
+            format::OBSERVE_HEADER_LEN,
+            format::OBSERVE_RECORD_LEN,
+            capacity::MAX_OBSERVE_POINTS,
         )?;
         for i in 0..n {
             let rec = r.start + format::OBSERVE_HEADER_LEN + i * format::OBSERVE_RECORD_LEN;
@@ -449,13 +465,12 @@ impl<'a> ModelPackage<'a> {
             return Ok(());
         };
         let id = SectionId::Irregularity;
-        self.require_len(r, id, format::IRREGULARITY_HEADER_LEN)?;
-        let n = count_at(self.bytes, r.start, id)?;
-        check_capacity(id, n, capacity::MAX_IRREGULARITY_SAMPLES)?;
-        self.require_len(
+        let n = self.counted_records(
             r,
             id,
-            format::IRREGULARITY_HEADER_LEN + n * format::IRREGULARITY_RECORD_LEN,
+            format::IRREGULARITY_HEADER_LEN,
+            format::IRREGULARITY_RECORD_LEN,
+            capacity::MAX_IRREGULARITY_SAMPLES,
         )?;
         check_finite(self.bytes, id, r.start + 8, 6 + 3 * n)?;
         let h = |i: usize| f64_at(self.bytes, r.start + 8 + 8 * i).unwrap_or(f64::NAN);
