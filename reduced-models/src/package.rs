@@ -384,10 +384,23 @@ pub fn build_with_track(
     irregularity: Option<&TrackIrregularity>,
 ) -> Result<Vec<u8>, BuildError> {
     let bridge = BridgeModel::from_toml(source_toml)?;
+    build_for(&bridge, source_toml, vehicles, n_modes, dt, irregularity)
+}
+
+/// [`build_with_track`] for a bridge model already built from `source_toml`
+/// (so that one FE model serves several packages).
+pub fn build_for(
+    bridge: &BridgeModel,
+    source_toml: &str,
+    vehicles: &[VehicleModel],
+    n_modes: usize,
+    dt: f64,
+    irregularity: Option<&TrackIrregularity>,
+) -> Result<Vec<u8>, BuildError> {
     let modes = bridge.modes(n_modes)?;
     let tables = bridge.track_tables(&modes.modes);
     Ok(write(&PackageContents {
-        bridge: &bridge,
+        bridge,
         modes: &modes,
         tables: &tables,
         vehicles,

@@ -3,7 +3,9 @@
 mod build;
 mod inspect;
 mod modes;
+mod progress;
 mod record;
+mod scenario;
 mod simulate;
 mod vehicle_modes;
 
@@ -65,7 +67,8 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Run the reduced model on a record; writes summary.json and timeseries.csv.
+    /// Run the reduced (or with --full the full-order) model on a record;
+    /// writes summary.json and timeseries.csv.
     Simulate(simulate::SimulateArgs),
     /// The one-command demo (not built yet: it arrives with the runtime).
     Demo,

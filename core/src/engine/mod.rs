@@ -339,7 +339,8 @@ pub struct Peak {
 }
 
 impl Peak {
-    fn offer(&mut self, value: f64, t: f64, car: usize, wheelset: usize) {
+    /// Keeps `value` (with where and when) if it exceeds the peak so far.
+    pub fn offer(&mut self, value: f64, t: f64, car: usize, wheelset: usize) {
         if value > self.value {
             *self = Self {
                 value,
@@ -368,6 +369,42 @@ pub struct Peaks {
     pub carbody_acc_y: Peak,
     /// Transitions into contact loss.
     pub contact_loss_events: u32,
+}
+
+impl Peaks {
+    /// Offers wheelset `ws` of car `car` at time t.
+    pub fn offer_wheelset(&mut self, wi: &WheelsetIndicators, t: f64, car: usize, ws: usize) {
+        self.derailment.offer(wi.derailment, t, car, ws);
+        self.offload.offer(wi.offload, t, car, ws);
+        self.unloading.offer(wi.unloading, t, car, ws);
+        self.lateral_force_ratio
+            .offer(wi.lateral_force_ratio, t, car, ws);
+    }
+
+    /// Offers the absolute car-body accelerations (lateral `ay`, vertical
+    /// `az`, m/s²) at output point `point` of car `car`.
+    pub fn offer_carbody(&mut self, ay: f64, az: f64, t: f64, car: usize, point: usize) {
+        self.carbody_acc_y.offer(ay.abs(), t, car, point);
+        self.carbody_acc_z.offer(az.abs(), t, car, point);
+    }
+
+    /// Running peaks: keeps each of `step`'s values that exceeds its peak so
+    /// far and counts its contact-loss events.
+    pub fn absorb(&mut self, step: &Peaks) {
+        for (peak, now) in [
+            (&mut self.derailment, step.derailment),
+            (&mut self.offload, step.offload),
+            (&mut self.unloading, step.unloading),
+            (&mut self.lateral_force_ratio, step.lateral_force_ratio),
+            (&mut self.carbody_acc_z, step.carbody_acc_z),
+            (&mut self.carbody_acc_y, step.carbody_acc_y),
+        ] {
+            if now.value > peak.value {
+                *peak = now;
+            }
+        }
+        self.contact_loss_events += step.contact_loss_events;
+    }
 }
 
 /// The indicators of the last step, worst over the train.
@@ -439,6 +476,70 @@ fn car_with_type<'s, 'a>(
     let car = cars.get_mut(c)?.as_mut()?;
     let ty = types.get(car.ty)?.as_ref()?;
     Some((car, ty))
+}
+
+/// Unbalanced lateral acceleration a_u = V²κ − g Δh / (2B₀) \[m/s²\] at track
+/// position s for speed V \[m/s\], with curvature κ and cant Δh interpolated
+/// linearly between the package's stations (zero off the bridge; positive
+/// towards +y, the outside of a left-hand curve).
+pub fn unbalanced_acceleration(pkg: &ModelPackage<'_>, s: f64, speed: f64) -> f64 {
+    match pkg.locate(s) {
+        Some((k, _, t)) => {
+            let g0 = pkg.station_geometry(k).unwrap_or([0.0; 3]);
+            let g1 = pkg.station_geometry(k + 1).unwrap_or(g0);
+            let kappa = g0[0] + (g1[0] - g0[0]) * t;
+            let cant = g0[1] + (g1[1] - g0[1]) * t;
+            speed * speed * kappa - G * cant / (2.0 * HALF_RAIL_CENTRES)
+        }
+        None => 0.0,
+    }
+}
+
+/// What the advisory machine is told about a step's worst indicators `w`:
+/// the largest indicator-to-limit ratio and which indicator it is, car-body
+/// comfort exceedances, and the legacy PGA / SI triggers. Faults and the
+/// current contact state are the caller's to fill in.
+pub fn assessment(w: &Peaks, cfg: &EngineConfig, triggers: &GroundTriggers) -> Assessment {
+    let l = &cfg.limits;
+    let ratios = [
+        (
+            w.derailment.value / l.derailment_factor,
+            Reasons::DERAILMENT,
+        ),
+        (w.offload.value / l.offload_factor, Reasons::OFFLOAD),
+        (w.unloading.value / l.unloading_rate, Reasons::UNLOADING),
+        (
+            w.lateral_force_ratio.value / l.lateral_axle_force_ratio,
+            Reasons::LATERAL_FORCE,
+        ),
+    ];
+    let (worst_ratio, worst_indicator) =
+        ratios
+            .iter()
+            .copied()
+            .fold((0.0, 0), |acc, r| if r.0 > acc.0 { r } else { acc });
+    let mut carbody = 0;
+    if w.carbody_acc_z.value > l.carbody_acc_z {
+        carbody |= Reasons::CARBODY_Z;
+    }
+    if w.carbody_acc_y.value > l.carbody_acc_y {
+        carbody |= Reasons::CARBODY_Y;
+    }
+    let mut legacy = 0;
+    if triggers.pga() >= cfg.pga_trigger {
+        legacy |= Reasons::LEGACY_PGA;
+    }
+    if triggers.si_cmps() >= cfg.si_trigger {
+        legacy |= Reasons::LEGACY_SI;
+    }
+    Assessment {
+        worst_ratio,
+        worst_indicator,
+        carbody,
+        legacy,
+        faults: 0,
+        contact_loss: w.contact_loss_events > 0,
+    }
 }
 
 /// Newmark average acceleration: q̇₁ = a1 (q₁ − q₀) − q̇₀, q̈₁ = a0 (q₁ − q₀) − a2 q̇₀ − q̈₀.
@@ -911,46 +1012,7 @@ impl<'a> Engine<'a> {
     }
 
     fn assessment_of(&self, w: &Peaks) -> Assessment {
-        let l = &self.cfg.limits;
-        let ratios = [
-            (
-                w.derailment.value / l.derailment_factor,
-                Reasons::DERAILMENT,
-            ),
-            (w.offload.value / l.offload_factor, Reasons::OFFLOAD),
-            (w.unloading.value / l.unloading_rate, Reasons::UNLOADING),
-            (
-                w.lateral_force_ratio.value / l.lateral_axle_force_ratio,
-                Reasons::LATERAL_FORCE,
-            ),
-        ];
-        let (worst_ratio, worst_indicator) =
-            ratios
-                .iter()
-                .copied()
-                .fold((0.0, 0), |acc, r| if r.0 > acc.0 { r } else { acc });
-        let mut carbody = 0;
-        if w.carbody_acc_z.value > l.carbody_acc_z {
-            carbody |= Reasons::CARBODY_Z;
-        }
-        if w.carbody_acc_y.value > l.carbody_acc_y {
-            carbody |= Reasons::CARBODY_Y;
-        }
-        let mut legacy = 0;
-        if self.triggers.pga() >= self.cfg.pga_trigger {
-            legacy |= Reasons::LEGACY_PGA;
-        }
-        if self.triggers.si_cmps() >= self.cfg.si_trigger {
-            legacy |= Reasons::LEGACY_SI;
-        }
-        Assessment {
-            worst_ratio,
-            worst_indicator,
-            carbody,
-            legacy,
-            faults: 0,
-            contact_loss: w.contact_loss_events > 0,
-        }
+        assessment(w, &self.cfg, &self.triggers)
     }
 
     /// One Newmark step to t1 with ground acceleration a at t1.
@@ -1168,20 +1230,12 @@ impl<'a> Engine<'a> {
         self.coupling_diag = dc;
     }
 
-    /// a_u = V²κ − g Δh / (2B₀) at s (zero off the bridge).
+    /// a_u at s (see [`unbalanced_acceleration`]); zero on straight track.
     fn unbalanced_acceleration(&self, s: f64, speed: f64) -> f64 {
-        if !self.curved {
-            return 0.0;
-        }
-        match self.pkg.locate(s) {
-            Some((k, _, t)) => {
-                let g0 = self.pkg.station_geometry(k).unwrap_or([0.0; 3]);
-                let g1 = self.pkg.station_geometry(k + 1).unwrap_or(g0);
-                let kappa = g0[0] + (g1[0] - g0[0]) * t;
-                let cant = g0[1] + (g1[1] - g0[1]) * t;
-                speed * speed * kappa - G * cant / (2.0 * HALF_RAIL_CENTRES)
-            }
-            None => 0.0,
+        if self.curved {
+            unbalanced_acceleration(&self.pkg, s, speed)
+        } else {
+            0.0
         }
     }
 
@@ -1417,12 +1471,7 @@ impl<'a> Engine<'a> {
                     r,
                     ty.statics_w.get(j).unwrap_or(&WheelsetStatics::default()),
                 );
-                worst.derailment.offer(wi.derailment, t, c, j);
-                worst.offload.offer(wi.offload, t, c, j);
-                worst.unloading.offer(wi.unloading, t, c, j);
-                worst
-                    .lateral_force_ratio
-                    .offer(wi.lateral_force_ratio, t, c, j);
+                worst.offer_wheelset(&wi, t, c, j);
                 if let Some(lost) = contact_lost.get_mut(w_index + j) {
                     if wi.contact_loss && !*lost {
                         new_losses += 1;
@@ -1439,28 +1488,14 @@ impl<'a> Engine<'a> {
                 for (p, point) in ty.rows.chunks_exact(2).enumerate().take(ty.points) {
                     let ay = dot(point.first()) + self.a_now[1];
                     let az = dot(point.get(1)) + self.a_now[2];
-                    worst.carbody_acc_y.offer(ay.abs(), t, c, p);
-                    worst.carbody_acc_z.offer(az.abs(), t, c, p);
+                    worst.offer_carbody(ay, az, t, c, p);
                 }
             }
             w_index += ty.nt;
         }
         self.contact_lost = contact_lost;
         worst.contact_loss_events = new_losses;
-        let p = &mut self.peaks;
-        for (peak, now) in [
-            (&mut p.derailment, worst.derailment),
-            (&mut p.offload, worst.offload),
-            (&mut p.unloading, worst.unloading),
-            (&mut p.lateral_force_ratio, worst.lateral_force_ratio),
-            (&mut p.carbody_acc_z, worst.carbody_acc_z),
-            (&mut p.carbody_acc_y, worst.carbody_acc_y),
-        ] {
-            if now.value > peak.value {
-                *peak = now;
-            }
-        }
-        p.contact_loss_events += new_losses;
+        self.peaks.absorb(&worst);
         self.step = StepIndicators {
             t,
             worst,

@@ -68,7 +68,7 @@ pub enum PackageError {
         /// Mode index (0-based).
         mode: usize,
     },
-    /// A damping ratio outside \[0, 1).
+    /// A damping ratio that is negative or not finite.
     DampingOutOfRange {
         /// Mode index (0-based).
         mode: usize,
@@ -131,7 +131,7 @@ impl core::fmt::Display for PackageError {
                 write!(f, "mode {mode}: natural frequency is not positive")
             }
             Self::DampingOutOfRange { mode } => {
-                write!(f, "mode {mode}: damping ratio outside [0, 1)")
+                write!(f, "mode {mode}: damping ratio is negative or not finite")
             }
             Self::StationsNotIncreasing { segment } => write!(
                 f,

@@ -308,7 +308,9 @@ impl<'a> ModelPackage<'a> {
             if omega <= 0.0 {
                 return Err(PackageError::NonPositiveFrequency { mode: m });
             }
-            if !(0.0..1.0).contains(&zeta) {
+            // Rayleigh's stiffness term overdamps high modes (ζ = βω/2 > 1):
+            // physical, and stable in Newmark; only NaN, ∞ and ζ < 0 are wrong.
+            if !(zeta.is_finite() && zeta >= 0.0) {
                 return Err(PackageError::DampingOutOfRange { mode: m });
             }
             let dir = self.bytes.get(rec + 64).copied().unwrap_or(u8::MAX);

@@ -84,13 +84,44 @@ impl BridgeModel {
     /// evaluated with the shape functions of girder element `element` of that
     /// span (extrapolated if s lies just outside it).
     pub fn shape_on_element(&self, mode: &Mode, span: usize, element: usize, s: f64) -> [f64; 9] {
+        let member = self.frame.spans[span].members[element];
+        self.track_values(span, member, s, &self.member_dofs(member, &mode.shape))
+    }
+
+    /// The linear map from the 12 global DOFs of girder element `element` of
+    /// `span` (node a's six, then node b's) to the nine track values at s (the
+    /// FE shape functions with the rigid offset to the rail; what the full
+    /// model links each wheelset with). Returns the member index and the nine
+    /// rows.
+    pub fn element_kinematics(
+        &self,
+        span: usize,
+        element: usize,
+        s: f64,
+    ) -> (usize, [[f64; 12]; 9]) {
+        let member = self.frame.spans[span].members[element];
+        let mut rows = [[0.0; 12]; 9];
+        for k in 0..12 {
+            let mut unit = [0.0; 12];
+            unit[k] = 1.0;
+            for (row, v) in rows
+                .iter_mut()
+                .zip(self.track_values(span, member, s, &unit))
+            {
+                row[k] = v;
+            }
+        }
+        (member, rows)
+    }
+
+    /// The nine track values at s for girder member `member` of `span` with
+    /// global end DOFs `g` (linear in g).
+    fn track_values(&self, span: usize, member: usize, s: f64, g: &[f64; 12]) -> [f64; 9] {
         let chord = &self.frame.spans[span];
-        let member = chord.members[element];
         let [na, nb] = self.frame.members[member].nodes;
         let (pa, pb) = (self.frame.nodes[na].position, self.frame.nodes[nb].position);
         let axes: Matrix3<f64> = local_axes(pa, pb);
         let l = (pb - pa).norm();
-        let g = self.member_dofs(member, &mode.shape);
         let mut q = [0.0; 12];
         for b in 0..4 {
             let local = axes * Vector3::new(g[3 * b], g[3 * b + 1], g[3 * b + 2]);
@@ -134,7 +165,7 @@ impl BridgeModel {
     }
 
     /// Girder element of `span` under s (the last one past its end).
-    fn element_at(&self, span: usize, s: f64) -> usize {
+    pub fn element_at(&self, span: usize, s: f64) -> usize {
         let chord = &self.frame.spans[span];
         let n_el = chord.members.len();
         let xi = (self.frame.alignment.position(s) - chord.a).dot(&chord.axis());

@@ -146,6 +146,15 @@ impl Train {
             .sum()
     }
 
+    /// The vehicle type name of each car, from the front (what the engines
+    /// take as the consist).
+    pub fn consist(&self) -> Vec<&str> {
+        self.cars
+            .iter()
+            .map(|c| self.vehicles[c.vehicle].spec.name.as_str())
+            .collect()
+    }
+
     /// Length from the head to the tail \[m\].
     pub fn length(&self) -> f64 {
         self.cars.iter().map(|c| c.length).sum()

@@ -1,0 +1,420 @@
+//! The full-order train–bridge model: the FE deck ([`super::deck`]) and the
+//! vehicles ([`super::vehicles`]) coupled through the wheelsets, stepped with
+//! the core's Newmark scheme, and assessed with the core's indicators and
+//! advisory machine, so that reduced against full measures the modal
+//! truncation alone.
+//!
+//! Coupling per step: block Gauss–Seidel between the bridge and the cars,
+//! from the predictor d₁⁰ = K̂⁻¹(rhs − (2f_n − f_n−1)); each pass links every
+//! wheelset to the trial deck motion (u = N d₁ + track input, u̇ and ü with
+//! the Newmark relations and the convective terms V N' , 2V N' ḋ, V² N'',
+//! V̇ N'), steps each car to its rail forces R, and solves the bridge under
+//! f = Σ N_wᵀ R_w; it stops when max|Δd₁| ≤ tol · max|d₁| (the core's test,
+//! with its tolerance). The wheelsets' inertia is small against the deck's
+//! within one step, so a few passes suffice.
+
+use nalgebra::DVector;
+use railquake_core::advisory::{Advisory, AdvisoryMachine, Reasons};
+use railquake_core::engine::{
+    assessment, unbalanced_acceleration, EngineConfig, EngineError, InputError, Peaks,
+    StepIndicators, TrainState,
+};
+use railquake_core::indicators::wheelset_indicators;
+use railquake_core::package::{ModelPackage, TrackInput};
+use railquake_core::triggers::GroundTriggers;
+
+use super::deck::{DeckPoint, FeDeck};
+use super::vehicles::{CarState, VehicleType};
+use crate::bridge::BridgeModel;
+
+/// Why a full model could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum FullError {
+    /// As for the core engine.
+    #[error("{0}")]
+    Engine(#[from] EngineError),
+    /// K̂ of the bridge is not positive definite.
+    #[error("the bridge's Newmark matrix is not positive definite (column {0})")]
+    Bridge(usize),
+}
+
+/// A wheelset's place in the step.
+#[derive(Clone, Debug)]
+struct Linked {
+    point: DeckPoint,
+    /// N b1 (value, slope) and N b0 (value) per component y, z, θ.
+    b1: [[f64; 2]; 3],
+    b0: [f64; 3],
+}
+
+/// The full-order model.
+pub struct FullModel<'a> {
+    bridge: &'a BridgeModel,
+    pkg: ModelPackage<'a>,
+    cfg: EngineConfig,
+    a: [f64; 3],
+    deck: FeDeck,
+    types: Vec<VehicleType>,
+    cars: Vec<CarState>,
+    f_prev: Vec<f64>,
+    f_prev2: Vec<f64>,
+    contact_lost: Vec<bool>,
+    observe: Vec<(f64, Option<DeckPoint>)>,
+    train: TrainState,
+    t_start: f64,
+    t: f64,
+    a_now: [f64; 3],
+    last_sample: Option<(f64, [f64; 3])>,
+    triggers: GroundTriggers,
+    advisory: AdvisoryMachine,
+    peaks: Peaks,
+    step: StepIndicators,
+    steps: u64,
+    faults: u32,
+}
+
+impl<'a> FullModel<'a> {
+    /// The full model of `bridge` with the vehicles, limits and track input
+    /// of `pkg` (a package of the same bridge) for a consist, at rest at
+    /// `train.t` (the arguments of the core's `Engine::new`).
+    pub fn new(
+        bridge: &'a BridgeModel,
+        pkg: ModelPackage<'a>,
+        consist: &[&str],
+        cfg: EngineConfig,
+        train: TrainState,
+    ) -> Result<Self, FullError> {
+        cfg.validate()?;
+        if consist.is_empty() {
+            return Err(EngineError::EmptyConsist.into());
+        }
+        let deck = FeDeck::new(bridge, cfg.dt).map_err(|e| FullError::Bridge(e.column))?;
+        let mut types: Vec<VehicleType> = Vec::new();
+        let mut cars = Vec::new();
+        let mut front = 0.0;
+        for (car, name) in consist.iter().enumerate() {
+            let ty = match types.iter().position(|t| t.name == *name) {
+                Some(i) => i,
+                None => {
+                    let view = pkg
+                        .vehicle_by_name(name)
+                        .ok_or(EngineError::UnknownVehicle { car })?;
+                    types.push(
+                        VehicleType::new(&view, cfg.dt)
+                            .ok_or(EngineError::VehicleMatrix { car })?,
+                    );
+                    types.len() - 1
+                }
+            };
+            cars.push(types[ty].car(ty, front));
+            front += types[ty].length;
+        }
+        let wheelsets = cars.iter().map(|c| types[c.ty].nt).sum();
+        let observe = (0..pkg.observe_count())
+            .filter_map(|i| pkg.observe_point(i))
+            .map(|(_, s)| (s, FeDeck::point(bridge, s)))
+            .collect();
+        let n = deck.dofs();
+        let dt = cfg.dt;
+        Ok(Self {
+            bridge,
+            pkg,
+            cfg,
+            a: [4.0 / (dt * dt), 2.0 / dt, 4.0 / dt],
+            deck,
+            types,
+            cars,
+            f_prev: vec![0.0; n],
+            f_prev2: vec![0.0; n],
+            contact_lost: vec![false; wheelsets],
+            observe,
+            train,
+            t_start: train.t,
+            t: train.t,
+            a_now: [0.0; 3],
+            last_sample: None,
+            triggers: GroundTriggers::default(),
+            advisory: AdvisoryMachine::new(cfg.advisory),
+            peaks: Peaks::default(),
+            step: StepIndicators::default(),
+            steps: 0,
+            faults: 0,
+        })
+    }
+
+    /// Feeds a ground sample (track axes, m/s²) at time t and advances to it
+    /// in steps of dt, the ground acceleration interpolated linearly between
+    /// samples (as the core does). Non-finite, repeated or earlier samples are
+    /// refused with the core's errors and leave the state as it was.
+    pub fn push_ground(&mut self, t: f64, a: [f64; 3]) -> Result<Advisory, InputError> {
+        if !t.is_finite() || a.iter().any(|v| !v.is_finite()) {
+            return Err(InputError::NonFinite);
+        }
+        let from = match self.last_sample {
+            Some((tp, _)) if t == tp => return Err(InputError::Duplicate),
+            Some((tp, _)) if t < tp => return Err(InputError::OutOfOrder),
+            Some(prev) => prev,
+            None => {
+                self.triggers.push(t, [a[0], a[1]]);
+                self.a_now = a;
+                (t, a)
+            }
+        };
+        if self.last_sample.is_some() {
+            self.triggers.push(t, [a[0], a[1]]);
+        }
+        self.last_sample = Some((t, a));
+        let dt = self.cfg.dt;
+        let span = t - from.0;
+        let t_start = self.t_start;
+        let at = |k: u64| t_start + k as f64 * dt;
+        while at(self.steps + 1) <= t + 1e-9 * dt {
+            let t1 = at(self.steps + 1);
+            let w = if span > 0.0 {
+                ((t1 - from.0) / span).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
+            let g = std::array::from_fn(|i| from.1[i] + (a[i] - from.1[i]) * w);
+            self.substep(t1, g);
+        }
+        Ok(self.advisory())
+    }
+
+    /// One Newmark step to t1 with ground acceleration `g` at t1.
+    fn substep(&mut self, t1: f64, g: [f64; 3]) {
+        self.a_now = g;
+        let [a0, a1, _] = self.a;
+        let (s_head, speed, accel) = self.train.at(t1);
+        let p = self.deck.predictors(g);
+        // Where each wheelset is, the rail's own motion there, each car's ã.
+        let mut linked: Vec<Vec<Option<Linked>>> = Vec::with_capacity(self.cars.len());
+        let mut track: Vec<Vec<TrackInput>> = Vec::with_capacity(self.cars.len());
+        let mut car_acc = Vec::with_capacity(self.cars.len());
+        let has_track = self.pkg.has_track_input();
+        for car in &self.cars {
+            let ty = &self.types[car.ty];
+            let mut l = Vec::with_capacity(ty.nt);
+            let mut tr = Vec::with_capacity(ty.nt);
+            for off in &ty.offsets {
+                let s = s_head - car.front - off;
+                l.push(FeDeck::point(self.bridge, s).map(|point| {
+                    let (v1, v0) = (point.values(&p.b1), point.values(&p.b0));
+                    Linked {
+                        b1: [[v1[0], v1[1]], [v1[3], v1[4]], [v1[6], v1[7]]],
+                        b0: [v0[0], v0[3], v0[6]],
+                        point,
+                    }
+                }));
+                tr.push(if has_track {
+                    self.pkg.track_input(s, ty.b)
+                } else {
+                    TrackInput::default()
+                });
+            }
+            let centre = s_head - car.front - 0.5 * ty.length;
+            let a_u = if self.bridge.frame.alignment.curvature != 0.0 {
+                unbalanced_acceleration(&self.pkg, centre, speed)
+            } else {
+                0.0
+            };
+            car_acc.push([g[0], g[1] + a_u, g[2]]);
+            linked.push(l);
+            track.push(tr);
+        }
+        let any_linked = linked.iter().flatten().any(Option::is_some);
+        // Predictor.
+        let mut d1: Vec<f64> = (0..self.deck.dofs())
+            .map(|i| p.rhs[i] - (2.0 * self.f_prev[i] - self.f_prev2[i]))
+            .collect();
+        self.deck.solve(&mut d1);
+        let mut force = vec![0.0; self.deck.dofs()];
+        let mut iterations = 0;
+        let mut converged = false;
+        while iterations < self.cfg.max_coupling_iterations {
+            iterations += 1;
+            force.iter_mut().for_each(|f| *f = 0.0);
+            for (c, car) in self.cars.iter_mut().enumerate() {
+                let ty = &self.types[car.ty];
+                let mut u = [0, 1, 2].map(|_| DVector::zeros(3 * ty.nt));
+                for j in 0..ty.nt {
+                    let tr = track[c][j];
+                    for (comp, [v, d1s, d2s]) in [tr.y, tr.z, tr.theta].into_iter().enumerate() {
+                        u[0][3 * j + comp] = v;
+                        u[1][3 * j + comp] = speed * d1s;
+                        u[2][3 * j + comp] = speed * speed * d2s + accel * d1s;
+                    }
+                    if let Some(w) = &linked[c][j] {
+                        let vals = w.point.values(&d1);
+                        for comp in 0..3 {
+                            let [p0, p1, p2] =
+                                [vals[3 * comp], vals[3 * comp + 1], vals[3 * comp + 2]];
+                            let [b1v, b1s] = w.b1[comp];
+                            u[0][3 * j + comp] += p0;
+                            u[1][3 * j + comp] += a1 * p0 - b1v + speed * p1;
+                            u[2][3 * j + comp] += a0 * p0 - w.b0[comp]
+                                + 2.0 * speed * (a1 * p1 - b1s)
+                                + speed * speed * p2
+                                + accel * p1;
+                        }
+                    }
+                }
+                ty.step(car, &u, car_acc[c]);
+                for (j, w) in linked[c].iter().enumerate() {
+                    if let Some(w) = w {
+                        let r = [car.r[3 * j], car.r[3 * j + 1], car.r[3 * j + 2]];
+                        w.point.scatter(r, &mut force);
+                    }
+                }
+            }
+            if !any_linked {
+                converged = true;
+                break;
+            }
+            let mut next: Vec<f64> = p.rhs.iter().zip(&force).map(|(r, f)| r - f).collect();
+            self.deck.solve(&mut next);
+            let (mut max_dd, mut max_d) = (0.0f64, 0.0f64);
+            for (x, y) in d1.iter_mut().zip(&next) {
+                max_dd = max_dd.max((y - *x).abs());
+                max_d = max_d.max(y.abs());
+                *x = *y;
+            }
+            if max_dd <= self.cfg.coupling_tolerance * max_d || max_dd == 0.0 {
+                converged = true;
+                break;
+            }
+        }
+        let finite = d1.iter().all(|v| v.is_finite());
+        if !converged || !finite {
+            self.faults |= Reasons::NUMERICAL_DIVERGENCE;
+        }
+        if finite {
+            self.deck.commit(&d1, &p);
+            self.cars.iter_mut().for_each(VehicleType::commit);
+        } else {
+            self.deck.reset();
+            for car in &mut self.cars {
+                *car = self.types[car.ty].car(car.ty, car.front);
+            }
+            force.iter_mut().for_each(|f| *f = 0.0);
+        }
+        std::mem::swap(&mut self.f_prev2, &mut self.f_prev);
+        self.f_prev = force;
+        self.t = t1;
+        self.steps += 1;
+        self.evaluate_indicators(t1, iterations);
+    }
+
+    /// Indicators of every wheelset and car body at t, peaks, advisory (the
+    /// core's rules).
+    fn evaluate_indicators(&mut self, t: f64, iterations: u32) {
+        let mut worst = Peaks::default();
+        let mut w_index = 0;
+        let mut new_losses = 0;
+        for (c, car) in self.cars.iter().enumerate() {
+            let ty = &self.types[car.ty];
+            for j in 0..ty.nt {
+                let r = [car.r[3 * j], car.r[3 * j + 1], car.r[3 * j + 2]];
+                let wi = wheelset_indicators(r, &ty.statics_w[j]);
+                worst.offer_wheelset(&wi, t, c, j);
+                let lost = &mut self.contact_lost[w_index + j];
+                if wi.contact_loss && !*lost {
+                    new_losses += 1;
+                }
+                *lost = wi.contact_loss;
+            }
+            if ty.nf > 0 {
+                let rows = &ty.carbody_rows * &car.acc;
+                for point in 0..rows.len() / 2 {
+                    let ay = rows[2 * point] + self.a_now[1];
+                    let az = rows[2 * point + 1] + self.a_now[2];
+                    worst.offer_carbody(ay, az, t, c, point);
+                }
+            }
+            w_index += ty.nt;
+        }
+        worst.contact_loss_events = new_losses;
+        self.peaks.absorb(&worst);
+        self.step = StepIndicators {
+            t,
+            worst,
+            iterations,
+        };
+        let mut a = assessment(&worst, &self.cfg, &self.triggers);
+        a.contact_loss = self.contact_lost.iter().any(|l| *l);
+        a.faults = self.faults;
+        self.advisory.update(t, &a);
+    }
+
+    /// Deck response at track position s: vertical displacement at the track
+    /// centre \[m\], lateral at the rail head \[m\], absolute vertical
+    /// acceleration \[m/s²\] (the core's `deck_response`). `None` off the bridge.
+    pub fn deck_response(&self, s: f64) -> Option<[f64; 3]> {
+        let cached = self.observe.iter().find(|(so, _)| *so == s);
+        let fresh;
+        let point = match cached {
+            Some((_, p)) => p.as_ref()?,
+            None => {
+                fresh = FeDeck::point(self.bridge, s)?;
+                &fresh
+            }
+        };
+        let (d, acc) = (point.values(&self.deck.d), point.values(&self.deck.acc));
+        Some([d[3], d[0], acc[3] + self.a_now[2]])
+    }
+
+    /// The bridge state over the equation DOFs (d, ḋ, d̈).
+    pub fn deck_state(&self) -> (&[f64], &[f64], &[f64]) {
+        (&self.deck.d, &self.deck.v, &self.deck.acc)
+    }
+
+    /// Number of equation DOFs of the bridge.
+    pub fn bridge_dofs(&self) -> usize {
+        self.deck.dofs()
+    }
+
+    /// Car i's state (x, ẋ, ẍ) and rail forces.
+    pub fn car(&self, i: usize) -> Option<&CarState> {
+        self.cars.get(i)
+    }
+
+    /// Current advisory.
+    pub fn advisory(&self) -> Advisory {
+        self.advisory.current()
+    }
+
+    /// Indicator peaks since the start.
+    pub fn peaks(&self) -> &Peaks {
+        &self.peaks
+    }
+
+    /// The last step's worst indicators.
+    pub fn last_step(&self) -> &StepIndicators {
+        &self.step
+    }
+
+    /// Online PGA and SI.
+    pub fn triggers(&self) -> &GroundTriggers {
+        &self.triggers
+    }
+
+    /// The train's state.
+    pub fn train_state(&self) -> TrainState {
+        self.train
+    }
+
+    /// Time of the state \[s\].
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The package the vehicles and track input come from.
+    pub fn package(&self) -> &ModelPackage<'a> {
+        &self.pkg
+    }
+}
