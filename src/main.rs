@@ -1,6 +1,7 @@
 //! `railquake`: the command-line front end (DESIGN §6).
 
 mod cli;
+mod plot;
 
 use clap::Parser;
 

@@ -6,11 +6,13 @@
 //!   mode-shape tables along the track.
 //! - [`vehicle`]: data-defined multibody vehicles and trains.
 //! - [`package`]: the model package writer (the core reads it).
+//! - [`irregularity`]: track and road profiles from their spectra.
 //! - [`full`]: the full-order time integration the reduced model is checked
 //!   against.
 
 pub mod bridge;
 pub mod full;
+pub mod irregularity;
 pub mod kinematics;
 pub mod linalg;
 pub mod package;

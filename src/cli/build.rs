@@ -1,11 +1,15 @@
-//! `railquake build BRIDGE.toml --vehicles V.toml... [--modes N] -o MODEL.rqmp`.
+//! `railquake build BRIDGE.toml --vehicles V.toml... [--modes N]
+//! [--irregularity SPECTRUM --seed N] [--hunting] -o MODEL.rqmp`.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
+use railquake_rom::bridge::BridgeModel;
 use railquake_rom::vehicle::train::load_vehicle;
 use railquake_rom::vehicle::{Train, VehicleModel};
+
+use super::track::TrackArgs;
 
 /// Loads vehicle types from vehicle TOMLs, or all types of a train TOML.
 pub fn load_vehicle_types(files: &[PathBuf]) -> anyhow::Result<Vec<VehicleModel>> {
@@ -34,8 +38,8 @@ pub fn load_vehicle_types(files: &[PathBuf]) -> anyhow::Result<Vec<VehicleModel>
 pub fn run(
     bridge: &Path,
     vehicles: &[PathBuf],
-    modes: usize,
-    dt: f64,
+    (modes, dt): (usize, f64),
+    track: &TrackArgs,
     output: &Path,
 ) -> anyhow::Result<()> {
     anyhow::ensure!(
@@ -46,8 +50,12 @@ pub fn run(
     let source = std::fs::read_to_string(bridge)
         .with_context(|| format!("cannot read {}", bridge.display()))?;
     let types = load_vehicle_types(vehicles)?;
-    let bytes = railquake_rom::package::build(&source, &types, modes, dt)
-        .with_context(|| format!("building a package from {}", bridge.display()))?;
+    let model =
+        BridgeModel::from_toml(&source).with_context(|| format!("in {}", bridge.display()))?;
+    let section = track.section(model.spec.length(), &types)?;
+    let bytes =
+        railquake_rom::package::build_for(&model, &source, &types, modes, dt, section.as_ref())
+            .with_context(|| format!("building a package from {}", bridge.display()))?;
     // Refuse to write what the core would reject.
     railquake_core::package::ModelPackage::parse(&bytes)
         .map_err(|e| anyhow::anyhow!("the built package fails validation: {e}"))?;
@@ -55,11 +63,12 @@ pub fn run(
     std::fs::write(&tmp, &bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
     std::fs::rename(&tmp, output).with_context(|| format!("cannot write {}", output.display()))?;
     eprintln!(
-        "wrote {} ({} bytes, {} modes, {} vehicle types) in {:.2} s",
+        "wrote {} ({} bytes, {} modes, {} vehicle types, track {}) in {:.2} s",
         output.display(),
         bytes.len(),
         modes,
         types.len(),
+        track.label(),
         started.elapsed().as_secs_f64()
     );
     Ok(())

@@ -7,7 +7,9 @@ mod progress;
 mod record;
 mod scenario;
 mod simulate;
+mod track;
 mod vehicle_modes;
+mod verify;
 
 use std::path::PathBuf;
 
@@ -50,6 +52,9 @@ enum Command {
         /// Output package.
         #[arg(short = 'o', long = "output")]
         output: PathBuf,
+        /// Track irregularities and hunting written into the package.
+        #[command(flatten)]
+        track: track::TrackArgs,
     },
     /// Print the summary of a model package.
     Inspect {
@@ -70,6 +75,8 @@ enum Command {
     /// Run the reduced (or with --full the full-order) model on a record;
     /// writes summary.json and timeseries.csv.
     Simulate(simulate::SimulateArgs),
+    /// Reduced against full-order model over records × speeds × PGA.
+    Verify(verify::VerifyArgs),
     /// The one-command demo (not built yet: it arrives with the runtime).
     Demo,
 }
@@ -84,10 +91,12 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             modes,
             dt,
             output,
-        } => build::run(&bridge, &vehicles, modes, dt, &output),
+            track,
+        } => build::run(&bridge, &vehicles, (modes, dt), &track, &output),
         Command::Inspect { package, json } => inspect::run(&package, json),
         Command::VehicleModes { vehicle, json } => vehicle_modes::run(&vehicle, json),
         Command::Simulate(args) => simulate::run(&args),
+        Command::Verify(args) => verify::run(&args),
         Command::Demo => anyhow::bail!(
             "the demo is not built yet: it needs the core engine and the iceoryx2 runtime \
              (see README, 'Status'). `railquake modes`, `build`, `inspect`, `vehicle-modes` and `simulate` work."

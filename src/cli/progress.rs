@@ -43,7 +43,6 @@ impl SimulationBar {
 }
 
 /// A bar over `n` cases.
-#[allow(dead_code)] // used by verify (next commit)
 pub fn cases_bar(n: usize) -> ProgressBar {
     let bar = ProgressBar::new(n as u64);
     bar.set_style(

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use railquake_core::engine::{Engine, EngineConfig};
 use railquake_core::package::ModelPackage;
+use railquake_rom::bridge::BridgeModel;
 use railquake_rom::full::FullModel;
 use railquake_rom::vehicle::Train;
 use serde_json::{json, Value};
@@ -14,6 +15,7 @@ use serde_json::{json, Value};
 use super::progress::progress_bar;
 use super::record::{ground_motion, parse_components, read_samples, GroundMotion};
 use super::scenario::{self, Scenario};
+use super::track::TrackArgs;
 
 /// The options of `simulate`.
 #[derive(Debug, clap::Args)]
@@ -61,12 +63,19 @@ pub struct SimulateArgs {
     /// Output directory.
     #[arg(long)]
     pub out: PathBuf,
+    /// Track irregularities and hunting (with --bridge).
+    #[command(flatten)]
+    pub track: TrackArgs,
 }
 
 /// The bridge TOML text and the package (built in memory from --bridge, or
 /// read from --model).
 fn load_package(args: &SimulateArgs, train: &Train) -> anyhow::Result<(Option<String>, Vec<u8>)> {
     if let Some(model) = &args.model {
+        anyhow::ensure!(
+            args.track.irregularity.is_none() && !args.track.hunting,
+            "--irregularity and --hunting go with --bridge (a package carries its own track)"
+        );
         let bytes =
             std::fs::read(model).with_context(|| format!("cannot read {}", model.display()))?;
         return Ok((None, bytes));
@@ -76,8 +85,18 @@ fn load_package(args: &SimulateArgs, train: &Train) -> anyhow::Result<(Option<St
     };
     let text = std::fs::read_to_string(bridge)
         .with_context(|| format!("cannot read {}", bridge.display()))?;
-    let bytes = railquake_rom::package::build(&text, &train.vehicles, args.modes, args.dt)
-        .with_context(|| format!("building the reduced model of {}", bridge.display()))?;
+    let model =
+        BridgeModel::from_toml(&text).with_context(|| format!("in {}", bridge.display()))?;
+    let section = args.track.section(model.spec.length(), &train.vehicles)?;
+    let bytes = railquake_rom::package::build_for(
+        &model,
+        &text,
+        &train.vehicles,
+        args.modes,
+        args.dt,
+        section.as_ref(),
+    )
+    .with_context(|| format!("building the reduced model of {}", bridge.display()))?;
     Ok((Some(text), bytes))
 }
 
@@ -123,7 +142,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         let Some(text) = bridge_toml else {
             bail!("--full needs --bridge (the full model is the FE model of the bridge TOML)")
         };
-        let bridge = railquake_rom::bridge::BridgeModel::from_toml(&text)?;
+        let bridge = BridgeModel::from_toml(&text)?;
         let mut full = FullModel::new(&bridge, pkg, &consist, cfg, sc.start())?;
         let bar = progress_bar(sc.feed.last().map_or(0.0, |s| s.0));
         let outcome = scenario::run(&mut full, &sc, &cfg, |f| bar.update(f))?;

@@ -1,0 +1,620 @@
+//! `railquake verify` (DESIGN §6): the reduced model against the full-order
+//! model over a matrix of records × speeds × PGA, with the same package
+//! (vehicles, track input, limits) and the same samples for both, so that
+//! the differences are the modal truncation's.
+//!
+//! Pass/fail per case (issue 4): peak D, O and U within 5 % of the full
+//! model's, or within 0.02 absolute where the full value is below 0.4; every
+//! observe point's peak vertical and lateral deck displacement within 2 %;
+//! the same maximum advisory. H/H_lim and car-body accelerations are reported
+//! beside them. NRMSE of a history = RMS(reduced − full) / (max − min of full).
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+use anyhow::{bail, Context};
+use railquake_core::engine::{Engine, EngineConfig};
+use railquake_core::package::{Limits, ModelPackage};
+use railquake_rom::bridge::BridgeModel;
+use railquake_rom::full::FullModel;
+use railquake_rom::vehicle::Train;
+use serde_json::{json, Value};
+
+use super::progress::cases_bar;
+use super::record::{ground_motion, parse_components, read_samples, GroundMotion};
+use super::scenario::{self, Outcome, Scenario};
+use super::track::TrackArgs;
+use crate::plot::{limit_line, Figure, Mark, Panel, Series, PALETTE};
+
+/// The options of `verify`.
+#[derive(Debug, clap::Args)]
+pub struct VerifyArgs {
+    /// Bridge TOML.
+    #[arg(long)]
+    pub bridge: PathBuf,
+    /// Train TOML.
+    #[arg(long)]
+    pub train: PathBuf,
+    /// Record files, or directories (every .csv, .AT2 inside).
+    #[arg(long, num_args = 1.., required = true)]
+    pub records: Vec<PathBuf>,
+    /// Speeds \[km/h\], comma-separated.
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub speeds: Vec<f64>,
+    /// PGA \[g\], comma-separated (horizontal vector).
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub pga: Vec<f64>,
+    /// Bridge modes of the reduced model.
+    #[arg(long, default_value_t = 60)]
+    pub modes: usize,
+    /// Component map of the records.
+    #[arg(long, default_value = "h1=y,h2=x")]
+    pub components: String,
+    /// Vertical = this ratio × the first component (records without one).
+    #[arg(long, default_value_t = 2.0 / 3.0)]
+    pub vertical_ratio: f64,
+    /// Time step \[s\].
+    #[arg(long, default_value_t = 1e-3)]
+    pub dt: f64,
+    /// Parallel cases (default: the machine's cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Print the JSON report on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Directory for report.json and the plots.
+    #[arg(long, default_value = "out/verify")]
+    pub out: PathBuf,
+    /// Track irregularities and hunting (the same for both models).
+    #[command(flatten)]
+    pub track: TrackArgs,
+}
+
+/// The stated tolerances.
+const INDICATOR_REL: f64 = 0.05;
+const INDICATOR_ABS: f64 = 0.02;
+const INDICATOR_ABS_BELOW: f64 = 0.4;
+const DECK_REL: f64 = 0.02;
+
+/// One case's inputs.
+struct Case {
+    record: usize,
+    speed_kmh: f64,
+    pga_g: f64,
+}
+
+/// One case's results.
+struct CaseResult {
+    reduced: Outcome,
+    full: Outcome,
+}
+
+/// Records named on the command line: files as given, directories expanded
+/// to their .csv / .at2 files, sorted.
+fn record_files(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for p in inputs {
+        if p.is_dir() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
+                .with_context(|| format!("cannot list {}", p.display()))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|f| {
+                    f.extension().and_then(|x| x.to_str()).is_some_and(|x| {
+                        x.eq_ignore_ascii_case("csv") || x.eq_ignore_ascii_case("at2")
+                    })
+                })
+                .collect();
+            found.sort();
+            out.extend(found);
+        } else {
+            out.push(p.clone());
+        }
+    }
+    anyhow::ensure!(!out.is_empty(), "no records found in {inputs:?}");
+    Ok(out)
+}
+
+fn peak_values(o: &Outcome) -> [f64; 6] {
+    let p = &o.peaks;
+    [
+        p.derailment.value,
+        p.offload.value,
+        p.unloading.value,
+        p.lateral_force_ratio.value,
+        p.carbody_acc_z.value,
+        p.carbody_acc_y.value,
+    ]
+}
+
+const PEAK_NAMES: [&str; 6] = [
+    "derailment_factor",
+    "offload_factor",
+    "unloading_rate",
+    "lateral_axle_force_ratio",
+    "carbody_acc_z",
+    "carbody_acc_y",
+];
+
+fn relative(r: f64, f: f64) -> f64 {
+    if f == 0.0 {
+        if r == 0.0 {
+            0.0
+        } else {
+            f64::INFINITY
+        }
+    } else {
+        (r - f) / f
+    }
+}
+
+/// NRMSE of two histories sampled alike.
+fn nrmse(r: impl Iterator<Item = f64>, f: &[f64]) -> f64 {
+    let (lo, hi) = f
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(*v), b.max(*v))
+        });
+    let (mut sum, mut n) = (0.0, 0usize);
+    for (a, b) in r.zip(f) {
+        sum += (a - b) * (a - b);
+        n += 1;
+    }
+    if n == 0 || hi <= lo {
+        return 0.0;
+    }
+    (sum / n as f64).sqrt() / (hi - lo)
+}
+
+/// The comparison of one case, as JSON, with its pass flag and its worst
+/// margin (largest error over its tolerance).
+fn compare(
+    case: &Case,
+    record: &str,
+    res: &CaseResult,
+    observe: &[(String, f64)],
+) -> (Value, bool, f64) {
+    let (r, f) = (peak_values(&res.reduced), peak_values(&res.full));
+    let mut failures = Vec::new();
+    let mut margin: f64 = 0.0;
+    let mut errors = serde_json::Map::new();
+    for k in 0..6 {
+        errors.insert(
+            PEAK_NAMES[k].into(),
+            json!({"relative": relative(r[k], f[k]), "absolute": r[k] - f[k]}),
+        );
+        if k < 3 {
+            let abs = (r[k] - f[k]).abs();
+            let (ok, m) = if f[k] < INDICATOR_ABS_BELOW {
+                (abs <= INDICATOR_ABS, abs / INDICATOR_ABS)
+            } else {
+                let rel = abs / f[k];
+                (rel <= INDICATOR_REL, rel / INDICATOR_REL)
+            };
+            margin = margin.max(m);
+            if !ok {
+                failures.push(format!(
+                    "{}: reduced {:.4} full {:.4}",
+                    PEAK_NAMES[k], r[k], f[k]
+                ));
+            }
+        }
+    }
+    let mut deck = serde_json::Map::new();
+    for (i, (name, _)) in observe.iter().enumerate() {
+        let (pr, pf) = (res.reduced.observe_peaks[i], res.full.observe_peaks[i]);
+        let (ez, ey) = (relative(pr[0], pf[0]), relative(pr[1], pf[1]));
+        for (what, e) in [("disp_z", ez), ("disp_y", ey)] {
+            margin = margin.max(e.abs() / DECK_REL);
+            if e.abs() > DECK_REL {
+                failures.push(format!("{name} peak {what}: {:+.2} %", 100.0 * e));
+            }
+        }
+        deck.insert(
+            name.clone(),
+            json!({"peak_disp_z": ez, "peak_disp_y": ey, "peak_acc_z": relative(pr[2], pf[2])}),
+        );
+    }
+    let (ar, af) = (res.reduced.max_level(), res.full.max_level());
+    if ar != af {
+        failures.push(format!(
+            "max advisory: reduced {} full {}",
+            ar.name(),
+            af.name()
+        ));
+        margin = margin.max(f64::INFINITY);
+    }
+    let mut series = serde_json::Map::new();
+    for (k, name) in PEAK_NAMES.iter().enumerate() {
+        let full: Vec<f64> = res.full.rows.iter().map(|x| x.worst[k]).collect();
+        series.insert(
+            (*name).into(),
+            json!(nrmse(res.reduced.rows.iter().map(|x| x.worst[k]), &full)),
+        );
+    }
+    for (i, (name, _)) in observe.iter().enumerate() {
+        for (c, what) in [(0, "disp_z"), (1, "disp_y")] {
+            let full: Vec<f64> = res.full.rows.iter().map(|x| x.observe[i][c]).collect();
+            series.insert(
+                format!("{name}_{what}"),
+                json!(nrmse(
+                    res.reduced.rows.iter().map(|x| x.observe[i][c]),
+                    &full
+                )),
+            );
+        }
+    }
+    let side = |o: &Outcome, p: &[f64; 6]| {
+        let mut obs = serde_json::Map::new();
+        for (i, (name, _)) in observe.iter().enumerate() {
+            let q = o.observe_peaks[i];
+            obs.insert(
+                name.clone(),
+                json!({"peak_disp_z": q[0], "peak_disp_y": q[1], "peak_acc_z": q[2]}),
+            );
+        }
+        let mut v = json!({
+            "max_advisory": o.max_level().name(),
+            "observations": obs,
+            "wall_time_s": o.wall,
+            "mean_coupling_iterations": o.mean_iterations,
+        });
+        for k in 0..6 {
+            v[format!("peak_{}", PEAK_NAMES[k])] = json!(p[k]);
+        }
+        v
+    };
+    let pass = failures.is_empty();
+    (
+        json!({
+            "record": record,
+            "speed_kmh": case.speed_kmh,
+            "pga_g": case.pga_g,
+            "reduced": side(&res.reduced, &r),
+            "full": side(&res.full, &f),
+            "errors": {"peaks": errors, "deck": deck, "nrmse": series},
+            "pass": pass,
+            "failures": failures,
+        }),
+        pass,
+        margin,
+    )
+}
+
+/// Runs the command.
+pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        args.speeds
+            .iter()
+            .chain(&args.pga)
+            .all(|v| v.is_finite() && *v > 0.0),
+        "--speeds and --pga must be positive numbers"
+    );
+    let train = Train::load(&args.train)?;
+    let consist = train.consist();
+    let text = std::fs::read_to_string(&args.bridge)
+        .with_context(|| format!("cannot read {}", args.bridge.display()))?;
+    let bridge =
+        BridgeModel::from_toml(&text).with_context(|| format!("in {}", args.bridge.display()))?;
+    let section = args.track.section(bridge.spec.length(), &train.vehicles)?;
+    eprintln!(
+        "building the reduced model ({} modes, track {})",
+        args.modes,
+        args.track.label()
+    );
+    let bytes = railquake_rom::package::build_for(
+        &bridge,
+        &text,
+        &train.vehicles,
+        args.modes,
+        args.dt,
+        section.as_ref(),
+    )?;
+    let pkg =
+        ModelPackage::parse(&bytes).map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
+    let files = record_files(&args.records)?;
+    let map = parse_components(&args.components)?;
+    let records: Vec<(String, Vec<railquake_core::records::Sample>)> = files
+        .iter()
+        .map(|f| Ok((f.display().to_string(), read_samples(f)?)))
+        .collect::<anyhow::Result<_>>()?;
+    let observe: Vec<(String, f64)> = (0..pkg.observe_count())
+        .filter_map(|i| pkg.observe_point(i))
+        .map(|(n, s)| (n.to_string(), s))
+        .collect();
+    let mut cases = Vec::new();
+    for record in 0..records.len() {
+        for &speed_kmh in &args.speeds {
+            for &pga_g in &args.pga {
+                cases.push(Case {
+                    record,
+                    speed_kmh,
+                    pga_g,
+                });
+            }
+        }
+    }
+    let cfg = EngineConfig {
+        dt: args.dt,
+        ..EngineConfig::with_limits(pkg.limits())
+    };
+    let jobs = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, cases.len().max(1));
+    let bar = cases_bar(cases.len());
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<anyhow::Result<CaseResult>>>> =
+        Mutex::new((0..cases.len()).map(|_| None).collect());
+    let run_case = |case: &Case| -> anyhow::Result<CaseResult> {
+        let ground: GroundMotion = ground_motion(
+            &records[case.record].1,
+            map,
+            Some(case.pga_g),
+            Some(args.vertical_ratio),
+        )?;
+        let sc = Scenario::new(
+            &ground,
+            (pkg.track_length(), train.length()),
+            case.speed_kmh / 3.6,
+            None,
+            None,
+            observe.clone(),
+        )?;
+        let mut engine =
+            Engine::new(pkg, &consist, cfg, sc.start()).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let reduced = scenario::run(&mut engine, &sc, &cfg, |_| ())?;
+        let mut full = FullModel::new(&bridge, pkg, &consist, cfg, sc.start())?;
+        let full = scenario::run(&mut full, &sc, &cfg, |_| ())?;
+        Ok(CaseResult { reduced, full })
+    };
+    std::thread::scope(|s| {
+        for _ in 0..jobs {
+            s.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(case) = cases.get(i) else { break };
+                let r = run_case(case);
+                if let Ok(mut all) = results.lock() {
+                    all[i] = Some(r);
+                }
+                bar.inc(1);
+            });
+        }
+    });
+    bar.finish_and_clear();
+    let results = results
+        .into_inner()
+        .map_err(|_| anyhow::anyhow!("a case thread panicked"))?;
+    let mut reports = Vec::new();
+    let mut worst: Option<(f64, usize)> = None;
+    let (mut wall_r, mut wall_f) = (0.0, 0.0);
+    let mut done: Vec<(usize, CaseResult)> = Vec::new();
+    for (i, r) in results.into_iter().enumerate() {
+        let case = &cases[i];
+        let name = &records[case.record].0;
+        let res = match r {
+            Some(Ok(res)) => res,
+            Some(Err(e)) => bail!(
+                "case {name} at {} km/h, {} g: {e:#}",
+                case.speed_kmh,
+                case.pga_g
+            ),
+            None => bail!(
+                "case {name} at {} km/h, {} g did not run",
+                case.speed_kmh,
+                case.pga_g
+            ),
+        };
+        let (report, _, margin) = compare(case, name, &res, &observe);
+        wall_r += res.reduced.wall;
+        wall_f += res.full.wall;
+        if worst.is_none_or(|(m, _)| margin > m) {
+            worst = Some((margin, done.len()));
+        }
+        reports.push(report);
+        done.push((i, res));
+    }
+    let all_pass = reports.iter().all(|r| r["pass"] == json!(true));
+    let report = json!({
+        "all_pass": all_pass,
+        "bridge": args.bridge.display().to_string(),
+        "train": args.train.display().to_string(),
+        "modes": pkg.mode_count(),
+        "dt": args.dt,
+        "track": args.track.label(),
+        "tolerances": {
+            "indicator_relative": INDICATOR_REL, "indicator_absolute": INDICATOR_ABS,
+            "indicator_absolute_below": INDICATOR_ABS_BELOW, "deck_displacement_relative": DECK_REL,
+            "max_advisory": "equal",
+        },
+        "timing": {"reduced_wall_s": wall_r, "full_wall_s": wall_f,
+                   "full_over_reduced": if wall_r > 0.0 { wall_f / wall_r } else { f64::NAN }},
+        "cases": reports,
+    });
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    std::fs::write(
+        args.out.join("report.json"),
+        serde_json::to_string_pretty(&report)?,
+    )
+    .with_context(|| format!("cannot write {}", args.out.join("report.json").display()))?;
+    if let Some((_, k)) = worst {
+        let (i, res) = &done[k];
+        let case = &cases[*i];
+        let title = format!(
+            "worst case: {} at {} km/h, {} g",
+            Path::new(&records[case.record].0)
+                .file_name()
+                .map_or_else(String::new, |f| f.to_string_lossy().into_owned()),
+            case.speed_kmh,
+            case.pga_g
+        );
+        plot_case(
+            &title,
+            res,
+            &observe,
+            &pkg.limits(),
+            &args.out.join("worst_case.png"),
+        )?;
+    }
+    plot_scatter(
+        &done.iter().map(|(_, r)| r).collect::<Vec<_>>(),
+        &observe,
+        &args.out.join("peaks_scatter.png"),
+    )?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print_table(&report);
+    }
+    eprintln!(
+        "wrote {}/report.json, worst_case.png, peaks_scatter.png",
+        args.out.display()
+    );
+    Ok(())
+}
+
+fn print_table(report: &Value) {
+    println!(
+        "{:<34} {:>5} {:>4}  {:>7} {:>7} {:>7} {:>7} {:>7}  {:<13} pass",
+        "record", "km/h", "g", "D full", "D err", "O err", "U err", "deck", "advisory"
+    );
+    let pct = |v: &Value| {
+        v.as_f64()
+            .map_or("-".into(), |x| format!("{:+.2}%", 100.0 * x))
+    };
+    for c in report["cases"].as_array().into_iter().flatten() {
+        let name = c["record"].as_str().unwrap_or("");
+        let short = Path::new(name)
+            .file_name()
+            .map_or(name.into(), |f| f.to_string_lossy().into_owned());
+        let deck = c["errors"]["deck"]
+            .as_object()
+            .into_iter()
+            .flat_map(|m| m.values())
+            .flat_map(|v| [v["peak_disp_z"].as_f64(), v["peak_disp_y"].as_f64()])
+            .flatten()
+            .fold(0.0f64, |a, b| a.max(b.abs()));
+        println!(
+            "{:<34} {:>5} {:>4}  {:>7.3} {:>7} {:>7} {:>7} {:>6.2}%  {:<13} {}",
+            short,
+            c["speed_kmh"],
+            c["pga_g"],
+            c["full"]["peak_derailment_factor"]
+                .as_f64()
+                .unwrap_or(f64::NAN),
+            pct(&c["errors"]["peaks"]["derailment_factor"]["relative"]),
+            pct(&c["errors"]["peaks"]["offload_factor"]["relative"]),
+            pct(&c["errors"]["peaks"]["unloading_rate"]["relative"]),
+            100.0 * deck,
+            c["full"]["max_advisory"].as_str().unwrap_or(""),
+            if c["pass"] == json!(true) {
+                "yes"
+            } else {
+                "NO"
+            }
+        );
+    }
+    println!(
+        "all pass: {}; full/reduced wall time {:.1}",
+        report["all_pass"],
+        report["timing"]["full_over_reduced"]
+            .as_f64()
+            .unwrap_or(f64::NAN)
+    );
+}
+
+/// D and the first observe point's vertical deck displacement against time,
+/// reduced and full.
+fn plot_case(
+    title: &str,
+    res: &CaseResult,
+    observe: &[(String, f64)],
+    limits: &Limits,
+    path: &Path,
+) -> anyhow::Result<()> {
+    let hist = |o: &Outcome, f: &dyn Fn(&scenario::SampleRow) -> f64| -> Vec<(f64, f64)> {
+        o.rows.iter().map(|r| (r.t, f(r))).collect()
+    };
+    let d = |r: &scenario::SampleRow| r.worst[0];
+    let full_d = hist(&res.full, &d);
+    let limit = limit_line("limit", limits.derailment_factor, &full_d, PALETTE[5]);
+    let mut panels = vec![Panel {
+        title: title.to_string(),
+        x_label: "t [s]".into(),
+        y_label: "derailment factor D (worst wheelset)".into(),
+        series: vec![
+            Series::new("full", full_d, PALETTE[0], Mark::Line),
+            Series::new("reduced", hist(&res.reduced, &d), PALETTE[1], Mark::Line),
+            limit,
+        ],
+    }];
+    if let Some((name, _)) = observe.first() {
+        let z = |r: &scenario::SampleRow| r.observe.first().map_or(0.0, |o| o[0]);
+        panels.push(Panel {
+            title: format!("deck vertical displacement at {name}"),
+            x_label: "t [s]".into(),
+            y_label: "z [m]".into(),
+            series: vec![
+                Series::new("full", hist(&res.full, &z), PALETTE[0], Mark::Line),
+                Series::new("reduced", hist(&res.reduced, &z), PALETTE[1], Mark::Line),
+            ],
+        });
+    }
+    Figure::new(panels).save(path)
+}
+
+/// Reduced against full peaks of every case: D, O, U in one panel, deck
+/// displacements in another, each with the line y = x.
+fn plot_scatter(
+    results: &[&CaseResult],
+    observe: &[(String, f64)],
+    path: &Path,
+) -> anyhow::Result<()> {
+    let diagonal = |pts: &[(f64, f64)]| {
+        let hi = pts.iter().fold(0.0f64, |a, p| a.max(p.0).max(p.1));
+        Series::new(
+            "reduced = full",
+            vec![(0.0, 0.0), (hi, hi)],
+            PALETTE[5],
+            Mark::Line,
+        )
+    };
+    let mut indicator_series = Vec::new();
+    let mut all = Vec::new();
+    for (k, name) in ["D", "O", "U"].iter().enumerate() {
+        let pts: Vec<(f64, f64)> = results
+            .iter()
+            .map(|r| (peak_values(&r.full)[k], peak_values(&r.reduced)[k]))
+            .collect();
+        all.extend_from_slice(&pts);
+        indicator_series.push(Series::new(name, pts, PALETTE[k], Mark::Dots));
+    }
+    indicator_series.insert(0, diagonal(&all));
+    let mut deck_pts = Vec::new();
+    for r in results {
+        for i in 0..observe.len() {
+            for c in 0..2 {
+                deck_pts.push((r.full.observe_peaks[i][c], r.reduced.observe_peaks[i][c]));
+            }
+        }
+    }
+    Figure::new(vec![
+        Panel {
+            title: "peak indicators, reduced against full".into(),
+            x_label: "full model".into(),
+            y_label: "reduced model".into(),
+            series: indicator_series,
+        },
+        Panel {
+            title: "peak deck displacements (z and y at every observe point) [m]".into(),
+            x_label: "full model".into(),
+            y_label: "reduced model".into(),
+            series: vec![
+                diagonal(&deck_pts),
+                Series::new("deck", deck_pts, PALETTE[3], Mark::Dots),
+            ],
+        },
+    ])
+    .save(path)
+}
