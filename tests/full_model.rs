@@ -10,6 +10,7 @@ use std::f64::consts::PI;
 use railquake_core::engine::{Engine, EngineConfig, TrainState};
 use railquake_core::package::ModelPackage;
 use railquake_rom::bridge::BridgeModel;
+use railquake_rom::full::modal_deck::ModalDeck;
 use railquake_rom::full::FullModel;
 
 /// Same series as tests/engine_references.rs: max midspan deflection of an
@@ -214,4 +215,159 @@ fn sprung_mass_reduced_against_full_at_100_kmh() {
     );
     assert!(ew.abs() < 5e-3, "midspan {wr} vs {wf}");
     assert!(ea.abs() < 2e-2, "acceleration {ar} vs {af}");
+}
+
+/// Histories of (D, O, U, H ratio, deck z, deck y at midspan) of ss32 under
+/// crh380a-8 running on at 250 km/h during three-component shaking, for the
+/// FE deck and for the modal deck with `modes` modes, with and without the
+/// static correction.
+fn modal_deck_runs(modes: usize, coupling_tolerance: f64) -> [Vec<[f64; 6]>; 3] {
+    let text = common::bridge_text("ss32");
+    let bridge = BridgeModel::from_toml(&text).unwrap();
+    let train = common::train("crh380a-8");
+    let bytes = common::package(&text, &train, modes);
+    let pkg = ModelPackage::parse(&bytes).unwrap();
+    let computed = bridge.modes(modes).unwrap();
+    let consist = common::consist(&train);
+    let cfg = EngineConfig {
+        coupling_tolerance,
+        max_coupling_iterations: 200,
+        ..EngineConfig::with_limits(pkg.limits())
+    };
+    let s0 = start(pkg.track_length() * 0.5, 250.0 / 3.6);
+    let mid = pkg.track_length() * 0.5;
+    let shake = |t: f64| {
+        [
+            0.5 * (2.0 * PI * 1.3 * t).sin(),
+            2.0 * (2.0 * PI * 2.9 * t).sin(),
+            1.0 * (2.0 * PI * 4.1 * t).sin(),
+        ]
+    };
+    let mut fe = FullModel::new(&bridge, pkg, &consist, cfg, s0).unwrap();
+    let plain = ModalDeck::new(&bridge, &computed, cfg.dt, false).unwrap();
+    let corrected = ModalDeck::new(&bridge, &computed, cfg.dt, true).unwrap();
+    let mut m0 = FullModel::with_deck(&bridge, pkg, &consist, cfg, s0, plain).unwrap();
+    let mut m1 = FullModel::with_deck(&bridge, pkg, &consist, cfg, s0, corrected).unwrap();
+    let mut out = [Vec::new(), Vec::new(), Vec::new()];
+    for k in 0..=1000 {
+        let t = k as f64 * cfg.dt;
+        fe.push_ground(t, shake(t)).unwrap();
+        m0.push_ground(t, shake(t)).unwrap();
+        m1.push_ground(t, shake(t)).unwrap();
+        let row = |w: &railquake_core::engine::Peaks, deck: [f64; 3]| {
+            [
+                w.derailment.value,
+                w.offload.value,
+                w.unloading.value,
+                w.lateral_force_ratio.value,
+                deck[0],
+                deck[1],
+            ]
+        };
+        out[0].push(row(&fe.last_step().worst, fe.deck_response(mid).unwrap()));
+        out[1].push(row(&m0.last_step().worst, m0.deck_response(mid).unwrap()));
+        out[2].push(row(&m1.last_step().worst, m1.deck_response(mid).unwrap()));
+    }
+    out
+}
+
+/// Max |a − b| per quantity over two histories, over the max |b|.
+fn relative_differences(a: &[[f64; 6]], b: &[[f64; 6]]) -> [f64; 6] {
+    let mut worst = [0.0f64; 6];
+    let mut scale = [0.0f64; 6];
+    for (x, y) in a.iter().zip(b) {
+        for k in 0..6 {
+            worst[k] = worst[k].max((x[k] - y[k]).abs());
+            scale[k] = scale[k].max(y[k].abs());
+        }
+    }
+    std::array::from_fn(|k| worst[k] / scale[k])
+}
+
+/// The modal deck without correction, in the full model's coupled step, is
+/// the core engine's reduced model: same modes, kinematics exact for cubic
+/// shapes on straight track. With the correction and every mode, the
+/// residual K⁻¹ − ΦΩ⁻²Φᵀ is zero and it is the FE deck.
+#[test]
+fn the_modal_deck_reproduces_the_core_engine_and_with_every_mode_the_fe_deck() {
+    let text = common::bridge_text("ss32");
+    let bridge = BridgeModel::from_toml(&text).unwrap();
+    let train = common::train("crh380a-8");
+    let bytes = common::package(&text, &train, 12);
+    let pkg = ModelPackage::parse(&bytes).unwrap();
+    let computed = bridge.modes(12).unwrap();
+    let consist = common::consist(&train);
+    let cfg = EngineConfig {
+        coupling_tolerance: 1e-13,
+        max_coupling_iterations: 200,
+        ..EngineConfig::with_limits(pkg.limits())
+    };
+    let s0 = start(pkg.track_length() * 0.5, 250.0 / 3.6);
+    let mid = pkg.track_length() * 0.5;
+    let deck = ModalDeck::new(&bridge, &computed, cfg.dt, false).unwrap();
+    let mut engine = Engine::new(pkg, &consist, cfg, s0).unwrap();
+    let mut modal = FullModel::with_deck(&bridge, pkg, &consist, cfg, s0, deck).unwrap();
+    let (mut worst, mut scale) = (0.0f64, 0.0f64);
+    for k in 0..=1000 {
+        let t = k as f64 * cfg.dt;
+        let a = [
+            0.0,
+            2.0 * (2.0 * PI * 2.9 * t).sin(),
+            (2.0 * PI * 4.1 * t).sin(),
+        ];
+        engine.push_ground(t, a).unwrap();
+        modal.push_ground(t, a).unwrap();
+        let (e, m) = (
+            engine.last_step().worst.derailment.value,
+            modal.last_step().worst.derailment.value,
+        );
+        worst = worst.max((e - m).abs());
+        scale = scale.max(e);
+        let (ez, mz) = (
+            engine.deck_response(mid).unwrap()[0],
+            modal.deck_response(mid).unwrap()[0],
+        );
+        worst = worst.max((ez - mz).abs() / 1e-3);
+    }
+    eprintln!("modal deck against the core engine: max difference {worst:.2e} (D 0..{scale:.3}; z per mm)");
+    // Same argument and margin as with_every_mode_the_reduced_model_is_the_full_model.
+    assert!(worst < 1e-8 * scale.max(1.0), "{worst}");
+    let [fe, plain, corrected] = modal_deck_runs(95, 1e-13);
+    let p = relative_differences(&plain, &fe);
+    let d = relative_differences(&corrected, &fe);
+    eprintln!("all 95 modes against the FE deck: plain {p:?}, corrected {d:?}");
+    // As the core engine against the FE deck: the coupling tolerance (1e-13)
+    // and the modes' accuracy (≈ ε·κ(K), κ ≈ 2e7), amplified through the
+    // wheelsets' inertia a0·m_w into the indicators (≤ 2.5e-8 seen) but not
+    // into the deck displacement (≤ 1.4e-10). The correction's residual
+    // K⁻¹ − ΦΩ⁻²Φᵀ is zero to that accuracy. Bounds: 1e-7 and 1e-8.
+    assert!(p.iter().all(|v| *v < 1e-7), "{p:?}");
+    assert!(d[..4].iter().all(|v| *v < 1e-7), "{d:?}");
+    assert!(d[4..].iter().all(|v| *v < 1e-8), "{d:?}");
+}
+
+/// The mode-acceleration correction restores the truncated modes'
+/// quasi-static deflection: with 8 of ss32's 95 modes, the midspan deck
+/// displacement errors against the FE deck drop by more than a factor of
+/// three (measured: z 2.2e-4 → 4.2e-5, y 3.5e-3 → 7.8e-5 of the peak); what
+/// is left is the truncated modes' dynamic amplification, small because they
+/// lie far above the loading's frequencies. The indicators, dominated by
+/// wheelset and vehicle inertia, move little either way (reported, not
+/// asserted).
+#[test]
+fn the_mode_acceleration_correction_reduces_the_deck_displacement_error() {
+    let [fe, plain, corrected] = modal_deck_runs(8, 1e-8);
+    let (p, c) = (
+        relative_differences(&plain, &fe),
+        relative_differences(&corrected, &fe),
+    );
+    eprintln!("8 modes against the FE deck: plain {p:?}, corrected {c:?}");
+    for k in [4, 5] {
+        assert!(
+            c[k] < p[k] / 3.0,
+            "quantity {k}: corrected {} plain {}",
+            c[k],
+            p[k]
+        );
+    }
 }

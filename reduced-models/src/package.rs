@@ -398,10 +398,22 @@ pub fn build_for(
     irregularity: Option<&TrackIrregularity>,
 ) -> Result<Vec<u8>, BuildError> {
     let modes = bridge.modes(n_modes)?;
+    write_for(bridge, &modes, source_toml, vehicles, dt, irregularity)
+}
+
+/// [`build_for`] with the modes already computed.
+pub fn write_for(
+    bridge: &BridgeModel,
+    modes: &Modes,
+    source_toml: &str,
+    vehicles: &[VehicleModel],
+    dt: f64,
+    irregularity: Option<&TrackIrregularity>,
+) -> Result<Vec<u8>, BuildError> {
     let tables = bridge.track_tables(&modes.modes);
     Ok(write(&PackageContents {
         bridge,
-        modes: &modes,
+        modes,
         tables: &tables,
         vehicles,
         source_toml,

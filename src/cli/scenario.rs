@@ -12,6 +12,7 @@ use railquake_core::engine::{
     Engine, EngineConfig, InputError, Peak, Peaks, StepIndicators, TrainState,
 };
 use railquake_core::triggers::GroundTriggers;
+use railquake_rom::full::modal_deck::ModalDeck;
 use railquake_rom::full::FullModel;
 use serde_json::{json, Value};
 
@@ -74,6 +75,7 @@ macro_rules! simulator_by_delegation {
 }
 simulator_by_delegation!(Engine<'_>);
 simulator_by_delegation!(FullModel<'_>);
+simulator_by_delegation!(FullModel<'_, ModalDeck>);
 
 /// The samples fed, the train's start and the deck points observed.
 #[derive(Clone, Debug)]

@@ -17,6 +17,7 @@ use anyhow::{bail, Context};
 use railquake_core::engine::{Engine, EngineConfig};
 use railquake_core::package::{Limits, ModelPackage};
 use railquake_rom::bridge::BridgeModel;
+use railquake_rom::full::modal_deck::ModalDeck;
 use railquake_rom::full::FullModel;
 use railquake_rom::vehicle::Train;
 use serde_json::{json, Value};
@@ -69,6 +70,11 @@ pub struct VerifyArgs {
     /// Track irregularities and hunting (the same for both models).
     #[command(flatten)]
     pub track: TrackArgs,
+    /// Reduced side: the modal bridge with the mode-acceleration (static)
+    /// correction of the truncated modes, run in the full model's coupled
+    /// step (rom), instead of the core engine.
+    #[arg(long)]
+    pub mode_acceleration: bool,
 }
 
 /// The stated tolerances.
@@ -302,14 +308,26 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
         args.modes,
         args.track.label()
     );
-    let bytes = railquake_rom::package::build_for(
+    let modes = bridge.modes(args.modes)?;
+    let bytes = railquake_rom::package::write_for(
         &bridge,
+        &modes,
         &text,
         &train.vehicles,
-        args.modes,
         args.dt,
         section.as_ref(),
     )?;
+    let modal_deck = if args.mode_acceleration {
+        let deck = ModalDeck::new(&bridge, &modes, args.dt, true).map_err(|e| {
+            anyhow::anyhow!(
+                "the stiffness matrix is not positive definite (column {})",
+                e.column
+            )
+        })?;
+        Some(deck)
+    } else {
+        None
+    };
     let pkg =
         ModelPackage::parse(&bytes).map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
     let files = record_files(&args.records)?;
@@ -361,9 +379,18 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
             None,
             observe.clone(),
         )?;
-        let mut engine =
-            Engine::new(pkg, &consist, cfg, sc.start()).map_err(|e| anyhow::anyhow!("{e}"))?;
-        let reduced = scenario::run(&mut engine, &sc, &cfg, |_| ())?;
+        let reduced = match &modal_deck {
+            Some(deck) => {
+                let mut m =
+                    FullModel::with_deck(&bridge, pkg, &consist, cfg, sc.start(), deck.clone())?;
+                scenario::run(&mut m, &sc, &cfg, |_| ())?
+            }
+            None => {
+                let mut engine = Engine::new(pkg, &consist, cfg, sc.start())
+                    .map_err(|e| anyhow::anyhow!("{e}"))?;
+                scenario::run(&mut engine, &sc, &cfg, |_| ())?
+            }
+        };
         let mut full = FullModel::new(&bridge, pkg, &consist, cfg, sc.start())?;
         let full = scenario::run(&mut full, &sc, &cfg, |_| ())?;
         Ok(CaseResult { reduced, full })
@@ -420,6 +447,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
         "bridge": args.bridge.display().to_string(),
         "train": args.train.display().to_string(),
         "modes": pkg.mode_count(),
+        "reduced_model": if args.mode_acceleration { "modal, mode-acceleration correction (rom)" } else { "core engine" },
         "dt": args.dt,
         "track": args.track.label(),
         "tolerances": {

@@ -480,8 +480,10 @@ fn car_with_type<'s, 'a>(
 
 /// Unbalanced lateral acceleration a_u = V²κ − g Δh / (2B₀) \[m/s²\] at track
 /// position s for speed V \[m/s\], with curvature κ and cant Δh interpolated
-/// linearly between the package's stations (zero off the bridge; positive
-/// towards +y, the outside of a left-hand curve).
+/// linearly between the package's stations (zero off the bridge). It enters
+/// like a ground acceleration along +y (the inside of a left-hand curve):
+/// a_u > 0 means the rails must push the vehicles inwards, and the vehicles
+/// push the bridge outwards.
 pub fn unbalanced_acceleration(pkg: &ModelPackage<'_>, s: f64, speed: f64) -> f64 {
     match pkg.locate(s) {
         Some((k, _, t)) => {

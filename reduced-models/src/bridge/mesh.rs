@@ -309,6 +309,32 @@ pub fn build_frame(spec: &BridgeSpec) -> FrameModel {
 }
 
 impl FrameModel {
+    /// The top node of each pier's column (pier order), where the cap and
+    /// bearings sit.
+    pub fn pier_tops(&self) -> Vec<usize> {
+        let mut tops: Vec<(usize, usize)> = Vec::new();
+        for mem in &self.members {
+            if let MemberKind::Column(p) = mem.kind {
+                let top = mem.nodes.into_iter().max_by(|a, b| {
+                    self.nodes[*a]
+                        .position
+                        .z
+                        .total_cmp(&self.nodes[*b].position.z)
+                });
+                let Some(top) = top else { continue };
+                match tops.iter_mut().find(|(q, _)| *q == p) {
+                    Some(slot) if self.nodes[top].position.z > self.nodes[slot.1].position.z => {
+                        slot.1 = top;
+                    }
+                    Some(_) => {}
+                    None => tops.push((p, top)),
+                }
+            }
+        }
+        tops.sort_by_key(|(p, _)| *p);
+        tops.into_iter().map(|(_, n)| n).collect()
+    }
+
     /// Total mass of the members \[kg\].
     pub fn total_mass(&self) -> f64 {
         self.members

@@ -61,22 +61,52 @@ pub struct FeDeck {
     ground: [Vec<f64>; 3],
     a: [f64; 3],
     /// Displacement, velocity, acceleration at t_n over the equations.
-    pub d: Vec<f64>,
-    /// ḋ at t_n.
-    pub v: Vec<f64>,
-    /// d̈ at t_n.
-    pub acc: Vec<f64>,
+    d: Vec<f64>,
+    v: Vec<f64>,
+    acc: Vec<f64>,
 }
 
-/// A step's known parts: b1, b0 and K̂ d₁ + f = rhs.
+/// A step's known parts: the physical b1, b0 the wheelset kinematics need,
+/// and the deck's own right-hand side.
 #[derive(Clone, Debug, Default)]
 pub struct StepPredictors {
-    /// a1 d_n + ḋ_n.
+    /// a1 d_n + ḋ_n (physical).
     pub b1: Vec<f64>,
-    /// a0 d_n + a2 ḋ_n + d̈_n.
+    /// a0 d_n + a2 ḋ_n + d̈_n (physical).
     pub b0: Vec<f64>,
-    /// M b0 + C b1 − Σ L_d a_g,d.
+    /// The known part of the deck's step equation: M b0 + C b1 − Σ L_d a_g,d
+    /// for the FE deck; per mode b0 + 2ζω b1 − Γ·a_g for the modal deck.
     pub rhs: Vec<f64>,
+    /// Ground acceleration at t_n+1.
+    pub a_g: [f64; 3],
+}
+
+/// A bridge in the full model's coupled step: what it needs to know from
+/// the wheelsets is their load f = Σ N_wᵀ R_w on the equation DOFs (the
+/// bridge feels −f), and what it gives back is the displacement d₁ at t_n+1
+/// over the same equations, from which the linked kinematics follow.
+pub trait Deck {
+    /// Number of equation DOFs.
+    fn dofs(&self) -> usize;
+    /// The step's predictors for ground acceleration `a_g` at t_n+1.
+    fn predictors(&self, a_g: [f64; 3]) -> StepPredictors;
+    /// d₁ under wheelset load `f`.
+    fn respond(&self, p: &StepPredictors, f: &[f64]) -> Vec<f64>;
+    /// The quasi-static share of [`Deck::respond`]'s d₁ (a displacement
+    /// without inertia, whose rates the kinematics must not take by Newmark),
+    /// if the deck has one.
+    fn quasi_static(&self, _p: &StepPredictors, _f: &[f64]) -> Option<Vec<f64>> {
+        None
+    }
+    /// Makes the step under load `f` (with response `d1`, quasi-static share
+    /// included) the state at t_n+1.
+    fn commit(&mut self, p: &StepPredictors, f: &[f64], d1: &[f64]);
+    /// Back to rest (the fail-safe restart after a non-finite step).
+    fn reset(&mut self);
+    /// Displacement d at t_n (quasi-static share included).
+    fn displacement(&self) -> &[f64];
+    /// Acceleration d̈ at t_n (of the dynamic part).
+    fn acceleration(&self) -> &[f64];
 }
 
 impl FeDeck {
@@ -104,11 +134,6 @@ impl FeDeck {
             v: vec![0.0; n],
             acc: vec![0.0; n],
         })
-    }
-
-    /// Number of equation DOFs.
-    pub fn dofs(&self) -> usize {
-        self.d.len()
     }
 
     /// The linked kinematics at track position s (None off the bridge): the
@@ -140,22 +165,50 @@ impl FeDeck {
         }
         Some(point)
     }
+}
 
-    /// b1, b0 and the right-hand side of a step with ground acceleration
-    /// `a_g` (track axes = global axes of the FE model) at t_n+1.
-    pub fn predictors(&self, a_g: [f64; 3]) -> StepPredictors {
-        let [a0, a1, a2] = self.a;
+/// b1 = a1 d + ḋ and b0 = a0 d + a2 ḋ + d̈.
+pub(super) fn physical_predictors(
+    a: [f64; 3],
+    d: &[f64],
+    v: &[f64],
+    acc: &[f64],
+) -> (Vec<f64>, Vec<f64>) {
+    let [a0, a1, a2] = a;
+    let b1 = d.iter().zip(v).map(|(d, v)| a1 * d + v).collect();
+    let b0 = d
+        .iter()
+        .zip(v.iter().zip(acc))
+        .map(|(d, (v, a))| a0 * d + a2 * v + a)
+        .collect();
+    (b1, b0)
+}
+
+/// Newmark for the physical state: ḋ₁ = a1 d₁ − b1, d̈₁ = a0 d₁ − b0.
+pub(super) fn commit_physical(
+    a: [f64; 3],
+    p: &StepPredictors,
+    d1: &[f64],
+    state: [&mut Vec<f64>; 3],
+) {
+    let [d, v, acc] = state;
+    let rows = d.iter_mut().zip(v.iter_mut().zip(acc.iter_mut()));
+    for ((d, (v, ac)), (x, (b1, b0))) in rows.zip(d1.iter().zip(p.b1.iter().zip(&p.b0))) {
+        *v = a[1] * x - b1;
+        *ac = a[0] * x - b0;
+        *d = *x;
+    }
+}
+
+impl Deck for FeDeck {
+    fn dofs(&self) -> usize {
+        self.d.len()
+    }
+
+    /// rhs = M b0 + C b1 − Σ L_d a_g,d, with C b1 = α M b1 + β K b1.
+    fn predictors(&self, a_g: [f64; 3]) -> StepPredictors {
+        let (b1, b0) = physical_predictors(self.a, &self.d, &self.v, &self.acc);
         let n = self.dofs();
-        let b1: Vec<f64> = self
-            .d
-            .iter()
-            .zip(&self.v)
-            .map(|(d, v)| a1 * d + v)
-            .collect();
-        let b0: Vec<f64> = (0..n)
-            .map(|i| a0 * self.d[i] + a2 * self.v[i] + self.acc[i])
-            .collect();
-        // M b0 + C b1 = M (b0 + α b1) + β K b1.
         let mass_part: Vec<f64> = b0
             .iter()
             .zip(&b1)
@@ -168,32 +221,31 @@ impl FeDeck {
         for (i, r) in rhs.iter_mut().enumerate() {
             *r += self.beta * kb[i] - (0..3).map(|d| self.ground[d][i] * a_g[d]).sum::<f64>();
         }
-        StepPredictors { b1, b0, rhs }
+        StepPredictors { b1, b0, rhs, a_g }
     }
 
-    /// Solves K̂ x = b in place.
-    pub fn solve(&self, b: &mut [f64]) {
-        self.k_hat.solve_in_place(b);
+    /// d₁ = K̂⁻¹ (rhs − f).
+    fn respond(&self, p: &StepPredictors, f: &[f64]) -> Vec<f64> {
+        let mut x: Vec<f64> = p.rhs.iter().zip(f).map(|(r, f)| r - f).collect();
+        self.k_hat.solve_in_place(&mut x);
+        x
     }
 
-    /// Commits d₁ as the state at t_n+1 (Newmark for ḋ₁, d̈₁).
-    pub fn commit(&mut self, d1: &[f64], p: &StepPredictors) {
-        let [a0, a1, _] = self.a;
-        let state = self
-            .d
-            .iter_mut()
-            .zip(self.v.iter_mut().zip(self.acc.iter_mut()));
-        for ((d, (v, a)), (x, (b1, b0))) in state.zip(d1.iter().zip(p.b1.iter().zip(&p.b0))) {
-            *v = a1 * x - b1;
-            *a = a0 * x - b0;
-            *d = *x;
-        }
+    fn commit(&mut self, p: &StepPredictors, _f: &[f64], d1: &[f64]) {
+        commit_physical(self.a, p, d1, [&mut self.d, &mut self.v, &mut self.acc]);
     }
 
-    /// Back to rest (the fail-safe restart after a non-finite step).
-    pub fn reset(&mut self) {
+    fn reset(&mut self) {
         for x in [&mut self.d, &mut self.v, &mut self.acc] {
             x.iter_mut().for_each(|v| *v = 0.0);
         }
+    }
+
+    fn displacement(&self) -> &[f64] {
+        &self.d
+    }
+
+    fn acceleration(&self) -> &[f64] {
+        &self.acc
     }
 }

@@ -3,11 +3,15 @@
 //!
 //! - [`deck`]: the FE bridge with its constant Newmark matrix factored once,
 //!   and the linked wheel–rail kinematics from the FE shape functions.
+//! - [`modal_deck`]: the same bridge in modal coordinates, with or without
+//!   the mode-acceleration correction, in the same coupled step.
 //! - [`vehicles`]: the package's vehicles integrated directly.
 //! - [`FullModel`]: the coupled step, with the core's indicators, peaks and
 //!   advisory machine.
 
+mod anderson;
 pub mod deck;
+pub mod modal_deck;
 mod model;
 pub mod vehicles;
 

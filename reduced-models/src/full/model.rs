@@ -10,8 +10,10 @@
 //! the Newmark relations and the convective terms V N' , 2V N' ḋ, V² N'',
 //! V̇ N'), steps each car to its rail forces R, and solves the bridge under
 //! f = Σ N_wᵀ R_w; it stops when max|Δd₁| ≤ tol · max|d₁| (the core's test,
-//! with its tolerance). The wheelsets' inertia is small against the deck's
-//! within one step, so a few passes suffice.
+//! with its tolerance). The wheelsets' inertia is small against the FE
+//! deck's within one step, so one or two passes suffice; the passes are
+//! Anderson-mixed so that decks with a large static flexibility (the
+//! mode-acceleration correction) converge too.
 
 use nalgebra::DVector;
 use railquake_core::advisory::{Advisory, AdvisoryMachine, Reasons};
@@ -23,9 +25,13 @@ use railquake_core::indicators::wheelset_indicators;
 use railquake_core::package::{ModelPackage, TrackInput};
 use railquake_core::triggers::GroundTriggers;
 
-use super::deck::{DeckPoint, FeDeck};
+use super::anderson::Anderson;
+use super::deck::{Deck, DeckPoint, FeDeck};
 use super::vehicles::{CarState, VehicleType};
 use crate::bridge::BridgeModel;
+
+/// Residual differences the coupled step mixes (see [`Anderson`]).
+const ANDERSON_DEPTH: usize = 8;
 
 /// Why a full model could not be built.
 #[derive(Debug, thiserror::Error)]
@@ -47,13 +53,14 @@ struct Linked {
     b0: [f64; 3],
 }
 
-/// The full-order model.
-pub struct FullModel<'a> {
+/// The full-order model (with the FE deck; another [`Deck`] puts a modal
+/// bridge into the same coupled step).
+pub struct FullModel<'a, D: Deck = FeDeck> {
     bridge: &'a BridgeModel,
     pkg: ModelPackage<'a>,
     cfg: EngineConfig,
     a: [f64; 3],
-    deck: FeDeck,
+    deck: D,
     types: Vec<VehicleType>,
     cars: Vec<CarState>,
     f_prev: Vec<f64>,
@@ -73,7 +80,7 @@ pub struct FullModel<'a> {
     faults: u32,
 }
 
-impl<'a> FullModel<'a> {
+impl<'a> FullModel<'a, FeDeck> {
     /// The full model of `bridge` with the vehicles, limits and track input
     /// of `pkg` (a package of the same bridge) for a consist, at rest at
     /// `train.t` (the arguments of the core's `Engine::new`).
@@ -84,11 +91,26 @@ impl<'a> FullModel<'a> {
         cfg: EngineConfig,
         train: TrainState,
     ) -> Result<Self, FullError> {
+        let deck = FeDeck::new(bridge, cfg.dt).map_err(|e| FullError::Bridge(e.column))?;
+        Self::with_deck(bridge, pkg, consist, cfg, train, deck)
+    }
+}
+
+impl<'a, D: Deck> FullModel<'a, D> {
+    /// [`FullModel::new`] with another deck (built for the same bridge and
+    /// `cfg.dt`).
+    pub fn with_deck(
+        bridge: &'a BridgeModel,
+        pkg: ModelPackage<'a>,
+        consist: &[&str],
+        cfg: EngineConfig,
+        train: TrainState,
+        deck: D,
+    ) -> Result<Self, FullError> {
         cfg.validate()?;
         if consist.is_empty() {
             return Err(EngineError::EmptyConsist.into());
         }
-        let deck = FeDeck::new(bridge, cfg.dt).map_err(|e| FullError::Bridge(e.column))?;
         let mut types: Vec<VehicleType> = Vec::new();
         let mut cars = Vec::new();
         let mut front = 0.0;
@@ -223,16 +245,27 @@ impl<'a> FullModel<'a> {
             track.push(tr);
         }
         let any_linked = linked.iter().flatten().any(Option::is_some);
-        // Predictor.
-        let mut d1: Vec<f64> = (0..self.deck.dofs())
-            .map(|i| p.rhs[i] - (2.0 * self.f_prev[i] - self.f_prev2[i]))
+        // Predictor: the response to the extrapolated load 2f_n − f_n−1.
+        let extrapolated: Vec<f64> = self
+            .f_prev
+            .iter()
+            .zip(&self.f_prev2)
+            .map(|(f1, f2)| 2.0 * f1 - f2)
             .collect();
-        self.deck.solve(&mut d1);
+        let mut d1 = self.deck.respond(&p, &extrapolated);
+        // The load the trial's quasi-static share (if the deck has one) was
+        // computed for: u takes the whole d₁, u̇ and ü only its dynamic part.
+        let mut load = extrapolated;
         let mut force = vec![0.0; self.deck.dofs()];
         let mut iterations = 0;
         let mut converged = false;
+        let mut mixing = Anderson::new(ANDERSON_DEPTH);
         while iterations < self.cfg.max_coupling_iterations {
             iterations += 1;
+            let dynamic = match self.deck.quasi_static(&p, &load) {
+                Some(s) => d1.iter().zip(&s).map(|(d, s)| d - s).collect(),
+                None => d1.clone(),
+            };
             force.iter_mut().for_each(|f| *f = 0.0);
             for (c, car) in self.cars.iter_mut().enumerate() {
                 let ty = &self.types[car.ty];
@@ -245,12 +278,12 @@ impl<'a> FullModel<'a> {
                         u[2][3 * j + comp] = speed * speed * d2s + accel * d1s;
                     }
                     if let Some(w) = &linked[c][j] {
-                        let vals = w.point.values(&d1);
+                        let (whole, vals) = (w.point.values(&d1), w.point.values(&dynamic));
                         for comp in 0..3 {
                             let [p0, p1, p2] =
                                 [vals[3 * comp], vals[3 * comp + 1], vals[3 * comp + 2]];
                             let [b1v, b1s] = w.b1[comp];
-                            u[0][3 * j + comp] += p0;
+                            u[0][3 * j + comp] += whole[3 * comp];
                             u[1][3 * j + comp] += a1 * p0 - b1v + speed * p1;
                             u[2][3 * j + comp] += a0 * p0 - w.b0[comp]
                                 + 2.0 * speed * (a1 * p1 - b1s)
@@ -271,25 +304,26 @@ impl<'a> FullModel<'a> {
                 converged = true;
                 break;
             }
-            let mut next: Vec<f64> = p.rhs.iter().zip(&force).map(|(r, f)| r - f).collect();
-            self.deck.solve(&mut next);
+            let next = self.deck.respond(&p, &force);
+            load.clone_from(&force);
             let (mut max_dd, mut max_d) = (0.0f64, 0.0f64);
-            for (x, y) in d1.iter_mut().zip(&next) {
-                max_dd = max_dd.max((y - *x).abs());
+            for (x, y) in d1.iter().zip(&next) {
+                max_dd = max_dd.max((y - x).abs());
                 max_d = max_d.max(y.abs());
-                *x = *y;
             }
             if max_dd <= self.cfg.coupling_tolerance * max_d || max_dd == 0.0 {
+                d1 = next;
                 converged = true;
                 break;
             }
+            d1 = mixing.next(&d1, &next);
         }
         let finite = d1.iter().all(|v| v.is_finite());
         if !converged || !finite {
             self.faults |= Reasons::NUMERICAL_DIVERGENCE;
         }
         if finite {
-            self.deck.commit(&d1, &p);
+            self.deck.commit(&p, &force, &d1);
             self.cars.iter_mut().for_each(VehicleType::commit);
         } else {
             self.deck.reset();
@@ -359,13 +393,21 @@ impl<'a> FullModel<'a> {
                 &fresh
             }
         };
-        let (d, acc) = (point.values(&self.deck.d), point.values(&self.deck.acc));
+        let (d, acc) = (
+            point.values(self.deck.displacement()),
+            point.values(self.deck.acceleration()),
+        );
         Some([d[3], d[0], acc[3] + self.a_now[2]])
     }
 
-    /// The bridge state over the equation DOFs (d, ḋ, d̈).
-    pub fn deck_state(&self) -> (&[f64], &[f64], &[f64]) {
-        (&self.deck.d, &self.deck.v, &self.deck.acc)
+    /// Displacement of a frame node across the track \[m\], +y of the local
+    /// track axes (to the left, the inside of the models' left-hand curves).
+    pub fn node_lateral(&self, node: usize) -> f64 {
+        let dofs = &self.bridge.assembled.dofs;
+        let psi = self.bridge.frame.nodes[node].heading;
+        let d = self.deck.displacement();
+        let (ux, uy) = (dofs.value(node, 0, d), dofs.value(node, 1, d));
+        -psi.sin() * ux + psi.cos() * uy
     }
 
     /// Number of equation DOFs of the bridge.
