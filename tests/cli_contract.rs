@@ -157,11 +157,18 @@ fn tempdir(name: &str) -> PathBuf {
 }
 
 /// `simulate` writes the summary keys of DESIGN §6 and a time series, for a
-/// real record through the whole pipeline (build in memory, read, map, scale).
+/// real record through the whole pipeline (build in memory, read, map, scale),
+/// for the reduced and for the full-order model.
 #[test]
 fn simulate_writes_the_contract_outputs() {
-    let dir = tempdir("simulate");
-    let out = railquake(&[
+    for model in ["reduced", "full"] {
+        check_simulate_outputs(model);
+    }
+}
+
+fn check_simulate_outputs(model: &str) {
+    let dir = tempdir(&format!("simulate-{model}"));
+    let mut args = vec![
         "simulate",
         "--bridge",
         "reduced-models/models/bridges/ss32.toml",
@@ -181,7 +188,11 @@ fn simulate_writes_the_contract_outputs() {
         "12",
         "--out",
         dir.to_str().unwrap(),
-    ]);
+    ];
+    if model == "full" {
+        args.push("--full");
+    }
+    let out = railquake(&args);
     assert!(
         out.status.success(),
         "{}",
@@ -205,7 +216,7 @@ fn simulate_writes_the_contract_outputs() {
     ] {
         assert!(s.get(key).is_some(), "summary.json lacks {key}");
     }
-    assert_eq!(s["model"], "reduced");
+    assert_eq!(s["model"], model);
     assert!(
         s["observations"]["midspan"]["peak_disp_z"]
             .as_f64()
@@ -221,6 +232,55 @@ fn simulate_writes_the_contract_outputs() {
     let header = csv.lines().next().unwrap();
     assert!(header.starts_with("t_s,") && header.contains("midspan_disp_z_m"));
     assert!(csv.lines().count() > 500);
+}
+
+/// Track options that cannot be honoured are refused with the reason.
+#[test]
+fn bad_track_options_are_refused() {
+    let dir = tempdir("badtrack");
+    let base = [
+        "simulate",
+        "--train",
+        "reduced-models/models/trains/moving-force.toml",
+        "--speed",
+        "100",
+        "--out",
+        dir.to_str().unwrap(),
+    ];
+    let mut unknown = base.to_vec();
+    unknown.extend([
+        "--bridge",
+        "reduced-models/models/bridges/ss32.toml",
+        "--modes",
+        "4",
+    ]);
+    unknown.extend(["--irregularity", "german-medium"]);
+    let out = railquake(&unknown);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown --irregularity"));
+    let pkg = dir.join("ss32.rqmp");
+    let built = railquake(&[
+        "build",
+        "reduced-models/models/bridges/ss32.toml",
+        "--vehicles",
+        "reduced-models/models/trains/moving-force.toml",
+        "--modes",
+        "4",
+        "--irregularity",
+        "german-low",
+        "-o",
+        pkg.to_str().unwrap(),
+    ]);
+    assert!(
+        built.status.success(),
+        "{}",
+        String::from_utf8_lossy(&built.stderr)
+    );
+    let mut full_from_package = base.to_vec();
+    full_from_package.extend(["--model", pkg.to_str().unwrap(), "--full"]);
+    let out = railquake(&full_from_package);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--full needs --bridge"));
 }
 
 #[test]
