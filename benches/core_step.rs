@@ -6,7 +6,9 @@
 //! - `scenario/farfield-06`: the whole 39 s record (FEMA P695 far-field 06,
 //!   RSN 174, h1 lateral, h2 longitudinal, vertical 2/3 of h1, PGA 0.3 g),
 //!   the crossing centred on the peak ground acceleration: its real-time
-//!   factor is 39 s / the measured time.
+//!   factor is 39 s / the measured time;
+//! - `scenario/farfield-06-full`: the same on the full-order model (issue 4),
+//!   so that the full/reduced ratio comes from one run.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -15,6 +17,8 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use railquake_core::engine::{Engine, EngineConfig, TrainState};
 use railquake_core::package::ModelPackage;
 use railquake_core::records::{Format, RecordReader, Units, G};
+use railquake_rom::bridge::BridgeModel;
+use railquake_rom::full::FullModel;
 use railquake_rom::vehicle::Train;
 
 fn root() -> PathBuf {
@@ -22,6 +26,7 @@ fn root() -> PathBuf {
 }
 
 struct Scenario {
+    bridge_toml: String,
     bytes: Vec<u8>,
     consist: Vec<String>,
     ground: Vec<(f64, [f64; 3])>,
@@ -59,6 +64,7 @@ fn scenario() -> Scenario {
         .map(|(t, a)| (t, a.map(|v| v * k)))
         .collect();
     Scenario {
+        bridge_toml: text,
         bytes,
         consist,
         ground,
@@ -152,6 +158,23 @@ fn bench(c: &mut Criterion) {
                 black_box(e.push_ground(*t, *a).unwrap());
             }
             black_box(e.peaks().derailment.value)
+        })
+    });
+    let bridge = BridgeModel::from_toml(&sc.bridge_toml).unwrap();
+    group.bench_function("farfield-06-full", |b| {
+        b.iter(|| {
+            let start = TrainState {
+                t: 0.0,
+                s_head: -v * entry,
+                speed: v,
+                acceleration: 0.0,
+            };
+            let cfg = EngineConfig::with_limits(pkg.limits());
+            let mut f = FullModel::new(&bridge, pkg, &consist, cfg, start).unwrap();
+            for (t, a) in &sc.ground {
+                black_box(f.push_ground(*t, *a).unwrap());
+            }
+            black_box(f.peaks().derailment.value)
         })
     });
     group.finish();

@@ -10,34 +10,6 @@ use railquake_core::engine::{Engine, EngineConfig, TrainState};
 use railquake_core::package::ModelPackage;
 use railquake_rom::vehicle::Train;
 
-/// Frýba's series for the midspan deflection of a simply supported, undamped
-/// Euler–Bernoulli beam under a force P moving at v, during the passage:
-/// w(L/2, t) = Σ_j 2P/(mL) · [sin(jΩt) − (jΩ/ω_j) sin(ω_j t)] / (ω_j² − j²Ω²) · sin(jπ/2),
-/// Ω = πv/L, ω_j = j²π²√(EI/m)/L². Returns max w / (PL³/48EI).
-fn fryba_amplification(alpha: f64, l: f64, ei: f64, m: f64) -> f64 {
-    let w1 = PI * PI * (ei / m).sqrt() / (l * l);
-    let v = alpha * 2.0 * (w1 / (2.0 * PI)) * l;
-    let omega = PI * v / l;
-    let p = 1.0;
-    let static_mid = p * l.powi(3) / (48.0 * ei);
-    let passage = l / v;
-    let mut peak: f64 = 0.0;
-    for k in 0..=20_000 {
-        let t = passage * k as f64 / 20_000.0;
-        let mut w = 0.0;
-        for j in (1..200).step_by(2) {
-            let jf = j as f64;
-            let wj = jf * jf * w1;
-            let sign = if (j / 2) % 2 == 0 { 1.0 } else { -1.0 };
-            w += 2.0 * p / (m * l) * ((jf * omega * t).sin() - jf * omega / wj * (wj * t).sin())
-                / (wj * wj - jf * jf * omega * omega)
-                * sign;
-        }
-        peak = peak.max(w);
-    }
-    peak / static_mid
-}
-
 /// The sprung mass on `pkg` at 100 km/h with step `dt`, its contact point
 /// (0.5 m behind the head) at s = 0 at t = 0, the ground still at t = 0.
 fn sprung_mass_engine<'a>(pkg: ModelPackage<'a>, dt: f64) -> Engine<'a> {
@@ -115,7 +87,7 @@ fn moving_force_matches_frybas_amplification() {
             peak = peak.max(-e.deck_response(12.5).unwrap()[0])
         });
         let engine = peak / (p * l.powi(3) / (48.0 * ei));
-        let exact = fryba_amplification(alpha, l, ei, m);
+        let exact = common::fryba_amplification(alpha, l, ei, m);
         eprintln!(
             "alpha {alpha}: engine {engine:.5}, Fryba {exact:.5}, error {:+.3} %",
             100.0 * (engine / exact - 1.0)

@@ -13,28 +13,17 @@ use railquake_rom::bridge::BridgeModel;
 use railquake_rom::full::modal_deck::ModalDeck;
 use railquake_rom::full::FullModel;
 
-/// Same series as tests/engine_references.rs: max midspan deflection of an
-/// undamped simply supported beam under a moving force over P L³ / 48 EI.
-fn fryba_amplification(alpha: f64, l: f64, ei: f64, m: f64) -> f64 {
-    let w1 = PI * PI * (ei / m).sqrt() / (l * l);
-    let v = alpha * 2.0 * (w1 / (2.0 * PI)) * l;
-    let omega = PI * v / l;
-    let passage = l / v;
-    let mut peak: f64 = 0.0;
-    for k in 0..=20_000 {
-        let t = passage * k as f64 / 20_000.0;
-        let mut w = 0.0;
-        for j in (1..200).step_by(2) {
-            let jf = j as f64;
-            let wj = jf * jf * w1;
-            let sign = if (j / 2) % 2 == 0 { 1.0 } else { -1.0 };
-            w += 2.0 / (m * l) * ((jf * omega * t).sin() - jf * omega / wj * (wj * t).sin())
-                / (wj * wj - jf * jf * omega * omega)
-                * sign;
-        }
-        peak = peak.max(w);
-    }
-    peak / (l.powi(3) / (48.0 * ei))
+/// (D, O, U, H ratio, deck z, deck y) of a step's worst indicators and a
+/// deck response.
+fn row(w: &railquake_core::engine::Peaks, deck: [f64; 3]) -> [f64; 6] {
+    [
+        w.derailment.value,
+        w.offload.value,
+        w.unloading.value,
+        w.lateral_force_ratio.value,
+        deck[0],
+        deck[1],
+    ]
 }
 
 fn start(s_head: f64, speed: f64) -> TrainState {
@@ -66,7 +55,7 @@ fn full_model_matches_frybas_amplification() {
             peak = peak.max(-full.deck_response(12.5).unwrap()[0]);
         }
         let model = peak / (p * l.powi(3) / (48.0 * ei));
-        let exact = fryba_amplification(alpha, l, ei, m);
+        let exact = common::fryba_amplification(alpha, l, ei, m);
         eprintln!(
             "alpha {alpha}: full {model:.5}, Fryba {exact:.5}, error {:+.3} %",
             100.0 * (model / exact - 1.0)
@@ -113,16 +102,6 @@ fn both_models(
         let t = k as f64 * cfg.dt;
         reduced.push_ground(t, ground(t)).unwrap();
         full.push_ground(t, ground(t)).unwrap();
-        let row = |w: &railquake_core::engine::Peaks, deck: [f64; 3]| {
-            [
-                w.derailment.value,
-                w.offload.value,
-                w.unloading.value,
-                w.lateral_force_ratio.value,
-                deck[0],
-                deck[1],
-            ]
-        };
         r.push(row(
             &reduced.last_step().worst,
             reduced.deck_response(mid).unwrap(),
@@ -254,16 +233,6 @@ fn modal_deck_runs(modes: usize, coupling_tolerance: f64) -> [Vec<[f64; 6]>; 3] 
         fe.push_ground(t, shake(t)).unwrap();
         m0.push_ground(t, shake(t)).unwrap();
         m1.push_ground(t, shake(t)).unwrap();
-        let row = |w: &railquake_core::engine::Peaks, deck: [f64; 3]| {
-            [
-                w.derailment.value,
-                w.offload.value,
-                w.unloading.value,
-                w.lateral_force_ratio.value,
-                deck[0],
-                deck[1],
-            ]
-        };
         out[0].push(row(&fe.last_step().worst, fe.deck_response(mid).unwrap()));
         out[1].push(row(&m0.last_step().worst, m0.deck_response(mid).unwrap()));
         out[2].push(row(&m1.last_step().worst, m1.deck_response(mid).unwrap()));

@@ -384,24 +384,12 @@ pub fn build_with_track(
     irregularity: Option<&TrackIrregularity>,
 ) -> Result<Vec<u8>, BuildError> {
     let bridge = BridgeModel::from_toml(source_toml)?;
-    build_for(&bridge, source_toml, vehicles, n_modes, dt, irregularity)
-}
-
-/// [`build_with_track`] for a bridge model already built from `source_toml`
-/// (so that one FE model serves several packages).
-pub fn build_for(
-    bridge: &BridgeModel,
-    source_toml: &str,
-    vehicles: &[VehicleModel],
-    n_modes: usize,
-    dt: f64,
-    irregularity: Option<&TrackIrregularity>,
-) -> Result<Vec<u8>, BuildError> {
     let modes = bridge.modes(n_modes)?;
-    write_for(bridge, &modes, source_toml, vehicles, dt, irregularity)
+    write_for(&bridge, &modes, source_toml, vehicles, dt, irregularity)
 }
 
-/// [`build_for`] with the modes already computed.
+/// [`build_with_track`] for a bridge model and modes already computed (so
+/// that one FE model serves several packages, and the modes other uses).
 pub fn write_for(
     bridge: &BridgeModel,
     modes: &Modes,

@@ -53,9 +53,15 @@ pub fn run(
     let model =
         BridgeModel::from_toml(&source).with_context(|| format!("in {}", bridge.display()))?;
     let section = track.section(model.spec.length(), &types)?;
-    let bytes =
-        railquake_rom::package::build_for(&model, &source, &types, modes, dt, section.as_ref())
-            .with_context(|| format!("building a package from {}", bridge.display()))?;
+    let bytes = railquake_rom::package::write_for(
+        &model,
+        &model.modes(modes)?,
+        &source,
+        &types,
+        dt,
+        section.as_ref(),
+    )
+    .with_context(|| format!("building a package from {}", bridge.display()))?;
     // Refuse to write what the core would reject.
     railquake_core::package::ModelPackage::parse(&bytes)
         .map_err(|e| anyhow::anyhow!("the built package fails validation: {e}"))?;

@@ -88,11 +88,11 @@ fn load_package(args: &SimulateArgs, train: &Train) -> anyhow::Result<(Option<St
     let model =
         BridgeModel::from_toml(&text).with_context(|| format!("in {}", bridge.display()))?;
     let section = args.track.section(model.spec.length(), &train.vehicles)?;
-    let bytes = railquake_rom::package::build_for(
+    let bytes = railquake_rom::package::write_for(
         &model,
+        &model.modes(args.modes)?,
         &text,
         &train.vehicles,
-        args.modes,
         args.dt,
         section.as_ref(),
     )

@@ -90,16 +90,16 @@ pub trait Deck {
     fn dofs(&self) -> usize;
     /// The step's predictors for ground acceleration `a_g` at t_n+1.
     fn predictors(&self, a_g: [f64; 3]) -> StepPredictors;
-    /// d₁ under wheelset load `f`.
+    /// The dynamic response d₁ under wheelset load `f`.
     fn respond(&self, p: &StepPredictors, f: &[f64]) -> Vec<f64>;
-    /// The quasi-static share of [`Deck::respond`]'s d₁ (a displacement
-    /// without inertia, whose rates the kinematics must not take by Newmark),
-    /// if the deck has one.
+    /// A quasi-static displacement under `f` added to the dynamic response,
+    /// if the deck has one: without inertia, so the kinematics take it into
+    /// the wheelsets' displacement but not into their rates.
     fn quasi_static(&self, _p: &StepPredictors, _f: &[f64]) -> Option<Vec<f64>> {
         None
     }
-    /// Makes the step under load `f` (with response `d1`, quasi-static share
-    /// included) the state at t_n+1.
+    /// Makes the step under load `f` (with whole displacement `d1`, the
+    /// quasi-static share included) the state at t_n+1.
     fn commit(&mut self, p: &StepPredictors, f: &[f64], d1: &[f64]);
     /// Back to rest (the fail-safe restart after a non-finite step).
     fn reset(&mut self);

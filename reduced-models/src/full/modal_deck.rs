@@ -133,13 +133,10 @@ impl Deck for ModalDeck {
         }
     }
 
+    /// Φ q₁.
     fn respond(&self, p: &StepPredictors, f: &[f64]) -> Vec<f64> {
         let (q1, _) = self.modal_response(p, f);
-        let mut d1 = (&self.phi * q1).as_slice().to_vec();
-        if let Some(s) = self.quasi_static(p, f) {
-            d1.iter_mut().zip(s).for_each(|(d, s)| *d += s);
-        }
-        d1
+        (&self.phi * q1).as_slice().to_vec()
     }
 
     /// (K⁻¹ − ΦΩ⁻²Φᵀ)(−f − Σ L_d a_g,d), with the correction.

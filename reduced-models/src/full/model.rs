@@ -26,12 +26,26 @@ use railquake_core::package::{ModelPackage, TrackInput};
 use railquake_core::triggers::GroundTriggers;
 
 use super::anderson::Anderson;
-use super::deck::{Deck, DeckPoint, FeDeck};
+use super::deck::{Deck, DeckPoint, FeDeck, StepPredictors};
 use super::vehicles::{CarState, VehicleType};
 use crate::bridge::BridgeModel;
 
 /// Residual differences the coupled step mixes (see [`Anderson`]).
 const ANDERSON_DEPTH: usize = 8;
+
+/// The deck's dynamic response plus its quasi-static share, and the share.
+fn whole_response<D: Deck>(
+    deck: &D,
+    p: &StepPredictors,
+    f: &[f64],
+) -> (Vec<f64>, Option<Vec<f64>>) {
+    let mut d = deck.respond(p, f);
+    let share = deck.quasi_static(p, f);
+    if let Some(s) = &share {
+        d.iter_mut().zip(s).for_each(|(d, s)| *d += s);
+    }
+    (d, share)
+}
 
 /// Why a full model could not be built.
 #[derive(Debug, thiserror::Error)]
@@ -252,18 +266,17 @@ impl<'a, D: Deck> FullModel<'a, D> {
             .zip(&self.f_prev2)
             .map(|(f1, f2)| 2.0 * f1 - f2)
             .collect();
-        let mut d1 = self.deck.respond(&p, &extrapolated);
-        // The load the trial's quasi-static share (if the deck has one) was
-        // computed for: u takes the whole d₁, u̇ and ü only its dynamic part.
-        let mut load = extrapolated;
+        // d₁ is the whole displacement; u takes all of it, u̇ and ü only its
+        // dynamic part d₁ − share.
+        let (mut d1, mut share) = whole_response(&self.deck, &p, &extrapolated);
         let mut force = vec![0.0; self.deck.dofs()];
         let mut iterations = 0;
         let mut converged = false;
         let mut mixing = Anderson::new(ANDERSON_DEPTH);
         while iterations < self.cfg.max_coupling_iterations {
             iterations += 1;
-            let dynamic = match self.deck.quasi_static(&p, &load) {
-                Some(s) => d1.iter().zip(&s).map(|(d, s)| d - s).collect(),
+            let dynamic = match &share {
+                Some(s) => d1.iter().zip(s).map(|(d, s)| d - s).collect(),
                 None => d1.clone(),
             };
             force.iter_mut().for_each(|f| *f = 0.0);
@@ -304,8 +317,8 @@ impl<'a, D: Deck> FullModel<'a, D> {
                 converged = true;
                 break;
             }
-            let next = self.deck.respond(&p, &force);
-            load.clone_from(&force);
+            let (next, next_share) = whole_response(&self.deck, &p, &force);
+            share = next_share;
             let (mut max_dd, mut max_d) = (0.0f64, 0.0f64);
             for (x, y) in d1.iter().zip(&next) {
                 max_dd = max_dd.max((y - x).abs());
