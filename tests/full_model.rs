@@ -340,3 +340,42 @@ fn the_mode_acceleration_correction_reduces_the_deck_displacement_error() {
         );
     }
 }
+
+/// Regression: the coupled step once Anderson-mixed the whole displacement
+/// and took the rates from "mixed whole − last share", so a mixing step
+/// moved part of the quasi-static share into the dynamic part, whose rates
+/// carry a0 = 4/dt²; on viaduct-10x32 with 20 corrected modes the iteration
+/// never converged and the deck blew up within 0.1 s. The dynamic part and
+/// the share are now iterated and mixed as one state.
+#[test]
+fn regression_mixing_the_whole_displacement_leaked_the_static_share_into_the_rates() {
+    let text = common::bridge_text("viaduct-10x32");
+    let bridge = BridgeModel::from_toml(&text).unwrap();
+    let train = common::train("crh380a-8");
+    let modes = bridge.modes(20).unwrap();
+    let bytes =
+        railquake_rom::package::write_for(&bridge, &modes, &text, &train.vehicles, 1e-3, None)
+            .unwrap();
+    let pkg = ModelPackage::parse(&bytes).unwrap();
+    let cfg = EngineConfig::with_limits(pkg.limits());
+    let deck = ModalDeck::new(&bridge, &modes, cfg.dt, true).unwrap();
+    let s0 = start(10.0, 300.0 / 3.6);
+    let mut m =
+        FullModel::with_deck(&bridge, pkg, &common::consist(&train), cfg, s0, deck).unwrap();
+    for k in 0..=500 {
+        let adv = m.push_ground(k as f64 * 1e-3, [0.0; 3]).unwrap();
+        assert_eq!(adv.health, railquake_core::advisory::Health::Ok, "step {k}");
+        assert!(
+            m.last_step().iterations <= 5,
+            "step {k}: {} passes",
+            m.last_step().iterations
+        );
+    }
+    // Train entering on smooth, still track: unloading from the deck's
+    // deflection only, a few per cent.
+    assert!(
+        m.peaks().unloading.value < 0.05,
+        "{}",
+        m.peaks().unloading.value
+    );
+}

@@ -33,18 +33,23 @@ use crate::bridge::BridgeModel;
 /// Residual differences the coupled step mixes (see [`Anderson`]).
 const ANDERSON_DEPTH: usize = 8;
 
-/// The deck's dynamic response plus its quasi-static share, and the share.
-fn whole_response<D: Deck>(
-    deck: &D,
-    p: &StepPredictors,
-    f: &[f64],
-) -> (Vec<f64>, Option<Vec<f64>>) {
-    let mut d = deck.respond(p, f);
-    let share = deck.quasi_static(p, f);
-    if let Some(s) = &share {
-        d.iter_mut().zip(s).for_each(|(d, s)| *d += s);
+/// The coupled step's unknown: the deck's dynamic response, followed by its
+/// quasi-static share if it has one (both are iterated and mixed, so that
+/// the rates always come from a dynamic part alone).
+fn deck_state<D: Deck>(deck: &D, p: &StepPredictors, f: &[f64]) -> Vec<f64> {
+    let mut x = deck.respond(p, f);
+    if let Some(s) = deck.quasi_static(p, f) {
+        x.extend(s);
     }
-    (d, share)
+    x
+}
+
+/// The whole displacement of a [`deck_state`] over `n` equations.
+fn whole(x: &[f64], n: usize) -> Vec<f64> {
+    match x.get(n..) {
+        Some(share) if !share.is_empty() => x[..n].iter().zip(share).map(|(d, s)| d + s).collect(),
+        _ => x[..n].to_vec(),
+    }
 }
 
 /// Why a full model could not be built.
@@ -266,19 +271,16 @@ impl<'a, D: Deck> FullModel<'a, D> {
             .zip(&self.f_prev2)
             .map(|(f1, f2)| 2.0 * f1 - f2)
             .collect();
-        // d₁ is the whole displacement; u takes all of it, u̇ and ü only its
-        // dynamic part d₁ − share.
-        let (mut d1, mut share) = whole_response(&self.deck, &p, &extrapolated);
+        // u takes the whole displacement, u̇ and ü only its dynamic part.
+        let n = self.deck.dofs();
+        let mut x = deck_state(&self.deck, &p, &extrapolated);
         let mut force = vec![0.0; self.deck.dofs()];
         let mut iterations = 0;
         let mut converged = false;
         let mut mixing = Anderson::new(ANDERSON_DEPTH);
         while iterations < self.cfg.max_coupling_iterations {
             iterations += 1;
-            let dynamic = match &share {
-                Some(s) => d1.iter().zip(s).map(|(d, s)| d - s).collect(),
-                None => d1.clone(),
-            };
+            let (dynamic, d1) = (&x[..n], whole(&x, n));
             force.iter_mut().for_each(|f| *f = 0.0);
             for (c, car) in self.cars.iter_mut().enumerate() {
                 let ty = &self.types[car.ty];
@@ -291,12 +293,12 @@ impl<'a, D: Deck> FullModel<'a, D> {
                         u[2][3 * j + comp] = speed * speed * d2s + accel * d1s;
                     }
                     if let Some(w) = &linked[c][j] {
-                        let (whole, vals) = (w.point.values(&d1), w.point.values(&dynamic));
+                        let (all, vals) = (w.point.values(&d1), w.point.values(dynamic));
                         for comp in 0..3 {
                             let [p0, p1, p2] =
                                 [vals[3 * comp], vals[3 * comp + 1], vals[3 * comp + 2]];
                             let [b1v, b1s] = w.b1[comp];
-                            u[0][3 * j + comp] += whole[3 * comp];
+                            u[0][3 * j + comp] += all[3 * comp];
                             u[1][3 * j + comp] += a1 * p0 - b1v + speed * p1;
                             u[2][3 * j + comp] += a0 * p0 - w.b0[comp]
                                 + 2.0 * speed * (a1 * p1 - b1s)
@@ -317,20 +319,20 @@ impl<'a, D: Deck> FullModel<'a, D> {
                 converged = true;
                 break;
             }
-            let (next, next_share) = whole_response(&self.deck, &p, &force);
-            share = next_share;
+            let next = deck_state(&self.deck, &p, &force);
             let (mut max_dd, mut max_d) = (0.0f64, 0.0f64);
-            for (x, y) in d1.iter().zip(&next) {
-                max_dd = max_dd.max((y - x).abs());
-                max_d = max_d.max(y.abs());
+            for (a, b) in x.iter().zip(&next) {
+                max_dd = max_dd.max((b - a).abs());
+                max_d = max_d.max(b.abs());
             }
             if max_dd <= self.cfg.coupling_tolerance * max_d || max_dd == 0.0 {
-                d1 = next;
+                x = next;
                 converged = true;
                 break;
             }
-            d1 = mixing.next(&d1, &next);
+            x = mixing.next(&x, &next);
         }
+        let d1 = whole(&x, n);
         let finite = d1.iter().all(|v| v.is_finite());
         if !converged || !finite {
             self.faults |= Reasons::NUMERICAL_DIVERGENCE;
