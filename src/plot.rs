@@ -69,6 +69,8 @@ pub struct Panel {
     pub y_label: String,
     /// The data.
     pub series: Vec<Series>,
+    /// Legend in the top-left corner instead of the top-right.
+    pub legend_left: bool,
 }
 
 /// A column of panels.
@@ -282,7 +284,11 @@ impl Figure {
         }
         // Legend, top right inside the axes.
         let width = p.series.iter().map(|s| s.label.len()).max().unwrap_or(0) as i32 * 6 + 30;
-        let x0 = right - width - 8;
+        let x0 = if p.legend_left {
+            left + 8
+        } else {
+            right - width - 8
+        };
         for (k, s) in p.series.iter().filter(|s| !s.label.is_empty()).enumerate() {
             let y = y_top + 12 + 13 * k as i32;
             let _ = Rectangle::new(Point::new(x0, y - 8), Size::new(width as u32, 13))
@@ -337,6 +343,7 @@ mod tests {
             x_label: "t [s]".into(),
             y_label: "D".into(),
             series: vec![Series::new("D", pts, PALETTE[0], Mark::Line), lim],
+            legend_left: false,
         }])
         .save(&path)
         .unwrap();

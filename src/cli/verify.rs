@@ -576,6 +576,7 @@ fn plot_case(
             Series::new("reduced", hist(&res.reduced, &d), PALETTE[1], Mark::Line),
             limit,
         ],
+        legend_left: false,
     }];
     if let Some((name, _)) = observe.first() {
         let z = |r: &scenario::SampleRow| r.observe.first().map_or(0.0, |o| o[0]);
@@ -587,6 +588,7 @@ fn plot_case(
                 Series::new("full", hist(&res.full, &z), PALETTE[0], Mark::Line),
                 Series::new("reduced", hist(&res.reduced, &z), PALETTE[1], Mark::Line),
             ],
+            legend_left: false,
         });
     }
     Figure::new(panels).save(path)
@@ -633,6 +635,7 @@ fn plot_scatter(
             x_label: "full model".into(),
             y_label: "reduced model".into(),
             series: indicator_series,
+            legend_left: true,
         },
         Panel {
             title: "peak deck displacements (z and y at every observe point) [m]".into(),
@@ -642,6 +645,7 @@ fn plot_scatter(
                 diagonal(&deck_pts),
                 Series::new("deck", deck_pts, PALETTE[3], Mark::Dots),
             ],
+            legend_left: true,
         },
     ])
     .save(path)
