@@ -322,8 +322,10 @@ mod tests {
 
     #[test]
     fn ticks_are_round_and_cover_the_range() {
+        // 0.74 / 6 = 0.123 rounds up to the step 0.2: ticks 0.2 … 0.8.
         let (t, step) = nice_ticks(0.13, 0.87, 6);
-        assert_eq!(step, 0.1);
+        assert_eq!(step, 0.2);
+        assert_eq!(t.len(), 4);
         assert!((t[0] - 0.2).abs() < 1e-12 && (t[t.len() - 1] - 0.8).abs() < 1e-12);
         assert_eq!(tick_label(0.30000000000000004, 0.1), "0.3");
     }
