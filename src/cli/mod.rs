@@ -1,6 +1,7 @@
 //! Command definitions and dispatch.
 
 mod build;
+mod demo;
 mod inspect;
 mod modes;
 mod progress;
@@ -77,14 +78,23 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Reduced against full-order model over records × speeds × PGA.
     Verify(verify::VerifyArgs),
-    /// The one-command demo (not built yet: it arrives with the runtime).
-    Demo,
+    /// The one-command demo: decision service, replay of a bundled record
+    /// and monitor over iceoryx2; prints the advisory timeline, writes a plot.
+    Demo {
+        /// Output directory.
+        #[arg(long, default_value = "out/demo")]
+        out: PathBuf,
+    },
 }
 
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Modes { bridge, count, json } => modes::run(&bridge, count, json),
+        Command::Modes {
+            bridge,
+            count,
+            json,
+        } => modes::run(&bridge, count, json),
         Command::Build {
             bridge,
             vehicles,
@@ -97,10 +107,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::VehicleModes { vehicle, json } => vehicle_modes::run(&vehicle, json),
         Command::Simulate(args) => simulate::run(&args),
         Command::Verify(args) => verify::run(&args),
-        Command::Demo => anyhow::bail!(
-            "the demo is not built yet: it needs the core engine and the iceoryx2 runtime \
-             (see README, 'Status'). `railquake modes`, `build`, `inspect`, `vehicle-modes` and `simulate` work."
-        ),
+        Command::Demo { out } => demo::run(&out),
     }
 }
 

@@ -883,6 +883,17 @@ impl<'a> Engine<'a> {
         self.fault_until = self.t + self.cfg.fault_hold;
     }
 
+    /// Reports a fault the engine cannot see from its samples alone — a
+    /// stale stream, a sequence gap or a duplicate packet found by the
+    /// transport — as `Reasons` bits (only the `Reasons::FAULTS` ones are
+    /// kept): the advisory degrades at once and stays degraded for
+    /// `fault_hold` seconds of model time. Returns the new advisory.
+    pub fn report_fault(&mut self, reasons: u32) -> Advisory {
+        self.fault(reasons & Reasons::FAULTS);
+        self.assess_only();
+        self.advisory()
+    }
+
     /// Current advisory.
     pub fn advisory(&self) -> Advisory {
         self.advisory.current()

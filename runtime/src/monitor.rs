@@ -1,0 +1,182 @@
+//! The monitor: subscribes to a bridge's advisories, blocking on a WaitSet,
+//! keeps every packet, and reports each change of level, health, legacy
+//! trigger, contact loss or fault as one timeline line.
+
+use std::fmt::Write as _;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use iceoryx2::prelude::*;
+use railquake_core::advisory::{Health, Level, Reasons};
+
+use crate::payload::{AdvisoryPacket, INDICATORS};
+use crate::services::{Names, Receiver, TransportError};
+
+/// The names of the `Reasons` bits, in bit order.
+const REASON_NAMES: [(u32, &str); 15] = [
+    (Reasons::DERAILMENT, "derailment factor"),
+    (Reasons::OFFLOAD, "offload factor"),
+    (Reasons::UNLOADING, "wheel unloading"),
+    (Reasons::LATERAL_FORCE, "lateral axle force"),
+    (Reasons::CARBODY_Z, "car-body vertical acceleration"),
+    (Reasons::CARBODY_Y, "car-body lateral acceleration"),
+    (Reasons::LEGACY_PGA, "legacy PGA trigger"),
+    (Reasons::LEGACY_SI, "legacy SI trigger"),
+    (Reasons::CONTACT_LOSS, "contact loss"),
+    (Reasons::STALE_STREAM, "stale stream"),
+    (Reasons::NON_FINITE_INPUT, "non-finite input"),
+    (Reasons::SEQUENCE_GAP, "sequence gap"),
+    (Reasons::OUT_OF_ORDER, "out of order"),
+    (Reasons::NUMERICAL_DIVERGENCE, "numerical divergence"),
+    (Reasons::LIMIT_EXCEEDED, "limit exceeded"),
+];
+
+/// "Ok" or "Degraded" for a packet's health byte.
+pub fn health_name(health: u8) -> &'static str {
+    if health == Health::Ok as u8 {
+        "Ok"
+    } else {
+        "Degraded"
+    }
+}
+
+/// The reasons as words.
+pub fn reason_text(r: Reasons) -> String {
+    let words: Vec<&str> = REASON_NAMES
+        .iter()
+        .filter(|(bit, _)| r.any(*bit))
+        .map(|(_, w)| *w)
+        .collect();
+    if words.is_empty() {
+        "-".into()
+    } else {
+        words.join(", ")
+    }
+}
+
+/// Which indicator index of [`AdvisoryPacket::current`] a reason names.
+fn indicator_of(r: Reasons) -> Option<usize> {
+    [
+        Reasons::DERAILMENT,
+        Reasons::OFFLOAD,
+        Reasons::UNLOADING,
+        Reasons::LATERAL_FORCE,
+        Reasons::CARBODY_Z,
+        Reasons::CARBODY_Y,
+    ]
+    .iter()
+    .position(|b| r.any(*b))
+}
+
+/// One timeline line for a packet: time, level, health, reasons, and the
+/// indicator that caused it with its car and wheelset.
+pub fn timeline_line(p: &AdvisoryPacket) -> String {
+    let mut line = format!(
+        "t = {:7.2} s  {:<15} {:<9} {}",
+        p.time(),
+        p.level().name(),
+        health_name(p.health),
+        reason_text(p.reasons())
+    );
+    if let Some(i) = indicator_of(p.reasons()) {
+        let [car, ws] = p.current_at[i];
+        let what = if i < 4 { "wheelset" } else { "point" };
+        let _ = write!(
+            line,
+            "  ({} = {:.3}, car {} {what} {})",
+            INDICATORS[i],
+            p.current[i],
+            car + 1,
+            ws + 1
+        );
+    }
+    line
+}
+
+/// The reasons whose change makes a timeline line by themselves.
+const TIMELINE_BITS: u32 =
+    Reasons::LEGACY_PGA | Reasons::LEGACY_SI | Reasons::CONTACT_LOSS | Reasons::FAULTS;
+
+/// Receives advisories of `bridge` until `stop` is set, calling `each` with
+/// every packet and whether it changed the level, the health, a legacy
+/// trigger, contact loss or a fault; `ready`
+/// is set once subscribed.
+pub fn watch(
+    node: &Node<ipc::Service>,
+    names: &Names,
+    bridge: &str,
+    (ready, stop): (&AtomicBool, &AtomicBool),
+    mut each: impl FnMut(&AdvisoryPacket, bool),
+) -> Result<Vec<AdvisoryPacket>, TransportError> {
+    let rx: Receiver<AdvisoryPacket> = Receiver::open(node, &names.advisory(bridge))?;
+    let waitset = WaitSetBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|e| TransportError {
+            what: "waitset".into(),
+            detail: format!("{e:?}"),
+        })?;
+    let _guard = waitset
+        .attach_notification(rx.listener())
+        .map_err(|e| TransportError {
+            what: "attach".into(),
+            detail: format!("{e:?}"),
+        })?;
+    ready.store(true, Ordering::Release);
+    let mut all: Vec<AdvisoryPacket> = Vec::new();
+    let mut last: Option<(Level, bool, u32)> = None;
+    loop {
+        let stopping = stop.load(Ordering::Relaxed);
+        waitset
+            .wait_and_process_once_with_timeout(
+                |_| CallbackProgression::Continue,
+                Duration::from_millis(50),
+            )
+            .map_err(|e| TransportError {
+                what: "wait".into(),
+                detail: format!("{e:?}"),
+            })?;
+        for p in rx.drain()? {
+            // Which indicator is worst changes from packet to packet; a
+            // timeline line is for a new level or health, a legacy trigger
+            // or a fault.
+            let key = (p.level(), p.health != 0, p.reasons & TIMELINE_BITS);
+            let changed = last != Some(key);
+            last = Some(key);
+            each(&p, changed);
+            all.push(p);
+        }
+        if stopping {
+            return Ok(all);
+        }
+    }
+}
+
+/// The advisories as CSV: time, level, health, reasons, current and peak
+/// indicators, legacy PGA and SI.
+pub fn to_csv(packets: &[AdvisoryPacket]) -> String {
+    let mut csv = String::from("sequence,t_s,level,health,reasons");
+    for n in INDICATORS {
+        let _ = write!(csv, ",{n}");
+    }
+    for n in INDICATORS {
+        let _ = write!(csv, ",peak_{n}");
+    }
+    csv.push_str(",pga_mps2,si_cmps\n");
+    for p in packets {
+        let _ = write!(
+            csv,
+            "{},{:.4},{},{},{}",
+            p.sequence,
+            p.time(),
+            p.level().name(),
+            health_name(p.health),
+            reason_text(p.reasons()).replace(", ", "|")
+        );
+        for v in p.current.iter().chain(&p.peak) {
+            let _ = write!(csv, ",{v:.6e}");
+        }
+        let _ = writeln!(csv, ",{:.6e},{:.6e}", p.legacy[0], p.legacy[1]);
+    }
+    csv
+}

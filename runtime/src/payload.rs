@@ -1,0 +1,233 @@
+//! The shared-memory payloads of DESIGN §5: `#[repr(C)]`, self-contained
+//! (no pointers), ZeroCopySend, and validated before anything reaches the
+//! core.
+
+use iceoryx2::prelude::ZeroCopySend;
+use railquake_core::advisory::{Advisory, Health, Level, Reasons};
+use railquake_core::engine::{Peak, Peaks};
+
+/// Samples a ground packet can carry.
+pub const MAX_SAMPLES: usize = 64;
+
+/// Accelerations from one station: n samples at `sample_rate_hz` from `t0_ns`.
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[repr(C)]
+pub struct GroundPacket {
+    /// Station id.
+    pub station: u32,
+    /// Samples used (1–64).
+    pub n: u32,
+    /// Packet sequence number (consecutive per station from 0).
+    pub sequence: u64,
+    /// Time of the first sample \[ns\] (record time).
+    pub t0_ns: i64,
+    /// Sample rate \[Hz\].
+    pub sample_rate_hz: f64,
+    /// (a_x, a_y, a_z) in track axes \[m/s²\].
+    pub samples: [[f64; 3]; MAX_SAMPLES],
+}
+
+/// The train on a track.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+pub struct TrainStatePacket {
+    /// Sequence number.
+    pub sequence: u64,
+    /// Time \[ns\].
+    pub t_ns: i64,
+    /// Consist id.
+    pub consist: u32,
+    /// Padding (zero).
+    pub reserved: u32,
+    /// Head position along the track \[m\].
+    pub s_head: f64,
+    /// Speed \[m/s\].
+    pub speed: f64,
+    /// Acceleration \[m/s²\].
+    pub acceleration: f64,
+}
+
+/// Indicator order in [`AdvisoryPacket`]'s arrays.
+pub const INDICATORS: [&str; 6] = ["D", "O", "U", "H/Hlim", "carbody_z", "carbody_y"];
+
+/// The decision service's output for a bridge.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+pub struct AdvisoryPacket {
+    /// Sequence number.
+    pub sequence: u64,
+    /// Model time \[ns\].
+    pub t_ns: i64,
+    /// Level (0 Clear … 3 EmergencyBrake).
+    pub level: u8,
+    /// Health (0 Ok, 1 Degraded).
+    pub health: u8,
+    /// Padding (zero).
+    pub reserved: [u8; 2],
+    /// `Reasons` bits.
+    pub reasons: u32,
+    /// Model id (the package's).
+    pub model: u32,
+    /// Padding (zero).
+    pub reserved2: u32,
+    /// Worst values of D, O, U, H/H_lim, car-body z and y at this step.
+    pub current: [f64; 6],
+    /// Their peaks since the start.
+    pub peak: [f64; 6],
+    /// Car and wheelset (or car-body point) of each current value.
+    pub current_at: [[u16; 2]; 6],
+    /// Legacy PGA \[m/s²\] and SI \[cm/s\] so far.
+    pub legacy: [f64; 2],
+}
+
+/// Why a packet was refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum PayloadError {
+    /// n is 0 or over 64.
+    #[error("sample count {0} outside 1..=64")]
+    SampleCount(u32),
+    /// The rate is not a positive finite number.
+    #[error("sample rate not positive and finite")]
+    SampleRate,
+    /// A sample is NaN or infinite.
+    #[error("non-finite sample {0}")]
+    NonFinite(u32),
+    /// A train state field is NaN, infinite or a negative speed.
+    #[error("train state not finite or negative speed")]
+    TrainState,
+}
+
+impl GroundPacket {
+    /// An empty packet.
+    pub fn new(station: u32, sequence: u64, t0_ns: i64, sample_rate_hz: f64) -> Self {
+        Self {
+            station,
+            n: 0,
+            sequence,
+            t0_ns,
+            sample_rate_hz,
+            samples: [[0.0; 3]; MAX_SAMPLES],
+        }
+    }
+
+    /// Checks the header and every used sample.
+    pub fn validate(&self) -> Result<(), PayloadError> {
+        if self.n == 0 || self.n as usize > MAX_SAMPLES {
+            return Err(PayloadError::SampleCount(self.n));
+        }
+        if !(self.sample_rate_hz.is_finite() && self.sample_rate_hz > 0.0) {
+            return Err(PayloadError::SampleRate);
+        }
+        for (i, s) in self.samples.iter().take(self.n as usize).enumerate() {
+            if s.iter().any(|v| !v.is_finite()) {
+                return Err(PayloadError::NonFinite(i as u32));
+            }
+        }
+        Ok(())
+    }
+
+    /// Time of sample i \[s\].
+    pub fn time_of(&self, i: usize) -> f64 {
+        self.t0_ns as f64 * 1e-9 + i as f64 / self.sample_rate_hz
+    }
+
+    /// Duration the packet covers \[s\].
+    pub fn duration(&self) -> f64 {
+        f64::from(self.n) / self.sample_rate_hz
+    }
+}
+
+impl TrainStatePacket {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), PayloadError> {
+        let ok = [self.s_head, self.speed, self.acceleration]
+            .iter()
+            .all(|v| v.is_finite())
+            && self.speed >= 0.0;
+        if ok {
+            Ok(())
+        } else {
+            Err(PayloadError::TrainState)
+        }
+    }
+}
+
+fn peak_values(p: &Peaks) -> [Peak; 6] {
+    [
+        p.derailment,
+        p.offload,
+        p.unloading,
+        p.lateral_force_ratio,
+        p.carbody_acc_z,
+        p.carbody_acc_y,
+    ]
+}
+
+impl AdvisoryPacket {
+    /// The packet for an advisory with the step's worst values and the peaks.
+    pub fn from_state(
+        sequence: u64,
+        t: f64,
+        advisory: Advisory,
+        current: &Peaks,
+        peaks: &Peaks,
+        legacy: [f64; 2],
+        model: u32,
+    ) -> Self {
+        let cur = peak_values(current);
+        Self {
+            sequence,
+            t_ns: (t * 1e9).round() as i64,
+            level: advisory.level as u8,
+            health: u8::from(advisory.health == Health::Degraded),
+            reserved: [0; 2],
+            reasons: advisory.reasons.0,
+            model,
+            reserved2: 0,
+            current: cur.map(|p| p.value),
+            peak: peak_values(peaks).map(|p| p.value),
+            current_at: cur.map(|p| [p.car as u16, p.wheelset as u16]),
+            legacy,
+        }
+    }
+
+    /// The level.
+    pub fn level(&self) -> Level {
+        Level::ALL
+            .get(usize::from(self.level))
+            .copied()
+            .unwrap_or(Level::EmergencyBrake)
+    }
+
+    /// The reasons.
+    pub fn reasons(&self) -> Reasons {
+        Reasons(self.reasons)
+    }
+
+    /// Model time \[s\].
+    pub fn time(&self) -> f64 {
+        self.t_ns as f64 * 1e-9
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_packet_with_a_nan_or_a_bad_count_is_refused() {
+        let mut p = GroundPacket::new(1, 0, 0, 100.0);
+        assert_eq!(p.validate(), Err(PayloadError::SampleCount(0)));
+        p.n = 3;
+        assert_eq!(p.validate(), Ok(()));
+        p.samples[2][1] = f64::NAN;
+        assert_eq!(p.validate(), Err(PayloadError::NonFinite(2)));
+        p.samples[2][1] = 0.0;
+        p.sample_rate_hz = 0.0;
+        assert_eq!(p.validate(), Err(PayloadError::SampleRate));
+        p.sample_rate_hz = 100.0;
+        p.n = 65;
+        assert_eq!(p.validate(), Err(PayloadError::SampleCount(65)));
+        assert!((GroundPacket { n: 10, ..p }.duration() - 0.1).abs() < 1e-15);
+    }
+}
