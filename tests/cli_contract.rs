@@ -310,3 +310,37 @@ fn simulate_names_a_bad_record_line() {
         "{err}"
     );
 }
+
+/// `railquake demo` runs the whole chain over iceoryx2, prints the timeline
+/// and a summary, writes the plot, and exits 0; two at once do not meet.
+#[test]
+fn the_demo_runs_end_to_end_twice_at_once() {
+    let dirs = [tempdir("demo-a"), tempdir("demo-b")];
+    let runs: Vec<_> = dirs
+        .iter()
+        .map(|d| {
+            Command::new(env!("CARGO_BIN_EXE_railquake"))
+                .args(["demo", "--out", d.to_str().unwrap()])
+                .current_dir(root())
+                .stdout(std::process::Stdio::piped())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for (run, dir) in runs.into_iter().zip(&dirs) {
+        let out = run.wait_with_output().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success(),
+            "{text}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            text.contains("advisory timeline") && text.contains("ServiceBrake"),
+            "{text}"
+        );
+        assert!(text.contains("gaps 0, out of order 0, invalid 0"), "{text}");
+        assert!(dir.join("demo.png").is_file() && dir.join("advisories.csv").is_file());
+    }
+}

@@ -1,10 +1,15 @@
 //! # railquake-runtime
 //!
-//! The trackside runtime (DESIGN §5): iceoryx2 services for ground packets,
-//! train states and advisories, the decision service owning one core engine
-//! per bridge, the replay publisher and the monitor. Not built yet — it is
-//! the subject of the runtime issue; until then this crate only fixes its
-//! place in the workspace (it depends on the core, never on the rom).
+//! The trackside runtime (DESIGN §5), over iceoryx2 shared memory; it
+//! depends on the core, never on the rom.
+//! - [`payload`]: the `#[repr(C)]` packets (ground, train state, advisory)
+//!   and their validation;
+//! - [`services`]: service names and the paired publish–subscribe + event
+//!   ports;
+//! - [`decision`]: the decision service (one engine per bridge, one WaitSet
+//!   with deadlines, fault handling);
+//! - [`replay`]: the replay publisher with fault injection;
+//! - [`monitor`]: the advisory subscriber and its timeline.
 
 pub mod decision;
 pub mod monitor;
