@@ -4,6 +4,7 @@ mod build;
 mod demo;
 mod inspect;
 mod modes;
+mod parts;
 mod progress;
 mod record;
 mod scenario;
@@ -78,6 +79,12 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Reduced against full-order model over records × speeds × PGA.
     Verify(verify::VerifyArgs),
+    /// The decision service (a TOML configuration names the bridges).
+    Serve(parts::ServeArgs),
+    /// Publish a record as ground packets (with optional faults).
+    Replay(parts::ReplayArgs),
+    /// Follow a bridge's advisories and print their timeline.
+    Monitor(parts::MonitorArgs),
     /// The one-command demo: decision service, replay of a bundled record
     /// and monitor over iceoryx2; prints the advisory timeline, writes a plot.
     Demo {
@@ -108,6 +115,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Simulate(args) => simulate::run(&args),
         Command::Verify(args) => verify::run(&args),
         Command::Demo { out } => demo::run(&out),
+        Command::Serve(args) => parts::run_serve(&args),
+        Command::Replay(args) => parts::run_replay(&args),
+        Command::Monitor(args) => parts::run_monitor(&args),
     }
 }
 

@@ -1,0 +1,318 @@
+//! `railquake serve`, `railquake replay`, `railquake monitor`: the demo's three
+//! parts as separate processes, meeting over iceoryx2 under a service prefix
+//! (`railquake/<run>` with `--run`, `railquake` without).
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use anyhow::{bail, Context};
+use railquake_core::engine::{Engine, EngineConfig, TrainState};
+use railquake_core::package::ModelPackage;
+use railquake_rom::vehicle::Train;
+use railquake_runtime::decision::{serve, Bridge};
+use railquake_runtime::monitor::{timeline_line, to_csv, watch};
+use railquake_runtime::payload::GroundPacket;
+use railquake_runtime::replay::{replay, Fault, ReplayOptions};
+use railquake_runtime::services::{node, quiet_logs, Names, Sender};
+use serde::Deserialize;
+
+use super::record::{ground_motion, parse_components, read_samples};
+
+/// Which service names to use.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RunArgs {
+    /// Run id: services under `railquake/<RUN>/` (default: `railquake/`).
+    #[arg(long)]
+    pub run: Option<String>,
+}
+
+impl RunArgs {
+    fn names(&self) -> Names {
+        self.run
+            .as_deref()
+            .map_or_else(Names::production, Names::for_run)
+    }
+}
+
+/// The service configuration (TOML).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ServiceConfig {
+    /// A ground stream silent this long is stale \[ms\].
+    deadline_ms: u64,
+    bridges: Vec<BridgeEntry>,
+}
+
+/// One monitored bridge.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BridgeEntry {
+    /// Name of its advisory service.
+    name: String,
+    /// Bridge TOML (a package is built) …
+    bridge: Option<PathBuf>,
+    /// … or a model package.
+    package: Option<PathBuf>,
+    /// Train TOML (vehicle types and consist).
+    train: PathBuf,
+    /// Modes when building from the bridge TOML.
+    #[serde(default = "default_modes")]
+    modes: usize,
+    /// Station whose ground packets drive it.
+    station: u32,
+    /// Track whose train states it follows.
+    track: String,
+    /// Train state until the first train packet: head position \[m\] and
+    /// speed \[km/h\].
+    s_head: f64,
+    speed_kmh: f64,
+}
+
+fn default_modes() -> usize {
+    60
+}
+
+/// Sets `stop` after `duration` seconds (never without one), or returns as
+/// soon as someone else sets it.
+fn stop_after(duration: Option<f64>, stop: &AtomicBool) {
+    let started = std::time::Instant::now();
+    while !stop.load(Ordering::Relaxed) {
+        if duration.is_some_and(|d| started.elapsed().as_secs_f64() >= d) {
+            stop.store(true, Ordering::Relaxed);
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// Options of `serve`.
+#[derive(Debug, clap::Args)]
+pub struct ServeArgs {
+    /// Service configuration TOML.
+    #[arg(long)]
+    pub config: PathBuf,
+    /// Stop after this many seconds (default: run until killed).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+/// Runs the decision service.
+pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
+    quiet_logs();
+    let text = std::fs::read_to_string(&args.config)
+        .with_context(|| format!("cannot read {}", args.config.display()))?;
+    let cfg: ServiceConfig =
+        toml::from_str(&text).with_context(|| format!("in {}", args.config.display()))?;
+    anyhow::ensure!(
+        !cfg.bridges.is_empty(),
+        "{}: no bridges",
+        args.config.display()
+    );
+    let base = args.config.parent().map(PathBuf::from).unwrap_or_default();
+    let mut packages = Vec::new();
+    let mut trains = Vec::new();
+    for b in &cfg.bridges {
+        let train = Train::load(&base.join(&b.train))?;
+        let bytes = match (&b.bridge, &b.package) {
+            (Some(bridge), None) => {
+                let t = std::fs::read_to_string(base.join(bridge))
+                    .with_context(|| format!("cannot read {}", bridge.display()))?;
+                railquake_rom::package::build(&t, &train.vehicles, b.modes, 1e-3)?
+            }
+            (None, Some(p)) => std::fs::read(base.join(p))
+                .with_context(|| format!("cannot read {}", p.display()))?,
+            _ => bail!(
+                "bridge {}: give exactly one of `bridge` and `package`",
+                b.name
+            ),
+        };
+        packages.push(bytes);
+        trains.push(train);
+    }
+    let mut bridges = Vec::new();
+    for (k, b) in cfg.bridges.iter().enumerate() {
+        let pkg = ModelPackage::parse(&packages[k])
+            .map_err(|e| anyhow::anyhow!("bridge {}: {e}", b.name))?;
+        let start = TrainState {
+            t: 0.0,
+            s_head: b.s_head,
+            speed: b.speed_kmh / 3.6,
+            acceleration: 0.0,
+        };
+        let engine = Engine::new(
+            pkg,
+            &trains[k].consist(),
+            EngineConfig::with_limits(pkg.limits()),
+            start,
+        )
+        .map_err(|e| anyhow::anyhow!("bridge {}: {e}", b.name))?;
+        bridges.push(Bridge {
+            name: b.name.clone(),
+            model: k as u32 + 1,
+            station: b.station,
+            track: b.track.clone(),
+            engine,
+        });
+    }
+    let names = args.run.names();
+    let (ready, stop) = (AtomicBool::new(false), AtomicBool::new(false));
+    let n = node("railquake-serve")?;
+    let stats = std::thread::scope(|s| {
+        s.spawn(|| stop_after(args.duration, &stop));
+        s.spawn(|| {
+            while !ready.load(Ordering::Acquire) {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            eprintln!(
+                "serving {} bridge(s); stale after {} ms",
+                cfg.bridges.len(),
+                cfg.deadline_ms
+            );
+        });
+        let result = serve(
+            &n,
+            &names,
+            bridges,
+            Duration::from_millis(cfg.deadline_ms),
+            (&ready, &stop),
+        );
+        ready.store(true, Ordering::Release);
+        stop.store(true, Ordering::Relaxed);
+        result
+    })?;
+    eprintln!("{stats:?}");
+    Ok(())
+}
+
+/// Options of `replay`.
+#[derive(Debug, clap::Args)]
+pub struct ReplayArgs {
+    /// Record (AT2, K-NET, CSV).
+    pub record: PathBuf,
+    /// Station id.
+    #[arg(long, default_value_t = 1)]
+    pub station: u32,
+    /// Samples per packet (1–64).
+    #[arg(long, default_value_t = 10)]
+    pub samples_per_packet: usize,
+    /// Pace at real time.
+    #[arg(long, conflicts_with_all = ["fast", "speedup"])]
+    pub realtime: bool,
+    /// As fast as possible.
+    #[arg(long, conflicts_with = "speedup")]
+    pub fast: bool,
+    /// Record seconds per wall second (default 1: real time).
+    #[arg(long)]
+    pub speedup: Option<f64>,
+    /// Faults: drop@N, duplicate@N, reorder@N, nan@N, pause@N:SECONDS, kill@N.
+    #[arg(long, value_delimiter = ',')]
+    pub faults: Vec<String>,
+    /// Component map.
+    #[arg(long, default_value = "h1=y,h2=x")]
+    pub components: String,
+    /// Scale to this horizontal PGA \[g\].
+    #[arg(long)]
+    pub pga: Option<f64>,
+    /// Vertical = ratio × first component.
+    #[arg(long)]
+    pub vertical_ratio: Option<f64>,
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+/// Runs the replay publisher.
+pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
+    quiet_logs();
+    anyhow::ensure!(
+        (1..=64).contains(&args.samples_per_packet),
+        "--samples-per-packet must be 1 to 64"
+    );
+    let faults = args
+        .faults
+        .iter()
+        .map(|f| {
+            Fault::parse(f).with_context(|| {
+                format!(
+                    "fault {f:?}: use drop@N, duplicate@N, reorder@N, nan@N, pause@N:S or kill@N"
+                )
+            })
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let samples = read_samples(&args.record)?;
+    let g = ground_motion(
+        &samples,
+        parse_components(&args.components)?,
+        args.pga,
+        args.vertical_ratio,
+    )?;
+    let feed: Vec<(f64, [f64; 3])> = g.t.iter().copied().zip(g.a.iter().copied()).collect();
+    let speedup = if args.fast {
+        None
+    } else {
+        let s = args.speedup.unwrap_or(1.0);
+        anyhow::ensure!(s.is_finite() && s > 0.0, "--speedup must be positive");
+        Some(s)
+    };
+    let n = node("railquake-replay")?;
+    let sender: Sender<GroundPacket> = Sender::open(&n, &args.run.names().ground(args.station))?;
+    let opts = ReplayOptions {
+        station: args.station,
+        samples_per_packet: args.samples_per_packet,
+        speedup,
+        faults,
+    };
+    let report = replay(&sender, &feed, &opts)?;
+    eprintln!(
+        "replayed {}: {} packets sent{}",
+        args.record.display(),
+        report.sent,
+        if report.killed {
+            " (killed by a fault)"
+        } else {
+            ""
+        }
+    );
+    Ok(())
+}
+
+/// Options of `monitor`.
+#[derive(Debug, clap::Args)]
+pub struct MonitorArgs {
+    /// Bridge whose advisories to follow.
+    #[arg(long)]
+    pub bridge: String,
+    /// Also write every advisory to this CSV at the end.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Stop after this many seconds (default: run until killed).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+/// Runs the monitor.
+pub fn run_monitor(args: &MonitorArgs) -> anyhow::Result<()> {
+    quiet_logs();
+    let names = args.run.names();
+    let (ready, stop) = (AtomicBool::new(false), AtomicBool::new(false));
+    let n = node("railquake-monitor")?;
+    let packets = std::thread::scope(|s| {
+        s.spawn(|| stop_after(args.duration, &stop));
+        let result = watch(&n, &names, &args.bridge, (&ready, &stop), |p, changed| {
+            if changed {
+                println!("{}", timeline_line(p));
+            }
+        });
+        stop.store(true, Ordering::Relaxed);
+        result
+    })?;
+    if let Some(path) = &args.csv {
+        std::fs::write(path, to_csv(&packets))
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(())
+}
