@@ -35,8 +35,11 @@ pub struct Bridge<'a> {
     pub engine: Engine<'a>,
 }
 
+/// Packet timings kept in [`ServiceStats::compute_ns`] (8 MB).
+pub const MAX_TIMINGS: usize = 1_000_000;
+
 /// What the service counted.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct ServiceStats {
     /// Ground packets accepted.
     pub packets: u64,
@@ -50,6 +53,11 @@ pub struct ServiceStats {
     pub stale: u64,
     /// Advisories published.
     pub advisories: u64,
+    /// Wall time of each ground packet from receipt to its advisory's
+    /// publication \[ns\] (validation, the engine's steps, publishing); the
+    /// first [`MAX_TIMINGS`] packets only, so that a long-running service
+    /// does not grow.
+    pub compute_ns: Vec<u64>,
 }
 
 /// A bridge's streams (borrowed by the WaitSet's guards).
@@ -213,7 +221,11 @@ pub fn serve(
             match wake {
                 Wake::Ground => {
                     for p in s.ground.drain()? {
+                        let started = std::time::Instant::now();
                         r.ground_packet(&p, &s.out, &mut stats)?;
+                        if stats.compute_ns.len() < MAX_TIMINGS {
+                            stats.compute_ns.push(started.elapsed().as_nanos() as u64);
+                        }
                     }
                 }
                 Wake::Stale => {

@@ -3,6 +3,7 @@
 mod build;
 mod demo;
 mod inspect;
+mod latency;
 mod modes;
 mod parts;
 mod progress;
@@ -85,6 +86,9 @@ enum Command {
     Replay(parts::ReplayArgs),
     /// Follow a bridge's advisories and print their timeline.
     Monitor(parts::MonitorArgs),
+    /// End-to-end latency over iceoryx2 (publish of a ground packet →
+    /// receipt of its advisory), with the compute and bare-hop times.
+    Latency(latency::LatencyArgs),
     /// The one-command demo: decision service, replay of a bundled record
     /// and monitor over iceoryx2; prints the advisory timeline, writes a plot.
     Demo {
@@ -116,6 +120,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Verify(args) => verify::run(&args),
         Command::Demo { out } => demo::run(&out),
         Command::Serve(args) => parts::run_serve(&args),
+        Command::Latency(args) => latency::run(&args),
         Command::Replay(args) => parts::run_replay(&args),
         Command::Monitor(args) => parts::run_monitor(&args),
     }

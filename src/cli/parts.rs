@@ -183,7 +183,10 @@ pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
         stop.store(true, Ordering::Relaxed);
         result
     })?;
-    eprintln!("{stats:?}");
+    eprintln!(
+        "served: {} packets, {} advisories; refused {}, gaps {}, out of order {}, stale {}",
+        stats.packets, stats.advisories, stats.invalid, stats.gaps, stats.out_of_order, stats.stale
+    );
     Ok(())
 }
 

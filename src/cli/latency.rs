@@ -1,0 +1,282 @@
+//! `railquake latency`: end-to-end latency from the publish of a ground
+//! packet to the receipt of its advisory, over iceoryx2, with the decision
+//! service on one thread and the publisher/receiver on another (the
+//! machine's two cores), optionally with a third thread spinning to load a
+//! core. In the same run it measures the service's compute time per packet
+//! and a bare iceoryx2 publish → receive hop between two threads.
+//!
+//! Case: crh380a-8 standing across viaduct-10x32 (all 32 wheelsets linked:
+//! the most expensive step), 60 modes, fed FEMA far-field record 06 at 0.3 g
+//! in a loop. Packets of K samples are published at `rate` packets per
+//! second; the samples are consecutive, so the stream's sample rate is
+//! K × rate and a packet lasts 1 / rate.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use iceoryx2::prelude::*;
+use railquake_core::engine::{Engine, EngineConfig, TrainState};
+use railquake_core::package::ModelPackage;
+use railquake_rom::vehicle::Train;
+use railquake_runtime::decision::{serve, Bridge};
+use railquake_runtime::payload::{AdvisoryPacket, GroundPacket};
+use railquake_runtime::services::{node, quiet_logs, Names, Receiver, Sender};
+use serde_json::json;
+
+use super::record::{ground_motion, parse_components, read_samples};
+
+/// Options of `latency`.
+#[derive(Debug, clap::Args)]
+pub struct LatencyArgs {
+    /// Packets to time.
+    #[arg(long, default_value_t = 2000)]
+    pub packets: usize,
+    /// Samples per packet (1–64).
+    #[arg(long, default_value_t = 1)]
+    pub samples_per_packet: usize,
+    /// Packets per second.
+    #[arg(long, default_value_t = 200.0)]
+    pub rate: f64,
+    /// Keep the other core busy with a spinning thread.
+    #[arg(long)]
+    pub load: bool,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn percentile(sorted: &[u64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let i = ((sorted.len() as f64 - 1.0) * q).round() as usize;
+    sorted[i.min(sorted.len() - 1)] as f64 / 1e3
+}
+
+fn bundled(rel: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+/// A bare publish → receive hop, `n` times, between this thread and another
+/// blocking on a WaitSet \[ns each\].
+fn raw_hop(names: &Names, n: usize) -> anyhow::Result<Vec<u64>> {
+    let name = format!("{}-hop", names.ground(0));
+    let (ready, stop) = (AtomicBool::new(false), AtomicBool::new(false));
+    let epoch = Instant::now();
+    let hops = std::thread::scope(|s| -> anyhow::Result<Vec<u64>> {
+        let receiver = s.spawn(|| -> anyhow::Result<Vec<u64>> {
+            let nd = node("railquake-latency-hop-rx")?;
+            let rx: Receiver<u64> = Receiver::open(&nd, &name)?;
+            let ws = WaitSetBuilder::new()
+                .signal_handling_mode(SignalHandlingMode::Disabled)
+                .create::<ipc::Service>()
+                .map_err(|e| anyhow::anyhow!("waitset: {e:?}"))?;
+            let _g = ws
+                .attach_notification(rx.listener())
+                .map_err(|e| anyhow::anyhow!("attach: {e:?}"))?;
+            ready.store(true, Ordering::Release);
+            let mut out = Vec::with_capacity(n);
+            while out.len() < n && !stop.load(Ordering::Relaxed) {
+                ws.wait_and_process_once_with_timeout(
+                    |_| CallbackProgression::Continue,
+                    Duration::from_millis(100),
+                )
+                .map_err(|e| anyhow::anyhow!("wait: {e:?}"))?;
+                for sent in rx.drain()? {
+                    out.push(epoch.elapsed().as_nanos() as u64 - sent);
+                }
+            }
+            Ok(out)
+        });
+        while !ready.load(Ordering::Acquire) {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        let nd = node("railquake-latency-hop-tx")?;
+        let tx: Sender<u64> = Sender::open(&nd, &name)?;
+        for _ in 0..n {
+            tx.send(epoch.elapsed().as_nanos() as u64)?;
+            std::thread::sleep(Duration::from_micros(500));
+        }
+        std::thread::sleep(Duration::from_millis(50));
+        stop.store(true, Ordering::Relaxed);
+        receiver
+            .join()
+            .map_err(|_| anyhow::anyhow!("hop receiver panicked"))?
+    })?;
+    Ok(hops)
+}
+
+/// Runs the command.
+pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
+    quiet_logs();
+    anyhow::ensure!(
+        (1..=64).contains(&args.samples_per_packet),
+        "--samples-per-packet must be 1 to 64"
+    );
+    anyhow::ensure!(
+        args.rate.is_finite() && args.rate > 0.0,
+        "--rate must be positive"
+    );
+    anyhow::ensure!(args.packets > 0, "--packets must be positive");
+    let k = args.samples_per_packet;
+    let sample_rate = args.rate * k as f64;
+    let train = Train::load(&bundled("reduced-models/models/trains/crh380a-8.toml"))?;
+    let text = std::fs::read_to_string(bundled("reduced-models/models/bridges/viaduct-10x32.toml"))
+        .context("cannot read the bundled viaduct")?;
+    let bytes = railquake_rom::package::build(&text, &train.vehicles, 60, 1e-3)?;
+    let pkg = ModelPackage::parse(&bytes).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let cfg = EngineConfig::with_limits(pkg.limits());
+    // Standing with the head at the far abutment: every wheelset on the bridge.
+    let start = TrainState {
+        t: 0.0,
+        s_head: pkg.track_length() - 10.0,
+        speed: 0.0,
+        acceleration: 0.0,
+    };
+    let engine =
+        Engine::new(pkg, &train.consist(), cfg, start).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let samples = read_samples(&bundled(
+        "data/ground-motions/fema-p695/farfield-06-RSN174.csv",
+    ))?;
+    let g = ground_motion(
+        &samples,
+        parse_components("h1=y,h2=x")?,
+        Some(0.3),
+        Some(2.0 / 3.0),
+    )?;
+    let names = Names::for_run(&format!("latency-{}", std::process::id()));
+    let hop = raw_hop(&names, 2000.min(args.packets.max(200)))?;
+    let (ready, stop, spin) = (
+        AtomicBool::new(false),
+        AtomicBool::new(false),
+        AtomicBool::new(args.load),
+    );
+    let period = Duration::from_secs_f64(1.0 / args.rate);
+    let bar = super::progress::cases_bar(args.packets);
+    let (e2e, stats) = std::thread::scope(|s| -> anyhow::Result<_> {
+        if args.load {
+            s.spawn(|| {
+                let mut x = 1.0f64;
+                while spin.load(Ordering::Relaxed) {
+                    for _ in 0..10_000 {
+                        x = (x * 1.000_000_1).sin() + 1.0;
+                    }
+                    std::hint::black_box(x);
+                }
+            });
+        }
+        let service = s.spawn(|| {
+            let n = node("railquake-latency-service")?;
+            let bridges = vec![Bridge {
+                name: "viaduct-10x32".into(),
+                model: 1,
+                station: 1,
+                track: "up".into(),
+                engine,
+            }];
+            serve(&n, &names, bridges, Duration::from_secs(2), (&ready, &stop))
+                .map_err(anyhow::Error::from)
+        });
+        while !ready.load(Ordering::Acquire) {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        let n = node("railquake-latency-driver")?;
+        let tx: Sender<GroundPacket> = Sender::open(&n, &names.ground(1))?;
+        let rx: Receiver<AdvisoryPacket> = Receiver::open(&n, &names.advisory("viaduct-10x32"))?;
+        let ws = WaitSetBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| anyhow::anyhow!("waitset: {e:?}"))?;
+        let _guard = ws
+            .attach_notification(rx.listener())
+            .map_err(|e| anyhow::anyhow!("attach: {e:?}"))?;
+        let mut e2e = Vec::with_capacity(args.packets);
+        let mut next = Instant::now();
+        let mut i = 0usize;
+        for seq in 0..args.packets as u64 {
+            let t0 = seq as f64 * k as f64 / sample_rate;
+            let mut p = GroundPacket::new(1, seq, (t0 * 1e9).round() as i64, sample_rate);
+            p.n = k as u32;
+            for slot in p.samples.iter_mut().take(k) {
+                *slot = g.a[i % g.a.len()];
+                i += 1;
+            }
+            let t_last_ns = (p.time_of(k - 1) * 1e9).round() as i64;
+            if let Some(wait) = next.checked_duration_since(Instant::now()) {
+                std::thread::sleep(wait);
+            }
+            next += period;
+            let sent = Instant::now();
+            tx.send(p)?;
+            // Its advisory: the first whose model time reaches the packet's
+            // last sample.
+            'wait: loop {
+                ws.wait_and_process_once_with_timeout(
+                    |_| CallbackProgression::Continue,
+                    Duration::from_secs(2),
+                )
+                .map_err(|e| anyhow::anyhow!("wait: {e:?}"))?;
+                for a in rx.drain()? {
+                    // (The engine's clock stops at the last whole step.)
+                    if a.t_ns >= t_last_ns - 500_000 {
+                        e2e.push(sent.elapsed().as_nanos() as u64);
+                        break 'wait;
+                    }
+                }
+                anyhow::ensure!(
+                    sent.elapsed() < Duration::from_secs(2),
+                    "no advisory for packet {seq}"
+                );
+            }
+            if seq % 100 == 0 {
+                bar.set_position(seq);
+            }
+        }
+        bar.finish_and_clear();
+        stop.store(true, Ordering::Relaxed);
+        spin.store(false, Ordering::Relaxed);
+        let stats = service
+            .join()
+            .map_err(|_| anyhow::anyhow!("the service panicked"))??;
+        Ok((e2e, stats))
+    })?;
+    let mut e2e = e2e;
+    e2e.sort_unstable();
+    let mut compute = stats.compute_ns.clone();
+    compute.sort_unstable();
+    let mut hop = hop;
+    hop.sort_unstable();
+    let report = json!({
+        "p50_us": percentile(&e2e, 0.5),
+        "p99_us": percentile(&e2e, 0.99),
+        "p999_us": percentile(&e2e, 0.999),
+        "max_us": e2e.last().map_or(f64::NAN, |v| *v as f64 / 1e3),
+        "compute_p50_us": percentile(&compute, 0.5),
+        "compute_p99_us": percentile(&compute, 0.99),
+        "raw_hop_p50_us": percentile(&hop, 0.5),
+        "packets": e2e.len(),
+        "samples_per_packet": k,
+        "rate_hz": args.rate,
+        "packet_duration_us": 1e6 / args.rate,
+        "load": args.load,
+    });
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!(
+            "{} packets of {k} sample(s) at {} Hz{}: end to end p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; compute p50 {:.1} µs, p99 {:.1} µs; bare hop p50 {:.1} µs",
+            e2e.len(),
+            args.rate,
+            if args.load { " with the other core loaded" } else { "" },
+            report["p50_us"].as_f64().unwrap_or(f64::NAN),
+            report["p99_us"].as_f64().unwrap_or(f64::NAN),
+            report["p999_us"].as_f64().unwrap_or(f64::NAN),
+            report["max_us"].as_f64().unwrap_or(f64::NAN),
+            report["compute_p50_us"].as_f64().unwrap_or(f64::NAN),
+            report["compute_p99_us"].as_f64().unwrap_or(f64::NAN),
+            report["raw_hop_p50_us"].as_f64().unwrap_or(f64::NAN),
+        );
+    }
+    Ok(())
+}
