@@ -8,7 +8,9 @@
 //!   the crossing centred on the peak ground acceleration: its real-time
 //!   factor is 39 s / the measured time;
 //! - `scenario/farfield-06-full`: the same on the full-order model (issue 4),
-//!   so that the full/reduced ratio comes from one run.
+//!   so that the full/reduced ratio comes from one run;
+//! - `packet/1x200Hz`, `packet/10x100Hz`: one ground packet as the decision
+//!   service feeds it (issue 5), the train standing across the bridge.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -139,6 +141,37 @@ fn bench(c: &mut Criterion) {
         let linked = if s_head > 0.0 { 32 } else { 0 };
         let flops = flops_per_step(pkg.mode_count(), linked, passes, consist.len(), 15, 4);
         eprintln!("{name}: {passes:.2} coupled passes per step, {flops:.0} flops per step (counted; divide by the time above for GFLOP/s)");
+    }
+    group.finish();
+    // One ground packet as the decision service feeds it (`railquake
+    // latency`'s case): the train standing across the bridge, K samples at
+    // K × rate Hz, so that a packet advances the engine by 1/rate.
+    let mut group = c.benchmark_group("packet");
+    for (name, k, rate) in [("1x200Hz", 1usize, 200.0), ("10x100Hz", 10, 100.0)] {
+        let start = TrainState {
+            t: 0.0,
+            s_head: pkg.track_length() - 10.0,
+            speed: 0.0,
+            acceleration: 0.0,
+        };
+        let mut e = Engine::new(
+            pkg,
+            &consist,
+            EngineConfig::with_limits(pkg.limits()),
+            start,
+        )
+        .unwrap();
+        let sample_dt = 1.0 / (rate * k as f64);
+        let mut i = 0usize;
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                for _ in 0..k {
+                    let (_, a) = sc.ground[i % sc.ground.len()];
+                    black_box(e.push_ground(i as f64 * sample_dt, a).unwrap());
+                    i += 1;
+                }
+            })
+        });
     }
     group.finish();
     let mut group = c.benchmark_group("scenario");
