@@ -162,12 +162,20 @@ fn bench(c: &mut Criterion) {
         )
         .unwrap();
         let sample_dt = 1.0 / (rate * k as f64);
+        // The record resampled to the stream's rate (linear, repeated).
+        let record_dt = sc.ground[1].0 - sc.ground[0].0;
+        let at = |t: f64| {
+            let x = (t / record_dt) % (sc.ground.len() - 1) as f64;
+            let (j, w) = (x.floor() as usize, x - x.floor());
+            let (a, b) = (sc.ground[j].1, sc.ground[j + 1].1);
+            [0, 1, 2].map(|c| a[c] * (1.0 - w) + b[c] * w)
+        };
         let mut i = 0usize;
         group.bench_function(name, |b| {
             b.iter(|| {
                 for _ in 0..k {
-                    let (_, a) = sc.ground[i % sc.ground.len()];
-                    black_box(e.push_ground(i as f64 * sample_dt, a).unwrap());
+                    let t = i as f64 * sample_dt;
+                    black_box(e.push_ground(t, at(t)).unwrap());
                     i += 1;
                 }
             })

@@ -9,7 +9,8 @@
 //! the most expensive step), 60 modes, fed FEMA far-field record 06 at 0.3 g
 //! in a loop. Packets of K samples are published at `rate` packets per
 //! second; the samples are consecutive, so the stream's sample rate is
-//! K × rate and a packet lasts 1 / rate.
+//! K × rate and a packet lasts 1 / rate (the record is resampled to that
+//! rate, so the motion keeps its own time scale).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -107,6 +108,24 @@ fn raw_hop(names: &Names, n: usize) -> anyhow::Result<Vec<u64>> {
     Ok(hops)
 }
 
+/// The record at time t (linear between its samples, repeated after its
+/// end), so that any stream rate replays the motion at its own pace.
+fn record_at(g: &super::record::GroundMotion, t: f64) -> [f64; 3] {
+    let (Some(&t0), Some(&t1)) = (g.t.first(), g.t.last()) else {
+        return [0.0; 3];
+    };
+    let span = t1 - t0;
+    if span <= 0.0 || g.t.len() < 2 {
+        return g.a.first().copied().unwrap_or([0.0; 3]);
+    }
+    let tau = t0 + t.rem_euclid(span);
+    let h = span / (g.t.len() - 1) as f64;
+    let x = (tau - t0) / h;
+    let j = (x.floor() as usize).min(g.t.len() - 2);
+    let w = x - j as f64;
+    std::array::from_fn(|c| g.a[j][c] * (1.0 - w) + g.a[j + 1][c] * w)
+}
+
 /// Runs the command.
 pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
     quiet_logs();
@@ -199,7 +218,7 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
             let mut p = GroundPacket::new(1, seq, (t0 * 1e9).round() as i64, sample_rate);
             p.n = k as u32;
             for slot in p.samples.iter_mut().take(k) {
-                *slot = g.a[i % g.a.len()];
+                *slot = record_at(&g, i as f64 / sample_rate);
                 i += 1;
             }
             let t_last_ns = (p.time_of(k - 1) * 1e9).round() as i64;
