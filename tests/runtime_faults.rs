@@ -28,6 +28,25 @@ fn record() -> Vec<(f64, [f64; 3])> {
         .collect()
 }
 
+/// The test model: ss32 (8 modes) with the 100 kN moving force.
+fn ss32_package() -> Vec<u8> {
+    common::package(
+        &common::bridge_text("ss32"),
+        &common::train("moving-force"),
+        8,
+    )
+}
+
+/// The force 20 m before the bridge at 10 m/s.
+fn approaching() -> TrainState {
+    TrainState {
+        t: 0.0,
+        s_head: -20.0,
+        speed: 10.0,
+        acceleration: 0.0,
+    }
+}
+
 /// What a run gave: the service's counts and every advisory received.
 struct Run {
     stats: ServiceStats,
@@ -39,17 +58,10 @@ struct Run {
 /// collects the advisories until `grace` after the replay ends.
 fn run_with(test: &str, faults: Vec<Fault>, deadline: Duration, grace: Duration) -> Run {
     quiet_logs();
-    let text = common::bridge_text("ss32");
-    let train = common::train("moving-force");
-    let bytes = common::package(&text, &train, 8);
+    let bytes = ss32_package();
     let pkg = ModelPackage::parse(&bytes).unwrap();
     let cfg = EngineConfig::with_limits(pkg.limits());
-    let start = TrainState {
-        t: 0.0,
-        s_head: -20.0,
-        speed: 10.0,
-        acceleration: 0.0,
-    };
+    let start = approaching();
     let engine = Engine::new(pkg, &["moving-force"], cfg, start).unwrap();
     let names = Names::for_run(&format!("test-{test}-{}", std::process::id()));
     let (ready, stop) = (AtomicBool::new(false), AtomicBool::new(false));
@@ -238,17 +250,10 @@ fn a_killed_publisher_leaves_the_service_running_and_fail_safe() {
 #[test]
 fn a_restarted_service_takes_the_stream_over() {
     quiet_logs();
-    let text = common::bridge_text("ss32");
-    let train = common::train("moving-force");
-    let bytes = common::package(&text, &train, 8);
+    let bytes = ss32_package();
     let pkg = ModelPackage::parse(&bytes).unwrap();
     let cfg = EngineConfig::with_limits(pkg.limits());
-    let start = TrainState {
-        t: 0.0,
-        s_head: -20.0,
-        speed: 10.0,
-        acceleration: 0.0,
-    };
+    let start = approaching();
     let names = Names::for_run(&format!("test-restart-{}", std::process::id()));
     let samples = record();
     let packets: Vec<GroundPacket> = samples

@@ -94,6 +94,33 @@ fn service_name(name: &str) -> Result<ServiceName, TransportError> {
     ServiceName::new(name).map_err(|e| fail(name, e))
 }
 
+/// The publish–subscribe service `name` and its event twin (opened, or
+/// created with this module's limits).
+fn open_pair<T: Debug + ZeroCopySend + 'static>(
+    node: &Node<ipc::Service>,
+    name: &str,
+) -> Result<(PubSubFactory<T>, EventFactory), TransportError> {
+    let sn = service_name(name)?;
+    let pubsub = node
+        .service_builder(&sn)
+        .publish_subscribe::<T>()
+        .subscriber_max_buffer_size(BUFFER)
+        .max_publishers(4)
+        .max_subscribers(8)
+        .open_or_create()
+        .map_err(|e| fail(name, e))?;
+    let event = node
+        .service_builder(&sn)
+        .event()
+        .open_or_create()
+        .map_err(|e| fail(name, e))?;
+    Ok((pubsub, event))
+}
+
+type PubSubFactory<T> =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>;
+type EventFactory = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
+
 /// The writing end of a stream.
 pub struct Sender<T: Debug + ZeroCopySend + 'static> {
     publisher: Publisher<ipc::Service, T, ()>,
@@ -109,20 +136,7 @@ pub struct Receiver<T: Debug + ZeroCopySend + 'static> {
 impl<T: Debug + Copy + ZeroCopySend + 'static> Sender<T> {
     /// Opens (or creates) the stream `name`.
     pub fn open(node: &Node<ipc::Service>, name: &str) -> Result<Self, TransportError> {
-        let sn = service_name(name)?;
-        let pubsub = node
-            .service_builder(&sn)
-            .publish_subscribe::<T>()
-            .subscriber_max_buffer_size(BUFFER)
-            .max_publishers(4)
-            .max_subscribers(8)
-            .open_or_create()
-            .map_err(|e| fail(name, e))?;
-        let event = node
-            .service_builder(&sn)
-            .event()
-            .open_or_create()
-            .map_err(|e| fail(name, e))?;
+        let (pubsub, event) = open_pair::<T>(node, name)?;
         Ok(Self {
             publisher: pubsub
                 .publisher_builder()
@@ -148,20 +162,7 @@ impl<T: Debug + Copy + ZeroCopySend + 'static> Sender<T> {
 impl<T: Debug + Copy + ZeroCopySend + 'static> Receiver<T> {
     /// Opens (or creates) the stream `name`.
     pub fn open(node: &Node<ipc::Service>, name: &str) -> Result<Self, TransportError> {
-        let sn = service_name(name)?;
-        let pubsub = node
-            .service_builder(&sn)
-            .publish_subscribe::<T>()
-            .subscriber_max_buffer_size(BUFFER)
-            .max_publishers(4)
-            .max_subscribers(8)
-            .open_or_create()
-            .map_err(|e| fail(name, e))?;
-        let event = node
-            .service_builder(&sn)
-            .event()
-            .open_or_create()
-            .map_err(|e| fail(name, e))?;
+        let (pubsub, event) = open_pair::<T>(node, name)?;
         Ok(Self {
             subscriber: pubsub
                 .subscriber_builder()
