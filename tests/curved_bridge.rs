@@ -6,7 +6,7 @@
 
 mod common;
 
-use railquake_core::engine::{EngineConfig, TrainState};
+use railquake_core::engine::EngineConfig;
 use railquake_core::package::ModelPackage;
 use railquake_rom::bridge::BridgeModel;
 use railquake_rom::full::FullModel;
@@ -22,12 +22,7 @@ fn pier_top_outward(
 ) -> f64 {
     let v = kmh / 3.6;
     let cfg = EngineConfig::with_limits(pkg.limits());
-    let start = TrainState {
-        t: 0.0,
-        s_head: 0.0,
-        speed: v,
-        acceleration: 0.0,
-    };
+    let start = common::cruising(0.0, v);
     let mut full = FullModel::new(bridge, pkg, consist, cfg, start).unwrap();
     let top = bridge.frame.pier_tops()[2];
     let t_end = (pkg.track_length() + train_len) / v;

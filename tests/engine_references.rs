@@ -17,12 +17,7 @@ fn sprung_mass_engine<'a>(pkg: ModelPackage<'a>, dt: f64) -> Engine<'a> {
         dt,
         ..EngineConfig::with_limits(pkg.limits())
     };
-    let start = TrainState {
-        t: 0.0,
-        s_head: 0.5,
-        speed: 100.0 / 3.6,
-        acceleration: 0.0,
-    };
+    let start = common::cruising(0.5, 100.0 / 3.6);
     let mut e = Engine::new(pkg, &["sprung-mass"], cfg, start).unwrap();
     e.push_ground(0.0, [0.0; 3]).unwrap();
     e
@@ -68,12 +63,7 @@ fn moving_force_matches_frybas_amplification() {
     for alpha in [0.2, 0.3, 0.5] {
         let v = alpha * 2.0 * f1 * l;
         // The force sits 0.5 m behind the head (half the 1 m vehicle): start it at s = 0.
-        let start = TrainState {
-            t: 0.0,
-            s_head: 0.5,
-            speed: v,
-            acceleration: 0.0,
-        };
+        let start = common::cruising(0.5, v);
         let mut e = Engine::new(
             pkg,
             &["moving-force"],
@@ -362,12 +352,7 @@ fn lateral_rail_forces_balance_the_unbalanced_acceleration() {
     };
     // The first four cars (head at s = 100 m, 25 m cars) stand on the bridge; the rest are on the
     // straight approach, where a_u = 0.
-    let standing = TrainState {
-        t: 0.0,
-        s_head: 100.0,
-        speed: 0.0,
-        acceleration: 0.0,
-    };
+    let standing = common::cruising(100.0, 0.0);
     let mut e = Engine::new(pkg, &cars, cfg, standing).unwrap();
     e.push_ground(0.0, [0.0; 3]).unwrap();
     for k in 1..=3000 {

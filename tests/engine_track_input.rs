@@ -6,7 +6,7 @@ mod common;
 
 use std::f64::consts::PI;
 
-use railquake_core::engine::{Engine, EngineConfig, TrainState};
+use railquake_core::engine::{Engine, EngineConfig};
 use railquake_core::package::ModelPackage;
 use railquake_rom::package::{build_with_track, Hunting, TrackIrregularity};
 
@@ -54,12 +54,7 @@ fn a_vehicle_on_a_sine_profile_responds_as_a_base_excited_oscillator() {
     .unwrap();
     let pkg = ModelPackage::parse(&bytes).unwrap();
     assert!(pkg.has_track_input());
-    let start = TrainState {
-        t: 0.0,
-        s_head: -1500.0,
-        speed: v,
-        acceleration: 0.0,
-    };
+    let start = common::cruising(-1500.0, v);
     let mut e = Engine::new(
         pkg,
         &["truck-5dof"],

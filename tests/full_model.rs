@@ -7,7 +7,7 @@ mod common;
 
 use std::f64::consts::PI;
 
-use railquake_core::engine::{Engine, EngineConfig, TrainState};
+use railquake_core::engine::{Engine, EngineConfig};
 use railquake_core::package::ModelPackage;
 use railquake_rom::bridge::BridgeModel;
 use railquake_rom::full::modal_deck::ModalDeck;
@@ -26,15 +26,6 @@ fn row(w: &railquake_core::engine::Peaks, deck: [f64; 3]) -> [f64; 6] {
     ]
 }
 
-fn start(s_head: f64, speed: f64) -> TrainState {
-    TrainState {
-        t: 0.0,
-        s_head,
-        speed,
-        acceleration: 0.0,
-    }
-}
-
 #[test]
 fn full_model_matches_frybas_amplification() {
     let text = common::undamped(&common::bridge_text("yang-yau-beam"));
@@ -47,7 +38,14 @@ fn full_model_matches_frybas_amplification() {
     for alpha in [0.2, 0.5] {
         let v = alpha * 2.0 * f1 * l;
         let cfg = EngineConfig::with_limits(pkg.limits());
-        let mut full = FullModel::new(&bridge, pkg, &["moving-force"], cfg, start(0.5, v)).unwrap();
+        let mut full = FullModel::new(
+            &bridge,
+            pkg,
+            &["moving-force"],
+            cfg,
+            common::cruising(0.5, v),
+        )
+        .unwrap();
         let dt = cfg.dt;
         let mut peak: f64 = 0.0;
         for k in 0..=((l / v) / dt).round() as usize {
@@ -93,7 +91,7 @@ fn both_models(
         max_coupling_iterations: 200,
         ..EngineConfig::with_limits(pkg.limits())
     };
-    let s0 = start(pkg.track_length() * 0.5, speed);
+    let s0 = common::cruising(pkg.track_length() * 0.5, speed);
     let mut reduced = Engine::new(pkg, &consist, cfg, s0).unwrap();
     let mut full = FullModel::new(&bridge, pkg, &consist, cfg, s0).unwrap();
     let mid = pkg.track_length() * 0.5;
@@ -174,8 +172,15 @@ fn sprung_mass_reduced_against_full_at_100_kmh() {
     let pkg = ModelPackage::parse(&bytes).unwrap();
     let v = 100.0 / 3.6;
     let cfg = EngineConfig::with_limits(pkg.limits());
-    let mut reduced = Engine::new(pkg, &["sprung-mass"], cfg, start(0.5, v)).unwrap();
-    let mut full = FullModel::new(&bridge, pkg, &["sprung-mass"], cfg, start(0.5, v)).unwrap();
+    let mut reduced = Engine::new(pkg, &["sprung-mass"], cfg, common::cruising(0.5, v)).unwrap();
+    let mut full = FullModel::new(
+        &bridge,
+        pkg,
+        &["sprung-mass"],
+        cfg,
+        common::cruising(0.5, v),
+    )
+    .unwrap();
     let (mut wr, mut wf, mut ar, mut af) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     for k in 0..=((25.0 / v) / cfg.dt).round() as usize {
         let t = k as f64 * cfg.dt;
@@ -213,7 +218,7 @@ fn modal_deck_runs(modes: usize, coupling_tolerance: f64) -> [Vec<[f64; 6]>; 3] 
         max_coupling_iterations: 200,
         ..EngineConfig::with_limits(pkg.limits())
     };
-    let s0 = start(pkg.track_length() * 0.5, 250.0 / 3.6);
+    let s0 = common::cruising(pkg.track_length() * 0.5, 250.0 / 3.6);
     let mid = pkg.track_length() * 0.5;
     let shake = |t: f64| {
         [
@@ -271,7 +276,7 @@ fn the_modal_deck_reproduces_the_core_engine_and_with_every_mode_the_fe_deck() {
         max_coupling_iterations: 200,
         ..EngineConfig::with_limits(pkg.limits())
     };
-    let s0 = start(pkg.track_length() * 0.5, 250.0 / 3.6);
+    let s0 = common::cruising(pkg.track_length() * 0.5, 250.0 / 3.6);
     let mid = pkg.track_length() * 0.5;
     let deck = ModalDeck::new(&bridge, &computed, cfg.dt, false).unwrap();
     let mut engine = Engine::new(pkg, &consist, cfg, s0).unwrap();
@@ -359,7 +364,7 @@ fn regression_mixing_the_whole_displacement_leaked_the_static_share_into_the_rat
     let pkg = ModelPackage::parse(&bytes).unwrap();
     let cfg = EngineConfig::with_limits(pkg.limits());
     let deck = ModalDeck::new(&bridge, &modes, cfg.dt, true).unwrap();
-    let s0 = start(10.0, 300.0 / 3.6);
+    let s0 = common::cruising(10.0, 300.0 / 3.6);
     let mut m =
         FullModel::with_deck(&bridge, pkg, &common::consist(&train), cfg, s0, deck).unwrap();
     for k in 0..=500 {

@@ -39,12 +39,7 @@ fn ss32_package() -> Vec<u8> {
 
 /// The force 20 m before the bridge at 10 m/s.
 fn approaching() -> TrainState {
-    TrainState {
-        t: 0.0,
-        s_head: -20.0,
-        speed: 10.0,
-        acceleration: 0.0,
-    }
+    common::cruising(-20.0, 10.0)
 }
 
 /// What a run gave: the service's counts and every advisory received.

@@ -4,6 +4,7 @@
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
+use railquake_core::engine::TrainState;
 use railquake_rom::vehicle::Train;
 
 pub fn models() -> PathBuf {
@@ -72,4 +73,15 @@ pub fn fryba_amplification(alpha: f64, l: f64, ei: f64, m: f64) -> f64 {
         peak = peak.max(w);
     }
     peak / static_mid
+}
+
+/// A train at constant speed `speed` \[m/s\] with its head at `s_head` \[m\]
+/// at t = 0.
+pub fn cruising(s_head: f64, speed: f64) -> TrainState {
+    TrainState {
+        t: 0.0,
+        s_head,
+        speed,
+        acceleration: 0.0,
+    }
 }
