@@ -15,16 +15,14 @@
 //!   S(Ω) = G_d(Ω/2π)/2π. One profile for both wheel tracks (no alignment, no
 //!   cross level).
 //!
-//! Synthesis: x(s_j) = Σ_k √(2 S(Ω_k) ΔΩ) cos(Ω_k s_j + φ_k) over Ω_k = kΔΩ
-//! inside the wavelength band, φ_k uniform on \[0, 2π) from a SplitMix64
-//! stream of the seed (the same profile on every machine), evaluated by one
-//! inverse FFT of N = 2^p points with ΔΩ = 2π/(N Δs). Over a whole period
-//! N Δs the profile's variance is exactly Σ S(Ω_k) ΔΩ.
+//! Synthesis: the spectral representation of [`crate::random`] over the
+//! wavelength band, one SplitMix64 stream of the seed per component (the
+//! same profile on every machine).
 
 use std::f64::consts::PI;
 
-use crate::linalg::inverse_dft_unscaled;
 use crate::package::TrackIrregularity;
+use crate::random::{spectral_series, SeriesGrid, SplitMix64};
 
 /// Ω_c, Ω_r, Ω_s of the German spectra \[rad/m\].
 const GERMAN_OMEGA: [f64; 3] = [0.8246, 0.0206, 0.4380];
@@ -130,49 +128,23 @@ impl Synthesis {
     }
 }
 
-/// SplitMix64: a small, well-mixed generator, fully specified by its seed.
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_unit(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// One component's profile at `n_out` samples (untapered), the phases drawn
 /// from the seed's stream for that component.
 pub fn profile(spectrum: TrackSpectrum, component: Component, syn: &Synthesis) -> Vec<f64> {
-    let n_out = (syn.length / syn.spacing).floor() as usize + 1;
-    // A period of at least the profile and eight of the longest wavelengths.
-    let period = syn.length.max(8.0 * syn.wavelengths.1);
-    let n = ((period / syn.spacing).ceil() as usize).next_power_of_two();
-    let d_omega = 2.0 * PI / (n as f64 * syn.spacing);
-    let band = (2.0 * PI / syn.wavelengths.1, 2.0 * PI / syn.wavelengths.0);
     let stream = match component {
         Component::Vertical => 1,
         Component::Alignment => 2,
         Component::CrossLevel => 3,
     };
-    let mut rng = SplitMix64(syn.seed ^ (stream * 0xA076_1D64_78BD_642F));
-    let (mut re, mut im) = (vec![0.0; n], vec![0.0; n]);
-    for k in 1..n / 2 {
-        let phase = 2.0 * PI * rng.next_unit();
-        let omega = k as f64 * d_omega;
-        if omega < band.0 || omega > band.1 {
-            continue;
-        }
-        let amp = (2.0 * spectrum.psd(component, omega) * d_omega).sqrt();
-        re[k] = amp * phase.cos();
-        im[k] = amp * phase.sin();
-    }
-    inverse_dft_unscaled(&mut re, &mut im);
-    re.truncate(n_out);
-    re
+    let grid = SeriesGrid {
+        samples: (syn.length / syn.spacing).floor() as usize + 1,
+        spacing: syn.spacing,
+        // A period of at least the profile and eight of the longest wavelengths.
+        min_period: syn.length.max(8.0 * syn.wavelengths.1),
+        band: (2.0 * PI / syn.wavelengths.1, 2.0 * PI / syn.wavelengths.0),
+    };
+    let mut rng = SplitMix64::stream(syn.seed, stream);
+    spectral_series(|omega| spectrum.psd(component, omega), &grid, &mut rng)
 }
 
 /// Cosine taper weight of sample j of n at spacing h over `taper` metres.

@@ -15,7 +15,9 @@ pub mod full;
 pub mod irregularity;
 pub mod kinematics;
 pub mod linalg;
+pub mod motion;
 pub mod package;
+pub mod random;
 pub mod vehicle;
 
 /// Standard gravity \[m/s²\].

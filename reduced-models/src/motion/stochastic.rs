@@ -1,0 +1,209 @@
+//! Stochastic ground motion: filtered white noise in a time envelope, seeded.
+//!
+//! Stationary part, one-sided PSD in ω \[rad/s\] (variance ∫₀^∞ G dω):
+//!   G(ω) = G₀ · H_KT(ω) · H_CP(ω),
+//!   H_KT = (ω_g⁴ + 4ζ_g²ω_g²ω²) / ((ω_g² − ω²)² + 4ζ_g²ω_g²ω²)   (Kanai–Tajimi),
+//!   H_CP = ω⁴ / ((ω_f² − ω²)² + 4ζ_f²ω_f²ω²)                      (Clough–Penzien),
+//! the second factor only when a Clough–Penzien filter is given (it removes
+//! the KT spectrum's finite displacement variance at ω → 0). For KT alone
+//! ∫₀^∞ H_KT dω = π ω_g (1 + 4ζ_g²) / (4ζ_g).
+//! Synthesis by [`crate::random::spectral_series`] up to the Nyquist
+//! frequency, then multiplied by the envelope of Jennings, Housner & Tsai
+//! (1968): (t/t₁)² before t₁, 1 up to t₂, e^{−c(t − t₂)} after; then scaled
+//! to a PGA if one is asked for.
+
+use std::f64::consts::PI;
+
+use super::{Accelerogram, MotionError};
+use crate::random::{spectral_series, SeriesGrid, SplitMix64};
+
+/// The filtered-white-noise spectrum.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GroundFilter {
+    /// Ground frequency ω_g \[rad/s\].
+    pub omega_g: f64,
+    /// Ground damping ζ_g.
+    pub zeta_g: f64,
+    /// Clough–Penzien high-pass (ω_f \[rad/s\], ζ_f), or Kanai–Tajimi alone.
+    pub clough_penzien: Option<(f64, f64)>,
+}
+
+impl GroundFilter {
+    /// A firm-soil Clough–Penzien filter often used for strong motion:
+    /// ω_g = 15.6 rad/s, ζ_g = 0.6, ω_f = 1.56 rad/s, ζ_f = 0.6.
+    pub const FIRM_SOIL: Self = Self {
+        omega_g: 15.6,
+        zeta_g: 0.6,
+        clough_penzien: Some((1.56, 0.6)),
+    };
+
+    /// G(ω)/G₀.
+    pub fn shape(&self, omega: f64) -> f64 {
+        let (wg2, w2) = (self.omega_g * self.omega_g, omega * omega);
+        let cross = 4.0 * self.zeta_g * self.zeta_g * wg2 * w2;
+        let kt = (wg2 * wg2 + cross) / ((wg2 - w2).powi(2) + cross);
+        let cp = self.clough_penzien.map_or(1.0, |(wf, zf)| {
+            let wf2 = wf * wf;
+            w2 * w2 / ((wf2 - w2).powi(2) + 4.0 * zf * zf * wf2 * w2)
+        });
+        kt * cp
+    }
+
+    fn check(&self) -> Result<(), MotionError> {
+        let ok = |w: f64, z: f64| w.is_finite() && w > 0.0 && z.is_finite() && z > 0.0;
+        if ok(self.omega_g, self.zeta_g) && self.clough_penzien.is_none_or(|(w, z)| ok(w, z)) {
+            Ok(())
+        } else {
+            Err(MotionError::BadParameter(
+                "filter frequencies and damping ratios must be positive",
+            ))
+        }
+    }
+}
+
+/// The time envelope (Jennings, Housner & Tsai 1968).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Envelope {
+    /// End of the quadratic rise t₁ \[s\].
+    pub rise_end: f64,
+    /// End of the strong phase t₂ \[s\].
+    pub strong_end: f64,
+    /// Decay rate c \[1/s\].
+    pub decay: f64,
+}
+
+impl Envelope {
+    /// Its value at t.
+    pub fn at(&self, t: f64) -> f64 {
+        if t < self.rise_end {
+            (t / self.rise_end).powi(2)
+        } else if t <= self.strong_end {
+            1.0
+        } else {
+            (-self.decay * (t - self.strong_end)).exp()
+        }
+    }
+}
+
+/// What to synthesise.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StochasticMotion {
+    /// Spectrum shape.
+    pub filter: GroundFilter,
+    /// Time envelope.
+    pub envelope: Envelope,
+    /// G₀ \[m²/s³\] (ignored when `pga` is given).
+    pub g0: f64,
+    /// Scale the result to this peak |a| \[m/s²\].
+    pub pga: Option<f64>,
+    /// Duration \[s\].
+    pub duration: f64,
+    /// Time step \[s\].
+    pub dt: f64,
+}
+
+impl StochasticMotion {
+    /// One record of `seed` (the same record on every machine).
+    pub fn generate(&self, seed: u64) -> Result<Accelerogram, MotionError> {
+        self.filter.check()?;
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        let e = self.envelope;
+        if !(positive(self.duration)
+            && positive(self.dt)
+            && positive(e.rise_end)
+            && e.strong_end >= e.rise_end
+            && e.decay.is_finite()
+            && e.decay >= 0.0)
+        {
+            return Err(MotionError::BadParameter(
+                "duration, step and envelope times must be positive and ordered",
+            ));
+        }
+        let samples = (self.duration / self.dt).round() as usize + 1;
+        let grid = SeriesGrid {
+            samples,
+            spacing: self.dt,
+            // Twice the record: a spectral line every π/duration.
+            min_period: 2.0 * self.duration,
+            band: (0.0, PI / self.dt),
+        };
+        let g0 = if self.pga.is_some() { 1.0 } else { self.g0 };
+        let mut rng = SplitMix64::stream(seed, 0x6d6f_7469_6f6e);
+        let series = spectral_series(|w| g0 * self.filter.shape(w), &grid, &mut rng);
+        let values = series
+            .iter()
+            .enumerate()
+            .map(|(i, x)| x * e.at(i as f64 * self.dt))
+            .collect();
+        let a = Accelerogram::new(self.dt, values)?;
+        match self.pga {
+            Some(target) => {
+                let k = super::scale::factor_to_pga(&a, target)?;
+                Ok(super::scale::scaled(&a, k))
+            }
+            None => Ok(a),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Over a whole period the synthesised KT series has the variance
+    /// G₀ π ω_g (1 + 4ζ_g²)/(4ζ_g) less what lies above the Nyquist
+    /// frequency, ∫_{ω_N}^∞ G ≈ G₀ 4ζ_g²ω_g²/ω_N (the tail's ω⁻² asymptote;
+    /// its next term is O((ω_g/ω_N)²) of it, here 6e-4). Tolerance 1e-3: the
+    /// Riemann sum's error at Δω = 0.003 rad/s is far below that.
+    #[test]
+    fn kanai_tajimi_variance_matches_the_closed_form() {
+        let filter = GroundFilter {
+            omega_g: 5.0 * PI,
+            zeta_g: 0.6,
+            clough_penzien: None,
+        };
+        let (dt, n) = (0.005, 1usize << 21);
+        let grid = SeriesGrid {
+            samples: n,
+            spacing: dt,
+            min_period: n as f64 * dt,
+            band: (0.0, PI / dt),
+        };
+        let x = spectral_series(|w| filter.shape(w), &grid, &mut SplitMix64(7));
+        let var = x.iter().map(|v| v * v).sum::<f64>() / n as f64;
+        let (wg, z) = (filter.omega_g, filter.zeta_g);
+        let total = PI * wg * (1.0 + 4.0 * z * z) / (4.0 * z);
+        let tail = 4.0 * z * z * wg * wg / (PI / dt);
+        let expected = total - tail;
+        assert!(
+            (var / expected - 1.0).abs() < 1e-3,
+            "variance {var} vs {expected}"
+        );
+    }
+
+    #[test]
+    fn same_seed_same_record_and_pga_scaling() {
+        let m = StochasticMotion {
+            filter: GroundFilter::FIRM_SOIL,
+            envelope: Envelope {
+                rise_end: 2.0,
+                strong_end: 10.0,
+                decay: 0.3,
+            },
+            g0: 1.0,
+            pga: Some(2.0),
+            duration: 30.0,
+            dt: 0.01,
+        };
+        let (a, b, c) = (
+            m.generate(1).unwrap(),
+            m.generate(1).unwrap(),
+            m.generate(2).unwrap(),
+        );
+        assert_eq!(a, b);
+        assert_ne!(a, c);
+        let peak = a.values().iter().fold(0.0f64, |p, v| p.max(v.abs()));
+        assert!((peak - 2.0).abs() < 1e-12);
+        assert_eq!(a.values()[0], 0.0);
+    }
+}
