@@ -1,25 +1,28 @@
 //! Streaming accelerogram readers (DESIGN §6), `no_std` and allocation-free:
 //! the caller feeds one line at a time and receives the samples that line
 //! completes, in m/s². Formats: PEER AT2 (both forms of line 4), NIED K-NET
-//! ASCII, plain CSV (time plus one to three components, with or without a
+//! ASCII, COSMOS V2, plain CSV (time plus one to three components, with or without a
 //! header) and the commented CSV of the project's ground-motion data. A bad
 //! line gives a [`RecordError`] with its line number and the reason; nothing
 //! already returned is taken back.
 
 mod at2;
+mod cosmos;
 mod csv;
 mod knet;
 mod number;
 
 pub use at2::At2Reader;
+pub use cosmos::CosmosReader;
 pub use csv::{CsvReader, Units};
 pub use knet::KnetReader;
 
 /// Standard gravity \[m/s²\].
 pub const G: f64 = 9.80665;
 
-/// Most samples one line can complete (K-NET: 8 per line).
-pub const MAX_SAMPLES_PER_LINE: usize = 8;
+/// Most samples one line can complete (K-NET: 8 per line; COSMOS files
+/// written as (10F8.5): 10).
+pub const MAX_SAMPLES_PER_LINE: usize = 10;
 
 /// One sample of a record: time and up to three components in file order.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -145,6 +148,8 @@ pub enum Format {
     At2,
     /// NIED K-NET ASCII.
     Knet,
+    /// COSMOS V2.
+    Cosmos,
     /// CSV (plain or commented).
     Csv,
 }
@@ -157,6 +162,8 @@ impl Format {
             Self::At2
         } else if l.starts_with("Origin Time") {
             Self::Knet
+        } else if l.contains("(Format v") && l.contains("text lines") {
+            Self::Cosmos
         } else {
             Self::Csv
         }
@@ -170,6 +177,8 @@ pub enum RecordReader {
     At2(At2Reader),
     /// K-NET.
     Knet(KnetReader),
+    /// COSMOS V2.
+    Cosmos(CosmosReader),
     /// CSV.
     Csv(CsvReader),
 }
@@ -181,6 +190,7 @@ impl RecordReader {
         match format {
             Format::At2 => Self::At2(At2Reader::default()),
             Format::Knet => Self::Knet(KnetReader::default()),
+            Format::Cosmos => Self::Cosmos(CosmosReader::default()),
             Format::Csv => Self::Csv(CsvReader::new(csv_units)),
         }
     }
@@ -190,6 +200,7 @@ impl RecordReader {
         match self {
             Self::At2(r) => r.feed_line(line),
             Self::Knet(r) => r.feed_line(line),
+            Self::Cosmos(r) => r.feed_line(line),
             Self::Csv(r) => r.feed_line(line),
         }
     }
