@@ -344,3 +344,68 @@ fn the_demo_runs_end_to_end_twice_at_once() {
         assert!(dir.join("demo.png").is_file() && dir.join("advisories.csv").is_file());
     }
 }
+
+/// `spectrum --json` carries the contract's keys for a one-component record
+/// (at the top level) and a two-component one (under `components`), the
+/// values are the library's (Chopra's El Centro ζ = 2 % at 0.5 s: 0.0679 m,
+/// see reduced-models/tests/motion.rs), and the plot is written.
+#[test]
+fn spectrum_json_has_the_contract_keys() {
+    let dir = tempdir("spectrum");
+    let out = dir.to_str().unwrap();
+    let keys = [
+        "pga_mps2",
+        "pgv_mps",
+        "pgd_m",
+        "arias_mps",
+        "d5_95_s",
+        "housner_si_m",
+        "railway_si_cmps",
+    ];
+    let v = json(&railquake(&[
+        "spectrum",
+        "data/ground-motions/el-centro-1940/elcentro-ns-chopra.csv",
+        "--damping",
+        "0.02",
+        "--periods",
+        "0.5,1,2",
+        "--json",
+        "--out",
+        out,
+    ]));
+    for k in keys {
+        assert!(v[k].as_f64().unwrap() > 0.0, "{k}");
+    }
+    let spectra = v["spectra"].as_array().unwrap();
+    assert_eq!(spectra.len(), 3);
+    for s in spectra {
+        for k in ["period_s", "damping", "sd_m", "sv_mps", "psa_mps2"] {
+            assert!(s[k].as_f64().is_some(), "{k}");
+        }
+    }
+    assert!((spectra[0]["sd_m"].as_f64().unwrap() / 0.0679401 - 1.0).abs() < 5e-4);
+    assert!(dir.join("elcentro-ns-chopra-spectrum.png").exists());
+    let v = json(&railquake(&[
+        "spectrum",
+        "data/ground-motions/fema-p695/farfield-06-RSN174.csv",
+        "--json",
+        "--out",
+        out,
+    ]));
+    let components = v["components"].as_array().unwrap();
+    assert_eq!(components.len(), 2);
+    assert_eq!(components[1]["component"], "h2");
+    assert!(components[1]["railway_si_cmps"].as_f64().unwrap() > 0.0);
+    let bad = railquake(&["spectrum", "Cargo.toml", "--out", out]);
+    assert!(!bad.status.success());
+    let bad = railquake(&[
+        "spectrum",
+        "data/ground-motions/el-centro-1940/elcentro-ns-chopra.csv",
+        "--highpass",
+        "100",
+        "--out",
+        out,
+    ]);
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("Nyquist"), "{err}");
+}

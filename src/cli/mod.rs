@@ -10,6 +10,7 @@ mod progress;
 mod record;
 mod scenario;
 mod simulate;
+mod spectrum;
 mod track;
 mod vehicle_modes;
 mod verify;
@@ -80,6 +81,8 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Reduced against full-order model over records × speeds × PGA.
     Verify(verify::VerifyArgs),
+    /// Response spectra (SD, SV, PSA) and intensity measures of a record.
+    Spectrum(spectrum::SpectrumArgs),
     /// The decision service (a TOML configuration names the bridges).
     Serve(parts::ServeArgs),
     /// Publish a record as ground packets (with optional faults).
@@ -118,6 +121,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::VehicleModes { vehicle, json } => vehicle_modes::run(&vehicle, json),
         Command::Simulate(args) => simulate::run(&args),
         Command::Verify(args) => verify::run(&args),
+        Command::Spectrum(args) => spectrum::run(&args),
         Command::Demo { out } => demo::run(&out),
         Command::Serve(args) => parts::run_serve(&args),
         Command::Latency(args) => latency::run(&args),
