@@ -4,6 +4,7 @@ mod build;
 mod demo;
 mod inspect;
 mod latency;
+mod matrix;
 mod modes;
 mod parts;
 mod progress;

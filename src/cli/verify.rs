@@ -10,19 +10,15 @@
 //! beside them. NRMSE of a history = RMS(reduced − full) / (max − min of full).
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 
 use anyhow::{bail, Context};
 use railquake_core::engine::{Engine, EngineConfig};
 use railquake_core::package::{Limits, ModelPackage};
-use railquake_rom::bridge::BridgeModel;
 use railquake_rom::full::modal_deck::ModalDeck;
 use railquake_rom::full::FullModel;
-use railquake_rom::vehicle::Train;
 use serde_json::{json, Value};
 
-use super::progress::cases_bar;
+use super::matrix::{record_files, run_parallel, ReducedModel};
 use super::record::{ground_motion, parse_components, read_samples, GroundMotion};
 use super::scenario::{self, Outcome, Scenario};
 use super::track::TrackArgs;
@@ -94,31 +90,6 @@ struct Case {
 struct CaseResult {
     reduced: Outcome,
     full: Outcome,
-}
-
-/// Records named on the command line: files as given, directories expanded
-/// to their .csv / .at2 files, sorted.
-fn record_files(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
-    let mut out = Vec::new();
-    for p in inputs {
-        if p.is_dir() {
-            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
-                .with_context(|| format!("cannot list {}", p.display()))?
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|f| {
-                    f.extension().and_then(|x| x.to_str()).is_some_and(|x| {
-                        x.eq_ignore_ascii_case("csv") || x.eq_ignore_ascii_case("at2")
-                    })
-                })
-                .collect();
-            found.sort();
-            out.extend(found);
-        } else {
-            out.push(p.clone());
-        }
-    }
-    anyhow::ensure!(!out.is_empty(), "no records found in {inputs:?}");
-    Ok(out)
 }
 
 fn peak_values(o: &Outcome) -> [f64; 6] {
@@ -296,29 +267,16 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
             .all(|v| v.is_finite() && *v > 0.0),
         "--speeds and --pga must be positive numbers"
     );
-    let train = Train::load(&args.train)?;
+    let model = ReducedModel::build(&args.bridge, &args.train, (args.modes, args.dt), &args.track)?;
+    let ReducedModel {
+        train,
+        bridge,
+        modes,
+        bytes,
+    } = &model;
     let consist = train.consist();
-    let text = std::fs::read_to_string(&args.bridge)
-        .with_context(|| format!("cannot read {}", args.bridge.display()))?;
-    let bridge =
-        BridgeModel::from_toml(&text).with_context(|| format!("in {}", args.bridge.display()))?;
-    let section = args.track.section(bridge.spec.length(), &train.vehicles)?;
-    eprintln!(
-        "building the reduced model ({} modes, track {})",
-        args.modes,
-        args.track.label()
-    );
-    let modes = bridge.modes(args.modes)?;
-    let bytes = railquake_rom::package::write_for(
-        &bridge,
-        &modes,
-        &text,
-        &train.vehicles,
-        args.dt,
-        section.as_ref(),
-    )?;
     let modal_deck = if args.mode_acceleration {
-        let deck = ModalDeck::new(&bridge, &modes, args.dt, true).map_err(|e| {
+        let deck = ModalDeck::new(bridge, modes, args.dt, true).map_err(|e| {
             anyhow::anyhow!(
                 "the stiffness matrix is not positive definite (column {})",
                 e.column
@@ -356,14 +314,6 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
         dt: args.dt,
         ..EngineConfig::with_limits(pkg.limits())
     };
-    let jobs = args
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .clamp(1, cases.len().max(1));
-    let bar = cases_bar(cases.len());
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<anyhow::Result<CaseResult>>>> =
-        Mutex::new((0..cases.len()).map(|_| None).collect());
     let run_case = |case: &Case| -> anyhow::Result<CaseResult> {
         let ground: GroundMotion = ground_motion(
             &records[case.record].1,
@@ -382,7 +332,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
         let reduced = match &modal_deck {
             Some(deck) => {
                 let mut m =
-                    FullModel::with_deck(&bridge, pkg, &consist, cfg, sc.start(), deck.clone())?;
+                    FullModel::with_deck(bridge, pkg, &consist, cfg, sc.start(), deck.clone())?;
                 scenario::run(&mut m, &sc, &cfg, |_| ())?
             }
             None => {
@@ -391,27 +341,11 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
                 scenario::run(&mut engine, &sc, &cfg, |_| ())?
             }
         };
-        let mut full = FullModel::new(&bridge, pkg, &consist, cfg, sc.start())?;
+        let mut full = FullModel::new(bridge, pkg, &consist, cfg, sc.start())?;
         let full = scenario::run(&mut full, &sc, &cfg, |_| ())?;
         Ok(CaseResult { reduced, full })
     };
-    std::thread::scope(|s| {
-        for _ in 0..jobs {
-            s.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(case) = cases.get(i) else { break };
-                let r = run_case(case);
-                if let Ok(mut all) = results.lock() {
-                    all[i] = Some(r);
-                }
-                bar.inc(1);
-            });
-        }
-    });
-    bar.finish_and_clear();
-    let results = results
-        .into_inner()
-        .map_err(|_| anyhow::anyhow!("a case thread panicked"))?;
+    let results = run_parallel(&cases, args.jobs, run_case);
     let mut reports = Vec::new();
     let mut worst: Option<(f64, usize)> = None;
     let (mut wall_r, mut wall_f) = (0.0, 0.0);
@@ -420,14 +354,9 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
         let case = &cases[i];
         let name = &records[case.record].0;
         let res = match r {
-            Some(Ok(res)) => res,
-            Some(Err(e)) => bail!(
+            Ok(res) => res,
+            Err(e) => bail!(
                 "case {name} at {} km/h, {} g: {e:#}",
-                case.speed_kmh,
-                case.pga_g
-            ),
-            None => bail!(
-                "case {name} at {} km/h, {} g did not run",
                 case.speed_kmh,
                 case.pga_g
             ),

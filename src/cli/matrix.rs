@@ -1,0 +1,129 @@
+//! What the case-matrix commands (`verify`, `campaign`) share: the records
+//! named on the command line, the reduced model built once for all cases,
+//! and a pool of threads that runs the cases with a progress bar.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+use anyhow::Context;
+use railquake_rom::bridge::modal::Modes;
+use railquake_rom::bridge::BridgeModel;
+use railquake_rom::vehicle::Train;
+
+use super::progress::cases_bar;
+use super::track::TrackArgs;
+
+/// Records named on the command line: files as given, directories expanded
+/// to their .csv / .at2 / .v2 files, sorted.
+pub fn record_files(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for p in inputs {
+        if p.is_dir() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
+                .with_context(|| format!("cannot list {}", p.display()))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|f| {
+                    f.extension().and_then(|x| x.to_str()).is_some_and(|x| {
+                        ["csv", "at2", "v2", "v2c"]
+                            .iter()
+                            .any(|e| x.eq_ignore_ascii_case(e))
+                    })
+                })
+                .collect();
+            found.sort();
+            out.extend(found);
+        } else {
+            out.push(p.clone());
+        }
+    }
+    anyhow::ensure!(!out.is_empty(), "no records found in {inputs:?}");
+    Ok(out)
+}
+
+/// The bridge, its modes and the reduced model package for a train, built
+/// once for every case of a matrix.
+pub struct ReducedModel {
+    /// The train.
+    pub train: Train,
+    /// The full-order bridge.
+    pub bridge: BridgeModel,
+    /// Its modes.
+    pub modes: Modes,
+    /// The package bytes (parse with `ModelPackage::parse`).
+    pub bytes: Vec<u8>,
+}
+
+impl ReducedModel {
+    /// Builds the package of `bridge_path` for `train_path` with `modes`
+    /// modes at step `dt`, with the track input of `track`.
+    pub fn build(
+        bridge_path: &Path,
+        train_path: &Path,
+        (modes, dt): (usize, f64),
+        track: &TrackArgs,
+    ) -> anyhow::Result<Self> {
+        let train = Train::load(train_path)?;
+        let text = std::fs::read_to_string(bridge_path)
+            .with_context(|| format!("cannot read {}", bridge_path.display()))?;
+        let bridge = BridgeModel::from_toml(&text)
+            .with_context(|| format!("in {}", bridge_path.display()))?;
+        let section = track.section(bridge.spec.length(), &train.vehicles)?;
+        eprintln!(
+            "building the reduced model ({modes} modes, track {})",
+            track.label()
+        );
+        let found = bridge.modes(modes)?;
+        let bytes = railquake_rom::package::write_for(
+            &bridge,
+            &found,
+            &text,
+            &train.vehicles,
+            dt,
+            section.as_ref(),
+        )?;
+        Ok(Self {
+            train,
+            bridge,
+            modes: found,
+            bytes,
+        })
+    }
+}
+
+/// Runs `f` on every case in `jobs` threads (default: the machine's cores)
+/// with a progress bar; the results come back in the cases' order.
+pub fn run_parallel<C: Sync, R: Send>(
+    cases: &[C],
+    jobs: Option<usize>,
+    f: impl Fn(&C) -> R + Sync,
+) -> Vec<R> {
+    let jobs = jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, cases.len().max(1));
+    let bar = cases_bar(cases.len());
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<R>>> = Mutex::new((0..cases.len()).map(|_| None).collect());
+    std::thread::scope(|s| {
+        for _ in 0..jobs {
+            s.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(case) = cases.get(i) else { break };
+                let r = f(case);
+                if let Ok(mut all) = results.lock() {
+                    all[i] = Some(r);
+                }
+                bar.inc(1);
+            });
+        }
+    });
+    bar.finish_and_clear();
+    // A panicking case thread re-raises its panic when the scope ends, so
+    // every slot is filled here.
+    results
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .into_iter()
+        .flatten()
+        .collect()
+}
