@@ -287,7 +287,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
         None
     };
     let pkg =
-        ModelPackage::parse(&bytes).map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
+        ModelPackage::parse(bytes).map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
     let files = record_files(&args.records)?;
     let map = parse_components(&args.components)?;
     let records: Vec<(String, Vec<railquake_core::records::Sample>)> = files
