@@ -11,7 +11,10 @@ use railquake_rom::bridge::modal::Modes;
 use railquake_rom::bridge::BridgeModel;
 use railquake_rom::vehicle::Train;
 
+use railquake_core::package::Limits;
+
 use super::progress::cases_bar;
+use super::scenario::Outcome;
 use super::track::TrackArgs;
 
 /// Records named on the command line: files as given, directories expanded
@@ -126,4 +129,39 @@ pub fn run_parallel<C: Sync, R: Send>(
         .into_iter()
         .flatten()
         .collect()
+}
+
+/// The six indicators, in the order of [`peak_values`] and [`limit_values`].
+pub const PEAK_NAMES: [&str; 6] = [
+    "derailment_factor",
+    "offload_factor",
+    "unloading_rate",
+    "lateral_axle_force_ratio",
+    "carbody_acc_z",
+    "carbody_acc_y",
+];
+
+/// A case's peak of each indicator.
+pub fn peak_values(o: &Outcome) -> [f64; 6] {
+    let p = &o.peaks;
+    [
+        p.derailment.value,
+        p.offload.value,
+        p.unloading.value,
+        p.lateral_force_ratio.value,
+        p.carbody_acc_z.value,
+        p.carbody_acc_y.value,
+    ]
+}
+
+/// The limit of each indicator.
+pub fn limit_values(l: &Limits) -> [f64; 6] {
+    [
+        l.derailment_factor,
+        l.offload_factor,
+        l.unloading_rate,
+        l.lateral_axle_force_ratio,
+        l.carbody_acc_z,
+        l.carbody_acc_y,
+    ]
 }

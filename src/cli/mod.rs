@@ -1,6 +1,7 @@
 //! Command definitions and dispatch.
 
 mod build;
+mod campaign;
 mod demo;
 mod inspect;
 mod latency;
@@ -82,6 +83,9 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Reduced against full-order model over records × speeds × PGA.
     Verify(verify::VerifyArgs),
+    /// A case matrix on the reduced model: records × speeds × PGA, the
+    /// physics advisory against the legacy triggers (CSV, summary, plots).
+    Campaign(campaign::CampaignArgs),
     /// Response spectra (SD, SV, PSA) and intensity measures of a record.
     Spectrum(spectrum::SpectrumArgs),
     /// The decision service (a TOML configuration names the bridges).
@@ -123,6 +127,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Simulate(args) => simulate::run(&args),
         Command::Verify(args) => verify::run(&args),
         Command::Spectrum(args) => spectrum::run(&args),
+        Command::Campaign(args) => campaign::run(&args),
         Command::Demo { out } => demo::run(&out),
         Command::Serve(args) => parts::run_serve(&args),
         Command::Latency(args) => latency::run(&args),

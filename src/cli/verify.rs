@@ -18,7 +18,7 @@ use railquake_rom::full::modal_deck::ModalDeck;
 use railquake_rom::full::FullModel;
 use serde_json::{json, Value};
 
-use super::matrix::{record_files, run_parallel, ReducedModel};
+use super::matrix::{peak_values, record_files, run_parallel, ReducedModel, PEAK_NAMES};
 use super::record::{ground_motion, parse_components, read_samples, GroundMotion};
 use super::scenario::{self, Outcome, Scenario};
 use super::track::TrackArgs;
@@ -91,27 +91,6 @@ struct CaseResult {
     reduced: Outcome,
     full: Outcome,
 }
-
-fn peak_values(o: &Outcome) -> [f64; 6] {
-    let p = &o.peaks;
-    [
-        p.derailment.value,
-        p.offload.value,
-        p.unloading.value,
-        p.lateral_force_ratio.value,
-        p.carbody_acc_z.value,
-        p.carbody_acc_y.value,
-    ]
-}
-
-const PEAK_NAMES: [&str; 6] = [
-    "derailment_factor",
-    "offload_factor",
-    "unloading_rate",
-    "lateral_axle_force_ratio",
-    "carbody_acc_z",
-    "carbody_acc_y",
-];
 
 fn relative(r: f64, f: f64) -> f64 {
     if f == 0.0 {
@@ -267,7 +246,12 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
             .all(|v| v.is_finite() && *v > 0.0),
         "--speeds and --pga must be positive numbers"
     );
-    let model = ReducedModel::build(&args.bridge, &args.train, (args.modes, args.dt), &args.track)?;
+    let model = ReducedModel::build(
+        &args.bridge,
+        &args.train,
+        (args.modes, args.dt),
+        &args.track,
+    )?;
     let ReducedModel {
         train,
         bridge,

@@ -1,0 +1,366 @@
+//! `railquake campaign` (issue 6): a matrix of records × orientations ×
+//! speeds × PGA on the reduced model, in parallel, with one CSV row per case
+//! and a summary with plots comparing the physics advisory with the legacy
+//! 40 gal and SI triggers. `--shard i/n` runs every n-th case (from the
+//! i-th) so that a cluster scheduler can split a large matrix;
+//! `railquake campaign merge` joins the shards' directories.
+//!
+//! Each two-component record gives two cases per speed and PGA: h1 across
+//! the track (h1 → y, h2 → x) and h2 across (h2 → y, h1 → x); the record is
+//! scaled to the horizontal-vector PGA, the vertical is `--vertical-ratio`
+//! × h1, and the train's middle is at mid-bridge at the record's peak
+//! (`simulate --entry-time auto`).
+
+mod rows;
+mod summary;
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context};
+use railquake_core::engine::{Engine, EngineConfig};
+use railquake_core::package::ModelPackage;
+use railquake_core::records::Sample;
+use serde_json::{json, Value};
+
+use super::matrix::{limit_values, peak_values, record_files, run_parallel, ReducedModel};
+use super::record::{ground_motion, parse_components, read_samples};
+use super::scenario::{self, Scenario};
+use super::track::TrackArgs;
+use rows::CaseRow;
+
+/// The options of `campaign`.
+#[derive(Debug, clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct CampaignArgs {
+    /// `merge`: join shard directories.
+    #[command(subcommand)]
+    pub command: Option<CampaignCommand>,
+    /// A run's options.
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+/// The subcommand of `campaign`.
+#[derive(Debug, clap::Subcommand)]
+pub enum CampaignCommand {
+    /// Join the output directories of `--shard` runs into one campaign.
+    Merge {
+        /// The shards' output directories.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Directory of the merged campaign.
+        #[arg(long, default_value = "out/campaign")]
+        out: PathBuf,
+    },
+}
+
+/// The options of a campaign run.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Bridge TOML.
+    #[arg(long, required = true)]
+    pub bridge: Option<PathBuf>,
+    /// Train TOML.
+    #[arg(long, required = true)]
+    pub train: Option<PathBuf>,
+    /// Record files, or directories (every .csv, .AT2, .V2 inside).
+    #[arg(long, num_args = 1.., required = true)]
+    pub records: Vec<PathBuf>,
+    /// Speeds \[km/h\], comma-separated.
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub speeds: Vec<f64>,
+    /// PGA \[g\], comma-separated (horizontal vector).
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub pga: Vec<f64>,
+    /// Which components face across the track: `both` (h1, then h2, for
+    /// two-component records) or `h1`.
+    #[arg(long, default_value = "both")]
+    pub across: String,
+    /// Bridge modes of the reduced model.
+    #[arg(long, default_value_t = 60)]
+    pub modes: usize,
+    /// Vertical = this ratio × h1 (records without a vertical).
+    #[arg(long, default_value_t = 2.0 / 3.0)]
+    pub vertical_ratio: f64,
+    /// Time step \[s\].
+    #[arg(long, default_value_t = 1e-3)]
+    pub dt: f64,
+    /// Run only shard i of n (1-based): the cases whose index is i − 1 mod n.
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Parallel cases (default: the machine's cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Output directory: cases.csv, summary.json, meta.json, plots.
+    #[arg(long, default_value = "out/campaign")]
+    pub out: PathBuf,
+    /// Track irregularities and hunting.
+    #[command(flatten)]
+    pub track: TrackArgs,
+}
+
+/// One case of the matrix.
+struct Case {
+    index: usize,
+    record: usize,
+    across: usize,
+    speed_kmh: f64,
+    pga_g: f64,
+}
+
+/// The component maps of "h1 across" and "h2 across".
+const ACROSS: [(&str, &str); 2] = [("h1", "h1=y,h2=x"), ("h2", "h2=y,h1=x")];
+
+/// `i/n` → (i − 1, n).
+fn parse_shard(text: &str) -> anyhow::Result<(usize, usize)> {
+    let parsed = text.split_once('/').and_then(|(i, n)| {
+        Some((
+            i.trim().parse::<usize>().ok()?,
+            n.trim().parse::<usize>().ok()?,
+        ))
+    });
+    match parsed {
+        Some((i, n)) if n >= 1 && (1..=n).contains(&i) => Ok((i - 1, n)),
+        _ => bail!("--shard {text:?} is not i/n with 1 ≤ i ≤ n"),
+    }
+}
+
+/// Runs the command.
+pub fn run(args: &CampaignArgs) -> anyhow::Result<()> {
+    match &args.command {
+        Some(CampaignCommand::Merge { shards, out }) => merge(shards, out),
+        None => run_matrix(&args.run),
+    }
+}
+
+fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let (Some(bridge), Some(train)) = (&args.bridge, &args.train) else {
+        bail!("--bridge and --train are required");
+    };
+    anyhow::ensure!(
+        args.speeds
+            .iter()
+            .chain(&args.pga)
+            .all(|v| v.is_finite() && *v > 0.0),
+        "--speeds and --pga must be positive numbers"
+    );
+    let orientations = match args.across.as_str() {
+        "both" => 2,
+        "h1" => 1,
+        other => bail!("--across {other:?}: use both or h1"),
+    };
+    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    // Read every record before building anything: a bad file fails at once.
+    let files = record_files(&args.records)?;
+    let records: Vec<(String, Vec<Sample>)> = files
+        .iter()
+        .map(|f| {
+            let name = f.file_name().map_or_else(
+                || f.display().to_string(),
+                |n| n.to_string_lossy().into_owned(),
+            );
+            anyhow::ensure!(!name.contains(','), "record name {name:?} contains a comma");
+            Ok((name, read_samples(f)?))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let model = ReducedModel::build(bridge, train, (args.modes, args.dt), &args.track)?;
+    let pkg = ModelPackage::parse(&model.bytes)
+        .map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
+    let consist = model.train.consist();
+    let cfg = EngineConfig {
+        dt: args.dt,
+        ..EngineConfig::with_limits(pkg.limits())
+    };
+    let mut cases = Vec::new();
+    for (record, (_, samples)) in records.iter().enumerate() {
+        let components = samples.first().map_or(1, |s| usize::from(s.components));
+        for across in 0..orientations.min(components.max(1)) {
+            for &speed_kmh in &args.speeds {
+                for &pga_g in &args.pga {
+                    cases.push(Case {
+                        index: 0,
+                        record,
+                        across,
+                        speed_kmh,
+                        pga_g,
+                    });
+                }
+            }
+        }
+    }
+    let total = cases.len();
+    for (i, c) in cases.iter_mut().enumerate() {
+        c.index = i;
+    }
+    if let Some((i, n)) = shard {
+        cases.retain(|c| c.index % n == i);
+    }
+    eprintln!(
+        "{} cases{} ({} records, {} speeds, {} PGA levels)",
+        cases.len(),
+        shard.map_or(String::new(), |(i, n)| format!(
+            " of {total} (shard {}/{n})",
+            i + 1
+        )),
+        records.len(),
+        args.speeds.len(),
+        args.pga.len()
+    );
+    let run_case = |case: &Case| -> anyhow::Result<CaseRow> {
+        let (name, samples) = &records[case.record];
+        let one_component = samples.first().is_some_and(|s| s.components < 2);
+        let map = parse_components(if one_component {
+            "h1=y"
+        } else {
+            ACROSS[case.across].1
+        })?;
+        let ground = ground_motion(samples, map, Some(case.pga_g), Some(args.vertical_ratio))?;
+        let sc = Scenario::new(
+            &ground,
+            (pkg.track_length(), model.train.length()),
+            case.speed_kmh / 3.6,
+            None,
+            None,
+            Vec::new(),
+        )?;
+        let mut engine =
+            Engine::new(pkg, &consist, cfg, sc.start()).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let o = scenario::run(&mut engine, &sc, &cfg, |_| ())?;
+        Ok(CaseRow {
+            case: case.index,
+            record: name.clone(),
+            across: ACROSS[case.across].0.to_string(),
+            speed_kmh: case.speed_kmh,
+            pga_g: case.pga_g,
+            peaks: peak_values(&o),
+            contact_loss_events: o.peaks.contact_loss_events,
+            max_advisory: o.max_level(),
+            first_level_s: [o.first_level[1], o.first_level[2], o.first_level[3]],
+            legacy_trigger_s: o.first_legacy,
+            legacy_values: o.legacy_values,
+            entry_time_s: sc.entry,
+            wall_s: o.wall,
+        })
+    };
+    let results = run_parallel(&cases, args.jobs, run_case);
+    let mut done = Vec::with_capacity(results.len());
+    for (case, r) in cases.iter().zip(results) {
+        done.push(r.with_context(|| {
+            format!(
+                "case {} ({} {} across, {} km/h, {} g)",
+                case.index,
+                records[case.record].0,
+                ACROSS[case.across].0,
+                case.speed_kmh,
+                case.pga_g
+            )
+        })?);
+    }
+    let meta = json!({
+        "bridge": bridge.display().to_string(),
+        "train": train.display().to_string(),
+        "modes": pkg.mode_count(),
+        "dt": args.dt,
+        "track": args.track.label(),
+        "vertical_ratio": args.vertical_ratio,
+        "records": records.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>(),
+        "across": args.across,
+        "speeds_kmh": args.speeds,
+        "pga_g": args.pga,
+        "total_cases": total,
+        "limits": limit_values(&pkg.limits()),
+        "shard": shard.map(|(i, n)| json!([i + 1, n])),
+    });
+    finish(&args.out, meta, &done, started.elapsed().as_secs_f64())
+}
+
+/// Writes cases.csv, meta.json, summary.json and the plots; prints the table.
+fn finish(out: &Path, meta: Value, rows: &[CaseRow], wall_s: f64) -> anyhow::Result<()> {
+    let limits: [f64; 6] =
+        serde_json::from_value(meta["limits"].clone()).context("meta.json has no six limits")?;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    rows::write(&out.join("cases.csv"), rows)?;
+    let write_json = |name: &str, v: &Value| -> anyhow::Result<()> {
+        let path = out.join(name);
+        std::fs::write(&path, serde_json::to_string_pretty(v)?)
+            .with_context(|| format!("cannot write {}", path.display()))
+    };
+    write_json("meta.json", &meta)?;
+    let mut s = summary::summarise(rows, &limits);
+    let case_wall: f64 = rows.iter().map(|r| r.wall_s).sum();
+    s["wall_time_s"] = json!(wall_s);
+    s["case_wall_time_s"] = json!(case_wall);
+    write_json("summary.json", &s)?;
+    summary::plot_fragility(rows, &limits, &out.join("fragility.png"))?;
+    summary::plot_lead_times(rows, &out.join("lead_times.png"))?;
+    summary::print_table(&s);
+    println!(
+        "{} cases in {wall_s:.1} s wall ({case_wall:.1} s of stepping); wrote {}/cases.csv, summary.json, fragility.png, lead_times.png",
+        rows.len(),
+        out.display()
+    );
+    Ok(())
+}
+
+/// `campaign merge`: the shards must come from the same matrix, and
+/// together hold each of its cases once.
+fn merge(shards: &[PathBuf], out: &Path) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let mut meta: Option<Value> = None;
+    let mut all: Vec<CaseRow> = Vec::new();
+    let mut wall = 0.0;
+    for dir in shards {
+        let path = dir.join("meta.json");
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let mut m: Value =
+            serde_json::from_str(&text).with_context(|| format!("in {}", path.display()))?;
+        m["shard"] = Value::Null;
+        match &meta {
+            None => meta = Some(m),
+            Some(first) if *first != m => bail!(
+                "{} belongs to a different campaign (its meta.json differs from {})",
+                dir.display(),
+                shards[0].display()
+            ),
+            Some(_) => {}
+        }
+        let summary = std::fs::read_to_string(dir.join("summary.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str::<Value>(&t).ok());
+        wall += summary
+            .and_then(|s| s["wall_time_s"].as_f64())
+            .unwrap_or(0.0);
+        all.extend(rows::read(&dir.join("cases.csv"))?);
+    }
+    let meta = meta.context("no shards given")?;
+    let total = meta["total_cases"]
+        .as_u64()
+        .context("meta.json has no total_cases")? as usize;
+    all.sort_by_key(|r| r.case);
+    let mut seen = vec![false; total];
+    for r in &all {
+        match seen.get_mut(r.case) {
+            Some(s) if !*s => *s = true,
+            Some(_) => bail!("case {} appears in two shards", r.case),
+            None => bail!("case {} is outside the matrix of {total}", r.case),
+        }
+    }
+    let missing: Vec<usize> = (0..total).filter(|i| !seen[*i]).collect();
+    if !missing.is_empty() {
+        bail!(
+            "{} of {total} cases are missing (first: {:?}); merge every shard",
+            missing.len(),
+            &missing[..missing.len().min(5)]
+        );
+    }
+    eprintln!(
+        "merged {} shards: {total} cases ({:.1} s of shard wall time, {:.1} s to merge)",
+        shards.len(),
+        wall,
+        started.elapsed().as_secs_f64()
+    );
+    finish(out, meta, &all, wall)
+}

@@ -1,0 +1,122 @@
+//! `railquake campaign`: the case rows, the shard split and the merge.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn railquake(args: &[&str]) -> Output {
+    let out = Command::new(env!("CARGO_BIN_EXE_railquake"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .unwrap();
+    out
+}
+
+fn ok(out: Output) -> Output {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn campaign(out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "campaign",
+        "--bridge",
+        "reduced-models/models/bridges/viaduct-10x32.toml",
+        "--train",
+        "reduced-models/models/trains/crh380a-8.toml",
+        "--records",
+        "data/ground-motions/fema-p695/farfield-06-RSN174.csv",
+        "--speeds",
+        "300",
+        "--pga",
+        "0.1,0.3",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    railquake(&args)
+}
+
+/// Columns of cases.csv without the wall time (the last one), which
+/// differs from run to run.
+fn rows_without_wall(path: &Path) -> Vec<String> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+        .collect()
+}
+
+/// Two shards merged give the same rows as the whole matrix at once (the
+/// engine is deterministic, so bit-identical values), and the summary and
+/// plots are written. Every case at ≥ 0.1 g fires the 40 gal trigger
+/// (0.98 m/s² > 0.4 m/s² of the horizontal vector the record is scaled to).
+#[test]
+fn shards_merge_into_the_whole_matrix() {
+    let whole = dir("campaign-whole");
+    ok(campaign(&whole, &[]));
+    let rows = rows_without_wall(&whole.join("cases.csv"));
+    // One record, two orientations, one speed, two PGA levels.
+    assert_eq!(rows.len(), 1 + 4);
+    let header: Vec<&str> = rows[0].split(',').collect();
+    let pga_trigger = header
+        .iter()
+        .position(|h| *h == "legacy_pga_trigger_s")
+        .unwrap();
+    for r in &rows[1..] {
+        let f: Vec<&str> = r.split(',').collect();
+        assert!(!f[pga_trigger].is_empty(), "{r}");
+    }
+    for f in [
+        "summary.json",
+        "meta.json",
+        "fragility.png",
+        "lead_times.png",
+    ] {
+        assert!(whole.join(f).exists(), "{f}");
+    }
+    let (s1, s2) = (dir("campaign-s1"), dir("campaign-s2"));
+    ok(campaign(&s1, &["--shard", "1/2"]));
+    ok(campaign(&s2, &["--shard", "2/2"]));
+    let merged = dir("campaign-merged");
+    ok(railquake(&[
+        "campaign",
+        "merge",
+        s1.to_str().unwrap(),
+        s2.to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]));
+    assert_eq!(rows_without_wall(&merged.join("cases.csv")), rows);
+    // A shard alone is not the whole campaign.
+    let err = railquake(&[
+        "campaign",
+        "merge",
+        s1.to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    assert!(!err.status.success());
+    assert!(String::from_utf8_lossy(&err.stderr).contains("missing"));
+}
+
+#[test]
+fn a_bad_shard_is_refused() {
+    let out = campaign(&dir("campaign-bad"), &["--shard", "3/2"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--shard"));
+}
