@@ -69,7 +69,8 @@ pub struct Panel {
     pub y_label: String,
     /// The data.
     pub series: Vec<Series>,
-    /// Legend in the top-left corner instead of the top-right.
+    /// Legend preferably in the top-left corner instead of the top-right
+    /// (the other corner is taken if data lie under it).
     pub legend_left: bool,
 }
 
@@ -203,8 +204,61 @@ impl Figure {
         let (left, right) = (70, self.width as i32 - 20);
         let (y_top, y_bottom) = (top + 40, top + self.panel_height as i32 - 40);
         let (x_lo, x_hi) = range(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0)));
-        let (y_lo, y_hi) = range(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.1)));
+        let (y_lo, mut y_hi) = range(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.1)));
         let sx = |x: f64| left + ((x - x_lo) / (x_hi - x_lo) * f64::from(right - left)) as i32;
+        // The legend goes in the preferred top corner, or the other one if
+        // data lie under it there; if both are taken, the y range grows until
+        // the data pass below it.
+        let rows = p.series.iter().filter(|s| !s.label.is_empty()).count() as i32;
+        let legend_w = p.series.iter().map(|s| s.label.len()).max().unwrap_or(0) as i32 * 6 + 30;
+        let legend_bottom = y_top + 12 + 13 * rows;
+        let corner_x = |left_side: bool| {
+            if left_side {
+                left + 8
+            } else {
+                right - legend_w - 8
+            }
+        };
+        let covered = |left_side: bool, y_hi: f64| {
+            let x0 = corner_x(left_side);
+            let sy = |y: f64| {
+                y_bottom - ((y - y_lo) / (y_hi - y_lo) * f64::from(y_bottom - y_top)) as i32
+            };
+            let inside = |x: f64, y: f64| {
+                let (px, py) = (sx(x), sy(y));
+                px >= x0 && px <= x0 + legend_w && py <= legend_bottom
+            };
+            p.series.iter().any(|s| {
+                let joined = s.mark != Mark::Dots;
+                s.points.iter().any(|q| inside(q.0, q.1))
+                    || (joined
+                        && s.points.windows(2).any(|w| {
+                            (1..16).any(|k| {
+                                let f = f64::from(k) / 16.0;
+                                inside(
+                                    w[0].0 + f * (w[1].0 - w[0].0),
+                                    w[0].1 + f * (w[1].1 - w[0].1),
+                                )
+                            })
+                        }))
+            })
+        };
+        let legend_left = if !covered(p.legend_left, y_hi) || covered(!p.legend_left, y_hi) {
+            p.legend_left
+        } else {
+            !p.legend_left
+        };
+        if rows > 0 && covered(legend_left, y_hi) && legend_bottom < y_bottom - 20 {
+            let y_max = p
+                .series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|q| q.1))
+                .filter(|v| v.is_finite())
+                .fold(y_lo, f64::max);
+            y_hi = y_lo
+                + (y_max - y_lo) * f64::from(y_bottom - y_top)
+                    / f64::from(y_bottom - legend_bottom - 4);
+        }
         let sy =
             |y: f64| y_bottom - ((y - y_lo) / (y_hi - y_lo) * f64::from(y_bottom - y_top)) as i32;
         let thin = |col| PrimitiveStyle::with_stroke(col, 1);
@@ -282,13 +336,9 @@ impl Figure {
                 }
             }
         }
-        // Legend, top right inside the axes.
-        let width = p.series.iter().map(|s| s.label.len()).max().unwrap_or(0) as i32 * 6 + 30;
-        let x0 = if p.legend_left {
-            left + 8
-        } else {
-            right - width - 8
-        };
+        // Legend, in the corner chosen above.
+        let width = legend_w;
+        let x0 = corner_x(legend_left);
         for (k, s) in p.series.iter().filter(|s| !s.label.is_empty()).enumerate() {
             let y = y_top + 12 + 13 * k as i32;
             let _ = Rectangle::new(Point::new(x0, y - 8), Size::new(width as u32, 13))

@@ -409,3 +409,46 @@ fn spectrum_json_has_the_contract_keys() {
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(err.contains("Nyquist"), "{err}");
 }
+
+/// `synth` writes seeded records the readers take back: the same seed gives
+/// the same file, each component peaks at the asked PGA (to the 7 digits
+/// the file keeps), and `spectrum` reads it.
+#[test]
+fn synth_records_read_back() {
+    let dir = tempdir("synth");
+    let out = dir.to_str().unwrap();
+    let args = [
+        "synth",
+        "--count",
+        "2",
+        "--duration",
+        "20",
+        "--pga",
+        "0.25",
+        "--out",
+        out,
+    ];
+    assert!(railquake(&args).status.success());
+    let first = std::fs::read_to_string(dir.join("synthetic-0001.csv")).unwrap();
+    assert!(railquake(&args).status.success());
+    assert_eq!(
+        std::fs::read_to_string(dir.join("synthetic-0001.csv")).unwrap(),
+        first
+    );
+    assert_ne!(
+        std::fs::read_to_string(dir.join("synthetic-0002.csv")).unwrap(),
+        first
+    );
+    assert!(dir.join("synthetic.png").exists());
+    let v = json(&railquake(&[
+        "spectrum",
+        dir.join("synthetic-0001.csv").to_str().unwrap(),
+        "--json",
+        "--out",
+        out,
+    ]));
+    for c in v["components"].as_array().unwrap() {
+        let pga_g = c["pga_mps2"].as_f64().unwrap() / 9.80665;
+        assert!((pga_g - 0.25).abs() < 1e-6, "{pga_g}");
+    }
+}

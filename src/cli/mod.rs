@@ -13,6 +13,7 @@ mod record;
 mod scenario;
 mod simulate;
 mod spectrum;
+mod synth;
 mod track;
 mod vehicle_modes;
 mod verify;
@@ -88,6 +89,9 @@ enum Command {
     Campaign(campaign::CampaignArgs),
     /// Response spectra (SD, SV, PSA) and intensity measures of a record.
     Spectrum(spectrum::SpectrumArgs),
+    /// Seeded stochastic ground motions (Kanai–Tajimi / Clough–Penzien)
+    /// written as records.
+    Synth(synth::SynthArgs),
     /// The decision service (a TOML configuration names the bridges).
     Serve(parts::ServeArgs),
     /// Publish a record as ground packets (with optional faults).
@@ -127,6 +131,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Simulate(args) => simulate::run(&args),
         Command::Verify(args) => verify::run(&args),
         Command::Spectrum(args) => spectrum::run(&args),
+        Command::Synth(args) => synth::run(&args),
         Command::Campaign(args) => campaign::run(&args),
         Command::Demo { out } => demo::run(&out),
         Command::Serve(args) => parts::run_serve(&args),

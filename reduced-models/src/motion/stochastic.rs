@@ -103,8 +103,9 @@ pub struct StochasticMotion {
 }
 
 impl StochasticMotion {
-    /// One record of `seed` (the same record on every machine).
-    pub fn generate(&self, seed: u64) -> Result<Accelerogram, MotionError> {
+    /// Component `component` of the record of `seed` (the same record on
+    /// every machine; components of one seed are independent streams).
+    pub fn generate(&self, seed: u64, component: u64) -> Result<Accelerogram, MotionError> {
         self.filter.check()?;
         let positive = |v: f64| v.is_finite() && v > 0.0;
         let e = self.envelope;
@@ -128,7 +129,7 @@ impl StochasticMotion {
             band: (0.0, PI / self.dt),
         };
         let g0 = if self.pga.is_some() { 1.0 } else { self.g0 };
-        let mut rng = SplitMix64::stream(seed, 0x6d6f_7469_6f6e);
+        let mut rng = SplitMix64::stream(seed, 0x6d6f_7469_6f6e ^ component);
         let series = spectral_series(|w| g0 * self.filter.shape(w), &grid, &mut rng);
         let values = series
             .iter()
@@ -195,13 +196,15 @@ mod tests {
             duration: 30.0,
             dt: 0.01,
         };
-        let (a, b, c) = (
-            m.generate(1).unwrap(),
-            m.generate(1).unwrap(),
-            m.generate(2).unwrap(),
+        let (a, b, c, d) = (
+            m.generate(1, 0).unwrap(),
+            m.generate(1, 0).unwrap(),
+            m.generate(2, 0).unwrap(),
+            m.generate(1, 1).unwrap(),
         );
         assert_eq!(a, b);
         assert_ne!(a, c);
+        assert_ne!(a, d);
         let peak = a.values().iter().fold(0.0f64, |p, v| p.max(v.abs()));
         assert!((peak - 2.0).abs() < 1e-12);
         assert_eq!(a.values()[0], 0.0);

@@ -249,7 +249,8 @@ pub fn plot_fragility(rows: &[CaseRow], limits: &[f64; 6], path: &Path) -> anyho
             &format!("legacy {name}"),
             curve(&|r| r.legacy_trigger_s[j].is_some()),
             PALETTE[(4 + j) % PALETTE.len()],
-            Mark::Dashed,
+            // Dots: they stay visible where a physics curve runs at 1 too.
+            Mark::Dots,
         ));
     }
     Figure::new(vec![
