@@ -383,7 +383,8 @@ fn spectrum_json_has_the_contract_keys() {
             assert!(s[k].as_f64().is_some(), "{k}");
         }
     }
-    assert!((spectra[0]["sd_m"].as_f64().unwrap() / 0.0679401 - 1.0).abs() < 5e-4);
+    // (The reference uses g = 9.81 m/s²; see reduced-models/tests/motion.rs.)
+    assert!((spectra[0]["sd_m"].as_f64().unwrap() * 9.81 / 9.80665 / 0.0679401 - 1.0).abs() < 1e-5);
     assert!(dir.join("elcentro-ns-chopra-spectrum.png").exists());
     let v = json(&railquake(&[
         "spectrum",
