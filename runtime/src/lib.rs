@@ -14,5 +14,6 @@
 pub mod decision;
 pub mod monitor;
 pub mod payload;
+pub mod placement;
 pub mod replay;
 pub mod services;

@@ -22,6 +22,7 @@ use railquake_core::package::ModelPackage;
 use railquake_rom::vehicle::Train;
 use railquake_runtime::decision::{serve, Bridge};
 use railquake_runtime::payload::{AdvisoryPacket, GroundPacket};
+use railquake_runtime::placement::{fifo_priority, pin_current_thread};
 use railquake_runtime::services::{node, quiet_logs, Names, Receiver, Sender};
 use serde_json::json;
 
@@ -45,6 +46,18 @@ pub struct LatencyArgs {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
+    /// Pin the service to this CPU.
+    #[arg(long)]
+    pub service_cpu: Option<usize>,
+    /// Pin the publisher to this CPU.
+    #[arg(long)]
+    pub publisher_cpu: Option<usize>,
+    /// Pin the load to this CPU.
+    #[arg(long)]
+    pub load_cpu: Option<usize>,
+    /// Run the service under SCHED_FIFO at this priority.
+    #[arg(long)]
+    pub fifo: Option<i32>,
 }
 
 fn percentile(sorted: &[u64], q: f64) -> f64 {
@@ -176,6 +189,9 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
     let (e2e, stats) = std::thread::scope(|s| -> anyhow::Result<_> {
         if args.load {
             s.spawn(|| {
+                if let Some(cpu) = args.load_cpu {
+                    let _ = pin_current_thread(cpu);
+                }
                 let mut x = 1.0f64;
                 while spin.load(Ordering::Relaxed) {
                     for _ in 0..10_000 {
@@ -186,6 +202,12 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
             });
         }
         let service = s.spawn(|| {
+            if let Some(cpu) = args.service_cpu {
+                pin_current_thread(cpu).context("pinning the service")?;
+            }
+            if let Some(p) = args.fifo {
+                fifo_priority(p).context("SCHED_FIFO for the service")?;
+            }
             let n = node("railquake-latency-service")?;
             let bridges = vec![Bridge {
                 name: "viaduct-10x32".into(),
@@ -199,6 +221,9 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
         });
         while !ready.load(Ordering::Acquire) {
             std::thread::sleep(Duration::from_millis(1));
+        }
+        if let Some(cpu) = args.publisher_cpu {
+            pin_current_thread(cpu).context("pinning the publisher")?;
         }
         let n = node("railquake-latency-driver")?;
         let tx: Sender<GroundPacket> = Sender::open(&n, &names.ground(1))?;

@@ -13,6 +13,7 @@ use railquake_rom::vehicle::Train;
 use railquake_runtime::decision::{serve, Bridge};
 use railquake_runtime::monitor::{timeline_line, to_csv, watch};
 use railquake_runtime::payload::GroundPacket;
+use railquake_runtime::placement::{fifo_priority, pin_current_thread};
 use railquake_runtime::replay::{replay, Fault, ReplayOptions};
 use railquake_runtime::services::{node, quiet_logs, Names, Sender};
 use serde::Deserialize;
@@ -41,6 +42,14 @@ impl RunArgs {
 struct ServiceConfig {
     /// A ground stream silent this long is stale \[ms\].
     deadline_ms: u64,
+    /// Pin the service's thread to this CPU (its tables stay in that core's
+    /// cache).
+    #[serde(default)]
+    cpu: Option<usize>,
+    /// Run the service's thread under SCHED_FIFO at this priority (1–99;
+    /// needs the privilege).
+    #[serde(default)]
+    fifo_priority: Option<i32>,
     bridges: Vec<BridgeEntry>,
 }
 
@@ -172,6 +181,17 @@ pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
                 cfg.deadline_ms
             );
         });
+        // Placement is an optimisation: refused, the service still runs.
+        if let Some(cpu) = cfg.cpu {
+            if let Err(e) = pin_current_thread(cpu) {
+                eprintln!("warning: cannot pin the service to CPU {cpu}: {e}");
+            }
+        }
+        if let Some(p) = cfg.fifo_priority {
+            if let Err(e) = fifo_priority(p) {
+                eprintln!("warning: cannot run the service under SCHED_FIFO {p}: {e}");
+            }
+        }
         let result = serve(
             &n,
             &names,

@@ -60,6 +60,35 @@ impl TablePosition {
     }
 }
 
+/// acc + v·x lane by lane (four independent partial sums: written out so
+/// that the compiler keeps them in vector registers without shuffles).
+#[inline(always)]
+fn lanes_mul_add(acc: [f64; 4], v: [f64; 4], x: &[f64; 4]) -> [f64; 4] {
+    [
+        acc[0] + v[0] * x[0],
+        acc[1] + v[1] * x[1],
+        acc[2] + v[2] * x[2],
+        acc[3] + v[3] * x[3],
+    ]
+}
+
+/// Four table values (little-endian bytes) as numbers.
+#[inline(always)]
+fn lanes(r: &[[u8; 8]; 4]) -> [f64; 4] {
+    [
+        f64::from_le_bytes(r[0]),
+        f64::from_le_bytes(r[1]),
+        f64::from_le_bytes(r[2]),
+        f64::from_le_bytes(r[3]),
+    ]
+}
+
+/// The sum of four partial sums, in a fixed order.
+#[inline(always)]
+fn lane_sum(a: [f64; 4]) -> f64 {
+    (a[0] + a[1]) + (a[2] + a[3])
+}
+
 /// Dot product of a table row (little-endian bytes) with a modal vector, in
 /// four interleaved partial sums so that the loop vectorises (a fixed order:
 /// the result is the same on every run).
@@ -70,11 +99,9 @@ fn dot(row: &[u8], z: &[f64]) -> f64 {
     let (z4, z_tail) = z.get(..n).unwrap_or(&[]).as_chunks::<4>();
     let mut acc = [0.0f64; 4];
     for (r, x) in row4.iter().zip(z4) {
-        for ((a, v), p) in acc.iter_mut().zip(r.map(f64::from_le_bytes)).zip(x) {
-            *a += v * p;
-        }
+        acc = lanes_mul_add(acc, lanes(r), x);
     }
-    let mut s = acc.iter().sum::<f64>();
+    let mut s = lane_sum(acc);
     for (r, p) in row_tail.iter().zip(z_tail) {
         s += f64::from_le_bytes(*r) * p;
     }
@@ -163,25 +190,12 @@ fn dot3(row: &[u8], z: [&[f64]; 3]) -> [f64; 3] {
     let [(x4, xt), (y4, yt), (w4, wt)] = z.map(|v| v.get(..n).unwrap_or(&[]).as_chunks::<4>());
     let (mut ax, mut ay, mut aw) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
     for (((r, x), y), w) in row4.iter().zip(x4).zip(y4).zip(w4) {
-        let v = r.map(f64::from_le_bytes);
-        for (((((sx, sy), sw), v), x), (y, w)) in ax
-            .iter_mut()
-            .zip(ay.iter_mut())
-            .zip(aw.iter_mut())
-            .zip(v)
-            .zip(x)
-            .zip(y.iter().zip(w))
-        {
-            *sx += v * x;
-            *sy += v * y;
-            *sw += v * w;
-        }
+        let v = lanes(r);
+        ax = lanes_mul_add(ax, v, x);
+        ay = lanes_mul_add(ay, v, y);
+        aw = lanes_mul_add(aw, v, w);
     }
-    let mut s = [
-        ax.iter().sum::<f64>(),
-        ay.iter().sum::<f64>(),
-        aw.iter().sum::<f64>(),
-    ];
+    let mut s = [lane_sum(ax), lane_sum(ay), lane_sum(aw)];
     for (((r, x), y), w) in row_tail.iter().zip(xt).zip(yt).zip(wt) {
         let v = f64::from_le_bytes(*r);
         s[0] += v * x;

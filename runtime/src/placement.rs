@@ -1,0 +1,89 @@
+//! Where and how the decision service's thread runs: pinned to one CPU (its
+//! engine's tables stay in that core's cache instead of following the
+//! thread from core to core) and, where the process may, under the
+//! real-time FIFO policy (it then preempts ordinary work on that core the
+//! moment a packet arrives). Both are Linux scheduler calls on the calling
+//! thread; elsewhere they report `Unsupported`.
+
+use std::io;
+
+/// Pins the calling thread to CPU `cpu`.
+pub fn pin_current_thread(cpu: usize) -> io::Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        if cpu >= libc::CPU_SETSIZE as usize {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!("CPU {cpu} is beyond the scheduler's set"),
+            ));
+        }
+        // SAFETY: `set` is a plain bit array that CPU_ZERO/CPU_SET only write
+        // within (cpu < CPU_SETSIZE was checked); sched_setaffinity reads
+        // `size_of::<cpu_set_t>()` bytes of it; pid 0 is the calling thread.
+        let rc = unsafe {
+            let mut set: libc::cpu_set_t = std::mem::zeroed();
+            libc::CPU_ZERO(&mut set);
+            libc::CPU_SET(cpu, &mut set);
+            libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set)
+        };
+        if rc == 0 {
+            Ok(())
+        } else {
+            Err(io::Error::last_os_error())
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        let _ = cpu;
+        Err(io::ErrorKind::Unsupported.into())
+    }
+}
+
+/// Puts the calling thread under SCHED_FIFO at `priority` (1–99).
+pub fn fifo_priority(priority: i32) -> io::Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        let param = libc::sched_param {
+            sched_priority: priority,
+        };
+        // SAFETY: `param` is a valid sched_param for the call's duration; pid
+        // 0 is the calling thread.
+        let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
+        if rc == 0 {
+            Ok(())
+        } else {
+            Err(io::Error::last_os_error())
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        let _ = priority;
+        Err(io::ErrorKind::Unsupported.into())
+    }
+}
+
+#[cfg(all(test, target_os = "linux"))]
+mod tests {
+    use super::*;
+
+    /// The kernel's own account of the thread (/proc/thread-self/status)
+    /// shows the pin; an impossible CPU is refused with a reason.
+    #[test]
+    fn pinning_is_what_the_kernel_reports() {
+        std::thread::spawn(|| {
+            pin_current_thread(0).unwrap();
+            let status = std::fs::read_to_string("/proc/thread-self/status").unwrap();
+            let allowed = status
+                .lines()
+                .find_map(|l| l.strip_prefix("Cpus_allowed_list:"))
+                .unwrap()
+                .trim()
+                .to_string();
+            assert_eq!(allowed, "0");
+            let e = pin_current_thread(1 << 20).unwrap_err();
+            assert_eq!(e.kind(), io::ErrorKind::InvalidInput);
+        })
+        .join()
+        .unwrap();
+    }
+}
