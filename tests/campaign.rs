@@ -51,13 +51,26 @@ fn campaign(out: &Path, extra: &[&str]) -> Output {
     railquake(&args)
 }
 
-/// Columns of cases.csv without the wall time (the last one), which
-/// differs from run to run.
+/// The rows of cases.csv without the wall-time column, which differs from
+/// run to run.
 fn rows_without_wall(path: &Path) -> Vec<String> {
-    std::fs::read_to_string(path)
-        .unwrap()
+    let text = std::fs::read_to_string(path).unwrap();
+    let wall = text
         .lines()
-        .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|h| h == "wall_s")
+        .unwrap();
+    text.lines()
+        .map(|l| {
+            l.split(',')
+                .enumerate()
+                .filter(|(i, _)| *i != wall)
+                .map(|(_, f)| f)
+                .collect::<Vec<_>>()
+                .join(",")
+        })
         .collect()
 }
 

@@ -39,7 +39,7 @@ pub struct CaseRow {
 }
 
 /// The CSV header.
-pub const HEADER: &str = "case,record,across,speed_kmh,pga_g,peak_D,peak_O,peak_U,peak_H_ratio,peak_carbody_acc_z_mps2,peak_carbody_acc_y_mps2,contact_loss_events,max_advisory,first_caution_s,first_service_brake_s,first_emergency_brake_s,legacy_pga_trigger_s,legacy_si_trigger_s,legacy_pga_mps2,legacy_si_cmps,entry_time_s,wall_s";
+pub const HEADER: &str = "case,record,across,speed_kmh,pga_g,peak_D,peak_O,peak_U,peak_H_ratio,peak_carbody_acc_z_mps2,peak_carbody_acc_y_mps2,contact_loss_events,max_advisory,first_caution_s,first_service_brake_s,first_emergency_brake_s,legacy_pga_trigger_s,legacy_si_trigger_s,legacy_pga_mps2,legacy_si_cmps,entry_time_s,wall_s,lead_vs_pga_trigger_s,lead_vs_si_trigger_s";
 
 fn optional(v: Option<f64>) -> String {
     v.map_or_else(String::new, |t| format!("{t}"))
@@ -67,6 +67,7 @@ impl CaseRow {
         f.extend(self.legacy_values.iter().map(|v| format!("{v}")));
         f.push(format!("{}", self.entry_time_s));
         f.push(format!("{}", self.wall_s));
+        f.extend((0..2).map(|j| optional(self.lead_time_s(j))));
         f.join(",")
     }
 
@@ -77,6 +78,8 @@ impl CaseRow {
         if f.len() != expected {
             bail!("{} fields where the header has {expected}", f.len());
         }
+        // Fields 23 and 24 (the lead times) are derived from the others:
+        // recomputed, not read.
         let num = |i: usize| -> anyhow::Result<f64> {
             f[i].parse::<f64>()
                 .with_context(|| format!("field {} ({:?}) is not a number", i + 1, f[i]))
@@ -110,6 +113,13 @@ impl CaseRow {
     /// above) \[s\].
     pub fn physics_brake_s(&self) -> Option<f64> {
         self.first_level_s[1]
+    }
+
+    /// Lead time of the physics braking over legacy trigger `j` (0: 40 gal,
+    /// 1: SI) \[s\]: the trigger's time less the physics ServiceBrake time,
+    /// when both happen (positive: the physics first).
+    pub fn lead_time_s(&self, j: usize) -> Option<f64> {
+        Some(self.legacy_trigger_s.get(j).copied().flatten()? - self.physics_brake_s()?)
     }
 
     /// Whether the physics advisory asks for braking at all.

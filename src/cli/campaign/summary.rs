@@ -66,10 +66,7 @@ fn agreement(rows: &[&CaseRow], trigger: usize) -> Value {
 /// Lead times of the physics braking over legacy trigger `trigger` \[s\].
 fn lead_times(rows: &[&CaseRow], trigger: usize) -> Vec<(f64, f64)> {
     rows.iter()
-        .filter_map(|r| {
-            let (p, l) = (r.physics_brake_s()?, r.legacy_trigger_s[trigger]?);
-            Some((r.pga_g, l - p))
-        })
+        .filter_map(|r| Some((r.pga_g, r.lead_time_s(trigger)?)))
         .collect()
 }
 
@@ -281,7 +278,7 @@ pub fn plot_lead_times(rows: &[CaseRow], path: &Path) -> anyhow::Result<()> {
         let points: Vec<(f64, f64)> = rows
             .iter()
             .filter_map(|r| {
-                let lead = r.legacy_trigger_s[j]? - r.physics_brake_s()?;
+                let lead = r.lead_time_s(j)?;
                 let slot = speeds
                     .iter()
                     .position(|(v, _)| key(*v) == key(r.speed_kmh))?;
