@@ -11,11 +11,68 @@ use railquake_rom::bridge::modal::Modes;
 use railquake_rom::bridge::BridgeModel;
 use railquake_rom::vehicle::Train;
 
-use railquake_core::package::Limits;
-
 use super::progress::cases_bar;
 use super::scenario::Outcome;
 use super::track::TrackArgs;
+
+/// The options every case matrix takes: the model, the records, the speeds
+/// and PGA levels, and how to run the cases.
+#[derive(Debug, clap::Args)]
+pub struct MatrixArgs {
+    /// Bridge TOML.
+    #[arg(long, required = true)]
+    pub bridge: Option<PathBuf>,
+    /// Train TOML.
+    #[arg(long, required = true)]
+    pub train: Option<PathBuf>,
+    /// Record files, or directories (every .csv, .AT2, .V2 inside).
+    #[arg(long, num_args = 1.., required = true)]
+    pub records: Vec<PathBuf>,
+    /// Speeds \[km/h\], comma-separated.
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub speeds: Vec<f64>,
+    /// PGA \[g\], comma-separated (horizontal vector).
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub pga: Vec<f64>,
+    /// Bridge modes of the reduced model.
+    #[arg(long, default_value_t = 60)]
+    pub modes: usize,
+    /// Vertical = this ratio × the first component (records without one).
+    #[arg(long, default_value_t = 2.0 / 3.0)]
+    pub vertical_ratio: f64,
+    /// Time step \[s\].
+    #[arg(long, default_value_t = 1e-3)]
+    pub dt: f64,
+    /// Parallel cases (default: the machine's cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Track irregularities and hunting.
+    #[command(flatten)]
+    pub track: TrackArgs,
+}
+
+impl MatrixArgs {
+    /// The bridge and train paths, after checking the speeds and PGA levels.
+    pub fn checked(&self) -> anyhow::Result<(&Path, &Path)> {
+        anyhow::ensure!(
+            self.speeds
+                .iter()
+                .chain(&self.pga)
+                .all(|v| v.is_finite() && *v > 0.0),
+            "--speeds and --pga must be positive numbers"
+        );
+        match (&self.bridge, &self.train) {
+            (Some(b), Some(t)) => Ok((b, t)),
+            _ => anyhow::bail!("--bridge and --train are required"),
+        }
+    }
+
+    /// The reduced model of the matrix.
+    pub fn reduced_model(&self) -> anyhow::Result<ReducedModel> {
+        let (bridge, train) = self.checked()?;
+        ReducedModel::build(bridge, train, (self.modes, self.dt), &self.track)
+    }
+}
 
 /// Records named on the command line: files as given, directories expanded
 /// to their .csv / .at2 / .v2 files, sorted.
@@ -131,7 +188,7 @@ pub fn run_parallel<C: Sync, R: Send>(
         .collect()
 }
 
-/// The six indicators, in the order of [`peak_values`] and [`limit_values`].
+/// The six indicators, in the order of [`peak_values`] and `Limits::values`.
 pub const PEAK_NAMES: [&str; 6] = [
     "derailment_factor",
     "offload_factor",
@@ -151,17 +208,5 @@ pub fn peak_values(o: &Outcome) -> [f64; 6] {
         p.lateral_force_ratio.value,
         p.carbody_acc_z.value,
         p.carbody_acc_y.value,
-    ]
-}
-
-/// The limit of each indicator.
-pub fn limit_values(l: &Limits) -> [f64; 6] {
-    [
-        l.derailment_factor,
-        l.offload_factor,
-        l.unloading_rate,
-        l.lateral_axle_force_ratio,
-        l.carbody_acc_z,
-        l.carbody_acc_y,
     ]
 }

@@ -18,54 +18,28 @@ use railquake_rom::full::modal_deck::ModalDeck;
 use railquake_rom::full::FullModel;
 use serde_json::{json, Value};
 
-use super::matrix::{peak_values, record_files, run_parallel, ReducedModel, PEAK_NAMES};
+use super::matrix::{
+    peak_values, record_files, run_parallel, MatrixArgs, ReducedModel, PEAK_NAMES,
+};
 use super::record::{ground_motion, parse_components, read_samples, GroundMotion};
 use super::scenario::{self, Outcome, Scenario};
-use super::track::TrackArgs;
 use crate::plot::{limit_line, Figure, Mark, Panel, Series, PALETTE};
 
 /// The options of `verify`.
 #[derive(Debug, clap::Args)]
 pub struct VerifyArgs {
-    /// Bridge TOML.
-    #[arg(long)]
-    pub bridge: PathBuf,
-    /// Train TOML.
-    #[arg(long)]
-    pub train: PathBuf,
-    /// Record files, or directories (every .csv, .AT2 inside).
-    #[arg(long, num_args = 1.., required = true)]
-    pub records: Vec<PathBuf>,
-    /// Speeds \[km/h\], comma-separated.
-    #[arg(long, value_delimiter = ',', required = true)]
-    pub speeds: Vec<f64>,
-    /// PGA \[g\], comma-separated (horizontal vector).
-    #[arg(long, value_delimiter = ',', required = true)]
-    pub pga: Vec<f64>,
-    /// Bridge modes of the reduced model.
-    #[arg(long, default_value_t = 60)]
-    pub modes: usize,
+    /// The model, records, speeds and PGA levels.
+    #[command(flatten)]
+    pub matrix: MatrixArgs,
     /// Component map of the records.
     #[arg(long, default_value = "h1=y,h2=x")]
     pub components: String,
-    /// Vertical = this ratio × the first component (records without one).
-    #[arg(long, default_value_t = 2.0 / 3.0)]
-    pub vertical_ratio: f64,
-    /// Time step \[s\].
-    #[arg(long, default_value_t = 1e-3)]
-    pub dt: f64,
-    /// Parallel cases (default: the machine's cores).
-    #[arg(long)]
-    pub jobs: Option<usize>,
     /// Print the JSON report on stdout.
     #[arg(long)]
     pub json: bool,
     /// Directory for report.json and the plots.
     #[arg(long, default_value = "out/verify")]
     pub out: PathBuf,
-    /// Track irregularities and hunting (the same for both models).
-    #[command(flatten)]
-    pub track: TrackArgs,
     /// Reduced side: the modal bridge with the mode-acceleration (static)
     /// correction of the truncated modes, run in the full model's coupled
     /// step (rom), instead of the core engine.
@@ -239,19 +213,9 @@ fn compare(
 
 /// Runs the command.
 pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        args.speeds
-            .iter()
-            .chain(&args.pga)
-            .all(|v| v.is_finite() && *v > 0.0),
-        "--speeds and --pga must be positive numbers"
-    );
-    let model = ReducedModel::build(
-        &args.bridge,
-        &args.train,
-        (args.modes, args.dt),
-        &args.track,
-    )?;
+    let m = &args.matrix;
+    let (bridge_path, train_path) = m.checked()?;
+    let model = m.reduced_model()?;
     let ReducedModel {
         train,
         bridge,
@@ -260,7 +224,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
     } = &model;
     let consist = train.consist();
     let modal_deck = if args.mode_acceleration {
-        let deck = ModalDeck::new(bridge, modes, args.dt, true).map_err(|e| {
+        let deck = ModalDeck::new(bridge, modes, m.dt, true).map_err(|e| {
             anyhow::anyhow!(
                 "the stiffness matrix is not positive definite (column {})",
                 e.column
@@ -272,7 +236,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
     };
     let pkg =
         ModelPackage::parse(bytes).map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
-    let files = record_files(&args.records)?;
+    let files = record_files(&m.records)?;
     let map = parse_components(&args.components)?;
     let records: Vec<(String, Vec<railquake_core::records::Sample>)> = files
         .iter()
@@ -284,8 +248,8 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
         .collect();
     let mut cases = Vec::new();
     for record in 0..records.len() {
-        for &speed_kmh in &args.speeds {
-            for &pga_g in &args.pga {
+        for &speed_kmh in &m.speeds {
+            for &pga_g in &m.pga {
                 cases.push(Case {
                     record,
                     speed_kmh,
@@ -295,7 +259,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
         }
     }
     let cfg = EngineConfig {
-        dt: args.dt,
+        dt: m.dt,
         ..EngineConfig::with_limits(pkg.limits())
     };
     let run_case = |case: &Case| -> anyhow::Result<CaseResult> {
@@ -303,7 +267,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
             &records[case.record].1,
             map,
             Some(case.pga_g),
-            Some(args.vertical_ratio),
+            Some(m.vertical_ratio),
         )?;
         let sc = Scenario::new(
             &ground,
@@ -329,7 +293,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
         let full = scenario::run(&mut full, &sc, &cfg, |_| ())?;
         Ok(CaseResult { reduced, full })
     };
-    let results = run_parallel(&cases, args.jobs, run_case);
+    let results = run_parallel(&cases, m.jobs, run_case);
     let mut reports = Vec::new();
     let mut worst: Option<(f64, usize)> = None;
     let (mut wall_r, mut wall_f) = (0.0, 0.0);
@@ -357,12 +321,12 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
     let all_pass = reports.iter().all(|r| r["pass"] == json!(true));
     let report = json!({
         "all_pass": all_pass,
-        "bridge": args.bridge.display().to_string(),
-        "train": args.train.display().to_string(),
+        "bridge": bridge_path.display().to_string(),
+        "train": train_path.display().to_string(),
         "modes": pkg.mode_count(),
         "reduced_model": if args.mode_acceleration { "modal, mode-acceleration correction (rom)" } else { "core engine" },
-        "dt": args.dt,
-        "track": args.track.label(),
+        "dt": m.dt,
+        "track": m.track.label(),
         "tolerances": {
             "indicator_relative": INDICATOR_REL, "indicator_absolute": INDICATOR_ABS,
             "indicator_absolute_below": INDICATOR_ABS_BELOW, "deck_displacement_relative": DECK_REL,

@@ -47,22 +47,18 @@ impl EngineConfig {
 
     /// Checks every field.
     pub fn validate(&self) -> Result<(), EngineError> {
-        let l = &self.limits;
-        let positive = [
+        let others = [
             self.dt,
-            l.derailment_factor,
-            l.offload_factor,
-            l.unloading_rate,
-            l.lateral_axle_force_ratio,
-            l.carbody_acc_z,
-            l.carbody_acc_y,
             self.pga_trigger,
             self.si_trigger,
             self.max_sample_gap,
             self.coupling_tolerance,
         ];
-        if positive
+        if self
+            .limits
+            .values()
             .iter()
+            .chain(&others)
             .any(|v| v.is_nan() || *v <= 0.0 || v.is_infinite())
             || self.dt > 0.05
             || self.fault_hold.is_nan()

@@ -73,6 +73,20 @@ pub struct Limits {
     pub carbody_acc_y: f64,
 }
 
+impl Limits {
+    /// The six limits in the order D, O, U, H/H_lim, car-body a_z, a_y.
+    pub fn values(&self) -> [f64; 6] {
+        [
+            self.derailment_factor,
+            self.offload_factor,
+            self.unloading_rate,
+            self.lateral_axle_force_ratio,
+            self.carbody_acc_z,
+            self.carbody_acc_y,
+        ]
+    }
+}
+
 /// A validated model package borrowed from its bytes.
 #[derive(Clone, Copy, Debug)]
 pub struct ModelPackage<'a> {

@@ -23,10 +23,9 @@ use railquake_core::package::ModelPackage;
 use railquake_core::records::Sample;
 use serde_json::{json, Value};
 
-use super::matrix::{limit_values, peak_values, record_files, run_parallel, ReducedModel};
+use super::matrix::{peak_values, record_files, run_parallel, MatrixArgs};
 use super::record::{ground_motion, parse_components, read_samples};
 use super::scenario::{self, Scenario};
-use super::track::TrackArgs;
 use rows::CaseRow;
 
 /// The options of `campaign`.
@@ -58,46 +57,19 @@ pub enum CampaignCommand {
 /// The options of a campaign run.
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
-    /// Bridge TOML.
-    #[arg(long, required = true)]
-    pub bridge: Option<PathBuf>,
-    /// Train TOML.
-    #[arg(long, required = true)]
-    pub train: Option<PathBuf>,
-    /// Record files, or directories (every .csv, .AT2, .V2 inside).
-    #[arg(long, num_args = 1.., required = true)]
-    pub records: Vec<PathBuf>,
-    /// Speeds \[km/h\], comma-separated.
-    #[arg(long, value_delimiter = ',', required = true)]
-    pub speeds: Vec<f64>,
-    /// PGA \[g\], comma-separated (horizontal vector).
-    #[arg(long, value_delimiter = ',', required = true)]
-    pub pga: Vec<f64>,
+    /// The model, records, speeds and PGA levels.
+    #[command(flatten)]
+    pub matrix: MatrixArgs,
     /// Which components face across the track: `both` (h1, then h2, for
     /// two-component records) or `h1`.
     #[arg(long, default_value = "both")]
     pub across: String,
-    /// Bridge modes of the reduced model.
-    #[arg(long, default_value_t = 60)]
-    pub modes: usize,
-    /// Vertical = this ratio × h1 (records without a vertical).
-    #[arg(long, default_value_t = 2.0 / 3.0)]
-    pub vertical_ratio: f64,
-    /// Time step \[s\].
-    #[arg(long, default_value_t = 1e-3)]
-    pub dt: f64,
     /// Run only shard i of n (1-based): the cases whose index is i − 1 mod n.
     #[arg(long)]
     pub shard: Option<String>,
-    /// Parallel cases (default: the machine's cores).
-    #[arg(long)]
-    pub jobs: Option<usize>,
     /// Output directory: cases.csv, summary.json, meta.json, plots.
     #[arg(long, default_value = "out/campaign")]
     pub out: PathBuf,
-    /// Track irregularities and hunting.
-    #[command(flatten)]
-    pub track: TrackArgs,
 }
 
 /// One case of the matrix.
@@ -136,16 +108,8 @@ pub fn run(args: &CampaignArgs) -> anyhow::Result<()> {
 
 fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
     let started = Instant::now();
-    let (Some(bridge), Some(train)) = (&args.bridge, &args.train) else {
-        bail!("--bridge and --train are required");
-    };
-    anyhow::ensure!(
-        args.speeds
-            .iter()
-            .chain(&args.pga)
-            .all(|v| v.is_finite() && *v > 0.0),
-        "--speeds and --pga must be positive numbers"
-    );
+    let m = &args.matrix;
+    let (bridge, train) = m.checked()?;
     let orientations = match args.across.as_str() {
         "both" => 2,
         "h1" => 1,
@@ -153,7 +117,7 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
     };
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
     // Read every record before building anything: a bad file fails at once.
-    let files = record_files(&args.records)?;
+    let files = record_files(&m.records)?;
     let records: Vec<(String, Vec<Sample>)> = files
         .iter()
         .map(|f| {
@@ -165,20 +129,20 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
             Ok((name, read_samples(f)?))
         })
         .collect::<anyhow::Result<_>>()?;
-    let model = ReducedModel::build(bridge, train, (args.modes, args.dt), &args.track)?;
+    let model = m.reduced_model()?;
     let pkg = ModelPackage::parse(&model.bytes)
         .map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
     let consist = model.train.consist();
     let cfg = EngineConfig {
-        dt: args.dt,
+        dt: m.dt,
         ..EngineConfig::with_limits(pkg.limits())
     };
     let mut cases = Vec::new();
     for (record, (_, samples)) in records.iter().enumerate() {
         let components = samples.first().map_or(1, |s| usize::from(s.components));
         for across in 0..orientations.min(components.max(1)) {
-            for &speed_kmh in &args.speeds {
-                for &pga_g in &args.pga {
+            for &speed_kmh in &m.speeds {
+                for &pga_g in &m.pga {
                     cases.push(Case {
                         index: 0,
                         record,
@@ -205,8 +169,8 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
             i + 1
         )),
         records.len(),
-        args.speeds.len(),
-        args.pga.len()
+        m.speeds.len(),
+        m.pga.len()
     );
     let run_case = |case: &Case| -> anyhow::Result<CaseRow> {
         let (name, samples) = &records[case.record];
@@ -216,7 +180,7 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
         } else {
             ACROSS[case.across].1
         })?;
-        let ground = ground_motion(samples, map, Some(case.pga_g), Some(args.vertical_ratio))?;
+        let ground = ground_motion(samples, map, Some(case.pga_g), Some(m.vertical_ratio))?;
         let sc = Scenario::new(
             &ground,
             (pkg.track_length(), model.train.length()),
@@ -244,7 +208,7 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
             wall_s: o.wall,
         })
     };
-    let results = run_parallel(&cases, args.jobs, run_case);
+    let results = run_parallel(&cases, m.jobs, run_case);
     let mut done = Vec::with_capacity(results.len());
     for (case, r) in cases.iter().zip(results) {
         done.push(r.with_context(|| {
@@ -262,15 +226,15 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
         "bridge": bridge.display().to_string(),
         "train": train.display().to_string(),
         "modes": pkg.mode_count(),
-        "dt": args.dt,
-        "track": args.track.label(),
-        "vertical_ratio": args.vertical_ratio,
+        "dt": m.dt,
+        "track": m.track.label(),
+        "vertical_ratio": m.vertical_ratio,
         "records": records.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>(),
         "across": args.across,
-        "speeds_kmh": args.speeds,
-        "pga_g": args.pga,
+        "speeds_kmh": m.speeds,
+        "pga_g": m.pga,
         "total_cases": total,
-        "limits": limit_values(&pkg.limits()),
+        "limits": pkg.limits().values(),
         "shard": shard.map(|(i, n)| json!([i + 1, n])),
     });
     finish(&args.out, meta, &done, started.elapsed().as_secs_f64())
