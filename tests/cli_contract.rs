@@ -453,3 +453,34 @@ fn synth_records_read_back() {
         assert!((pga_g - 0.25).abs() < 1e-6, "{pga_g}");
     }
 }
+
+/// Ctrl-C (SIGINT) stops `monitor` normally: exit status 0 and its CSV
+/// written (nothing lost), instead of the default death by signal.
+#[test]
+fn monitor_stops_cleanly_on_ctrl_c() {
+    let dir = tempdir("monitor-sigint");
+    let csv = dir.join("advisories.csv");
+    let _ = std::fs::remove_file(&csv);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_railquake"))
+        .args([
+            "monitor",
+            "--bridge",
+            "viaduct-10x32",
+            "--run",
+            &format!("sigint-{}", std::process::id()),
+            "--csv",
+            csv.to_str().unwrap(),
+        ])
+        .current_dir(root())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let sent = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    let status = child.wait().unwrap();
+    assert!(status.success(), "{status:?}");
+    assert!(std::fs::read_to_string(&csv).unwrap().starts_with("seq"));
+}

@@ -17,3 +17,4 @@ pub mod payload;
 pub mod placement;
 pub mod replay;
 pub mod services;
+pub mod shutdown;

@@ -16,6 +16,7 @@ use railquake_runtime::payload::GroundPacket;
 use railquake_runtime::placement::{fifo_priority, pin_current_thread};
 use railquake_runtime::replay::{replay, Fault, ReplayOptions};
 use railquake_runtime::services::{node, quiet_logs, Names, Sender};
+use railquake_runtime::shutdown;
 use serde::Deserialize;
 
 use super::record::{ground_motion, parse_components, read_samples};
@@ -82,11 +83,20 @@ fn default_modes() -> usize {
     60
 }
 
-/// Sets `stop` after `duration` seconds (never without one), or returns as
-/// soon as someone else sets it.
+/// Sets `stop` after `duration` seconds (never without one) or at Ctrl-C /
+/// SIGTERM (the part then ends normally: its summary printed, its files
+/// written); returns as soon as someone else sets it.
 fn stop_after(duration: Option<f64>, stop: &AtomicBool) {
+    if let Err(e) = shutdown::install() {
+        eprintln!("warning: Ctrl-C will not stop cleanly: {e}");
+    }
     let started = std::time::Instant::now();
     while !stop.load(Ordering::Relaxed) {
+        if shutdown::requested() {
+            eprintln!("stopping (signal)");
+            stop.store(true, Ordering::Relaxed);
+            return;
+        }
         if duration.is_some_and(|d| started.elapsed().as_secs_f64() >= d) {
             stop.store(true, Ordering::Relaxed);
             return;
@@ -101,7 +111,7 @@ pub struct ServeArgs {
     /// Service configuration TOML.
     #[arg(long)]
     pub config: PathBuf,
-    /// Stop after this many seconds (default: run until killed).
+    /// Stop after this many seconds (default: until Ctrl-C or SIGTERM).
     #[arg(long)]
     pub duration: Option<f64>,
     #[command(flatten)]
@@ -310,7 +320,7 @@ pub struct MonitorArgs {
     /// Also write every advisory to this CSV at the end.
     #[arg(long)]
     pub csv: Option<PathBuf>,
-    /// Stop after this many seconds (default: run until killed).
+    /// Stop after this many seconds (default: until Ctrl-C or SIGTERM).
     #[arg(long)]
     pub duration: Option<f64>,
     #[command(flatten)]
