@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use railquake_core::records::{Format, RecordReader, Units};
 use railquake_core::triggers::GroundTriggers;
 use railquake_rom::motion::integrate::velocity_displacement;
-use railquake_rom::motion::intensity::{arias, intensities, significant_duration};
+use railquake_rom::motion::intensity::{arias, husid_time, intensities, significant_duration};
 use railquake_rom::motion::spectrum::{fourier_amplitude, ordinate, response};
 use railquake_rom::motion::Accelerogram;
 use railquake_rom::GRAVITY;
@@ -68,26 +68,32 @@ fn harmonic_spectrum_matches_the_closed_form() {
     let a = sampled(h, n, |t| amp * (big_omega * t).sin());
     for period in [0.3, 1.0, 3.0] {
         let omega = 2.0 * PI / period;
-        let got = ordinate(&a, period, zeta).unwrap();
+        // Peaks within the record (the free swing after it has no closed
+        // form here and is not compared).
+        let (got_sd, got_sv) = response(&a, period, zeta)
+            .unwrap()
+            .take(n - 1)
+            .fold((0.0f64, 0.0f64), |(d, v), [u, ud]| {
+                (d.max(u.abs()), v.max(ud.abs()))
+            });
         let (mut sd, mut sv) = (0.0f64, 0.0f64);
         for i in 1..n {
             let [u, ud] = harmonic_response(amp, big_omega, omega, zeta, i as f64 * h);
             sd = sd.max(u.abs());
             sv = sv.max(ud.abs());
         }
-        // The free tail after 20 s cannot exceed the steady amplitude seen
-        // before it: the record's own peaks decide.
         assert!(
-            (got.sd_m / sd - 1.0).abs() < 1e-4,
-            "T {period}: SD {} vs {sd}",
-            got.sd_m
+            (got_sd / sd - 1.0).abs() < 1e-4,
+            "T {period}: SD {got_sd} vs {sd}"
         );
         assert!(
-            (got.sv_mps / sv - 1.0).abs() < 1e-4,
-            "T {period}: SV {} vs {sv}",
-            got.sv_mps
+            (got_sv / sv - 1.0).abs() < 1e-4,
+            "T {period}: SV {got_sv} vs {sv}"
         );
-        assert!((got.psa_mps2 - omega * omega * got.sd_m).abs() < 1e-12 * got.psa_mps2);
+        // The spectrum reads the same response, and its free swing after.
+        let o = ordinate(&a, period, zeta).unwrap();
+        assert!(o.sd_m >= got_sd && o.sv_mps >= got_sv);
+        assert!((o.psa_mps2 - omega * omega * o.sd_m).abs() < 1e-12 * o.psa_mps2);
     }
 }
 
@@ -154,14 +160,12 @@ fn exact_spectrum_matches_fine_newmark() {
             // Read at the record's instants, as the exact spectrum is.
             peak = peak.max(u.abs());
         }
-        let exact = ordinate(&a, period, zeta).unwrap().sd_m;
-        // Both read over the record only: the exact one's free tail may add
-        // a later peak, so compare within the record.
+        // Both read over the record only (the exact one's free tail may add
+        // a later peak).
         let within: f64 = response(&a, period, zeta)
             .unwrap()
             .take(a.values().len() - 1)
             .fold(0.0, |m, [x, _]| m.max(x.abs()));
-        assert!(within <= exact);
         assert!(
             (within / peak - 1.0).abs() < 1e-3,
             "T {period}: exact {within} vs Newmark {peak}"
@@ -202,8 +206,8 @@ fn pgv_of_a_known_velocity() {
 /// A sine of amplitude A over whole cycles of total length T_d:
 /// I_a = π/(2g) · A² T_d / 2. Squaring the linear interpolant loses
 /// (ωh)²/6 of ∫a² (2.6e-5 at f = 2 Hz, h = 1 ms); tolerance 1e-4.
-/// Its Husid curve is t/T_d − sin(2ωt)/(2ωT_d), so D5–95 is 0.9 T_d within
-/// 1/(2ω) at each end.
+/// Its Husid curve is H(t) = t/T_d − sin(2ωt)/(2ωT_d): each of the 5 % and
+/// 95 % times, solved here by bisection, is met within a step.
 #[test]
 fn arias_of_a_sine() {
     let (amp, w, h, td): (f64, f64, f64, f64) = (2.0, 4.0 * PI, 0.001, 10.0);
@@ -215,8 +219,22 @@ fn arias_of_a_sine() {
         (got / expected - 1.0).abs() < 1e-4,
         "Arias {got} vs {expected}"
     );
+    let husid = |t: f64| t / td - (2.0 * w * t).sin() / (2.0 * w * td);
+    for fraction in [0.05, 0.95, 0.37] {
+        let (mut lo, mut hi) = (0.0, td);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if husid(mid) < fraction {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let t = husid_time(&a, fraction);
+        assert!((t - lo).abs() < h, "{fraction}: {t} vs {lo}");
+    }
     let d = significant_duration(&a, 0.05, 0.95);
-    assert!((d - 0.9 * td).abs() <= 1.0 / w + h, "D5-95 {d}");
+    assert!((d - (husid_time(&a, 0.95) - husid_time(&a, 0.05))).abs() < 1e-15);
 }
 
 /// Fourier amplitude of a sine on a whole number of its bins: A N h / 2 at

@@ -5,12 +5,15 @@
 //! taken to discrete time by the bilinear transform with the corner
 //! prewarped, Ω = (2/h) tan(πfh), so that the digital response is
 //!   |H(f)|² = 1 / (1 + (tan(πf_c h)/tan(πf h))^{2N}),
-//! realised as second-order sections (pole pairs at θ_k = π(2k−1)/(2N),
-//! Q_k = 1/(2 cos θ_k)) and, for odd N, one first-order section. Run forward
-//! and backward, the phase cancels and the gain is |H|² (one half at f_c).
-//! The record is padded with zeros on both sides for the filter's transients,
-//! 1.5 N / f_c seconds each (Converse & Brady, USGS OFR 92-296A), and
-//! returned at its own length.
+//! realised as second-order sections (pole pairs at θ_k = π(2k−1)/(2N) from
+//! the imaginary axis, damping sin θ_k, Q_k = 1/(2 sin θ_k)) and, for odd N,
+//! one first-order section. Run forward and backward, the phase cancels and
+//! the gain is |H|² (one half at f_c). The record is padded with zeros on
+//! both sides for the filter's transients, 1.5 N / f_c seconds each (Converse
+//! & Brady, USGS OFR 92-296A), and the padded record is returned: cutting the
+//! pads off again would leave a velocity and displacement that no longer
+//! integrate from the filtered acceleration (Boore 2005); the time origin
+//! moves back by the pad.
 
 use std::f64::consts::PI;
 
@@ -128,21 +131,24 @@ impl HighPass {
     fn sections(&self, dt: f64) -> Result<Vec<Section>, MotionError> {
         let nyquist = 0.5 / dt;
         if !(self.corner_hz.is_finite() && self.corner_hz > 0.0 && self.corner_hz < nyquist) {
-            return Err(MotionError::BadParameter(
-                "the high-pass corner must lie between 0 and the Nyquist frequency",
-            ));
+            return Err(MotionError::BadParameter(format!(
+                "the high-pass corner {} Hz must lie between 0 and the Nyquist frequency {nyquist} Hz (step {dt} s)",
+                self.corner_hz
+            )));
         }
         if !(1..=8).contains(&self.order) {
-            return Err(MotionError::BadParameter(
-                "the high-pass order must be 1 to 8",
-            ));
+            return Err(MotionError::BadParameter(format!(
+                "the high-pass order must be 1 to 8 (got {})",
+                self.order
+            )));
         }
         let k = (PI * self.corner_hz * dt).tan();
         let n = self.order;
         let mut out = Vec::new();
         for j in 1..=n / 2 {
+            // The pole pair's angle from the imaginary axis; ζ = sin of it.
             let theta = PI * (2 * j - 1) as f64 / (2 * n) as f64;
-            let q = 1.0 / (2.0 * theta.cos());
+            let q = 1.0 / (2.0 * theta.sin());
             let norm = 1.0 / (1.0 + k / q + k * k);
             out.push(Section {
                 b: [norm, -2.0 * norm, norm],
@@ -166,12 +172,23 @@ impl HighPass {
         1.0 / (1.0 + ratio.powi(2 * self.order as i32))
     }
 
-    /// The record filtered forward and backward (zero phase), with the zero
-    /// padding described in the module.
+    /// Samples of zero padding on each side for step `dt`.
+    pub fn pad_samples(&self, dt: f64) -> usize {
+        (1.5 * self.order as f64 / self.corner_hz / dt).ceil() as usize
+    }
+
+    /// The record padded and filtered forward and backward (zero phase): its
+    /// length grows by [`Self::pad_samples`] at both ends.
     pub fn apply(&self, a: &Accelerogram) -> Result<Accelerogram, MotionError> {
         let sections = self.sections(a.dt())?;
-        let pad = (1.5 * self.order as f64 / self.corner_hz / a.dt()).ceil() as usize;
+        let pad = self.pad_samples(a.dt());
         let n = a.values().len();
+        if pad > MAX_PAD {
+            return Err(MotionError::BadParameter(format!(
+                "a high-pass corner of {} Hz would pad the record with {pad} samples (more than {MAX_PAD})",
+                self.corner_hz
+            )));
+        }
         let mut x = vec![0.0; n + 2 * pad];
         x[pad..pad + n].copy_from_slice(a.values());
         for s in &sections {
@@ -182,48 +199,57 @@ impl HighPass {
             s.run(&mut x);
         }
         x.reverse();
-        a.with_values(x[pad..pad + n].to_vec())
+        a.with_values(x)
     }
 }
+
+/// Most padding samples a filter may ask for (10⁸: 800 MB of f64).
+const MAX_PAD: usize = 100_000_000;
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
     /// The zero-phase gain of sines well inside the record equals the closed
-    /// form |H(f)|² at, below and above the corner. Tolerance: a 200 s sine
-    /// has ends where the filter rings; measured over the middle 100 s the
-    /// amplitude is the steady state to the 1e-3 that the residual of the
-    /// least-squares amplitude fit (over whole periods) allows.
+    /// form |H(f)|² at, below and above the corner, for orders 1 to 5 (odd
+    /// orders have a first-order section and their own pole angles).
+    /// Tolerance: a 200 s sine has ends where the filter rings; measured over
+    /// the middle 100 s the amplitude is the steady state to the 1e-3 that
+    /// the residual of the least-squares amplitude fit (over whole periods)
+    /// allows.
     #[test]
     fn zero_phase_gain_matches_the_closed_form() {
         let dt = 0.01;
-        let hp = HighPass {
-            corner_hz: 0.1,
-            order: 4,
-        };
-        for f in [0.05, 0.1, 0.2, 1.0] {
-            let x: Vec<f64> = (0..20_001)
-                .map(|i| (2.0 * PI * f * i as f64 * dt).sin())
-                .collect();
-            let y = hp.apply(&Accelerogram::new(dt, x).unwrap()).unwrap();
-            // Least-squares amplitude of sin and cos over 50–150 s (whole periods).
-            let (mut s, mut c) = (0.0, 0.0);
-            let (i0, i1) = (5_000, 15_000);
-            for i in i0..i1 {
-                let w = 2.0 * PI * f * i as f64 * dt;
-                s += y.values()[i] * w.sin();
-                c += y.values()[i] * w.cos();
+        for order in 1..=5 {
+            let hp = HighPass {
+                corner_hz: 0.1,
+                order,
+            };
+            let pad = hp.pad_samples(dt);
+            for f in [0.05, 0.1, 0.2, 1.0] {
+                let x: Vec<f64> = (0..20_001)
+                    .map(|i| (2.0 * PI * f * i as f64 * dt).sin())
+                    .collect();
+                let y = hp.apply(&Accelerogram::new(dt, x).unwrap()).unwrap();
+                assert_eq!(y.values().len(), 20_001 + 2 * pad);
+                // Least-squares amplitude of sin and cos over 50–150 s (whole periods).
+                let (mut s, mut c) = (0.0, 0.0);
+                let (i0, i1) = (5_000, 15_000);
+                for i in i0..i1 {
+                    let w = 2.0 * PI * f * i as f64 * dt;
+                    s += y.values()[pad + i] * w.sin();
+                    c += y.values()[pad + i] * w.cos();
+                }
+                let m = (i1 - i0) as f64 / 2.0;
+                let gain = ((s / m).powi(2) + (c / m).powi(2)).sqrt();
+                let phase = (c / m).atan2(s / m);
+                let expected = hp.zero_phase_gain(f, dt);
+                assert!(
+                    (gain - expected).abs() < 1e-3,
+                    "order {order}, f {f}: gain {gain} vs {expected}"
+                );
+                assert!(phase.abs() < 1e-3 || gain < 1e-3, "f {f}: phase {phase}");
             }
-            let m = (i1 - i0) as f64 / 2.0;
-            let gain = ((s / m).powi(2) + (c / m).powi(2)).sqrt();
-            let phase = (c / m).atan2(s / m);
-            let expected = hp.zero_phase_gain(f, dt);
-            assert!(
-                (gain - expected).abs() < 1e-3,
-                "f {f}: gain {gain} vs {expected}"
-            );
-            assert!(phase.abs() < 1e-3 || gain < 1e-3, "f {f}: phase {phase}");
         }
     }
 

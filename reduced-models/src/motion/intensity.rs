@@ -79,29 +79,32 @@ pub fn arias(a: &Accelerogram) -> f64 {
     PI / (2.0 * GRAVITY) * cumulative_square(a).last().copied().unwrap_or(0.0)
 }
 
-/// Time between the fractions `from` and `to` of the Arias intensity \[s\]
-/// (0 for a record without motion).
-pub fn significant_duration(a: &Accelerogram, from: f64, to: f64) -> f64 {
+/// The time at which the Husid curve (∫₀ᵗ a² / ∫ a²) reaches `fraction`
+/// \[s\], interpolated linearly within the step (0 for a record without
+/// motion).
+pub fn husid_time(a: &Accelerogram, fraction: f64) -> f64 {
     let c = cumulative_square(a);
     let total = c.last().copied().unwrap_or(0.0);
     if total <= 0.0 {
         return 0.0;
     }
-    let crossing = |level: f64| -> f64 {
-        let target = level * total;
-        let j = c.partition_point(|v| *v < target);
-        if j == 0 {
-            return 0.0;
-        }
-        let (c0, c1) = (c[j - 1], c[j.min(c.len() - 1)]);
-        let w = if c1 > c0 {
-            (target - c0) / (c1 - c0)
-        } else {
-            0.0
-        };
-        ((j - 1) as f64 + w) * a.dt()
+    let target = fraction * total;
+    let j = c.partition_point(|v| *v < target);
+    if j == 0 {
+        return 0.0;
+    }
+    let (c0, c1) = (c[j - 1], c[j.min(c.len() - 1)]);
+    let w = if c1 > c0 {
+        (target - c0) / (c1 - c0)
+    } else {
+        0.0
     };
-    crossing(to) - crossing(from)
+    ((j - 1) as f64 + w) * a.dt()
+}
+
+/// Time between the fractions `from` and `to` of the Arias intensity \[s\].
+pub fn significant_duration(a: &Accelerogram, from: f64, to: f64) -> f64 {
+    husid_time(a, to) - husid_time(a, from)
 }
 
 /// Housner's spectrum intensity ∫ PSV(T, 0.2) dT over 0.1–2.5 s \[m\].

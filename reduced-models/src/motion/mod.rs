@@ -44,9 +44,9 @@ pub enum MotionError {
     /// A value is not finite.
     #[error("sample {0} is not finite")]
     NonFinite(usize),
-    /// A parameter is out of range.
+    /// A parameter is out of range (the message names it and its value).
     #[error("{0}")]
-    BadParameter(&'static str),
+    BadParameter(String),
 }
 
 /// One component of an accelerogram, uniformly sampled from t = 0.

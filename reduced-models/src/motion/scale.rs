@@ -22,13 +22,13 @@ pub fn factor_to_psa(
 
 fn factor(now: f64, target: f64) -> Result<f64, MotionError> {
     if !(target.is_finite() && target > 0.0) {
-        return Err(MotionError::BadParameter(
-            "a scaling target must be positive",
-        ));
+        return Err(MotionError::BadParameter(format!(
+            "a scaling target must be positive (got {target})"
+        )));
     }
     if now <= 0.0 {
         return Err(MotionError::BadParameter(
-            "the record has no motion to scale",
+            "the record has no motion to scale".into(),
         ));
     }
     Ok(target / now)
@@ -58,14 +58,17 @@ pub fn rotate_to_track(
 ) -> Result<(Vec<f64>, Vec<f64>), MotionError> {
     let [a1, a2] = azimuths_deg.map(f64::to_radians);
     if (a1 - a2).cos().abs() > 1e-9 {
-        return Err(MotionError::BadParameter(
-            "the two horizontal components must be orthogonal",
-        ));
+        return Err(MotionError::BadParameter(format!(
+            "the two horizontal components must be orthogonal (azimuths {}° and {}°)",
+            azimuths_deg[0], azimuths_deg[1]
+        )));
     }
     if h[0].len() != h[1].len() {
-        return Err(MotionError::BadParameter(
-            "the two horizontal components differ in length",
-        ));
+        return Err(MotionError::BadParameter(format!(
+            "the two horizontal components differ in length ({} and {} samples)",
+            h[0].len(),
+            h[1].len()
+        )));
     }
     let gx = track_deg.to_radians();
     let gy = gx - std::f64::consts::FRAC_PI_2;

@@ -41,10 +41,14 @@ pub fn response(
     zeta: f64,
 ) -> Result<impl Iterator<Item = [f64; 2]> + '_, MotionError> {
     if !(t.is_finite() && t > 0.0) {
-        return Err(MotionError::BadParameter("periods must be positive"));
+        return Err(MotionError::BadParameter(format!(
+            "periods must be positive (got {t})"
+        )));
     }
     if !(zeta.is_finite() && (0.0..1.0).contains(&zeta)) {
-        return Err(MotionError::BadParameter("damping must be in [0, 1)"));
+        return Err(MotionError::BadParameter(format!(
+            "damping must be in [0, 1) (got {zeta})"
+        )));
     }
     let step = SdofStep::new(2.0 * PI / t, zeta, a.dt());
     let free = (t / a.dt()).ceil() as usize;

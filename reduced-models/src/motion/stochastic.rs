@@ -17,6 +17,9 @@ use std::f64::consts::PI;
 use super::{Accelerogram, MotionError};
 use crate::random::{spectral_series, SeriesGrid, SplitMix64};
 
+/// Most samples a record may have (10⁸: 800 MB of f64).
+const MAX_SAMPLES: usize = 100_000_000;
+
 /// The filtered-white-noise spectrum.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GroundFilter {
@@ -54,9 +57,10 @@ impl GroundFilter {
         if ok(self.omega_g, self.zeta_g) && self.clough_penzien.is_none_or(|(w, z)| ok(w, z)) {
             Ok(())
         } else {
-            Err(MotionError::BadParameter(
-                "filter frequencies and damping ratios must be positive",
-            ))
+            Err(MotionError::BadParameter(format!(
+                "filter frequencies and damping ratios must be positive (ω_g {}, ζ_g {}, Clough–Penzien {:?})",
+                self.omega_g, self.zeta_g, self.clough_penzien
+            )))
         }
     }
 }
@@ -116,11 +120,19 @@ impl StochasticMotion {
             && e.decay.is_finite()
             && e.decay >= 0.0)
         {
-            return Err(MotionError::BadParameter(
-                "duration, step and envelope times must be positive and ordered",
-            ));
+            return Err(MotionError::BadParameter(format!(
+                "duration {} s and step {} s must be positive, the envelope's rise end {} s positive and at most its strong end {} s, its decay {} 1/s at least 0",
+                self.duration, self.dt, e.rise_end, e.strong_end, e.decay
+            )));
         }
-        let samples = (self.duration / self.dt).round() as usize + 1;
+        let samples = self.duration / self.dt;
+        if samples > MAX_SAMPLES as f64 {
+            return Err(MotionError::BadParameter(format!(
+                "{} s at {} s is {samples:.0} samples (at most {MAX_SAMPLES})",
+                self.duration, self.dt
+            )));
+        }
+        let samples = samples.round() as usize + 1;
         let grid = SeriesGrid {
             samples,
             spacing: self.dt,
@@ -155,7 +167,7 @@ mod tests {
     /// G₀ π ω_g (1 + 4ζ_g²)/(4ζ_g) less what lies above the Nyquist
     /// frequency, ∫_{ω_N}^∞ G ≈ G₀ 4ζ_g²ω_g²/ω_N (the tail's ω⁻² asymptote;
     /// its next term is O((ω_g/ω_N)²) of it, here 6e-4). Tolerance 1e-3: the
-    /// Riemann sum's error at Δω = 0.003 rad/s is far below that.
+    /// Riemann sum's error at Δω = 6e-4 rad/s is far below that.
     #[test]
     fn kanai_tajimi_variance_matches_the_closed_form() {
         let filter = GroundFilter {
