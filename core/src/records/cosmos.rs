@@ -56,18 +56,23 @@ impl Fields {
         (per_line > 0 && width > 0).then_some(Self { per_line, width })
     }
 
-    /// The fields of a line: fixed-width columns, or (when a line is not
-    /// laid out in them, e.g. a short last line) whitespace-separated.
-    fn split<'l>(&self, line: &'l str) -> impl Iterator<Item = &'l str> {
+    /// The fields of a line, blank ones as `None`: its fixed-width columns
+    /// (fields may touch, "-2.00000-100.00000"), or its whitespace-separated
+    /// words when it is not laid out in them (longer than the format's
+    /// line, or a column holding two numbers: a free-format line).
+    fn split<'l>(&self, line: &'l str) -> impl Iterator<Item = Option<&'l str>> {
         let line = line.trim_end();
-        let fixed = line.is_ascii() && line.len() <= self.per_line * self.width;
         let (w, n) = (self.width, line.len());
-        let columns = (0..n.div_ceil(w))
+        let column = move |k: usize| line.get(k * w..((k + 1) * w).min(n));
+        let columns = n.div_ceil(w);
+        let fixed = line.is_ascii()
+            && n <= self.per_line * w
+            && (0..columns).all(|k| column(k).is_some_and(|c| !c.trim().contains(' ')));
+        let fixed_fields = (0..columns)
             .filter(move |_| fixed)
-            .filter_map(move |k| line.get(k * w..((k + 1) * w).min(n)))
-            .filter(|f| !f.trim().is_empty());
-        let words = line.split_whitespace().filter(move |_| !fixed);
-        columns.chain(words)
+            .map(move |k| column(k).map(str::trim).filter(|c| !c.is_empty()));
+        let words = line.split_whitespace().filter(move |_| !fixed).map(Some);
+        fixed_fields.chain(words)
     }
 }
 
@@ -164,12 +169,18 @@ impl CosmosReader {
             Block::RealCount => {
                 let (lines, fields) = block_header(line).ok_or(bad)?;
                 self.header_fields = fields;
+                if lines == 0 {
+                    // No real header: no sampling interval either.
+                    return Err(err(RecordErrorKind::BadSampling));
+                }
                 self.block = Block::Reals { lines, next: 1 };
             }
             Block::Reals { lines, mut next } => {
-                for field in self.header_fields.split(line) {
+                // A blank field is a value too (unknown): counting it keeps
+                // R62 where it is.
+                for (i, field) in self.header_fields.split(line).enumerate() {
                     if next == REAL_DT_MS {
-                        let ms = finite(field, 1).map_err(err)?;
+                        let ms = finite(field.unwrap_or(""), i + 1).map_err(err)?;
                         if ms <= 0.0 {
                             return Err(err(RecordErrorKind::BadSampling));
                         }
@@ -213,14 +224,23 @@ impl CosmosReader {
                     .and_then(|(c, _)| c.trim().parse::<u32>().ok())
                     .ok_or(bad)?;
                 self.scale = units_scale(code).ok_or(bad)?;
-                let format = line.split_once("Format=").ok_or(bad)?.1;
+                let format = line
+                    .split_once("Format")
+                    .ok_or(bad)?
+                    .1
+                    .trim_start_matches([' ', '=']);
                 self.data_fields = Fields::parse(format).ok_or(bad)?;
                 self.block = Block::Values(npts);
             }
             Block::Values(0) | Block::Done => self.block = Block::Done,
             Block::Values(left) => {
+                if line.trim_start().starts_with("End-of-data") {
+                    return Err(err(RecordErrorKind::TooFewSamples { missing: left }));
+                }
                 let mut left = left;
                 for (i, field) in self.data_fields.split(line).enumerate() {
+                    // Blank columns (a short last line) hold nothing.
+                    let Some(field) = field else { continue };
                     if left == 0 {
                         return Err(err(RecordErrorKind::TooManySamples));
                     }
@@ -358,6 +378,48 @@ mod tests {
         ))
         .unwrap_err();
         assert_eq!(e.kind, RecordErrorKind::BadNumber { field: 2 });
+    }
+
+    /// A blank real-header field before R62 is counted (R62 stays R62); a
+    /// file that ends its data early says how many values are missing.
+    #[test]
+    fn blanks_and_short_data_are_handled() {
+        let text = fixture(
+            "      10.000000",
+            "cm/sec2(04)",
+            "   1.00000   2.00000   3.00000   4.00000   5.00000\n",
+        );
+        // Blank out R61 (the field before R62) on its line.
+        let blanked = text.replacen(
+            "    -999.000000      10.000000",
+            concat!("               ", "      10.000000"),
+            1,
+        );
+        assert_ne!(blanked, text);
+        let got = read(&blanked).unwrap();
+        assert!((got[1] - 0.01).abs() < 1e-15);
+        let short = fixture("      10.000000", "cm/sec2(04)", "   1.00000   2.00000\n");
+        let mut r = CosmosReader::default();
+        let e = short
+            .lines()
+            .map(|l| r.feed_line(l))
+            .find_map(Result::err)
+            .unwrap();
+        assert_eq!(e.kind, RecordErrorKind::TooFewSamples { missing: 3 });
+    }
+
+    #[test]
+    fn free_format_lines_split_on_white_space() {
+        let f = Fields {
+            per_line: 8,
+            width: 10,
+        };
+        let got: std::vec::Vec<_> = f.split("1.0 2.0").collect();
+        assert_eq!(got, [Some("1.0"), Some("2.0")]);
+        let got: std::vec::Vec<_> = f.split("   1.00000-100.00000          ").collect();
+        assert_eq!(got, [Some("1.00000"), Some("-100.00000")]);
+        let got: std::vec::Vec<_> = f.split("             1.00000").collect();
+        assert_eq!(got, [None, Some("1.00000")]);
     }
 
     #[test]

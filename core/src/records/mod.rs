@@ -87,6 +87,11 @@ pub enum RecordErrorKind {
     TimeNotIncreasing,
     /// More samples than the header's NPTS.
     TooManySamples,
+    /// The data ended before the header's count of samples.
+    TooFewSamples {
+        /// Samples still announced.
+        missing: usize,
+    },
     /// The sampling interval or frequency is not positive.
     BadSampling,
 }
@@ -123,6 +128,12 @@ impl core::fmt::Display for RecordError {
             RecordErrorKind::TimeNotIncreasing => write!(f, "line {l}: time does not increase"),
             RecordErrorKind::TooManySamples => {
                 write!(f, "line {l}: more samples than the header's NPTS")
+            }
+            RecordErrorKind::TooFewSamples { missing } => {
+                write!(
+                    f,
+                    "line {l}: the data ends {missing} samples short of the header's count"
+                )
             }
             RecordErrorKind::BadSampling => {
                 write!(f, "line {l}: sampling interval is not positive")
