@@ -472,9 +472,14 @@ fn monitor_stops_cleanly_on_ctrl_c() {
             csv.to_str().unwrap(),
         ])
         .current_dir(root())
+        .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(1500));
+    // Its first line comes after the signal handler is in place.
+    let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    std::io::BufRead::read_line(&mut err, &mut line).unwrap();
+    assert!(line.contains("Ctrl-C stops"), "{line}");
     let sent = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()

@@ -59,7 +59,9 @@ impl MatrixArgs {
                 .iter()
                 .chain(&self.pga)
                 .all(|v| v.is_finite() && *v > 0.0),
-            "--speeds and --pga must be positive numbers"
+            "--speeds and --pga must be positive numbers (got --speeds {:?} --pga {:?})",
+            self.speeds,
+            self.pga
         );
         match (&self.bridge, &self.train) {
             (Some(b), Some(t)) => Ok((b, t)),

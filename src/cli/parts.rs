@@ -84,12 +84,10 @@ fn default_modes() -> usize {
 }
 
 /// Sets `stop` after `duration` seconds (never without one) or at Ctrl-C /
-/// SIGTERM (the part then ends normally: its summary printed, its files
-/// written); returns as soon as someone else sets it.
+/// SIGTERM once [`stop_on_signals`] ran (the part then ends normally: its
+/// summary printed, its files written); returns as soon as someone else
+/// sets it.
 fn stop_after(duration: Option<f64>, stop: &AtomicBool) {
-    if let Err(e) = shutdown::install() {
-        eprintln!("warning: Ctrl-C will not stop cleanly: {e}");
-    }
     let started = std::time::Instant::now();
     while !stop.load(Ordering::Relaxed) {
         if shutdown::requested() {
@@ -102,6 +100,13 @@ fn stop_after(duration: Option<f64>, stop: &AtomicBool) {
             return;
         }
         std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// Routes Ctrl-C and SIGTERM to [`stop_after`].
+fn stop_on_signals() {
+    if let Err(e) = shutdown::install() {
+        eprintln!("warning: Ctrl-C will not stop cleanly: {e}");
     }
 }
 
@@ -121,6 +126,7 @@ pub struct ServeArgs {
 /// Runs the decision service.
 pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
     quiet_logs();
+    stop_on_signals();
     let text = std::fs::read_to_string(&args.config)
         .with_context(|| format!("cannot read {}", args.config.display()))?;
     let cfg: ServiceConfig =
@@ -330,11 +336,13 @@ pub struct MonitorArgs {
 /// Runs the monitor.
 pub fn run_monitor(args: &MonitorArgs) -> anyhow::Result<()> {
     quiet_logs();
+    stop_on_signals();
     let names = args.run.names();
     let (ready, stop) = (AtomicBool::new(false), AtomicBool::new(false));
     let n = node("railquake-monitor")?;
     let packets = std::thread::scope(|s| {
         s.spawn(|| stop_after(args.duration, &stop));
+        eprintln!("monitor: following {} (Ctrl-C stops)", args.bridge);
         let result = watch(&n, &names, &args.bridge, (&ready, &stop), |p, changed| {
             if changed {
                 println!("{}", timeline_line(p));

@@ -113,8 +113,10 @@ pub fn run(args: &SynthArgs) -> anyhow::Result<()> {
         let header = ["time_s", "h1_g", "h2_g"];
         let _ = writeln!(text, "# columns: {}", header[..=args.components].join(","));
         let n = comps[0].values().len();
+        // Three digits below the step's own: any step reads back uniform.
+        let decimals = (3.0 - args.dt.log10().floor()).max(3.0) as usize;
         for i in 0..n {
-            let _ = write!(text, "{:.4}", i as f64 * args.dt);
+            let _ = write!(text, "{:.decimals$}", i as f64 * args.dt);
             for c in &comps {
                 let _ = write!(text, ",{:.6e}", c.values()[i] / G);
             }

@@ -174,11 +174,12 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
     );
     let run_case = |case: &Case| -> anyhow::Result<CaseRow> {
         let (name, samples) = &records[case.record];
-        let one_component = samples.first().is_some_and(|s| s.components < 2);
-        let map = parse_components(if one_component {
-            "h1=y"
-        } else {
-            ACROSS[case.across].1
+        let components = samples.first().map_or(1, |s| s.components);
+        // A record's own vertical drives z; otherwise --vertical-ratio × h1.
+        let map = parse_components(&match components {
+            0 | 1 => "h1=y".to_string(),
+            2 => ACROSS[case.across].1.to_string(),
+            _ => format!("{},v=z", ACROSS[case.across].1),
         })?;
         let ground = ground_motion(samples, map, Some(case.pga_g), Some(m.vertical_ratio))?;
         let sc = Scenario::new(
@@ -237,11 +238,18 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
         "limits": pkg.limits().values(),
         "shard": shard.map(|(i, n)| json!([i + 1, n])),
     });
-    finish(&args.out, meta, &done, started.elapsed().as_secs_f64())
+    finish(
+        &args.out,
+        meta,
+        &done,
+        Wall::Run(started.elapsed().as_secs_f64()),
+    )
 }
 
 /// Writes cases.csv, meta.json, summary.json and the plots; prints the table.
-fn finish(out: &Path, meta: Value, rows: &[CaseRow], wall_s: f64) -> anyhow::Result<()> {
+/// `wall`: the run's wall time, or for a merge the sum of the shards' (named
+/// so in summary.json).
+fn finish(out: &Path, meta: Value, rows: &[CaseRow], wall: Wall) -> anyhow::Result<()> {
     let limits: [f64; 6] =
         serde_json::from_value(meta["limits"].clone()).context("meta.json has no six limits")?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
@@ -254,18 +262,35 @@ fn finish(out: &Path, meta: Value, rows: &[CaseRow], wall_s: f64) -> anyhow::Res
     write_json("meta.json", &meta)?;
     let mut s = summary::summarise(rows, &limits);
     let case_wall: f64 = rows.iter().map(|r| r.wall_s).sum();
-    s["wall_time_s"] = json!(wall_s);
+    let (key, wall_s) = match wall {
+        Wall::Run(t) => ("wall_time_s", t),
+        Wall::ShardSum(t) => ("shards_wall_time_sum_s", t),
+    };
+    s[key] = json!(wall_s);
     s["case_wall_time_s"] = json!(case_wall);
     write_json("summary.json", &s)?;
     summary::plot_fragility(rows, &limits, &out.join("fragility.png"))?;
     summary::plot_lead_times(rows, &out.join("lead_times.png"))?;
     summary::print_table(&s);
     println!(
-        "{} cases in {wall_s:.1} s wall ({case_wall:.1} s of stepping); wrote {}/cases.csv, summary.json, fragility.png, lead_times.png",
+        "{} cases in {wall_s:.1} s {} ({case_wall:.1} s of stepping); wrote {}/cases.csv, summary.json, fragility.png, lead_times.png",
         rows.len(),
+        match wall {
+            Wall::Run(_) => "wall",
+            Wall::ShardSum(_) => "of shard wall time in all",
+        },
         out.display()
     );
     Ok(())
+}
+
+/// What a campaign's wall time is.
+#[derive(Clone, Copy, Debug)]
+enum Wall {
+    /// One run's.
+    Run(f64),
+    /// The sum of the merged shards' runs.
+    ShardSum(f64),
 }
 
 /// `campaign merge`: the shards must come from the same matrix, and
@@ -284,11 +309,20 @@ fn merge(shards: &[PathBuf], out: &Path) -> anyhow::Result<()> {
         m["shard"] = Value::Null;
         match &meta {
             None => meta = Some(m),
-            Some(first) if *first != m => bail!(
-                "{} belongs to a different campaign (its meta.json differs from {})",
-                dir.display(),
-                shards[0].display()
-            ),
+            Some(first) if *first != m => {
+                let differs: Vec<&String> = m
+                    .as_object()
+                    .into_iter()
+                    .flatten()
+                    .filter(|(k, v)| first.get(k.as_str()) != Some(v))
+                    .map(|(k, _)| k)
+                    .collect();
+                bail!(
+                    "{} belongs to a different campaign: its meta.json differs from {}'s in {differs:?}",
+                    dir.display(),
+                    shards[0].display()
+                )
+            }
             Some(_) => {}
         }
         let summary = std::fs::read_to_string(dir.join("summary.json"))
@@ -326,5 +360,5 @@ fn merge(shards: &[PathBuf], out: &Path) -> anyhow::Result<()> {
         wall,
         started.elapsed().as_secs_f64()
     );
-    finish(out, meta, &all, wall)
+    finish(out, meta, &all, Wall::ShardSum(wall))
 }

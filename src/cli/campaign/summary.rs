@@ -199,7 +199,7 @@ pub fn print_table(summary: &Value) {
     }
     for l in summary["lead_time"].as_array().into_iter().flatten() {
         println!(
-            "lead time over {}: {} cases with both, median {} s, physics first in {}, legacy first in {}",
+            "lead time over {} (cases where both stop): {} cases, median {} s, physics first in {}, legacy first in {}",
             l["trigger"].as_str().unwrap_or(""),
             l["cases"].as_u64().unwrap_or(0),
             l["median_s"].as_f64().map_or("-".into(), |m| format!("{m:.2}")),
