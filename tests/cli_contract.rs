@@ -489,3 +489,71 @@ fn monitor_stops_cleanly_on_ctrl_c() {
     assert!(status.success(), "{status:?}");
     assert!(std::fs::read_to_string(&csv).unwrap().starts_with("seq"));
 }
+
+/// `simulate --azimuths 0,90 --track-azimuth 90` (a track running east: x is
+/// the E component, y, to its left, the N one) gives the case the map
+/// `h1=y,h2=x` gives for an N/E record: the rotation's convention through the
+/// whole pipeline. cos 90° is 6e-17, not 0, so the two agree to round-off,
+/// not bit for bit (1e-9 relative).
+#[test]
+fn rotating_to_the_track_matches_the_component_map() {
+    let run = |name: &str, extra: &[&str]| -> Value {
+        let dir = tempdir(name);
+        let mut args = vec![
+            "simulate",
+            "--bridge",
+            "reduced-models/models/bridges/ss32.toml",
+            "--train",
+            "reduced-models/models/trains/manchester-8.toml",
+            "--speed",
+            "200",
+            "--record",
+            "data/ground-motions/fema-p695/farfield-06-RSN174.csv",
+            "--pga",
+            "0.2",
+            "--modes",
+            "12",
+            "--duration",
+            "10",
+            "--out",
+            dir.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let out = railquake(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+    };
+    let mapped = run("rotate-map", &["--components", "h1=y,h2=x"]);
+    let rotated = run(
+        "rotate-az",
+        &["--azimuths", "0,90", "--track-azimuth", "90"],
+    );
+    for k in [
+        "peak_derailment_factor",
+        "peak_offload_factor",
+        "peak_carbody_acc_y",
+    ] {
+        let (a, b) = (mapped[k].as_f64().unwrap(), rotated[k].as_f64().unwrap());
+        assert!((a - b).abs() <= 1e-9 * a.abs(), "{k}: {a} vs {b}");
+    }
+    let conflict = railquake(&[
+        "simulate",
+        "--bridge",
+        "reduced-models/models/bridges/ss32.toml",
+        "--train",
+        "reduced-models/models/trains/manchester-8.toml",
+        "--speed",
+        "200",
+        "--track-azimuth",
+        "90",
+        "--components",
+        "h1=y",
+        "--out",
+        "out/never",
+    ]);
+    assert!(!conflict.status.success());
+}

@@ -16,6 +16,7 @@ use super::progress::progress_bar;
 use super::record::{ground_motion, parse_components, read_samples, GroundMotion};
 use super::scenario::{self, Scenario};
 use super::track::TrackArgs;
+use railquake_rom::motion::scale::rotate_to_track;
 
 /// The options of `simulate`.
 #[derive(Debug, clap::Args)]
@@ -38,6 +39,15 @@ pub struct SimulateArgs {
     /// Component map, e.g. `h1=y,h2=x` (default: h1 lateral, h2 longitudinal).
     #[arg(long)]
     pub components: Option<String>,
+    /// Azimuths of the record's two horizontals \[degrees clockwise from
+    /// north\], e.g. `0,90` for N and E; with --track-azimuth, the record is
+    /// rotated to track axes instead of mapped by --components.
+    #[arg(long, value_delimiter = ',', requires = "track_azimuth")]
+    pub azimuths: Vec<f64>,
+    /// Azimuth of the track's +x (the direction of travel) \[degrees
+    /// clockwise from north\]; y is to its left.
+    #[arg(long, requires = "azimuths", conflicts_with = "components")]
+    pub track_azimuth: Option<f64>,
     /// Vertical = this ratio × the first component, when the record has none.
     #[arg(long)]
     pub vertical_ratio: Option<f64>,
@@ -115,8 +125,31 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
             } else {
                 "h1=y"
             };
-            let map = parse_components(args.components.as_deref().unwrap_or(default))?;
-            ground_motion(&samples, map, args.pga, args.vertical_ratio)?
+            match (args.track_azimuth, args.azimuths.as_slice()) {
+                (Some(_), a) if a.len() != 2 => {
+                    anyhow::bail!("--azimuths takes the two horizontals' azimuths, got {a:?}")
+                }
+                (Some(track), &[a1, a2]) => {
+                    anyhow::ensure!(
+                        samples[0].components >= 2,
+                        "--track-azimuth needs a record with two horizontal components"
+                    );
+                    // Read h1, h2 into x, y as they are, then turn them; the
+                    // horizontal PGA the scaling uses does not change.
+                    let map = parse_components("h1=x,h2=y")?;
+                    let mut g = ground_motion(&samples, map, args.pga, args.vertical_ratio)?;
+                    let (h1, h2): (Vec<f64>, Vec<f64>) = g.a.iter().map(|a| (a[0], a[1])).unzip();
+                    let (x, y) = rotate_to_track([&h1, &h2], [a1, a2], track)?;
+                    for ((a, x), y) in g.a.iter_mut().zip(x).zip(y) {
+                        (a[0], a[1]) = (x, y);
+                    }
+                    g
+                }
+                _ => {
+                    let map = parse_components(args.components.as_deref().unwrap_or(default))?;
+                    ground_motion(&samples, map, args.pga, args.vertical_ratio)?
+                }
+            }
         }
         None => GroundMotion::default(),
     };

@@ -144,7 +144,7 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
             for &speed_kmh in &m.speeds {
                 for &pga_g in &m.pga {
                     cases.push(Case {
-                        index: 0,
+                        index: cases.len(),
                         record,
                         across,
                         speed_kmh,
@@ -155,9 +155,6 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
         }
     }
     let total = cases.len();
-    for (i, c) in cases.iter_mut().enumerate() {
-        c.index = i;
-    }
     if let Some((i, n)) = shard {
         cases.retain(|c| c.index % n == i);
     }
