@@ -557,3 +557,46 @@ fn rotating_to_the_track_matches_the_component_map() {
     ]);
     assert!(!conflict.status.success());
 }
+
+/// `simulate --scale-psa 1.0,0.05,0.4`: the lateral ground acceleration the
+/// model was fed (timeseries.csv) has PSA(1 s, 5 %) = 0.4 g. The CSV keeps
+/// 7 significant digits per sample; the linear SDOF carries their relative
+/// rounding (≤ 5e-7) into its peak, so 1e-5 is a safe bound.
+#[test]
+fn simulate_scales_to_a_spectral_ordinate() {
+    use railquake_rom::motion::spectrum::ordinate;
+    use railquake_rom::motion::Accelerogram;
+    let dir = tempdir("scale-psa");
+    let out = railquake(&[
+        "simulate",
+        "--bridge",
+        "reduced-models/models/bridges/ss32.toml",
+        "--train",
+        "reduced-models/models/trains/manchester-8.toml",
+        "--speed",
+        "200",
+        "--record",
+        "data/ground-motions/el-centro-1940/elcentro-ns-chopra.csv",
+        "--scale-psa",
+        "1.0,0.05,0.4",
+        "--modes",
+        "12",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let (mut t, mut ay) = (Vec::new(), Vec::new());
+    for line in csv.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        t.push(f[0].parse::<f64>().unwrap());
+        ay.push(f[2].parse::<f64>().unwrap());
+    }
+    let a = Accelerogram::from_times(&t, ay).unwrap();
+    let psa_g = ordinate(&a, 1.0, 0.05).unwrap().psa_mps2 / 9.80665;
+    assert!((psa_g / 0.4 - 1.0).abs() < 1e-5, "PSA {psa_g} g");
+}

@@ -7,8 +7,11 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use railquake_core::engine::{Engine, EngineConfig};
 use railquake_core::package::ModelPackage;
+use railquake_core::records::G;
 use railquake_rom::bridge::BridgeModel;
 use railquake_rom::full::FullModel;
+use railquake_rom::motion::scale::{factor_to_psa, rotate_to_track};
+use railquake_rom::motion::Accelerogram;
 use railquake_rom::vehicle::Train;
 use serde_json::{json, Value};
 
@@ -16,7 +19,6 @@ use super::progress::progress_bar;
 use super::record::{ground_motion, parse_components, read_samples, GroundMotion};
 use super::scenario::{self, Scenario};
 use super::track::TrackArgs;
-use railquake_rom::motion::scale::rotate_to_track;
 
 /// The options of `simulate`.
 #[derive(Debug, clap::Args)]
@@ -54,6 +56,11 @@ pub struct SimulateArgs {
     /// Scale the record to this horizontal-vector PGA \[g\].
     #[arg(long)]
     pub pga: Option<f64>,
+    /// Scale the record instead so that the pseudo-spectral acceleration of
+    /// its track-lateral component reaches a target: `T,ZETA,G` (period in
+    /// s, damping ratio, PSA in g), e.g. `1.0,0.05,0.4`.
+    #[arg(long, value_delimiter = ',', conflicts_with = "pga")]
+    pub scale_psa: Vec<f64>,
     /// Use the full-order solver instead of the reduced model.
     #[arg(long)]
     pub full: bool,
@@ -110,6 +117,22 @@ fn load_package(args: &SimulateArgs, train: &Train) -> anyhow::Result<(Option<St
     Ok((Some(text), bytes))
 }
 
+/// `g` scaled (all components alike) so that PSA(T, ζ) of its lateral
+/// component is `psa_g` (in g).
+fn scaled_to_psa(
+    mut g: GroundMotion,
+    period: f64,
+    zeta: f64,
+    psa_g: f64,
+) -> anyhow::Result<GroundMotion> {
+    anyhow::ensure!(!g.t.is_empty(), "--scale-psa needs a record");
+    let lateral = Accelerogram::from_times(&g.t, g.a.iter().map(|a| a[1]).collect())?;
+    let k = factor_to_psa(&lateral, period, zeta, psa_g * G)?;
+    g.a.iter_mut()
+        .for_each(|a| a.iter_mut().for_each(|v| *v *= k));
+    Ok(g)
+}
+
 /// Runs the command.
 pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let train = Train::load(&args.train)?;
@@ -152,6 +175,11 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
             }
         }
         None => GroundMotion::default(),
+    };
+    let ground = match args.scale_psa.as_slice() {
+        [] => ground,
+        &[period, zeta, psa_g] => scaled_to_psa(ground, period, zeta, psa_g)?,
+        other => anyhow::bail!("--scale-psa takes T,ZETA,G (three numbers), got {other:?}"),
     };
     let observe: Vec<(String, f64)> = (0..pkg.observe_count())
         .filter_map(|i| pkg.observe_point(i))
