@@ -19,12 +19,17 @@ fn railquake(args: &[&str]) -> Output {
         .unwrap()
 }
 
-fn json(out: &Output) -> Value {
+/// Fails the test with the command's stderr unless it succeeded.
+fn assert_ok(out: &Output) {
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+fn json(out: &Output) -> Value {
+    assert_ok(out);
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
@@ -78,11 +83,7 @@ fn build_then_inspect_round_trips() {
         "-o",
         pkg.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     let v = json(&railquake(&["inspect", pkg.to_str().unwrap(), "--json"]));
     assert_eq!(v["provenance"]["bridge"], "ss32");
     assert_eq!(v["modes"].as_array().unwrap().len(), 10);
@@ -156,6 +157,26 @@ fn tempdir(name: &str) -> PathBuf {
     dir
 }
 
+/// `simulate` of manchester-8 at 200 km/h over ss32 (12 modes) into `out`,
+/// with the case's own options.
+fn simulate_ss32(out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "simulate",
+        "--bridge",
+        "reduced-models/models/bridges/ss32.toml",
+        "--train",
+        "reduced-models/models/trains/manchester-8.toml",
+        "--speed",
+        "200",
+        "--modes",
+        "12",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    railquake(&args)
+}
+
 /// `simulate` writes the summary keys of DESIGN §6 and a time series, for a
 /// real record through the whole pipeline (build in memory, read, map, scale),
 /// for the reduced and for the full-order model.
@@ -168,36 +189,20 @@ fn simulate_writes_the_contract_outputs() {
 
 fn check_simulate_outputs(model: &str) {
     let dir = tempdir(&format!("simulate-{model}"));
-    let mut args = vec![
-        "simulate",
-        "--bridge",
-        "reduced-models/models/bridges/ss32.toml",
-        "--train",
-        "reduced-models/models/trains/manchester-8.toml",
-        "--speed",
-        "200",
+    let mut extra = vec![
         "--record",
         "data/ground-motions/el-centro-1940/elcentro-ns-chopra.csv",
         "--pga",
         "0.2",
         "--vertical-ratio",
         "0.5",
-        "--modes",
-        "12",
         "--duration",
         "12",
-        "--out",
-        dir.to_str().unwrap(),
     ];
     if model == "full" {
-        args.push("--full");
+        extra.push("--full");
     }
-    let out = railquake(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&simulate_ss32(&dir, &extra));
     let s: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     for key in [
@@ -271,11 +276,7 @@ fn bad_track_options_are_refused() {
         "-o",
         pkg.to_str().unwrap(),
     ]);
-    assert!(
-        built.status.success(),
-        "{}",
-        String::from_utf8_lossy(&built.stderr)
-    );
+    assert_ok(&built);
     let mut full_from_package = base.to_vec();
     full_from_package.extend(["--model", pkg.to_str().unwrap(), "--full"]);
     let out = railquake(&full_from_package);
@@ -500,31 +501,15 @@ fn rotating_to_the_track_matches_the_component_map() {
     let run = |name: &str, extra: &[&str]| -> Value {
         let dir = tempdir(name);
         let mut args = vec![
-            "simulate",
-            "--bridge",
-            "reduced-models/models/bridges/ss32.toml",
-            "--train",
-            "reduced-models/models/trains/manchester-8.toml",
-            "--speed",
-            "200",
             "--record",
             "data/ground-motions/fema-p695/farfield-06-RSN174.csv",
             "--pga",
             "0.2",
-            "--modes",
-            "12",
             "--duration",
             "10",
-            "--out",
-            dir.to_str().unwrap(),
         ];
         args.extend_from_slice(extra);
-        let out = railquake(&args);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        assert_ok(&simulate_ss32(&dir, &args));
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
     };
     let mapped = run("rotate-map", &["--components", "h1=y,h2=x"]);
@@ -540,21 +525,10 @@ fn rotating_to_the_track_matches_the_component_map() {
         let (a, b) = (mapped[k].as_f64().unwrap(), rotated[k].as_f64().unwrap());
         assert!((a - b).abs() <= 1e-9 * a.abs(), "{k}: {a} vs {b}");
     }
-    let conflict = railquake(&[
-        "simulate",
-        "--bridge",
-        "reduced-models/models/bridges/ss32.toml",
-        "--train",
-        "reduced-models/models/trains/manchester-8.toml",
-        "--speed",
-        "200",
-        "--track-azimuth",
-        "90",
-        "--components",
-        "h1=y",
-        "--out",
-        "out/never",
-    ]);
+    let conflict = simulate_ss32(
+        &tempdir("rotate-conflict"),
+        &["--track-azimuth", "90", "--components", "h1=y"],
+    );
     assert!(!conflict.status.success());
 }
 
@@ -567,28 +541,15 @@ fn simulate_scales_to_a_spectral_ordinate() {
     use railquake_rom::motion::spectrum::ordinate;
     use railquake_rom::motion::Accelerogram;
     let dir = tempdir("scale-psa");
-    let out = railquake(&[
-        "simulate",
-        "--bridge",
-        "reduced-models/models/bridges/ss32.toml",
-        "--train",
-        "reduced-models/models/trains/manchester-8.toml",
-        "--speed",
-        "200",
-        "--record",
-        "data/ground-motions/el-centro-1940/elcentro-ns-chopra.csv",
-        "--scale-psa",
-        "1.0,0.05,0.4",
-        "--modes",
-        "12",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&simulate_ss32(
+        &dir,
+        &[
+            "--record",
+            "data/ground-motions/el-centro-1940/elcentro-ns-chopra.csv",
+            "--scale-psa",
+            "1.0,0.05,0.4",
+        ],
+    ));
     let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
     let (mut t, mut ay) = (Vec::new(), Vec::new());
     for line in csv.lines().skip(1) {
