@@ -8,6 +8,7 @@ pub mod mesh;
 pub mod modal;
 pub mod spec;
 pub mod statics;
+pub mod substructure;
 pub mod tables;
 
 use assembly::{assemble, Assembled};

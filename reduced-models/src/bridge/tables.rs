@@ -116,7 +116,13 @@ impl BridgeModel {
 
     /// The nine track values at s for girder member `member` of `span` with
     /// global end DOFs `g` (linear in g).
-    fn track_values(&self, span: usize, member: usize, s: f64, g: &[f64; 12]) -> [f64; 9] {
+    pub(crate) fn track_values(
+        &self,
+        span: usize,
+        member: usize,
+        s: f64,
+        g: &[f64; 12],
+    ) -> [f64; 9] {
         let chord = &self.frame.spans[span];
         let [na, nb] = self.frame.members[member].nodes;
         let (pa, pb) = (self.frame.nodes[na].position, self.frame.nodes[nb].position);
@@ -194,6 +200,22 @@ impl BridgeModel {
 
     /// Tables for the given modes.
     pub fn track_tables(&self, modes: &[Mode]) -> TrackTables {
+        self.track_tables_with(modes.len(), |span, element, s| {
+            modes
+                .iter()
+                .map(|mode| self.shape_on_element(mode, span, element, s))
+                .collect()
+        })
+    }
+
+    /// Tables of `width` shapes per station, one segment per girder element
+    /// with a station at each end; `values(span, element, s)` gives the
+    /// `width` shapes at s evaluated on that element.
+    pub fn track_tables_with(
+        &self,
+        width: usize,
+        values: impl Fn(usize, usize, f64) -> Vec<[f64; 9]>,
+    ) -> TrackTables {
         let cant = if self.frame.alignment.curvature == 0.0 {
             0.0
         } else {
@@ -203,7 +225,7 @@ impl BridgeModel {
             segments: Vec::new(),
             geometry: Vec::new(),
             values: Vec::new(),
-            modes: modes.len(),
+            modes: width,
         };
         for (j, chord) in self.frame.spans.iter().enumerate() {
             let n_el = chord.members.len();
@@ -231,9 +253,9 @@ impl BridgeModel {
                         cant,
                         self.eccentricity(j, s),
                     ]);
-                    for mode in modes {
-                        tables.values.push(self.shape_on_element(mode, j, e, s));
-                    }
+                    let v = values(j, e, s);
+                    debug_assert_eq!(v.len(), width);
+                    tables.values.extend(v);
                 }
             }
         }

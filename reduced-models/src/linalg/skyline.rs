@@ -82,6 +82,11 @@ impl Skyline {
         out
     }
 
+    /// Multiplies every entry by `a`.
+    pub fn scale(&mut self, a: f64) {
+        self.data.iter_mut().for_each(|v| *v *= a);
+    }
+
     /// y = A x.
     pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
         y.iter_mut().for_each(|v| *v = 0.0);
