@@ -26,6 +26,7 @@ pub mod crc32;
 pub mod engine;
 pub mod indicators;
 pub mod linalg;
+pub mod newmark;
 pub mod package;
 pub mod records;
 pub mod triggers;

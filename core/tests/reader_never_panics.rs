@@ -9,7 +9,7 @@ use railquake_core::package::{ModelPackage, PackageError};
 fn sealed(body: &[u8]) -> Vec<u8> {
     let mut bytes = Vec::new();
     bytes.extend_from_slice(b"RQMP");
-    bytes.extend_from_slice(&1u16.to_le_bytes());
+    bytes.extend_from_slice(&railquake_core::package::format::FORMAT_VERSION.to_le_bytes());
     bytes.extend_from_slice(&0u16.to_le_bytes());
     let total = 16 + body.len() + 4;
     bytes.extend_from_slice(&(total as u32).to_le_bytes());
@@ -39,7 +39,7 @@ proptest! {
     /// Section tables that point at plausible offsets, with random contents.
     #[test]
     fn sealed_plausible_tables_never_panic(
-        entries in proptest::collection::vec((1u32..9, 0u32..2048, 0u32..2048), 0..9),
+        entries in proptest::collection::vec((1u32..10, 0u32..2048, 0u32..2048), 0..10),
         fill in proptest::collection::vec(any::<u8>(), 0..2048),
     ) {
         let mut body = Vec::new();

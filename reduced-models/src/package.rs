@@ -9,6 +9,9 @@ use railquake_core::package::Limits;
 use sha2::{Digest, Sha256};
 
 use crate::bridge::modal::Modes;
+use crate::bridge::substructure::{
+    LocalBasis, LocalBasisError, LocalOptions, LocalTables, NewmarkFactor,
+};
 use crate::bridge::tables::TrackTables;
 use crate::bridge::BridgeModel;
 use crate::vehicle::VehicleModel;
@@ -72,14 +75,48 @@ pub struct Hunting {
     pub conicity: f64,
 }
 
+/// The reduced basis a package carries, with its shape tables.
+pub enum BasisContents<'a> {
+    /// The lowest modes of the whole bridge.
+    Global {
+        /// The modes kept.
+        modes: &'a Modes,
+        /// Their shape tables.
+        tables: &'a TrackTables,
+    },
+    /// The span-local Craig–Bampton basis.
+    Local {
+        /// The basis.
+        basis: &'a LocalBasis,
+        /// Its Newmark matrix, factored for the package's dt.
+        factor: &'a NewmarkFactor,
+        /// Its per-segment shape tables.
+        tables: &'a LocalTables,
+    },
+}
+
+impl BasisContents<'_> {
+    fn tables(&self) -> &TrackTables {
+        match self {
+            Self::Global { tables, .. } => tables,
+            Self::Local { tables, .. } => &tables.tables,
+        }
+    }
+
+    fn coordinates(&self) -> usize {
+        match self {
+            Self::Global { modes, .. } => modes.modes.len(),
+            Self::Local { basis, .. } => basis.coordinate_count(),
+        }
+    }
+}
+
 /// Everything a package holds.
 pub struct PackageContents<'a> {
     /// The bridge.
     pub bridge: &'a BridgeModel,
-    /// Its modes (the ones kept).
-    pub modes: &'a Modes,
-    /// Mode-shape tables of those modes.
-    pub tables: &'a TrackTables,
+    /// Its reduced basis.
+    pub basis: BasisContents<'a>,
     /// Vehicle types.
     pub vehicles: &'a [VehicleModel],
     /// Text of the bridge TOML (hashed into the provenance).
@@ -192,18 +229,122 @@ fn vehicle_record(v: &VehicleModel) -> Result<Vec<u8>, WriteError> {
     Ok(b.0)
 }
 
+/// The modal section of a global basis.
+fn modal_section(modes: &Modes) -> Vec<u8> {
+    let mut m = Buf::default();
+    m.u32(modes.modes.len());
+    m.u32(0);
+    for mode in &modes.modes {
+        m.f64(mode.omega);
+        m.f64(mode.damping_ratio);
+        m.f64s(mode.participation);
+        m.f64s(mode.effective_mass_ratio);
+        m.0.push(mode.dominant as u8);
+        m.0.extend_from_slice(&[0u8; 7]);
+    }
+    m.0
+}
+
+/// The local-basis section (layout in `format::LOCAL_HEADER_LEN`).
+fn local_section(
+    basis: &LocalBasis,
+    factor: &NewmarkFactor,
+    tables: &LocalTables,
+) -> Result<Vec<u8>, WriteError> {
+    let n_coupling: usize = basis
+        .components
+        .iter()
+        .map(|c| c.lambda.len() * c.boundary.len())
+        .sum();
+    let nb = basis.interface.len();
+    let firsts: Vec<usize> = (0..nb).map(|j| basis.k_bar.first(j)).collect();
+    let n_profile: usize = firsts.iter().enumerate().map(|(j, f)| j - f + 1).sum();
+    check(
+        "local profile entries",
+        n_profile,
+        capacity::MAX_LOCAL_PROFILE,
+    )?;
+    let mut b = Buf::default();
+    for v in [
+        basis.mode_count(),
+        nb,
+        n_coupling,
+        n_profile,
+        tables.tables.modes,
+        tables.columns.len(),
+        0,
+        0,
+    ] {
+        b.u32(v);
+    }
+    let (alpha, beta) = basis.rayleigh;
+    b.f64s([alpha, beta, factor.dt, factor.lambda_min]);
+    b.f64s(basis.gamma.iter().flatten().copied());
+    let mut entry = 0;
+    for comp in &basis.components {
+        for (a, lambda) in comp.lambda.iter().enumerate() {
+            b.f64(*lambda);
+            b.f64(factor.d_eta[comp.first_mode + a]);
+            b.u32(entry);
+            b.u32(comp.boundary.len());
+            entry += comp.boundary.len();
+        }
+    }
+    for comp in &basis.components {
+        for a in 0..comp.lambda.len() {
+            for (x, iface) in comp.boundary.iter().enumerate() {
+                b.u32(*iface);
+                b.u32(0);
+                b.f64(comp.coupling[(a, x)]);
+            }
+        }
+    }
+    let mut offset = 0;
+    for (j, f) in firsts.iter().enumerate() {
+        b.u32(*f);
+        b.u32(8 * offset);
+        offset += j - f + 1;
+    }
+    for m in [&basis.k_bar, &basis.m_bar, &factor.schur] {
+        for (j, f) in firsts.iter().enumerate() {
+            b.f64s((*f..=j).map(|i| m.get(i, j)));
+        }
+    }
+    for cols in &tables.columns {
+        for c in cols {
+            b.0.extend_from_slice(&c.map_or(format::LOCAL_PADDING, |r| r as u32).to_le_bytes());
+        }
+    }
+    Ok(b.0)
+}
+
 /// Serialises a package.
 pub fn write(c: &PackageContents<'_>) -> Result<Vec<u8>, WriteError> {
-    let n_modes = c.modes.modes.len();
-    check("modes", n_modes, capacity::MAX_MODES)?;
+    let n_coordinates = c.basis.coordinates();
+    let tables = c.basis.tables();
+    match c.basis {
+        BasisContents::Global { .. } => check("modes", n_coordinates, capacity::MAX_MODES)?,
+        BasisContents::Local { .. } => {
+            check(
+                "local coordinates",
+                n_coordinates,
+                capacity::MAX_LOCAL_COORDINATES,
+            )?;
+            check(
+                "local shape columns",
+                tables.modes,
+                capacity::MAX_LOCAL_COLUMNS,
+            )?;
+        }
+    }
     check(
         "track stations",
-        c.tables.geometry.len(),
+        tables.geometry.len(),
         capacity::MAX_STATIONS,
     )?;
     check(
         "track segments",
-        c.tables.segments.len(),
+        tables.segments.len(),
         capacity::MAX_SEGMENTS,
     )?;
     check(
@@ -227,44 +368,42 @@ pub fn write(c: &PackageContents<'_>) -> Result<Vec<u8>, WriteError> {
     p.0.extend_from_slice(&Sha256::digest(c.source_toml.as_bytes()));
     p.name(concat!("railquake-rom ", env!("CARGO_PKG_VERSION")))?;
     p.name(&c.bridge.spec.name)?;
-    p.u32(n_modes);
+    p.u32(n_coordinates);
     p.u32(0);
     p.f64(c.dt);
     p.f64(c.bridge.frame.rail_height);
     sections.push((SectionId::Provenance, p.0));
 
-    let mut m = Buf::default();
-    m.u32(n_modes);
-    m.u32(0);
-    for mode in &c.modes.modes {
-        m.f64(mode.omega);
-        m.f64(mode.damping_ratio);
-        m.f64s(mode.participation);
-        m.f64s(mode.effective_mass_ratio);
-        m.0.push(mode.dominant as u8);
-        m.0.extend_from_slice(&[0u8; 7]);
+    match &c.basis {
+        BasisContents::Global { modes, .. } => {
+            sections.push((SectionId::Modal, modal_section(modes)));
+        }
+        BasisContents::Local {
+            basis,
+            factor,
+            tables,
+        } => sections.push((SectionId::Local, local_section(basis, factor, tables)?)),
     }
-    sections.push((SectionId::Modal, m.0));
 
     let mut t = Buf::default();
-    t.u32(c.tables.segments.len());
-    t.u32(c.tables.geometry.len());
+    t.u32(tables.segments.len());
+    t.u32(tables.geometry.len());
     t.f64(c.bridge.spec.length());
     t.f64(c.bridge.frame.rail_height);
-    for s in &c.tables.segments {
+    for s in &tables.segments {
         t.f64(s.s_start);
         t.f64(s.spacing);
         t.u32(s.first_station);
         t.u32(s.count);
     }
-    t.f64s(c.tables.geometry.iter().flatten().copied());
+    t.f64s(tables.geometry.iter().flatten().copied());
     sections.push((SectionId::Track, t.0));
 
     let mut s = Buf::default();
-    s.u32(c.tables.geometry.len());
-    s.u32(c.tables.modes);
-    // [station][row][mode]: the tables hold [station][mode][row].
-    for station in c.tables.values.chunks(c.tables.modes.max(1)) {
+    s.u32(tables.geometry.len());
+    s.u32(tables.modes);
+    // [station][row][column]: the tables hold [station][column][row].
+    for station in tables.values.chunks(tables.modes.max(1)) {
         for row in 0..format::SHAPE_VALUES {
             s.f64s(station.iter().map(|v| v[row]));
         }
@@ -359,6 +498,9 @@ pub enum BuildError {
     /// The eigen-solve failed.
     #[error(transparent)]
     Eigen(#[from] crate::linalg::EigenError),
+    /// The local basis could not be built.
+    #[error(transparent)]
+    Local(#[from] LocalBasisError),
     /// Serialisation failed.
     #[error(transparent)]
     Write(#[from] WriteError),
@@ -401,8 +543,50 @@ pub fn write_for(
     let tables = bridge.track_tables(&modes.modes);
     Ok(write(&PackageContents {
         bridge,
-        modes,
-        tables: &tables,
+        basis: BasisContents::Global {
+            modes,
+            tables: &tables,
+        },
+        vehicles,
+        source_toml,
+        dt,
+        limits: DEFAULT_LIMITS,
+        irregularity,
+    })?)
+}
+
+/// Builds a package with the span-local basis (fixed-interface modes to
+/// `opts.cutoff_hz`, its Newmark matrix factored for `dt`).
+pub fn build_local(
+    source_toml: &str,
+    vehicles: &[VehicleModel],
+    opts: LocalOptions,
+    dt: f64,
+    irregularity: Option<&TrackIrregularity>,
+) -> Result<Vec<u8>, BuildError> {
+    let bridge = BridgeModel::from_toml(source_toml)?;
+    write_local_for(&bridge, opts, source_toml, vehicles, dt, irregularity)
+}
+
+/// [`build_local`] for a bridge model already built.
+pub fn write_local_for(
+    bridge: &BridgeModel,
+    opts: LocalOptions,
+    source_toml: &str,
+    vehicles: &[VehicleModel],
+    dt: f64,
+    irregularity: Option<&TrackIrregularity>,
+) -> Result<Vec<u8>, BuildError> {
+    let basis = LocalBasis::new(bridge, opts)?;
+    let factor = basis.newmark_factor(dt)?;
+    let tables = bridge.local_tables(&basis);
+    Ok(write(&PackageContents {
+        bridge,
+        basis: BasisContents::Local {
+            basis: &basis,
+            factor: &factor,
+            tables: &tables,
+        },
         vehicles,
         source_toml,
         dt,

@@ -38,8 +38,8 @@ fn reduced_frequencies_bound_and_match_the_full_model() {
             assert!(
                 (fr - ff) / ff < 0.01,
                 "{name} mode {n}: reduced {} Hz, full {} Hz",
-                fr / 6.283185307,
-                ff / 6.283185307
+                fr / std::f64::consts::TAU,
+                ff / std::f64::consts::TAU
             );
         }
         eprintln!("{name}: worst relative frequency error below 30 Hz {worst:.2e}");
@@ -121,4 +121,34 @@ fn a_girder_element_touches_only_its_span() {
     );
     assert!(width * 5 < basis.coordinate_count(), "{width}");
     assert_eq!(t.columns.len(), t.tables.segments.len());
+}
+
+fn crh380a() -> Vec<railquake_rom::vehicle::VehicleModel> {
+    let path = format!(
+        "{}/models/trains/crh380a-8.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    railquake_rom::vehicle::Train::load(std::path::Path::new(&path))
+        .unwrap()
+        .vehicles
+}
+
+/// A local package round-trips through the core's validating reader with
+/// the counts of the basis it was built from.
+#[test]
+fn local_package_is_read_back_by_the_core() {
+    let text = std::fs::read_to_string(format!(
+        "{}/models/bridges/viaduct-10x32.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let bytes =
+        railquake_rom::package::build_local(&text, &crh380a(), LocalOptions::default(), 1e-3, None)
+            .unwrap();
+    let pkg = railquake_core::package::ModelPackage::parse(&bytes).unwrap();
+    let local = pkg.local().unwrap();
+    let basis = LocalBasis::new(&bridge("viaduct-10x32"), LocalOptions::default()).unwrap();
+    assert_eq!(local.counts().coordinates(), basis.coordinate_count());
+    assert_eq!(pkg.coordinate_count(), basis.coordinate_count());
+    assert_eq!(pkg.mode_count(), 0);
 }

@@ -115,24 +115,30 @@ fn a_truncated_package_is_a_length_mismatch() {
     ));
 }
 
+/// A package of another format version — a newer one, or a version-1
+/// package from before the local basis — is refused by name, and the
+/// message says how to get a readable one.
 #[test]
-fn a_newer_format_version_is_refused_by_name() {
-    let mut newer = viaduct_package().to_vec();
-    newer[4..6].copy_from_slice(&2u16.to_le_bytes());
-    reseal(&mut newer);
-    assert_eq!(
-        ModelPackage::parse(&newer).unwrap_err(),
-        PackageError::UnsupportedVersion {
-            found: 2,
-            supported: 1
-        }
-    );
-    let message = PackageError::UnsupportedVersion {
-        found: 2,
-        supported: 1,
+fn other_format_versions_are_refused_by_name() {
+    let current = railquake_core::package::format::FORMAT_VERSION;
+    for found in [current + 1, 1] {
+        let mut other = viaduct_package().to_vec();
+        other[4..6].copy_from_slice(&found.to_le_bytes());
+        reseal(&mut other);
+        let err = ModelPackage::parse(&other).unwrap_err();
+        assert_eq!(
+            err,
+            PackageError::UnsupportedVersion {
+                found,
+                supported: current
+            }
+        );
+        let message = err.to_string();
+        assert!(
+            message.contains(&format!("version {found}")) && message.contains("rebuild"),
+            "{message}"
+        );
     }
-    .to_string();
-    assert!(message.contains("version 2"), "{message}");
 }
 
 /// Values that pass the checksum but break the physics are refused by

@@ -96,6 +96,14 @@ pub enum EngineError {
         /// Index of the car.
         car: usize,
     },
+    /// The package's local basis carries its Newmark matrix factored for
+    /// another time step.
+    TimeStepMismatch {
+        /// dt of the package's factor \[ns\].
+        package_ns: u64,
+        /// dt asked for \[ns\].
+        requested_ns: u64,
+    },
 }
 
 impl core::fmt::Display for EngineError {
@@ -114,6 +122,15 @@ impl core::fmt::Display for EngineError {
             Self::VehicleMatrix { car } => write!(
                 f,
                 "car {car}: effective vehicle matrix not positive definite"
+            ),
+            Self::TimeStepMismatch {
+                package_ns,
+                requested_ns,
+            } => write!(
+                f,
+                "dt {} s asked for, but the package's local basis is factored for dt {} s: run with that dt or rebuild the package with --dt",
+                *requested_ns as f64 * 1e-9,
+                *package_ns as f64 * 1e-9
             ),
         }
     }

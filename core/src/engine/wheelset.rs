@@ -1,4 +1,4 @@
-//! Linked wheel–rail kinematics (DESIGN §3.3) of one wheelset on the bridge
+//! Linked wheel–rail kinematics (docs/engine.md) of one wheelset on the bridge
 //! in one step: where it is in the shape tables, and the modal products it
 //! needs.
 //!
@@ -21,6 +21,8 @@ use crate::package::ModelPackage;
 /// Position of a wheelset in the tables, with its interpolation weights.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct TablePosition {
+    /// Track segment (girder element).
+    pub segment: usize,
     /// Left station.
     pub station: usize,
     /// Weights of (φ_k, φ'_k, φ_k+1, φ'_k+1) for the value.
@@ -34,9 +36,10 @@ pub struct TablePosition {
 impl TablePosition {
     /// Weights at track position `s`; `None` off the bridge.
     pub fn at(pkg: &ModelPackage<'_>, s: f64) -> Option<Self> {
-        let (k, h, t) = pkg.locate(s)?;
+        let (segment, k, h, t) = pkg.locate_in_segment(s)?;
         let (t2, t3) = (t * t, t * t * t);
         Some(Self {
+            segment,
             station: k,
             value: [
                 2.0 * t3 - 3.0 * t2 + 1.0,

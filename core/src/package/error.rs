@@ -2,6 +2,59 @@
 
 use super::format::SectionId;
 
+/// The field of the local-basis section at fault.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LocalField {
+    /// No interface or no shape columns.
+    Counts,
+    /// Its segment count differs from the track's.
+    Segments,
+    /// Rayleigh coefficients negative.
+    Damping,
+    /// The factor's dt differs from the provenance's (or is not positive).
+    TimeStep,
+    /// The bound of the smallest eigenvalue is not positive.
+    LambdaMin,
+    /// A mode's eigenvalue is negative or not finite.
+    ModeEigenvalue,
+    /// A Newmark diagonal or factor pivot that is not positive: the interface
+    /// matrix is not positive definite.
+    NotPositiveDefinite,
+    /// A mode's coupling entries do not follow the previous mode's.
+    CouplingRange,
+    /// A coupling entry names an interface DOF out of range.
+    InterfaceIndex,
+    /// A profile row starts after its diagonal or does not follow the row before.
+    Profile,
+    /// A factor value is not finite, or the factor does not solve the stored matrices.
+    Factor,
+    /// A shape column names a coordinate out of range.
+    ColumnIndex,
+    /// A segment (part of a span) has no shape columns at all.
+    EmptySegment,
+}
+
+impl LocalField {
+    /// Name of the field in messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Counts => "counts",
+            Self::Segments => "segment count",
+            Self::Damping => "rayleigh damping",
+            Self::TimeStep => "factor time step",
+            Self::LambdaMin => "smallest-eigenvalue bound",
+            Self::ModeEigenvalue => "mode eigenvalue",
+            Self::NotPositiveDefinite => "newmark matrix (not positive definite)",
+            Self::CouplingRange => "mode coupling range",
+            Self::InterfaceIndex => "coupling interface index",
+            Self::Profile => "interface profile",
+            Self::Factor => "interface factor",
+            Self::ColumnIndex => "segment column index",
+            Self::EmptySegment => "segment without shapes",
+        }
+    }
+}
+
 /// A package the core refuses to run on. Each variant names the reason; where a
 /// value is at fault, the section and the index of the record are given.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -96,6 +149,15 @@ pub enum PackageError {
         /// Index in the limits section.
         index: usize,
     },
+    /// The local-basis section is inconsistent.
+    Local {
+        /// The field at fault.
+        field: LocalField,
+        /// Index of the record (mode, entry, interface row or segment).
+        index: usize,
+    },
+    /// A package carries both bases, or neither.
+    BasisAmbiguous,
 }
 
 impl core::fmt::Display for PackageError {
@@ -105,7 +167,7 @@ impl core::fmt::Display for PackageError {
             Self::BadMagic => write!(f, "not a model package (magic is not RQMP)"),
             Self::UnsupportedVersion { found, supported } => write!(
                 f,
-                "package format version {found} is not supported (this reader knows {supported})"
+                "package format version {found} is not supported (this reader knows {supported}); rebuild it with `railquake build`"
             ),
             Self::LengthMismatch { declared, actual } => write!(
                 f,
@@ -144,6 +206,13 @@ impl core::fmt::Display for PackageError {
             ),
             Self::BadName(s) => write!(f, "section {s:?}: a name is not UTF-8"),
             Self::BadLimit { index } => write!(f, "limit {index} is not positive"),
+            Self::Local { field, index } => {
+                write!(f, "section Local: {} at record {index} is not valid", field.name())
+            }
+            Self::BasisAmbiguous => write!(
+                f,
+                "a package holds exactly one basis: section Modal (global) or Local, not both or neither"
+            ),
         }
     }
 }

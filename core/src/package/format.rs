@@ -1,4 +1,4 @@
-//! Byte layout of a model package, format version 1. The writer in
+//! Byte layout of a model package, format version 2. The writer in
 //! `railquake-rom` and the reader here share these constants, so the layout is
 //! written down exactly once.
 //!
@@ -14,7 +14,9 @@
 /// The four bytes every package starts with.
 pub const MAGIC: [u8; 4] = *b"RQMP";
 /// The format version this reader understands (and the writer writes).
-pub const FORMAT_VERSION: u16 = 1;
+/// Version 2 added the span-local basis (section [`SectionId::Local`]) and
+/// per-segment shape columns; version-1 packages must be rebuilt.
+pub const FORMAT_VERSION: u16 = 2;
 /// Header bytes before the section table.
 pub const HEADER_LEN: usize = 16;
 /// Bytes per section-table entry.
@@ -30,7 +32,8 @@ pub const NAME_LEN: usize = 32;
 pub enum SectionId {
     /// Where the package came from (hash of the source TOML, builder, dt).
     Provenance = 1,
-    /// ω, ζ, Γ per mode.
+    /// ω, ζ, Γ per mode of the global basis (a package carries either this
+    /// or [`SectionId::Local`]).
     Modal = 2,
     /// Track segments and stations (curvature, cant, eccentricity).
     Track = 3,
@@ -45,12 +48,15 @@ pub enum SectionId {
     /// Optional: track irregularities along the bridge and its approaches, and
     /// wheel hunting.
     Irregularity = 8,
+    /// The span-local basis: reduced matrices, Newmark factor and the reduced
+    /// coordinates of each track segment's shape columns.
+    Local = 9,
 }
 
 impl SectionId {
-    /// Every section a version-1 package may carry; all but the last
-    /// (`Irregularity`) are required.
-    pub const ALL: [SectionId; 8] = [
+    /// Every section a package may carry. `Irregularity` is optional, and
+    /// exactly one of `Modal` (global basis) and `Local` is present.
+    pub const ALL: [SectionId; 9] = [
         SectionId::Provenance,
         SectionId::Modal,
         SectionId::Track,
@@ -59,6 +65,7 @@ impl SectionId {
         SectionId::Limits,
         SectionId::Vehicles,
         SectionId::Irregularity,
+        SectionId::Local,
     ];
 
     /// The id for a raw table value, if known.
@@ -68,7 +75,8 @@ impl SectionId {
 }
 
 /// Provenance: sha256 \[32\] | builder \[NAME\] | bridge name \[NAME\] |
-/// mode count u32 | reserved u32 | dt f64 | rail height f64.
+/// basis coordinate count u32 (modes of the global basis, or modes plus
+/// interface DOFs of the local one) | reserved u32 | dt f64 | rail height f64.
 pub const PROVENANCE_LEN: usize = 32 + 2 * NAME_LEN + 4 + 4 + 8 + 8;
 
 /// Modal header: mode count u32 | reserved u32.
@@ -87,13 +95,15 @@ pub const SEGMENT_RECORD_LEN: usize = 24;
 /// (outer rail raised) | eccentricity e \[m\] (track centre left of girder centreline).
 pub const STATION_RECORD_LEN: usize = 24;
 
-/// Shapes header: station count u32 | mode count u32.
+/// Shapes header: station count u32 | columns per row u32 (the mode count
+/// of a global basis, the width of the local one).
 pub const SHAPES_HEADER_LEN: usize = 8;
 /// Rows per station: φ_y φ_y' φ_y'' φ_z φ_z' φ_z'' φ_θ φ_θ' φ_θ'' (m or rad per
-/// unit modal coordinate, derivatives per metre of s). Each row holds one
-/// value per mode, so that a station is 9 contiguous rows over the modes
-/// (`[station][row][mode]`) and the engine's loops over modes run on
-/// contiguous memory.
+/// unit coordinate, derivatives per metre of s). Each row holds one value
+/// per column, so that a station is 9 contiguous rows (`[station][row][column]`)
+/// and the engine's loops over columns run on contiguous memory. Column k is
+/// mode k of a global basis; in a local basis it is the reduced coordinate
+/// the segment's column list names.
 pub const SHAPE_VALUES: usize = 9;
 
 /// Observe header: point count u32 | reserved u32.
@@ -120,10 +130,42 @@ pub const VEHICLES_HEADER_LEN: usize = 8;
 /// length \[m\] | wheel radius \[m\] | contact half-spacing b \[m\] | total mass \[kg\].
 pub const VEHICLE_FIXED_LEN: usize = 16 + NAME_LEN + 4 * 8;
 
+/// Local header: modes u32 | interface DOFs u32 | coupling entries u32 |
+/// profile entries u32 | shape columns per segment u32 | segment count u32 |
+/// reserved u32 × 2 | Rayleigh α \[1/s\] f64 | Rayleigh β \[s\] f64 | dt of the
+/// factor \[s\] f64 | lower bound of the Newmark matrix's smallest
+/// eigenvalue f64. Then, in order:
+/// - per coordinate (modes, then interface DOFs): Γ̂_x, Γ̂_y, Γ̂_z \[kg\];
+/// - per mode: λ = ω² \[rad²/s²\] | Newmark diagonal D = a0 + a1(α + βλ) + λ |
+///   first coupling entry u32 | coupling entry count u32;
+/// - per coupling entry: interface DOF u32 | reserved u32 | M̂ value;
+/// - per interface DOF: first profile column u32 | offset of its profile
+///   row u32 (rows stored from the first column to the diagonal);
+/// - K̄, M̄ and the LDLᵀ factor of the interface Schur complement (L below
+///   the diagonal, D on it), each over the profile;
+/// - per track segment: its shape columns' coordinates, u32 each
+///   ([`LOCAL_PADDING`] for an unused column).
+pub const LOCAL_HEADER_LEN: usize = 8 * 4 + 4 * 8;
+/// Per mode of a local basis.
+pub const LOCAL_MODE_RECORD_LEN: usize = 24;
+/// Per mass-coupling entry of a local basis.
+pub const LOCAL_COUPLING_RECORD_LEN: usize = 16;
+/// Per interface DOF of a local basis.
+pub const LOCAL_INTERFACE_RECORD_LEN: usize = 8;
+/// A shape column that holds no coordinate (its shape values are zero).
+pub const LOCAL_PADDING: u32 = u32::MAX;
+
 /// Capacities the core is built for; a package that exceeds one is rejected.
 pub mod capacity {
-    /// Bridge modes.
+    /// Bridge modes of a global basis.
     pub const MAX_MODES: usize = 128;
+    /// Reduced coordinates of a local basis (a 100-span viaduct needs about
+    /// 2000).
+    pub const MAX_LOCAL_COORDINATES: usize = 2048;
+    /// Shape columns per segment of a local basis.
+    pub const MAX_LOCAL_COLUMNS: usize = 64;
+    /// Profile entries of a local basis's interface matrices.
+    pub const MAX_LOCAL_PROFILE: usize = 1 << 20;
     /// Track stations over all segments.
     pub const MAX_STATIONS: usize = 1 << 15;
     /// Track segments (one per girder element).

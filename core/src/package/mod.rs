@@ -8,11 +8,13 @@ mod bytes;
 mod error;
 pub mod format;
 mod irregularity;
+pub mod local;
 mod shapes;
 mod vehicle;
 
-pub use error::PackageError;
+pub use error::{LocalField, PackageError};
 pub use irregularity::TrackInput;
+pub use local::{LocalCounts, LocalView, ProfileRow};
 pub use shapes::{ShapeAt, TrackSegment};
 pub use vehicle::VehicleView;
 
@@ -92,7 +94,10 @@ impl Limits {
 pub struct ModelPackage<'a> {
     bytes: &'a [u8],
     provenance: Range,
-    modal: Range,
+    modal: Option<Range>,
+    local: Option<LocalView<'a>>,
+    /// Values per shape row (modes, or the local basis's width).
+    n_columns: usize,
     track: Range,
     shapes: Range,
     observe: Range,
@@ -108,7 +113,7 @@ pub struct ModelPackage<'a> {
     vehicle_starts: [usize; capacity::MAX_VEHICLE_TYPES],
 }
 
-fn section_of(table: &[Option<Range>; 8], id: SectionId) -> Result<Range, PackageError> {
+fn section_of(table: &[Option<Range>; 9], id: SectionId) -> Result<Range, PackageError> {
     table
         .get(id as usize - 1)
         .copied()
@@ -189,7 +194,9 @@ impl<'a> ModelPackage<'a> {
         let mut pkg = ModelPackage {
             bytes,
             provenance: section_of(&table, SectionId::Provenance)?,
-            modal: section_of(&table, SectionId::Modal)?,
+            modal: table.get(SectionId::Modal as usize - 1).copied().flatten(),
+            local: None,
+            n_columns: 0,
             track: section_of(&table, SectionId::Track)?,
             shapes: section_of(&table, SectionId::Shapes)?,
             observe: section_of(&table, SectionId::Observe)?,
@@ -207,9 +214,17 @@ impl<'a> ModelPackage<'a> {
             n_vehicles: 0,
             vehicle_starts: [0; capacity::MAX_VEHICLE_TYPES],
         };
+        let local = table.get(SectionId::Local as usize - 1).copied().flatten();
+        if pkg.modal.is_some() == local.is_some() {
+            return Err(PackageError::BasisAmbiguous);
+        }
         pkg.validate_provenance()?;
-        pkg.validate_modal()?;
         pkg.validate_track()?;
+        if let Some(r) = local {
+            pkg.validate_local(r)?;
+        } else {
+            pkg.validate_modal()?;
+        }
         pkg.validate_shapes()?;
         pkg.validate_observe()?;
         pkg.validate_limits()?;
@@ -221,7 +236,7 @@ impl<'a> ModelPackage<'a> {
     fn read_section_table(
         bytes: &[u8],
         body_len: usize,
-    ) -> Result<[Option<Range>; 8], PackageError> {
+    ) -> Result<[Option<Range>; 9], PackageError> {
         let too_short = PackageError::TooShort { len: bytes.len() };
         let count = u32_at(bytes, 12).ok_or(too_short)? as usize;
         check_capacity(SectionId::Provenance, count, SectionId::ALL.len())
@@ -230,7 +245,7 @@ impl<'a> ModelPackage<'a> {
         if table_end > body_len {
             return Err(too_short);
         }
-        let mut table: [Option<Range>; 8] = [None; 8];
+        let mut table: [Option<Range>; 9] = [None; 9];
         for i in 0..count {
             let e = format::HEADER_LEN + i * format::SECTION_ENTRY_LEN;
             let raw = u32_at(bytes, e).ok_or(too_short)?;
@@ -296,9 +311,29 @@ impl<'a> ModelPackage<'a> {
         Ok(())
     }
 
+    fn validate_local(&mut self, r: Range) -> Result<(), PackageError> {
+        let id = SectionId::Local;
+        let bytes = self
+            .bytes
+            .get(r.start..r.start + r.len)
+            .ok_or(PackageError::SectionBounds(id))?;
+        let view = LocalView::validate(bytes, self.n_segments, self.provenance().dt)?;
+        let declared = count_at(
+            self.bytes,
+            self.provenance.start + 32 + 2 * format::NAME_LEN,
+            id,
+        )?;
+        if declared != view.counts().coordinates() {
+            return Err(PackageError::Inconsistent(id));
+        }
+        self.n_columns = view.counts().width;
+        self.local = Some(view);
+        Ok(())
+    }
+
     fn validate_modal(&mut self) -> Result<(), PackageError> {
         let id = SectionId::Modal;
-        let r = self.modal;
+        let r = self.modal.ok_or(PackageError::MissingSection(id))?;
         let n = self.counted_records(
             r,
             id,
@@ -331,6 +366,7 @@ impl<'a> ModelPackage<'a> {
             Direction::from_raw(dir).ok_or(PackageError::BadDirection { mode: m })?;
         }
         self.n_modes = n;
+        self.n_columns = n;
         Ok(())
     }
 
@@ -392,7 +428,7 @@ impl<'a> ModelPackage<'a> {
         self.require_len(r, id, format::SHAPES_HEADER_LEN)?;
         let nst = count_at(self.bytes, r.start, id)?;
         let nm = count_at(self.bytes, r.start + 4, id)?;
-        if nst != self.n_stations || nm != self.n_modes {
+        if nst != self.n_stations || nm != self.n_columns {
             return Err(PackageError::Inconsistent(id));
         }
         let n = nst * nm * format::SHAPE_VALUES;
@@ -521,17 +557,34 @@ impl<'a> ModelPackage<'a> {
         }
     }
 
-    /// Number of bridge modes.
+    /// Number of global bridge modes (0 for a package with a local basis).
     pub fn mode_count(&self) -> usize {
         self.n_modes
     }
 
-    /// Mode `n` (0-based).
+    /// The local basis, if the package carries one.
+    pub fn local(&self) -> Option<LocalView<'a>> {
+        self.local
+    }
+
+    /// Reduced coordinates of the bridge: global modes, or the local
+    /// basis's modes and interface DOFs.
+    pub fn coordinate_count(&self) -> usize {
+        self.local
+            .map_or(self.n_modes, |l| l.counts().coordinates())
+    }
+
+    /// Values per shape row (see [`format::SHAPE_VALUES`]).
+    pub fn shape_columns(&self) -> usize {
+        self.n_columns
+    }
+
+    /// Mode `n` (0-based) of a global basis.
     pub fn mode(&self, n: usize) -> Option<ModeInfo> {
         if n >= self.n_modes {
             return None;
         }
-        let rec = self.modal.start + format::MODAL_HEADER_LEN + n * format::MODE_RECORD_LEN;
+        let rec = self.modal?.start + format::MODAL_HEADER_LEN + n * format::MODE_RECORD_LEN;
         let f = |i: usize| f64_at(self.bytes, rec + 8 * i);
         Some(ModeInfo {
             omega: f(0)?,
@@ -590,29 +643,30 @@ impl<'a> ModelPackage<'a> {
     /// The nine stored shape values of `mode` at `station` (see
     /// [`format::SHAPE_VALUES`]).
     pub fn shape_values(&self, station: usize, mode: usize) -> Option<[f64; 9]> {
-        if station >= self.n_stations || mode >= self.n_modes {
+        if station >= self.n_stations || mode >= self.n_columns {
             return None;
         }
-        let base = self.shapes.start
-            + format::SHAPES_HEADER_LEN
-            + 8 * format::SHAPE_VALUES * station * self.n_modes;
+        let w = self.n_columns;
+        let base =
+            self.shapes.start + format::SHAPES_HEADER_LEN + 8 * format::SHAPE_VALUES * station * w;
         let mut out = [0.0; 9];
         for (row, v) in out.iter_mut().enumerate() {
-            *v = f64_at(self.bytes, base + 8 * (row * self.n_modes + mode))?;
+            *v = f64_at(self.bytes, base + 8 * (row * w + mode))?;
         }
         Some(out)
     }
 
     /// The bytes of one shape row (`row` of [`format::SHAPE_VALUES`]) at
-    /// `station`: `mode_count()` little-endian `f64`, one per mode.
+    /// `station`: `shape_columns()` little-endian `f64`, one per column.
     pub fn shape_row(&self, station: usize, row: usize) -> Option<&'a [u8]> {
         if station >= self.n_stations || row >= format::SHAPE_VALUES {
             return None;
         }
+        let w = self.n_columns;
         let start = self.shapes.start
             + format::SHAPES_HEADER_LEN
-            + 8 * self.n_modes * (format::SHAPE_VALUES * station + row);
-        self.bytes.get(start..start + 8 * self.n_modes)
+            + 8 * w * (format::SHAPE_VALUES * station + row);
+        self.bytes.get(start..start + 8 * w)
     }
 
     /// Number of named observation points.

@@ -74,6 +74,11 @@ impl ModelPackage<'_> {
     /// the left station, spacing, fraction t in \[0, 1\]). At a joint the later
     /// segment wins. `None` off the bridge.
     pub fn locate(&self, s: f64) -> Option<(usize, f64, f64)> {
+        self.locate_in_segment(s).map(|(_, k, h, t)| (k, h, t))
+    }
+
+    /// [`Self::locate`] with the index of the segment first.
+    pub fn locate_in_segment(&self, s: f64) -> Option<(usize, usize, f64, f64)> {
         if s.is_nan() || s < 0.0 || s > self.track_length() {
             return None;
         }
@@ -95,7 +100,7 @@ impl ModelPackage<'_> {
         let last_interval = seg.count - 2;
         let k = (x as usize).min(last_interval);
         let t = (x - k as f64).clamp(0.0, 1.0);
-        Some((seg.first_station + k, seg.spacing, t))
+        Some((lo, seg.first_station + k, seg.spacing, t))
     }
 
     /// Mode `mode`'s shape at track position `s`; `None` off the bridge or for

@@ -47,6 +47,11 @@ impl Skyline {
         }
     }
 
+    /// First stored row of column j (the profile).
+    pub fn first(&self, j: usize) -> usize {
+        self.first[j]
+    }
+
     /// Order of the matrix.
     pub fn n(&self) -> usize {
         self.first.len()

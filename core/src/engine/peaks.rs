@@ -1,0 +1,147 @@
+//! Indicator peaks (running and per step) and what the advisory machine is
+//! told about them.
+
+use super::EngineConfig;
+use crate::advisory::{Assessment, Reasons};
+use crate::indicators::WheelsetIndicators;
+use crate::triggers::GroundTriggers;
+
+/// Peak of an indicator with where it happened.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Peak {
+    /// Largest value.
+    pub value: f64,
+    /// Time \[s\].
+    pub t: f64,
+    /// Car index (0 = front).
+    pub car: usize,
+    /// Wheelset index within the car, or car-body output point.
+    pub wheelset: usize,
+}
+
+impl Peak {
+    /// Keeps `value` (with where and when) if it exceeds the peak so far.
+    pub fn offer(&mut self, value: f64, t: f64, car: usize, wheelset: usize) {
+        if value > self.value {
+            *self = Self {
+                value,
+                t,
+                car,
+                wheelset,
+            };
+        }
+    }
+}
+
+/// Indicator peaks since the start.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Peaks {
+    /// Derailment factor.
+    pub derailment: Peak,
+    /// Offload factor.
+    pub offload: Peak,
+    /// Wheel unloading rate.
+    pub unloading: Peak,
+    /// Lateral axle force ratio.
+    pub lateral_force_ratio: Peak,
+    /// Car-body vertical acceleration (absolute) \[m/s²\].
+    pub carbody_acc_z: Peak,
+    /// Car-body lateral acceleration (absolute) \[m/s²\].
+    pub carbody_acc_y: Peak,
+    /// Transitions into contact loss.
+    pub contact_loss_events: u32,
+}
+
+impl Peaks {
+    /// Offers wheelset `ws` of car `car` at time t.
+    pub fn offer_wheelset(&mut self, wi: &WheelsetIndicators, t: f64, car: usize, ws: usize) {
+        self.derailment.offer(wi.derailment, t, car, ws);
+        self.offload.offer(wi.offload, t, car, ws);
+        self.unloading.offer(wi.unloading, t, car, ws);
+        self.lateral_force_ratio
+            .offer(wi.lateral_force_ratio, t, car, ws);
+    }
+
+    /// Offers the absolute car-body accelerations (lateral `ay`, vertical
+    /// `az`, m/s²) at output point `point` of car `car`.
+    pub fn offer_carbody(&mut self, ay: f64, az: f64, t: f64, car: usize, point: usize) {
+        self.carbody_acc_y.offer(ay.abs(), t, car, point);
+        self.carbody_acc_z.offer(az.abs(), t, car, point);
+    }
+
+    /// Running peaks: keeps each of `step`'s values that exceeds its peak so
+    /// far and counts its contact-loss events.
+    pub fn absorb(&mut self, step: &Peaks) {
+        for (peak, now) in [
+            (&mut self.derailment, step.derailment),
+            (&mut self.offload, step.offload),
+            (&mut self.unloading, step.unloading),
+            (&mut self.lateral_force_ratio, step.lateral_force_ratio),
+            (&mut self.carbody_acc_z, step.carbody_acc_z),
+            (&mut self.carbody_acc_y, step.carbody_acc_y),
+        ] {
+            if now.value > peak.value {
+                *peak = now;
+            }
+        }
+        self.contact_loss_events += step.contact_loss_events;
+    }
+}
+
+/// The indicators of the last step, worst over the train.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepIndicators {
+    /// Time \[s\].
+    pub t: f64,
+    /// Worst wheelset values at this step (same meaning as [`Peaks`]).
+    pub worst: Peaks,
+    /// Coupling iterations of the step.
+    pub iterations: u32,
+}
+
+/// What the advisory machine is told about a step's worst indicators `w`:
+/// the largest indicator-to-limit ratio and which indicator it is, car-body
+/// comfort exceedances, and the legacy PGA / SI triggers. Faults and the
+/// current contact state are the caller's to fill in.
+pub fn assessment(w: &Peaks, cfg: &EngineConfig, triggers: &GroundTriggers) -> Assessment {
+    let l = &cfg.limits;
+    let ratios = [
+        (
+            w.derailment.value / l.derailment_factor,
+            Reasons::DERAILMENT,
+        ),
+        (w.offload.value / l.offload_factor, Reasons::OFFLOAD),
+        (w.unloading.value / l.unloading_rate, Reasons::UNLOADING),
+        (
+            w.lateral_force_ratio.value / l.lateral_axle_force_ratio,
+            Reasons::LATERAL_FORCE,
+        ),
+    ];
+    let (worst_ratio, worst_indicator) =
+        ratios
+            .iter()
+            .copied()
+            .fold((0.0, 0), |acc, r| if r.0 > acc.0 { r } else { acc });
+    let mut carbody = 0;
+    if w.carbody_acc_z.value > l.carbody_acc_z {
+        carbody |= Reasons::CARBODY_Z;
+    }
+    if w.carbody_acc_y.value > l.carbody_acc_y {
+        carbody |= Reasons::CARBODY_Y;
+    }
+    let mut legacy = 0;
+    if triggers.pga() >= cfg.pga_trigger {
+        legacy |= Reasons::LEGACY_PGA;
+    }
+    if triggers.si_cmps() >= cfg.si_trigger {
+        legacy |= Reasons::LEGACY_SI;
+    }
+    Assessment {
+        worst_ratio,
+        worst_indicator,
+        carbody,
+        legacy,
+        faults: 0,
+        contact_loss: w.contact_loss_events > 0,
+    }
+}

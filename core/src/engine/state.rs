@@ -1,0 +1,127 @@
+//! The part of an engine that steps: bridge coordinates, cars, wheelsets,
+//! clock, faults, triggers, advisory and peaks. It is plain data of fixed
+//! size (see `engine_state_fits_its_budget`): resetting it to rest is one
+//! assignment, and a copy of it is a fork of the simulation.
+
+use super::peaks::{Peaks, StepIndicators};
+use super::vehicle::CarState;
+use super::wheelset::{StepConstants, TablePosition};
+use super::{EngineConfig, TrainState, MAX_CARS, MAX_WHEELSETS};
+use crate::advisory::AdvisoryMachine;
+use crate::package::format::capacity::{MAX_LOCAL_COORDINATES, MAX_MODES};
+use crate::triggers::GroundTriggers;
+
+/// Bridge coordinates the state holds (the larger of the two bases).
+pub(super) const MAX_COORDINATES: usize = MAX_LOCAL_COORDINATES;
+/// One value per bridge coordinate.
+pub(super) type Coordinates = [f64; MAX_COORDINATES];
+
+/// The bridge's reduced coordinates and what the step carries between
+/// steps (only the first `coordinates()` entries are used).
+#[derive(Clone, Debug)]
+pub(super) struct BridgeState {
+    /// Displacement, velocity, acceleration at t_n (modal coordinates, or
+    /// the local basis's modes then interface DOFs).
+    pub(super) x: Coordinates,
+    pub(super) xd: Coordinates,
+    pub(super) xdd: Coordinates,
+    /// Wheelset forces on the bridge Σ_w Φ_wᵀ R_w computed in the last step
+    /// and in the step before (for the predictor 2F_n − F_n−1).
+    pub(super) force: Coordinates,
+    pub(super) force_prev: Coordinates,
+    /// Local basis: the wheelset force the last step's bridge solve used
+    /// (the state is in equilibrium with it), M̂ẋ and K̂x at t_n.
+    pub(super) force_used: Coordinates,
+    pub(super) momentum: Coordinates,
+    pub(super) elastic: Coordinates,
+    /// Ground acceleration of the last step \[m/s²\].
+    pub(super) a_step: [f64; 3],
+    /// Modal basis: (4/dt²) Σ_w φ_wᵀ M_w φ_w per mode, the linked wheelsets'
+    /// inertia on the bridge diagonal (the coupled iteration's preconditioner).
+    pub(super) coupling_diag: [f64; MAX_MODES],
+    /// Wheelsets on the bridge when `coupling_diag` was computed.
+    pub(super) linked_wheelsets: usize,
+}
+
+impl BridgeState {
+    /// At rest in static equilibrium, ground still.
+    pub(super) const REST: Self = Self {
+        x: [0.0; MAX_COORDINATES],
+        xd: [0.0; MAX_COORDINATES],
+        xdd: [0.0; MAX_COORDINATES],
+        force: [0.0; MAX_COORDINATES],
+        force_prev: [0.0; MAX_COORDINATES],
+        force_used: [0.0; MAX_COORDINATES],
+        momentum: [0.0; MAX_COORDINATES],
+        elastic: [0.0; MAX_COORDINATES],
+        a_step: [0.0; 3],
+        coupling_diag: [0.0; MAX_MODES],
+        linked_wheelsets: 0,
+    };
+}
+
+/// A wheelset in one step: where it is, and its per-step constants
+/// (computed in the step's first coupled pass).
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct WheelsetStep {
+    /// Track position \[m\].
+    pub(super) s: f64,
+    /// Its place in the shape tables; `None` off the bridge.
+    pub(super) at: Option<TablePosition>,
+    pub(super) constants: Option<StepConstants>,
+}
+
+/// Everything that changes as the engine steps.
+#[derive(Clone, Debug)]
+pub(super) struct EngineState {
+    pub(super) bridge: BridgeState,
+    pub(super) cars: [CarState; MAX_CARS],
+    pub(super) ws: [WheelsetStep; MAX_WHEELSETS],
+    pub(super) contact_lost: [bool; MAX_WHEELSETS],
+    pub(super) train: TrainState,
+    /// Time of step 0 \[s\].
+    pub(super) t_start: f64,
+    /// Time of the state \[s\].
+    pub(super) t: f64,
+    /// Ground acceleration at t \[m/s²\].
+    pub(super) a_now: [f64; 3],
+    pub(super) last_sample: Option<(f64, [f64; 3])>,
+    pub(super) fault_until: f64,
+    pub(super) faults: u32,
+    pub(super) triggers: GroundTriggers,
+    pub(super) advisory: AdvisoryMachine,
+    pub(super) peaks: Peaks,
+    pub(super) step: StepIndicators,
+    pub(super) steps: u64,
+}
+
+impl EngineState {
+    /// At rest at time `train.t`, no sample seen.
+    pub(super) fn new(cfg: &EngineConfig, train: TrainState) -> Self {
+        Self {
+            bridge: BridgeState::REST,
+            cars: [CarState::REST; MAX_CARS],
+            ws: [WheelsetStep::default(); MAX_WHEELSETS],
+            contact_lost: [false; MAX_WHEELSETS],
+            train,
+            t_start: train.t,
+            t: train.t,
+            a_now: [0.0; 3],
+            last_sample: None,
+            fault_until: f64::NEG_INFINITY,
+            faults: 0,
+            triggers: GroundTriggers::default(),
+            advisory: AdvisoryMachine::new(cfg.advisory),
+            peaks: Peaks::default(),
+            step: StepIndicators::default(),
+            steps: 0,
+        }
+    }
+
+    /// Fail-safe restart after a numerical divergence: the bridge and every
+    /// car back at rest; clock, faults, triggers, advisory and peaks kept.
+    pub(super) fn reset_motion(&mut self) {
+        self.bridge = BridgeState::REST;
+        self.cars = [CarState::REST; MAX_CARS];
+    }
+}

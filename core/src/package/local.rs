@@ -1,0 +1,339 @@
+//! The span-local basis section (docs/local-basis.md): a zero-copy view of
+//! the reduced matrices, the factored Newmark matrix and the per-segment
+//! shape columns, validated once by [`LocalView::validate`].
+//!
+//! Coordinates x = [η; u_B]: component modes first (M̂ block I, K̂ block Λ),
+//! then interface DOFs (M̄, K̄ in profile storage); modes couple to the
+//! interface through M̂'s coupling entries only. The Newmark matrix
+//! S = a0 M̂ + a1 (αM̂ + βK̂) + K̂ is solved by eliminating η (diagonal D),
+//! solving the interface Schur complement with its stored LDLᵀ, and
+//! substituting back.
+
+use super::bytes::{f64_at, u32_at};
+use super::error::{LocalField, PackageError};
+use super::format::{self, capacity, SectionId};
+
+/// Counts of a local basis.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LocalCounts {
+    /// Component modes η.
+    pub modes: usize,
+    /// Interface DOFs.
+    pub interface: usize,
+    /// Mass-coupling entries.
+    pub coupling: usize,
+    /// Profile entries of the interface matrices.
+    pub profile: usize,
+    /// Shape columns per segment.
+    pub width: usize,
+    /// Track segments.
+    pub segments: usize,
+}
+
+impl LocalCounts {
+    /// Reduced coordinates.
+    pub fn coordinates(&self) -> usize {
+        self.modes + self.interface
+    }
+}
+
+/// The local-basis section of a validated package.
+#[derive(Clone, Copy, Debug)]
+pub struct LocalView<'a> {
+    counts: LocalCounts,
+    header: &'a [u8],
+    gamma: &'a [u8],
+    modes: &'a [u8],
+    coupling: &'a [u8],
+    interface: &'a [u8],
+    k_bar: &'a [u8],
+    m_bar: &'a [u8],
+    factor: &'a [u8],
+    columns: &'a [u8],
+}
+
+fn f64s(b: &[u8]) -> impl Iterator<Item = f64> + '_ {
+    b.as_chunks::<8>().0.iter().map(|c| f64::from_le_bytes(*c))
+}
+
+fn err(field: LocalField, index: usize) -> PackageError {
+    PackageError::Local { field, index }
+}
+
+/// One interface row of the profile: first column and the row's values.
+#[derive(Clone, Copy, Debug)]
+pub struct ProfileRow {
+    /// First stored column.
+    pub first: usize,
+    /// Byte offset of the row's first value in each profile array.
+    offset: usize,
+    /// Stored values (first ..= diagonal).
+    pub len: usize,
+}
+
+impl<'a> LocalView<'a> {
+    /// Splits and validates the section `bytes`: counts against capacities and
+    /// the track's segments, finite values, positive Newmark diagonals and
+    /// factor pivots, coupling entries inside the interface, a profile whose
+    /// rows start at or before their diagonal and follow each other, columns
+    /// that name coordinates, and a segment with no column at all refused.
+    pub fn validate(bytes: &'a [u8], segments: usize, dt: f64) -> Result<Self, PackageError> {
+        let id = SectionId::Local;
+        let bounds = PackageError::SectionBounds(id);
+        let h = |i: usize| u32_at(bytes, 4 * i).map(|v| v as usize).ok_or(bounds);
+        let counts = LocalCounts {
+            modes: h(0)?,
+            interface: h(1)?,
+            coupling: h(2)?,
+            profile: h(3)?,
+            width: h(4)?,
+            segments: h(5)?,
+        };
+        let n = counts.coordinates();
+        for (count, max) in [
+            (n, capacity::MAX_LOCAL_COORDINATES),
+            (counts.width, capacity::MAX_LOCAL_COLUMNS),
+            (counts.profile, capacity::MAX_LOCAL_PROFILE),
+            (counts.coupling, capacity::MAX_LOCAL_PROFILE),
+        ] {
+            if count > max {
+                return Err(PackageError::Capacity {
+                    section: id,
+                    count,
+                    max,
+                });
+            }
+        }
+        if counts.segments != segments {
+            return Err(err(LocalField::Segments, counts.segments));
+        }
+        if counts.interface == 0 || counts.width == 0 {
+            return Err(err(LocalField::Counts, 0));
+        }
+        let lens = [
+            format::LOCAL_HEADER_LEN,
+            24 * n,
+            format::LOCAL_MODE_RECORD_LEN * counts.modes,
+            format::LOCAL_COUPLING_RECORD_LEN * counts.coupling,
+            format::LOCAL_INTERFACE_RECORD_LEN * counts.interface,
+            8 * counts.profile,
+            8 * counts.profile,
+            8 * counts.profile,
+            4 * counts.segments * counts.width,
+        ];
+        if bytes.len() != lens.iter().sum::<usize>() {
+            return Err(bounds);
+        }
+        let mut parts: [&[u8]; 9] = [&[]; 9];
+        let mut at = 0;
+        for (part, len) in parts.iter_mut().zip(lens) {
+            *part = bytes.get(at..at + len).ok_or(bounds)?;
+            at += len;
+        }
+        let [header, gamma, modes, coupling, interface, k_bar, m_bar, factor, columns] = parts;
+        let view = Self {
+            counts,
+            header,
+            gamma,
+            modes,
+            coupling,
+            interface,
+            k_bar,
+            m_bar,
+            factor,
+            columns,
+        };
+        for (i, v) in f64s(header.get(32..).unwrap_or(&[])).enumerate() {
+            if !v.is_finite() {
+                return Err(PackageError::NonFinite {
+                    section: id,
+                    index: i,
+                });
+            }
+        }
+        if !(view.alpha() >= 0.0 && view.beta() >= 0.0) {
+            return Err(err(LocalField::Damping, 0));
+        }
+        if view.dt() != dt || dt <= 0.0 {
+            return Err(err(LocalField::TimeStep, 0));
+        }
+        if view.lambda_min() <= 0.0 {
+            return Err(err(LocalField::LambdaMin, 0));
+        }
+        for (i, v) in f64s(gamma)
+            .chain(f64s(k_bar))
+            .chain(f64s(m_bar))
+            .enumerate()
+        {
+            if !v.is_finite() {
+                return Err(PackageError::NonFinite {
+                    section: id,
+                    index: i,
+                });
+            }
+        }
+        let mut next_coupling = 0;
+        for m in 0..counts.modes {
+            let (lambda, d, first, count) = view.mode(m).ok_or(bounds)?;
+            if !(lambda.is_finite() && lambda >= 0.0) {
+                return Err(err(LocalField::ModeEigenvalue, m));
+            }
+            if !(d.is_finite() && d > 0.0) {
+                return Err(err(LocalField::NotPositiveDefinite, m));
+            }
+            if first != next_coupling || first + count > counts.coupling {
+                return Err(err(LocalField::CouplingRange, m));
+            }
+            next_coupling = first + count;
+        }
+        if next_coupling != counts.coupling {
+            return Err(err(LocalField::CouplingRange, counts.modes));
+        }
+        for e in 0..counts.coupling {
+            let (b, v) = view.coupling_entry(e).ok_or(bounds)?;
+            if b >= counts.interface || !v.is_finite() {
+                return Err(err(LocalField::InterfaceIndex, e));
+            }
+        }
+        let mut next = 0;
+        for j in 0..counts.interface {
+            let row = view.profile_row(j).ok_or(bounds)?;
+            if row.first > j || row.offset != 8 * next {
+                return Err(err(LocalField::Profile, j));
+            }
+            next += row.len;
+            let pivot = view.factor_value(row, j).unwrap_or(f64::NAN);
+            if !(pivot.is_finite() && pivot > 0.0) {
+                return Err(err(LocalField::NotPositiveDefinite, counts.modes + j));
+            }
+        }
+        if next != counts.profile {
+            return Err(err(LocalField::Profile, counts.interface));
+        }
+        for (i, v) in f64s(factor).enumerate() {
+            if !v.is_finite() {
+                return Err(err(LocalField::Factor, i));
+            }
+        }
+        for k in 0..counts.segments {
+            let cols = view.segment_columns(k).ok_or(bounds)?;
+            let mut used = 0;
+            for c in cols.as_chunks::<4>().0 {
+                let c = u32::from_le_bytes(*c);
+                if c == format::LOCAL_PADDING {
+                    continue;
+                }
+                if c as usize >= n {
+                    return Err(err(LocalField::ColumnIndex, k));
+                }
+                used += 1;
+            }
+            if used == 0 {
+                return Err(err(LocalField::EmptySegment, k));
+            }
+        }
+        Ok(view)
+    }
+
+    /// Counts.
+    pub fn counts(&self) -> LocalCounts {
+        self.counts
+    }
+
+    fn header_f64(&self, i: usize) -> f64 {
+        f64_at(self.header, 32 + 8 * i).unwrap_or(f64::NAN)
+    }
+
+    /// Rayleigh α \[1/s\].
+    pub fn alpha(&self) -> f64 {
+        self.header_f64(0)
+    }
+
+    /// Rayleigh β \[s\].
+    pub fn beta(&self) -> f64 {
+        self.header_f64(1)
+    }
+
+    /// Time step the Newmark factor was built for \[s\].
+    pub fn dt(&self) -> f64 {
+        self.header_f64(2)
+    }
+
+    /// Lower bound of the Newmark matrix's smallest eigenvalue.
+    pub fn lambda_min(&self) -> f64 {
+        self.header_f64(3)
+    }
+
+    /// Ground loads Γ̂ of every coordinate, x, y, z interleaved.
+    pub fn gamma(&self) -> &'a [u8] {
+        self.gamma
+    }
+
+    /// Mode `m`: λ, Newmark diagonal D, first coupling entry, entry count.
+    pub fn mode(&self, m: usize) -> Option<(f64, f64, usize, usize)> {
+        let at = format::LOCAL_MODE_RECORD_LEN * m;
+        Some((
+            f64_at(self.modes, at)?,
+            f64_at(self.modes, at + 8)?,
+            u32_at(self.modes, at + 16)? as usize,
+            u32_at(self.modes, at + 20)? as usize,
+        ))
+    }
+
+    /// Coupling entry `e`: interface DOF and M̂ value.
+    pub fn coupling_entry(&self, e: usize) -> Option<(usize, f64)> {
+        let at = format::LOCAL_COUPLING_RECORD_LEN * e;
+        Some((
+            u32_at(self.coupling, at)? as usize,
+            f64_at(self.coupling, at + 8)?,
+        ))
+    }
+
+    /// The coupling entries of mode `m` as raw records.
+    pub fn mode_coupling(&self, m: usize) -> Option<&'a [u8]> {
+        let (_, _, first, count) = self.mode(m)?;
+        let r = format::LOCAL_COUPLING_RECORD_LEN;
+        self.coupling.get(r * first..r * (first + count))
+    }
+
+    /// Interface row `j` of the profile.
+    pub fn profile_row(&self, j: usize) -> Option<ProfileRow> {
+        let at = format::LOCAL_INTERFACE_RECORD_LEN * j;
+        let first = u32_at(self.interface, at)? as usize;
+        let offset = u32_at(self.interface, at + 4)? as usize;
+        Some(ProfileRow {
+            first,
+            offset,
+            len: j.checked_sub(first)? + 1,
+        })
+    }
+
+    fn row_bytes(arr: &'a [u8], row: ProfileRow) -> Option<&'a [u8]> {
+        arr.get(row.offset..row.offset + 8 * row.len)
+    }
+
+    /// Row of K̄.
+    pub fn k_row(&self, row: ProfileRow) -> Option<&'a [u8]> {
+        Self::row_bytes(self.k_bar, row)
+    }
+
+    /// Row of M̄.
+    pub fn m_row(&self, row: ProfileRow) -> Option<&'a [u8]> {
+        Self::row_bytes(self.m_bar, row)
+    }
+
+    /// Row of the factor (L_j,first .. L_j,j−1, then D_j).
+    pub fn factor_row(&self, row: ProfileRow) -> Option<&'a [u8]> {
+        Self::row_bytes(self.factor, row)
+    }
+
+    fn factor_value(&self, row: ProfileRow, col: usize) -> Option<f64> {
+        f64_at(self.factor, row.offset + 8 * (col.checked_sub(row.first)?))
+    }
+
+    /// Shape columns of segment `k` (u32 each).
+    pub fn segment_columns(&self, k: usize) -> Option<&'a [u8]> {
+        let w = 4 * self.counts.width;
+        self.columns.get(w * k..w * (k + 1))
+    }
+}
