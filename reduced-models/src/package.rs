@@ -594,3 +594,39 @@ pub fn write_local_for(
         irregularity,
     })?)
 }
+
+/// Which reduced basis to build a package with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Basis {
+    /// The lowest `modes` modes of the whole bridge.
+    Global {
+        /// Modes kept.
+        modes: usize,
+    },
+    /// The span-local Craig–Bampton basis.
+    Local(LocalOptions),
+}
+
+/// Builds the package of `bridge` with `basis`; returns the global modes
+/// too when the basis is global (the full model's mode-acceleration
+/// option uses them).
+pub fn write_with(
+    bridge: &BridgeModel,
+    basis: Basis,
+    source_toml: &str,
+    vehicles: &[VehicleModel],
+    dt: f64,
+    irregularity: Option<&TrackIrregularity>,
+) -> Result<(Vec<u8>, Option<Modes>), BuildError> {
+    match basis {
+        Basis::Global { modes } => {
+            let found = bridge.modes(modes)?;
+            let bytes = write_for(bridge, &found, source_toml, vehicles, dt, irregularity)?;
+            Ok((bytes, Some(found)))
+        }
+        Basis::Local(opts) => Ok((
+            write_local_for(bridge, opts, source_toml, vehicles, dt, irregularity)?,
+            None,
+        )),
+    }
+}

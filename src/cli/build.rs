@@ -9,6 +9,7 @@ use railquake_rom::bridge::BridgeModel;
 use railquake_rom::vehicle::train::load_vehicle;
 use railquake_rom::vehicle::{Train, VehicleModel};
 
+use super::basis::BasisArgs;
 use super::track::TrackArgs;
 
 /// Loads vehicle types from vehicle TOMLs, or all types of a train TOML.
@@ -38,7 +39,7 @@ pub fn load_vehicle_types(files: &[PathBuf]) -> anyhow::Result<Vec<VehicleModel>
 pub fn run(
     bridge: &Path,
     vehicles: &[PathBuf],
-    (modes, dt): (usize, f64),
+    (basis, dt): (&BasisArgs, f64),
     track: &TrackArgs,
     output: &Path,
 ) -> anyhow::Result<()> {
@@ -53,9 +54,9 @@ pub fn run(
     let model =
         BridgeModel::from_toml(&source).with_context(|| format!("in {}", bridge.display()))?;
     let section = track.section(model.spec.length(), &types)?;
-    let bytes = railquake_rom::package::write_for(
+    let (bytes, _) = railquake_rom::package::write_with(
         &model,
-        &model.modes(modes)?,
+        basis.basis()?,
         &source,
         &types,
         dt,
@@ -69,10 +70,10 @@ pub fn run(
     std::fs::write(&tmp, &bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
     std::fs::rename(&tmp, output).with_context(|| format!("cannot write {}", output.display()))?;
     eprintln!(
-        "wrote {} ({} bytes, {} modes, {} vehicle types, track {}) in {:.2} s",
+        "wrote {} ({} bytes, {}, {} vehicle types, track {}) in {:.2} s",
         output.display(),
         bytes.len(),
-        modes,
+        basis.label(),
         types.len(),
         track.label(),
         started.elapsed().as_secs_f64()

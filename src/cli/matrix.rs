@@ -34,9 +34,9 @@ pub struct MatrixArgs {
     /// PGA \[g\], comma-separated (horizontal vector).
     #[arg(long, value_delimiter = ',', required = true)]
     pub pga: Vec<f64>,
-    /// Bridge modes of the reduced model.
-    #[arg(long, default_value_t = 60)]
-    pub modes: usize,
+    /// The reduced model's bridge basis.
+    #[command(flatten)]
+    pub basis: super::basis::BasisArgs,
     /// Vertical = this ratio × the first component (records without one).
     #[arg(long, default_value_t = 2.0 / 3.0)]
     pub vertical_ratio: f64,
@@ -72,7 +72,7 @@ impl MatrixArgs {
     /// The reduced model of the matrix.
     pub fn reduced_model(&self) -> anyhow::Result<ReducedModel> {
         let (bridge, train) = self.checked()?;
-        ReducedModel::build(bridge, train, (self.modes, self.dt), &self.track)
+        ReducedModel::build(bridge, train, (&self.basis, self.dt), &self.track)
     }
 }
 
@@ -110,19 +110,19 @@ pub struct ReducedModel {
     pub train: Train,
     /// The full-order bridge.
     pub bridge: BridgeModel,
-    /// Its modes.
-    pub modes: Modes,
+    /// Its modes, when the basis is global.
+    pub modes: Option<Modes>,
     /// The package bytes (parse with `ModelPackage::parse`).
     pub bytes: Vec<u8>,
 }
 
 impl ReducedModel {
-    /// Builds the package of `bridge_path` for `train_path` with `modes`
-    /// modes at step `dt`, with the track input of `track`.
+    /// Builds the package of `bridge_path` for `train_path` with `basis`
+    /// at step `dt`, with the track input of `track`.
     pub fn build(
         bridge_path: &Path,
         train_path: &Path,
-        (modes, dt): (usize, f64),
+        (basis, dt): (&super::basis::BasisArgs, f64),
         track: &TrackArgs,
     ) -> anyhow::Result<Self> {
         let train = Train::load(train_path)?;
@@ -132,13 +132,13 @@ impl ReducedModel {
             .with_context(|| format!("in {}", bridge_path.display()))?;
         let section = track.section(bridge.spec.length(), &train.vehicles)?;
         eprintln!(
-            "building the reduced model ({modes} modes, track {})",
+            "building the reduced model ({}, track {})",
+            basis.label(),
             track.label()
         );
-        let found = bridge.modes(modes)?;
-        let bytes = railquake_rom::package::write_for(
+        let (bytes, found) = railquake_rom::package::write_with(
             &bridge,
-            &found,
+            basis.basis()?,
             &text,
             &train.vehicles,
             dt,

@@ -1,5 +1,6 @@
 //! Command definitions and dispatch.
 
+mod basis;
 mod build;
 mod campaign;
 mod demo;
@@ -50,10 +51,11 @@ enum Command {
         /// Vehicle TOMLs (or train TOMLs, whose vehicle types are all taken).
         #[arg(long, num_args = 1.., required = true)]
         vehicles: Vec<PathBuf>,
-        /// Number of bridge modes kept.
-        #[arg(long, default_value_t = 60)]
-        modes: usize,
-        /// Time step the package is built for \[s\].
+        /// The bridge's reduced basis.
+        #[command(flatten)]
+        basis: basis::BasisArgs,
+        /// Time step the package is built for \[s\] (a local basis stores
+        /// its Newmark matrix factored for it).
         #[arg(long, default_value_t = 1e-3)]
         dt: f64,
         /// Output package.
@@ -121,11 +123,11 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Build {
             bridge,
             vehicles,
-            modes,
+            basis,
             dt,
             output,
             track,
-        } => build::run(&bridge, &vehicles, (modes, dt), &track, &output),
+        } => build::run(&bridge, &vehicles, (&basis, dt), &track, &output),
         Command::Inspect { package, json } => inspect::run(&package, json),
         Command::VehicleModes { vehicle, json } => vehicle_modes::run(&vehicle, json),
         Command::Simulate(args) => simulate::run(&args),

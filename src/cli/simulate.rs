@@ -64,9 +64,9 @@ pub struct SimulateArgs {
     /// Use the full-order solver instead of the reduced model.
     #[arg(long)]
     pub full: bool,
-    /// Bridge modes (with --bridge).
-    #[arg(long, default_value_t = 60)]
-    pub modes: usize,
+    /// The reduced model's bridge basis (with --bridge).
+    #[command(flatten)]
+    pub basis: super::basis::BasisArgs,
     /// Time step \[s\].
     #[arg(long, default_value_t = 1e-3)]
     pub dt: f64,
@@ -105,9 +105,9 @@ fn load_package(args: &SimulateArgs, train: &Train) -> anyhow::Result<(Option<St
     let model =
         BridgeModel::from_toml(&text).with_context(|| format!("in {}", bridge.display()))?;
     let section = args.track.section(model.spec.length(), &train.vehicles)?;
-    let bytes = railquake_rom::package::write_for(
+    let (bytes, _) = railquake_rom::package::write_with(
         &model,
-        &model.modes(args.modes)?,
+        args.basis.basis()?,
         &text,
         &train.vehicles,
         args.dt,
@@ -215,6 +215,9 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         (scenario::run(&mut engine, &sc, &cfg, |_| ())?, "reduced")
     };
     let mut summary = outcome.summary(&sc, model, pkg.mode_count(), args.dt);
+    if !args.full {
+        super::basis::add_fields(&mut summary, &pkg);
+    }
     summary["record"] = json!(args.record.as_ref().map(|p| p.display().to_string()));
     let write = |name: &str, text: &str| -> anyhow::Result<()> {
         let path: PathBuf = args.out.join(name);

@@ -224,6 +224,11 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
     } = &model;
     let consist = train.consist();
     let modal_deck = if args.mode_acceleration {
+        let Some(modes) = modes else {
+            anyhow::bail!(
+                "--mode-acceleration corrects the truncation of a global basis: give --basis global"
+            );
+        };
         let deck = ModalDeck::new(bridge, modes, m.dt, true).map_err(|e| {
             anyhow::anyhow!(
                 "the stiffness matrix is not positive definite (column {})",
@@ -319,11 +324,10 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
         done.push((i, res));
     }
     let all_pass = reports.iter().all(|r| r["pass"] == json!(true));
-    let report = json!({
+    let mut report = json!({
         "all_pass": all_pass,
         "bridge": bridge_path.display().to_string(),
         "train": train_path.display().to_string(),
-        "modes": pkg.mode_count(),
         "reduced_model": if args.mode_acceleration { "modal, mode-acceleration correction (rom)" } else { "core engine" },
         "dt": m.dt,
         "track": m.track.label(),
@@ -336,6 +340,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
                    "full_over_reduced": if wall_r > 0.0 { wall_f / wall_r } else { f64::NAN }},
         "cases": reports,
     });
+    super::basis::add_fields(&mut report, &pkg);
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     std::fs::write(

@@ -66,32 +66,29 @@ fn coupling(rec: &[u8; 16]) -> (usize, f64) {
 }
 
 /// L D Lᵀ y = b in place over the interface (rows: L below the diagonal,
-/// D on it).
+/// D on it): L z = b forward, z / D, Lᵀ y = z backward.
 fn profile_solve(v: &LocalView<'_>, b: &mut [f64]) {
     let nb = v.counts().interface.min(b.len());
     for j in 0..nb {
-        let Some(row) = v.profile_row(j) else {
-            continue;
-        };
+        let Some(row) = v.profile_row(j) else { continue };
         let vals = v.factor_row(row).unwrap_or(&[]);
         let mut s = 0.0;
-        let mut d = 1.0;
-        for (k, l) in f64s(vals).enumerate() {
-            let i = row.first + k;
-            if i == j {
-                d = l;
-            } else {
-                s += l * b.get(i).copied().unwrap_or(0.0);
-            }
+        for (k, l) in f64s(vals).take(row.len.saturating_sub(1)).enumerate() {
+            s += l * b.get(row.first + k).copied().unwrap_or(0.0);
         }
         if let Some(x) = b.get_mut(j) {
-            *x = (*x - s) / d;
+            *x -= s;
+        }
+    }
+    for j in 0..nb {
+        let Some(row) = v.profile_row(j) else { continue };
+        let d = f64s(v.factor_row(row).unwrap_or(&[])).last().unwrap_or(1.0);
+        if let Some(x) = b.get_mut(j) {
+            *x /= d;
         }
     }
     for j in (0..nb).rev() {
-        let Some(row) = v.profile_row(j) else {
-            continue;
-        };
+        let Some(row) = v.profile_row(j) else { continue };
         let vals = v.factor_row(row).unwrap_or(&[]);
         let bj = b.get(j).copied().unwrap_or(0.0);
         for (k, l) in f64s(vals).take(row.len.saturating_sub(1)).enumerate() {
@@ -167,9 +164,11 @@ pub(super) fn mass_product(lb: &LocalBridge<'_>, x: &[f64], out: &mut [f64]) {
 }
 
 /// Checks that the stored factor solves the stored matrices: for a fixed
-/// right-hand side g, ‖S S⁻¹g − g‖ ≤ 1e-8 ‖g‖ (the factor is exact to
-/// round-off; a factor of other matrices or another dt misses by orders of
-/// magnitude).
+/// right-hand side g and y = S⁻¹g from the factor, the residual of
+/// S y = σM̂y + (1 + a1β)K̂y against g is at most 1e-9 of the size of the
+/// terms summed, |σM̂y| + |(1 + a1β)K̂y| (round-off of a correct factor is
+/// about 1e-15 of it; a factor of other matrices or another dt misses by
+/// orders of magnitude).
 #[inline(never)]
 pub(super) fn factor_solves_matrices(lb: &LocalBridge<'_>) -> bool {
     let n = lb.n.min(MAX_COORDINATES);
@@ -183,15 +182,16 @@ pub(super) fn factor_solves_matrices(lb: &LocalBridge<'_>) -> bool {
     let mut ky: Coordinates = [0.0; MAX_COORDINATES];
     mass_product(lb, &y, &mut my);
     stiffness_product(lb, &y, &mut ky);
-    let (mut err, mut norm) = (0.0f64, 0.0f64);
+    let (mut err, mut scale) = (0.0f64, 0.0f64);
     for i in 0..n {
-        let s = lb.sigma * my.get(i).copied().unwrap_or(0.0)
-            + lb.stiff * ky.get(i).copied().unwrap_or(0.0);
-        let gi = g.get(i).copied().unwrap_or(0.0);
-        err = err.max((s - gi).abs());
-        norm = norm.max(gi.abs());
+        let (m, k) = (
+            lb.sigma * my.get(i).copied().unwrap_or(0.0),
+            lb.stiff * ky.get(i).copied().unwrap_or(0.0),
+        );
+        err = err.max((m + k - g.get(i).copied().unwrap_or(0.0)).abs());
+        scale = scale.max(m.abs() + k.abs());
     }
-    err.is_finite() && err <= 1e-8 * norm
+    err.is_finite() && err <= 1e-9 * scale
 }
 
 /// One coupled step on the local basis with ground acceleration `a` at

@@ -220,10 +220,9 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
             )
         })?);
     }
-    let meta = json!({
+    let mut meta = json!({
         "bridge": bridge.display().to_string(),
         "train": train.display().to_string(),
-        "modes": pkg.mode_count(),
         "dt": m.dt,
         "track": m.track.label(),
         "vertical_ratio": m.vertical_ratio,
@@ -235,6 +234,7 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
         "limits": pkg.limits().values(),
         "shard": shard.map(|(i, n)| json!([i + 1, n])),
     });
+    super::basis::add_fields(&mut meta, &pkg);
     finish(
         &args.out,
         meta,
