@@ -1,57 +1,67 @@
-//! Criterion bench of the core engine (issue 3), reference scenario:
-//! crh380a-8 at 300 km/h over viaduct-10x32, 60 modes, dt = 1 ms.
-//! - `step/loaded`: one 1 ms step with the whole train (32 wheelsets) on the
-//!   bridge, under a 0.3 g-class shaking;
-//! - `step/off_bridge`: one step with the train on the approach embankment;
-//! - `scenario/farfield-06`: the whole 39 s record (FEMA P695 far-field 06,
-//!   RSN 174, h1 lateral, h2 longitudinal, vertical 2/3 of h1, PGA 0.3 g),
-//!   the crossing centred on the peak ground acceleration: its real-time
-//!   factor is 39 s / the measured time;
-//! - `scenario/farfield-06-full`: the same on the full-order model (issue 4),
-//!   so that the full/reduced ratio comes from one run;
+//! Criterion bench of the core engine. Reference scenario: crh380a-8 at
+//! 300 km/h over viaduct-10x32, dt = 1 ms, on both bridge bases measured in
+//! the same run: the span-local basis (component modes to 60 Hz) and the
+//! global basis of 60 modes.
+//! - `step/loaded/{local,global-60}`: one 1 ms step with the whole train
+//!   (32 wheelsets) on the bridge, under a 0.3 g-class shaking;
+//! - `step/off_bridge/{local,global-60}`: one step with the train on the
+//!   approach embankment;
+//! - `scaling/loaded/local-{10,40,100}`: the loaded step over 10-, 40- and
+//!   100-span versions of the viaduct (`bridge::generate::viaduct`), and
+//!   `scaling/build/local-{10,40,100}`: building each package;
+//! - `scenario/farfield-06/{local,global-60}`: the whole 39 s record (FEMA
+//!   P695 far-field 06, RSN 174, h1 lateral, h2 longitudinal, vertical 2/3
+//!   of h1, PGA 0.3 g), the crossing centred on the peak ground
+//!   acceleration: its real-time factor is 39 s / the measured time;
+//!   `scenario/farfield-06-full`: the same on the full-order model;
 //! - `packet/1x200Hz`, `packet/10x100Hz`: one ground packet as the decision
-//!   service feeds it (issue 5), the train standing across the bridge.
+//!   service feeds it, the train standing across the bridge (local basis).
+//!
+//! After each loaded-step bench the work of a step is printed: flops and
+//! bytes of tables and matrices read, counted from the algorithm.
 
 use std::hint::black_box;
 use std::path::PathBuf;
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use railquake_core::engine::{Engine, EngineConfig, TrainState};
 use railquake_core::package::ModelPackage;
 use railquake_core::records::{Format, RecordReader, Units, G};
+use railquake_rom::bridge::substructure::LocalOptions;
 use railquake_rom::bridge::BridgeModel;
 use railquake_rom::full::FullModel;
-use railquake_rom::vehicle::Train;
+use railquake_rom::package::Basis;
+use railquake_rom::vehicle::{Train, VehicleModel};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-struct Scenario {
-    bridge_toml: String,
-    bytes: Vec<u8>,
-    consist: Vec<String>,
-    ground: Vec<(f64, [f64; 3])>,
+const SPEED: f64 = 300.0 / 3.6;
+
+fn train() -> Train {
+    Train::load(&root().join("reduced-models/models/trains/crh380a-8.toml")).unwrap()
 }
 
-fn scenario() -> Scenario {
-    let train = Train::load(&root().join("reduced-models/models/trains/crh380a-8.toml")).unwrap();
-    let text =
-        std::fs::read_to_string(root().join("reduced-models/models/bridges/viaduct-10x32.toml"))
-            .unwrap();
-    let bytes = railquake_rom::package::build(&text, &train.vehicles, 60, 1e-3).unwrap();
-    let consist = train
-        .cars
-        .iter()
-        .map(|c| train.vehicles[c.vehicle].spec.name.clone())
-        .collect();
-    let record = std::fs::read_to_string(
+fn package(text: &str, vehicles: &[VehicleModel], basis: Basis) -> Vec<u8> {
+    let bridge = BridgeModel::from_toml(text).unwrap();
+    railquake_rom::package::write_with(&bridge, basis, text, vehicles, 1e-3, None)
+        .unwrap()
+        .0
+}
+
+const LOCAL: Basis = Basis::Local(LocalOptions { cutoff_hz: 60.0 });
+const GLOBAL: Basis = Basis::Global { modes: 60 };
+
+/// The reference record, track axes, scaled to 0.3 g.
+fn record() -> Vec<(f64, [f64; 3])> {
+    let text = std::fs::read_to_string(
         root().join("data/ground-motions/fema-p695/farfield-06-RSN174.csv"),
     )
     .unwrap();
     let mut reader = RecordReader::new(Format::Csv, Units::G);
     let mut raw = Vec::new();
-    for line in record.lines() {
+    for line in text.lines() {
         for s in reader.feed_line(line).unwrap().as_slice() {
             raw.push((s.t, [s.a[1], s.a[0], s.a[0] * 2.0 / 3.0]));
         }
@@ -61,113 +71,173 @@ fn scenario() -> Scenario {
         .map(|(_, a)| (a[0] * a[0] + a[1] * a[1]).sqrt())
         .fold(0.0, f64::max);
     let k = 0.3 * G / peak;
-    let ground = raw
-        .into_iter()
+    raw.into_iter()
         .map(|(t, a)| (t, a.map(|v| v * k)))
-        .collect();
-    Scenario {
-        bridge_toml: text,
-        bytes,
-        consist,
-        ground,
-    }
+        .collect()
 }
 
-/// Floating-point operations of one step, counted from the algorithm (see
-/// the engine's module docs): per linked wheelset and coupled pass, 12
-/// length-N dot products per component (rows φ, φ' at both stations against
-/// q, b1, b0) and 12 length-N axpys for its force; per car,
-/// the four condensed maps counted as dense (two of them are stored sparse
-/// and skip their zeros, so the executed count is somewhat lower); the
-/// bridge's own O(N) work. One FMA = 2 flops.
-fn flops_per_step(
-    modes: usize,
-    linked_wheelsets: usize,
-    passes: f64,
-    cars: usize,
-    nf: usize,
-    nt: usize,
-) -> f64 {
-    let (n, w) = (modes as f64, linked_wheelsets as f64);
-    let (nf, nw) = (nf as f64, 3.0 * nt as f64);
-    let wheelset = 2.0 * (3.0 * 12.0 * n + 12.0 * n);
-    let car_rigid = 2.0 * (nf * 2.0 * nf + nw * (nw + 2.0 * nf)) + 300.0;
-    let car_linked = 2.0 * (nw * 3.0 * nw * passes + nf * 2.0 * nw);
-    let linked_cars = (w / nt as f64).ceil();
-    let bridge = 20.0 * n;
-    w * wheelset * passes.max(1.0) + cars as f64 * car_rigid + linked_cars * car_linked + bridge
-}
-
-fn engine<'a>(pkg: ModelPackage<'a>, consist: &[&str], s_head: f64) -> Engine<'a> {
+fn engine<'a>(pkg: ModelPackage<'a>, consist: &[&str], s_head: f64, speed: f64) -> Engine<'a> {
     let start = TrainState {
         t: 0.0,
         s_head,
-        speed: 300.0 / 3.6,
+        speed,
         acceleration: 0.0,
     };
     Engine::new(pkg, consist, EngineConfig::with_limits(pkg.limits()), start).unwrap()
 }
 
+/// Work of one loaded step, counted from the algorithm (one FMA = 2 flops;
+/// tables read once per step as stored, f64): per linked wheelset, the
+/// first pass's 12 rows × 3 vectors of dot products over its shape columns
+/// and every further pass's 12 × 1, plus 12 row axpys of its force; per car
+/// the condensed maps (counted dense); the bridge: global, 20 flops per
+/// mode; local, the Schur solve (2 per coupling entry and profile entry,
+/// each twice) and K̂Δx (2 per profile entry, twice) plus 30 per coordinate.
+fn work(pkg: &ModelPackage<'_>, passes: f64, wheelsets: usize) -> (f64, f64) {
+    let w = wheelsets as f64;
+    let (nf, nw, cars) = (15.0, 12.0, 8.0);
+    let columns = pkg.shape_columns() as f64;
+    let wheelset = 2.0 * (36.0 + 12.0 * (passes - 1.0).max(0.0) + 12.0) * columns;
+    let car = 2.0 * (nf * 2.0 * nf + nw * (nw + 2.0 * nf) + nw * 3.0 * nw * passes + nf * 2.0 * nw);
+    let table_bytes = w * 2.0 * 9.0 * columns * 8.0;
+    let (bridge, bridge_bytes) = match pkg.local() {
+        Some(l) => {
+            let c = l.counts();
+            let (nc, np, n) = (c.coupling as f64, c.profile as f64, c.coordinates() as f64);
+            let solves = passes.max(1.0).min(2.0);
+            (
+                solves * 2.0 * 2.0 * (nc + np) + 2.0 * 2.0 * np + 30.0 * n,
+                (solves * (16.0 * nc + 8.0 * np) + 8.0 * np + 24.0 * l.counts().modes as f64)
+                    + 24.0 * n,
+            )
+        }
+        None => (
+            20.0 * pkg.mode_count() as f64,
+            72.0 * pkg.mode_count() as f64,
+        ),
+    };
+    (
+        w * wheelset + cars * car + bridge,
+        table_bytes + bridge_bytes,
+    )
+}
+
+/// One loaded (or off-bridge) step bench of `pkg`, printing the step's
+/// counted work.
+fn step_bench(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    (name, parameter): (&str, String),
+    pkg: ModelPackage<'_>,
+    consist: &[&str],
+    s_head: f64,
+) {
+    let mut e = engine(pkg, consist, s_head, SPEED);
+    e.push_ground(0.0, [0.0; 3]).unwrap();
+    let mut t = 0.0;
+    let mut iterations = 0u64;
+    let before = e.steps();
+    let id = format!("{name}/{parameter}");
+    group.bench_function(BenchmarkId::new(name, &parameter), |b| {
+        b.iter(|| {
+            t += 1e-3;
+            // Restart the train's position so that it stays where it is.
+            let _ = e.set_train_state(TrainState {
+                t,
+                s_head,
+                speed: SPEED,
+                acceleration: 0.0,
+            });
+            let a = [
+                0.5 * (9.0 * t).sin(),
+                2.0 * (7.0 * t).sin(),
+                1.2 * (11.0 * t).cos(),
+            ];
+            black_box(e.push_ground(t, a).unwrap());
+            iterations += u64::from(e.last_step().iterations);
+        })
+    });
+    let passes = iterations as f64 / (e.steps() - before).max(1) as f64;
+    let linked = if s_head > 0.0 { 32 } else { 0 };
+    let (flops, bytes) = work(&pkg, passes, linked);
+    eprintln!(
+        "{id}: {} coordinates, {} shape columns; {passes:.2} coupled passes per step, {flops:.0} flops and {:.0} kB read per step (counted), {:.0} flops per wheelset",
+        pkg.coordinate_count(),
+        pkg.shape_columns(),
+        bytes / 1e3,
+        if linked > 0 { flops / linked as f64 } else { 0.0 }
+    );
+}
+
 fn bench(c: &mut Criterion) {
-    let sc = scenario();
-    let pkg = ModelPackage::parse(&sc.bytes).unwrap();
-    let consist: Vec<&str> = sc.consist.iter().map(String::as_str).collect();
+    let train = train();
+    let consist: Vec<String> = train
+        .cars
+        .iter()
+        .map(|c| train.vehicles[c.vehicle].spec.name.clone())
+        .collect();
+    let consist: Vec<&str> = consist.iter().map(String::as_str).collect();
+    let text = railquake_rom::bridge::generate::viaduct(10);
+    let reference =
+        std::fs::read_to_string(root().join("reduced-models/models/bridges/viaduct-10x32.toml"))
+            .unwrap();
+    let bases = [
+        ("local", package(&reference, &train.vehicles, LOCAL)),
+        ("global-60", package(&reference, &train.vehicles, GLOBAL)),
+    ];
     let mut group = c.benchmark_group("step");
     for (name, s_head) in [("loaded", 250.0), ("off_bridge", -400.0)] {
-        let mut e = engine(pkg, &consist, s_head);
-        e.push_ground(0.0, [0.0; 3]).unwrap();
-        let mut t = 0.0;
-        let mut iterations = 0u64;
-        group.bench_function(name, |b| {
-            b.iter(|| {
-                t += 1e-3;
-                // Restart the train's position so that it stays where it is.
-                let _ = e.set_train_state(TrainState {
-                    t,
-                    s_head,
-                    speed: 300.0 / 3.6,
-                    acceleration: 0.0,
-                });
-                let a = [
-                    0.5 * (9.0 * t).sin(),
-                    2.0 * (7.0 * t).sin(),
-                    1.2 * (11.0 * t).cos(),
-                ];
-                black_box(e.push_ground(t, a).unwrap());
-                iterations += u64::from(e.last_step().iterations);
-            })
-        });
-        let passes = iterations as f64 / e.steps().max(1) as f64;
-        let linked = if s_head > 0.0 { 32 } else { 0 };
-        let flops = flops_per_step(pkg.mode_count(), linked, passes, consist.len(), 15, 4);
-        eprintln!("{name}: {passes:.2} coupled passes per step, {flops:.0} flops per step (counted; divide by the time above for GFLOP/s)");
+        for (basis, bytes) in &bases {
+            let pkg = ModelPackage::parse(bytes).unwrap();
+            step_bench(&mut group, (name, basis.to_string()), pkg, &consist, s_head);
+        }
     }
     group.finish();
+
+    // Scaling with the bridge's length: the same train over 10, 40 and 100
+    // spans, its tail on the 3rd span.
+    let mut group = c.benchmark_group("scaling");
+    group.sample_size(10);
+    let mut long = Vec::new();
+    for spans in [10usize, 40, 100] {
+        let t = if spans == 10 {
+            text.clone()
+        } else {
+            railquake_rom::bridge::generate::viaduct(spans)
+        };
+        group.bench_function(BenchmarkId::new("build/local", spans), |b| {
+            b.iter(|| black_box(package(&t, &train.vehicles, LOCAL)))
+        });
+        long.push((spans, package(&t, &train.vehicles, LOCAL)));
+    }
+    group.finish();
+    let mut group = c.benchmark_group("scaling");
+    for (spans, bytes) in &long {
+        let pkg = ModelPackage::parse(bytes).unwrap();
+        step_bench(
+            &mut group,
+            ("loaded/local", spans.to_string()),
+            pkg,
+            &consist,
+            250.0,
+        );
+    }
+    group.finish();
+
     // One ground packet as the decision service feeds it (`railquake
     // latency`'s case): the train standing across the bridge, K samples at
     // K × rate Hz, so that a packet advances the engine by 1/rate.
+    let ground = record();
+    let local = ModelPackage::parse(&bases[0].1).unwrap();
     let mut group = c.benchmark_group("packet");
     for (name, k, rate) in [("1x200Hz", 1usize, 200.0), ("10x100Hz", 10, 100.0)] {
-        let start = TrainState {
-            t: 0.0,
-            s_head: pkg.track_length() - 10.0,
-            speed: 0.0,
-            acceleration: 0.0,
-        };
-        let mut e = Engine::new(
-            pkg,
-            &consist,
-            EngineConfig::with_limits(pkg.limits()),
-            start,
-        )
-        .unwrap();
+        let mut e = engine(local, &consist, local.track_length() - 10.0, 0.0);
         let sample_dt = 1.0 / (rate * k as f64);
         // The record resampled to the stream's rate (linear, repeated).
-        let record_dt = sc.ground[1].0 - sc.ground[0].0;
+        let record_dt = ground[1].0 - ground[0].0;
         let at = |t: f64| {
-            let x = (t / record_dt) % (sc.ground.len() - 1) as f64;
+            let x = (t / record_dt) % (ground.len() - 1) as f64;
             let (j, w) = (x.floor() as usize, x - x.floor());
-            let (a, b) = (sc.ground[j].1, sc.ground[j + 1].1);
+            let (a, b) = (ground[j].1, ground[j + 1].1);
             [0, 1, 2].map(|c| a[c] * (1.0 - w) + b[c] * w)
         };
         let mut i = 0usize;
@@ -182,37 +252,39 @@ fn bench(c: &mut Criterion) {
         });
     }
     group.finish();
+
     let mut group = c.benchmark_group("scenario");
     group.sample_size(10);
-    let duration = sc.ground.last().unwrap().0;
-    let v = 300.0 / 3.6;
-    let (_, t_peak) = sc
-        .ground
+    let duration = ground.last().unwrap().0;
+    let (_, t_peak) = ground
         .iter()
         .map(|(t, a)| ((a[0] * a[0] + a[1] * a[1]).sqrt(), *t))
         .fold((0.0, 0.0), |b, x| if x.0 > b.0 { x } else { b });
-    let entry = t_peak - (160.0 + 100.0) / v;
-    group.bench_function("farfield-06", |b| {
-        b.iter(|| {
-            let mut e = engine(pkg, &consist, -v * entry);
-            for (t, a) in &sc.ground {
-                black_box(e.push_ground(*t, *a).unwrap());
-            }
-            black_box(e.peaks().derailment.value)
-        })
-    });
-    let bridge = BridgeModel::from_toml(&sc.bridge_toml).unwrap();
+    let entry = t_peak - (160.0 + 100.0) / SPEED;
+    for (basis, bytes) in &bases {
+        let pkg = ModelPackage::parse(bytes).unwrap();
+        group.bench_function(BenchmarkId::new("farfield-06", basis), |b| {
+            b.iter(|| {
+                let mut e = engine(pkg, &consist, -SPEED * entry, SPEED);
+                for (t, a) in &ground {
+                    black_box(e.push_ground(*t, *a).unwrap());
+                }
+                black_box(e.peaks().derailment.value)
+            })
+        });
+    }
+    let bridge = BridgeModel::from_toml(&reference).unwrap();
     group.bench_function("farfield-06-full", |b| {
         b.iter(|| {
             let start = TrainState {
                 t: 0.0,
-                s_head: -v * entry,
-                speed: v,
+                s_head: -SPEED * entry,
+                speed: SPEED,
                 acceleration: 0.0,
             };
-            let cfg = EngineConfig::with_limits(pkg.limits());
-            let mut f = FullModel::new(&bridge, pkg, &consist, cfg, start).unwrap();
-            for (t, a) in &sc.ground {
+            let cfg = EngineConfig::with_limits(local.limits());
+            let mut f = FullModel::new(&bridge, local, &consist, cfg, start).unwrap();
+            for (t, a) in &ground {
                 black_box(f.push_ground(*t, *a).unwrap());
             }
             black_box(f.peaks().derailment.value)

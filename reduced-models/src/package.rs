@@ -278,7 +278,7 @@ fn local_section(
         b.u32(v);
     }
     let (alpha, beta) = basis.rayleigh;
-    b.f64s([alpha, beta, factor.dt, factor.lambda_min]);
+    b.f64s([alpha, beta, factor.dt, 0.0]);
     b.f64s(basis.gamma.iter().flatten().copied());
     let mut entry = 0;
     for comp in &basis.components {
@@ -313,6 +313,17 @@ fn local_section(
     for cols in &tables.columns {
         for c in cols {
             b.0.extend_from_slice(&c.map_or(format::LOCAL_PADDING, |r| r as u32).to_le_bytes());
+        }
+    }
+    // The kernel table: per segment and column, (φ, φ') of y, z, θ at the
+    // segment's two stations (values are [φy φy' φy'' φz φz' φz'' φθ φθ' φθ'']).
+    let t = &tables.tables;
+    for seg in &t.segments {
+        for col in 0..t.modes {
+            for station in [seg.first_station, seg.first_station + 1] {
+                let v = t.values[station * t.modes + col];
+                b.f64s([v[0], v[3], v[6], v[1], v[4], v[7]]);
+            }
         }
     }
     Ok(b.0)

@@ -95,13 +95,6 @@ fn newmark_solve_matches_a_dense_solve() {
     let dense = s.clone().lu().solve(&DVector::from_vec(g)).unwrap();
     let err = (DVector::from_vec(x) - &dense).amax() / dense.amax();
     assert!(err < 1e-10, "{err}");
-    // The bound is below the smallest eigenvalue of S.
-    let smallest = s.symmetric_eigenvalues().min();
-    assert!(
-        f.lambda_min > 0.0 && f.lambda_min <= smallest,
-        "{} {smallest}",
-        f.lambda_min
-    );
 }
 
 /// Every girder element's shapes come from its own span: the coordinates it
@@ -151,4 +144,24 @@ fn local_package_is_read_back_by_the_core() {
     assert_eq!(local.counts().coordinates(), basis.coordinate_count());
     assert_eq!(pkg.coordinate_count(), basis.coordinate_count());
     assert_eq!(pkg.mode_count(), 0);
+}
+
+/// The 40-span viaduct in the models directory is the generator's output,
+/// and the generator's ten-span viaduct has the reference viaduct's modes.
+#[test]
+fn generated_viaducts_match_the_reference_files() {
+    let dir = format!("{}/models/bridges", env!("CARGO_MANIFEST_DIR"));
+    let stored = std::fs::read_to_string(format!("{dir}/viaduct-40x32.toml")).unwrap();
+    assert_eq!(stored, railquake_rom::bridge::generate::viaduct(40));
+    let ten = BridgeModel::from_toml(&railquake_rom::bridge::generate::viaduct(10)).unwrap();
+    let a = ten.modes(12).unwrap();
+    let b = bridge("viaduct-10x32").modes(12).unwrap();
+    for (x, y) in a.modes.iter().zip(&b.modes) {
+        assert!(
+            (x.omega - y.omega).abs() <= 1e-9 * y.omega,
+            "{} {}",
+            x.omega,
+            y.omega
+        );
+    }
 }

@@ -17,8 +17,11 @@ pub enum BasisKind {
 /// How the reduced model's bridge basis is built.
 #[derive(Clone, Debug, clap::Args)]
 pub struct BasisArgs {
-    /// Reduced basis of the bridge.
-    #[arg(long, value_enum, default_value_t = BasisKind::Local)]
+    /// Reduced basis of the bridge (global by default: on the ten-span
+    /// reference it runs the whole record 1.5× faster at the same loaded-step
+    /// cost; local is the one that scales to long viaducts, see
+    /// docs/local-basis.md).
+    #[arg(long, value_enum, default_value_t = BasisKind::Global)]
     pub basis: BasisKind,
     /// Bridge modes kept by a global basis.
     #[arg(long, default_value_t = 60)]

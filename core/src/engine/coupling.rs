@@ -54,6 +54,15 @@ impl<'v> Trial<'v> {
     }
 }
 
+/// The local basis's kernel table of `at`'s segment (`None` for a global
+/// basis, whose wheelsets read the Shapes section's rows).
+fn kernel_of<'a>(model: &EngineModel<'a>, at: &TablePosition) -> Option<&'a [u8]> {
+    match &model.bridge {
+        BridgeBasis::Modal(_) => None,
+        BridgeBasis::Local(l) => l.view.segment_kernel(at.segment),
+    }
+}
+
 /// `v` as the shape columns of `at`'s segment see it: its first n entries
 /// for a global basis, gathered into `buf` for a local one.
 pub(super) fn gather<'v>(
@@ -62,28 +71,10 @@ pub(super) fn gather<'v>(
     v: Trial<'v>,
     buf: &'v mut Columns,
 ) -> &'v [f64] {
-    match (column_list(model, at.segment), v.delta) {
-        (None, None) => v.base.get(..model.bridge.coordinates()).unwrap_or(&[]),
-        (None, Some(_)) => {
-            let n = model.bridge.coordinates().min(buf.len());
-            for (c, slot) in buf.iter_mut().enumerate().take(n) {
-                *slot = v.at(c);
-            }
-            buf.get(..n).unwrap_or(&[])
-        }
-        (Some(cols), _) => {
-            let list = cols.as_chunks::<4>().0;
-            for (slot, c) in buf.iter_mut().zip(list) {
-                let c = u32::from_le_bytes(*c);
-                *slot = if c == LOCAL_PADDING {
-                    0.0
-                } else {
-                    v.at(c as usize)
-                };
-            }
-            buf.get(..list.len()).unwrap_or(&[])
-        }
+    if v.delta.is_none() && column_list(model, at.segment).is_none() {
+        return v.base.get(..model.bridge.coordinates()).unwrap_or(&[]);
     }
+    gather_with(model, at, buf, |c| v.at(c))
 }
 
 /// f += Φ_wᵀ r for a wheelset force r (y, z, θ) at `at`.
@@ -97,7 +88,11 @@ pub(super) fn scatter(model: &EngineModel<'_>, at: &TablePosition, r: [f64; 3], 
             let list = cols.as_chunks::<4>().0;
             let mut local = [0.0; MAX_LOCAL_COLUMNS];
             let w = list.len().min(MAX_LOCAL_COLUMNS);
-            wheelset::scatter(&model.pkg, at, r, local.get_mut(..w).unwrap_or(&mut []));
+            let f_cols = local.get_mut(..w).unwrap_or(&mut []);
+            match kernel_of(model, at) {
+                Some(kernel) => wheelset::kernel_scatter(kernel, at, r, f_cols),
+                None => wheelset::scatter(&model.pkg, at, r, f_cols),
+            }
             for (c, v) in list.iter().zip(local) {
                 let c = u32::from_le_bytes(*c);
                 if let Some(slot) = f.get_mut(c as usize) {
@@ -108,14 +103,86 @@ pub(super) fn scatter(model: &EngineModel<'_>, at: &TablePosition, r: [f64; 3], 
     }
 }
 
+/// The step's Newmark predictors b1 = a1 x + ẋ, b0 = a0 x + a2 ẋ + ẍ.
+#[derive(Clone, Copy)]
+pub(super) enum Predictors<'s> {
+    /// Given for every coordinate.
+    Arrays { b1: &'s [f64], b0: &'s [f64] },
+    /// Formed from the state at t_n where a wheelset reads them.
+    Newmark {
+        x: &'s [f64],
+        xd: &'s [f64],
+        xdd: &'s [f64],
+    },
+}
+
+/// Values of coordinate function `value` behind `at`'s shape columns, into
+/// `buf` (the first n coordinates for a global basis).
+fn gather_with<'v>(
+    model: &EngineModel<'_>,
+    at: &TablePosition,
+    buf: &'v mut Columns,
+    value: impl Fn(usize) -> f64,
+) -> &'v [f64] {
+    match column_list(model, at.segment) {
+        None => {
+            let n = model.bridge.coordinates().min(buf.len());
+            for (c, slot) in buf.iter_mut().enumerate().take(n) {
+                *slot = value(c);
+            }
+            buf.get(..n).unwrap_or(&[])
+        }
+        Some(cols) => {
+            let list = cols.as_chunks::<4>().0;
+            for (slot, c) in buf.iter_mut().zip(list) {
+                let c = u32::from_le_bytes(*c);
+                *slot = if c == LOCAL_PADDING {
+                    0.0
+                } else {
+                    value(c as usize)
+                };
+            }
+            buf.get(..list.len()).unwrap_or(&[])
+        }
+    }
+}
+
+impl<'s> Predictors<'s> {
+    /// b1 and b0 behind `at`'s shape columns.
+    fn gather<'v>(
+        &self,
+        model: &EngineModel<'_>,
+        at: &TablePosition,
+        buf1: &'v mut Columns,
+        buf0: &'v mut Columns,
+    ) -> (&'v [f64], &'v [f64])
+    where
+        's: 'v,
+    {
+        let nm = model.nm;
+        let get = |v: &[f64], c: usize| v.get(c).copied().unwrap_or(0.0);
+        match *self {
+            Self::Arrays { b1, b0 } => (
+                gather(model, at, Trial::of(b1), buf1),
+                gather(model, at, Trial::of(b0), buf0),
+            ),
+            Self::Newmark { x, xd, xdd } => (
+                gather_with(model, at, buf1, |c| nm.b1(get(x, c), get(xd, c))),
+                gather_with(model, at, buf0, |c| {
+                    nm.b0(get(x, c), get(xd, c), get(xdd, c))
+                }),
+            ),
+        }
+    }
+}
+
 /// The train's side of a coupled pass.
 pub(super) struct Pass<'m, 's, 'a> {
     pub(super) model: &'m EngineModel<'a>,
     pub(super) cars: &'s mut [CarState; MAX_CARS],
     pub(super) ws: &'s mut [WheelsetStep; MAX_WHEELSETS],
-    /// The step's predictors b1, b0 (all coordinates).
-    pub(super) b1: &'s [f64],
-    pub(super) b0: &'s [f64],
+    /// The step's predictors b1, b0.
+    pub(super) predictors: Predictors<'s>,
     pub(super) speed: f64,
     pub(super) accel: f64,
 }
@@ -160,13 +227,26 @@ impl Pass<'_, '_, '_> {
             };
             let mut buf = [0.0; MAX_MODES];
             let qs = gather(model, &at, x, &mut buf);
-            let (p, constants) = match step.constants {
-                Some(k) => (wheelset::products(&model.pkg, &at, qs), k),
-                None => {
+            let kernel = kernel_of(model, &at);
+            let (p, constants) = match (step.constants, kernel) {
+                (Some(k), None) => (wheelset::products(&model.pkg, &at, qs), k),
+                (Some(k), Some(kernel)) => {
+                    let [s] = wheelset::kernel_sums(kernel, [qs]);
+                    (wheelset::kernel_products(&at, &s), k)
+                }
+                (None, kernel) => {
                     let (mut buf1, mut buf0) = ([0.0; MAX_MODES], [0.0; MAX_MODES]);
-                    let b1 = gather(model, &at, Trial::of(self.b1), &mut buf1);
-                    let b0 = gather(model, &at, Trial::of(self.b0), &mut buf0);
-                    let (p, k) = wheelset::products_with_constants(&model.pkg, &at, qs, b1, b0);
+                    let (b1, b0) = self.predictors.gather(model, &at, &mut buf1, &mut buf0);
+                    let (p, k) = match kernel {
+                        None => wheelset::products_with_constants(&model.pkg, &at, qs, b1, b0),
+                        Some(kernel) => {
+                            let [s, s1, s0] = wheelset::kernel_sums(kernel, [qs, b1, b0]);
+                            (
+                                wheelset::kernel_products(&at, &s),
+                                wheelset::kernel_constants(&at, &s1, &s0),
+                            )
+                        }
+                    };
                     step.constants = Some(k);
                     (p, k)
                 }

@@ -10,20 +10,71 @@
 //! so a step costs one solve with the stored factor and one product with
 //! K̂ (diagonal on the modes, the banded K̄ on the interface) — no product
 //! with M̂. The wheelset force of step n+1 is predicted as 2f_n − f_n−1;
-//! the rail forces at the solved x₁ then give the actual f_w, and the step
-//! is accepted when the displacement correction S⁻¹(f̃ − f_w) they imply is
-//! below `coupling_tolerance` × max|x₁|, bounded without solving by
-//! ‖f̃ − f_w‖₂ / λ_min(S) (λ_min's lower bound is stored in the package);
-//! otherwise the correction is solved for, added, and the forces re-evaluated.
+//! the rail forces at the solved x₁ then give the actual f_w, the
+//! correction S⁻¹(f̃ − f_w) they imply is solved for and added, and the
+//! step is accepted once that correction is below `coupling_tolerance` ×
+//! max|x₁| (each pass contracts the force error about a hundredfold: two
+//! passes at the default 1e-8, measured in docs/local-basis.md).
 
-use super::coupling::{Pass, Trial};
+use super::coupling::{Pass, Predictors, Trial};
 use super::model::{EngineModel, LocalBridge};
-use super::state::{Coordinates, EngineState, MAX_COORDINATES};
+use super::state::{Coordinates, EngineState, StepScratch, MAX_COORDINATES};
 use super::Outcome;
-use crate::package::{LocalView, ProfileRow};
+use crate::package::{LocalView, ProfileMatrix};
 
-fn f64s(b: &[u8]) -> impl Iterator<Item = f64> + '_ {
-    b.as_chunks::<8>().0.iter().map(|c| f64::from_le_bytes(*c))
+/// `f64` at byte `at` of a record (0 past its end, which validation excludes).
+#[inline(always)]
+fn f64_le(rec: &[u8], at: usize) -> f64 {
+    rec.get(at..at + 8)
+        .and_then(|b| b.try_into().ok())
+        .map_or(0.0, f64::from_le_bytes)
+}
+
+/// `u32` at byte `at` of a record, as an index.
+#[inline(always)]
+fn index_le(rec: &[u8], at: usize) -> usize {
+    rec.get(at..at + 4)
+        .and_then(|b| b.try_into().ok())
+        .map_or(usize::MAX, |b| u32::from_le_bytes(b) as usize)
+}
+
+/// Each mode's Newmark diagonal D with its coupling records (interface DOF,
+/// M̂ value), in order: the records of consecutive modes follow each other
+/// (validated), so both tables are read front to back.
+fn modes<'a>(v: &LocalView<'a>) -> impl Iterator<Item = (f64, f64, &'a [[u8; 16]])> + 'a {
+    let mut rest = v.coupling_bytes().as_chunks::<16>().0;
+    v.mode_bytes().as_chunks::<24>().0.iter().map(move |r| {
+        let count = index_le(r, 20).min(rest.len());
+        let (mine, after) = rest.split_at(count);
+        rest = after;
+        (f64_le(r, 0), f64_le(r, 8), mine)
+    })
+}
+
+/// Each interface row's first column and its values in `which` (first
+/// column to the diagonal), in order.
+fn rows<'a>(
+    v: &LocalView<'a>,
+    which: ProfileMatrix,
+) -> impl Iterator<Item = (usize, &'a [[u8; 8]])> + 'a {
+    let mut rest = v.profile_bytes(which).as_chunks::<8>().0;
+    v.interface_bytes()
+        .as_chunks::<8>()
+        .0
+        .iter()
+        .enumerate()
+        .map(move |(j, r)| {
+            let first = index_le(r, 0).min(j);
+            let (mine, after) = rest.split_at((j - first + 1).min(rest.len()));
+            rest = after;
+            (first, mine)
+        })
+}
+
+/// Interface DOF and value of one coupling record.
+#[inline(always)]
+fn coupling(rec: &[u8; 16]) -> (usize, f64) {
+    (index_le(rec, 0), f64_le(rec, 8))
 }
 
 /// Solves S y = g in place (first `lb.n` entries): modes eliminated
@@ -32,22 +83,20 @@ fn f64s(b: &[u8]) -> impl Iterator<Item = f64> + '_ {
 pub(super) fn solve(lb: &LocalBridge<'_>, g: &mut [f64]) {
     let v = &lb.view;
     let (eta, iface) = g.split_at_mut(lb.modes.min(g.len()));
-    for (m, e) in eta.iter_mut().enumerate() {
-        let (_, d, _, _) = v.mode(m).unwrap_or((0.0, 1.0, 0, 0));
+    for (e, (_, d, recs)) in eta.iter_mut().zip(modes(v)) {
         *e /= d;
-        let y = *e;
-        for rec in v.mode_coupling(m).unwrap_or(&[]).as_chunks::<16>().0 {
+        let y = lb.sigma * *e;
+        for rec in recs {
             let (b, c) = coupling(rec);
             if let Some(slot) = iface.get_mut(b) {
-                *slot -= lb.sigma * c * y;
+                *slot -= c * y;
             }
         }
     }
     profile_solve(v, iface);
-    for (m, e) in eta.iter_mut().enumerate() {
-        let (_, d, _, _) = v.mode(m).unwrap_or((0.0, 1.0, 0, 0));
+    for (e, (_, d, recs)) in eta.iter_mut().zip(modes(v)) {
         let mut s = 0.0;
-        for rec in v.mode_coupling(m).unwrap_or(&[]).as_chunks::<16>().0 {
+        for rec in recs {
             let (b, c) = coupling(rec);
             s += c * iface.get(b).copied().unwrap_or(0.0);
         }
@@ -55,77 +104,59 @@ pub(super) fn solve(lb: &LocalBridge<'_>, g: &mut [f64]) {
     }
 }
 
-/// Interface DOF and value of one coupling record.
-#[inline(always)]
-fn coupling(rec: &[u8; 16]) -> (usize, f64) {
-    let (b, rest) = rec.split_at(4);
-    let (_, c) = rest.split_at(4);
-    let b: [u8; 4] = b.try_into().unwrap_or([0xff; 4]);
-    let c: [u8; 8] = c.try_into().unwrap_or([0; 8]);
-    (u32::from_le_bytes(b) as usize, f64::from_le_bytes(c))
-}
-
 /// L D Lᵀ y = b in place over the interface (rows: L below the diagonal,
 /// D on it): L z = b forward, z / D, Lᵀ y = z backward.
 fn profile_solve(v: &LocalView<'_>, b: &mut [f64]) {
-    let nb = v.counts().interface.min(b.len());
-    for j in 0..nb {
-        let Some(row) = v.profile_row(j) else { continue };
-        let vals = v.factor_row(row).unwrap_or(&[]);
-        let mut s = 0.0;
-        for (k, l) in f64s(vals).take(row.len.saturating_sub(1)).enumerate() {
-            s += l * b.get(row.first + k).copied().unwrap_or(0.0);
-        }
+    for (j, (first, vals)) in rows(v, ProfileMatrix::Factor).enumerate() {
+        let (off, _) = vals.split_at(vals.len().saturating_sub(1));
+        let prev = b.get(first..j).unwrap_or(&[]);
+        let s: f64 = off
+            .iter()
+            .zip(prev)
+            .map(|(l, x)| f64::from_le_bytes(*l) * x)
+            .sum();
         if let Some(x) = b.get_mut(j) {
             *x -= s;
         }
     }
-    for j in 0..nb {
-        let Some(row) = v.profile_row(j) else { continue };
-        let d = f64s(v.factor_row(row).unwrap_or(&[])).last().unwrap_or(1.0);
-        if let Some(x) = b.get_mut(j) {
-            *x /= d;
-        }
+    for (x, (_, vals)) in b.iter_mut().zip(rows(v, ProfileMatrix::Factor)) {
+        *x /= vals.last().map_or(1.0, |d| f64::from_le_bytes(*d));
     }
+    let nb = v.counts().interface.min(b.len());
+    // Backward: rows in reverse; each row's offsets are found from the
+    // interface records (the profile is read back to front).
+    let mut end = v.profile_bytes(ProfileMatrix::Factor).len() / 8;
+    let recs = v.interface_bytes().as_chunks::<8>().0;
+    let factor = v.profile_bytes(ProfileMatrix::Factor).as_chunks::<8>().0;
     for j in (0..nb).rev() {
-        let Some(row) = v.profile_row(j) else { continue };
-        let vals = v.factor_row(row).unwrap_or(&[]);
+        let first = recs.get(j).map_or(j, |r| index_le(r, 0).min(j));
+        let len = j - first + 1;
+        let start = end.saturating_sub(len);
+        let vals = factor.get(start..end.saturating_sub(1)).unwrap_or(&[]);
+        end = start;
         let bj = b.get(j).copied().unwrap_or(0.0);
-        for (k, l) in f64s(vals).take(row.len.saturating_sub(1)).enumerate() {
-            if let Some(x) = b.get_mut(row.first + k) {
-                *x -= l * bj;
-            }
+        for (x, l) in b.get_mut(first..j).unwrap_or(&mut []).iter_mut().zip(vals) {
+            *x -= f64::from_le_bytes(*l) * bj;
         }
     }
 }
 
-/// out = A x for a symmetric profile matrix given by `rows(j)` (interface
-/// only; first `nb` entries).
-fn profile_product<'a>(
-    v: &LocalView<'a>,
-    rows: impl Fn(&LocalView<'a>, ProfileRow) -> Option<&'a [u8]>,
-    x: &[f64],
-    out: &mut [f64],
-) {
-    let nb = v.counts().interface;
+/// out = A x over the interface for a symmetric profile matrix.
+fn profile_product(v: &LocalView<'_>, which: ProfileMatrix, x: &[f64], out: &mut [f64]) {
+    let nb = v.counts().interface.min(out.len());
     out.iter_mut().take(nb).for_each(|o| *o = 0.0);
-    for j in 0..nb {
-        let Some(row) = v.profile_row(j) else {
-            continue;
-        };
-        let vals = rows(v, row).unwrap_or(&[]);
+    for (j, (first, vals)) in rows(v, which).enumerate() {
+        let (off, diag) = vals.split_at(vals.len().saturating_sub(1));
         let xj = x.get(j).copied().unwrap_or(0.0);
-        let mut acc = 0.0;
-        for (k, a) in f64s(vals).enumerate() {
-            let i = row.first + k;
-            if i == j {
-                acc += a * xj;
-            } else {
-                acc += a * x.get(i).copied().unwrap_or(0.0);
-                if let Some(o) = out.get_mut(i) {
-                    *o += a * xj;
-                }
-            }
+        let mut acc = diag.first().map_or(0.0, |d| f64::from_le_bytes(*d)) * xj;
+        let (xs, outs) = (
+            x.get(first..j).unwrap_or(&[]),
+            out.get_mut(first..j).unwrap_or(&mut []),
+        );
+        for ((a, xi), o) in off.iter().zip(xs).zip(outs.iter_mut()) {
+            let a = f64::from_le_bytes(*a);
+            acc += a * xi;
+            *o += a * xj;
         }
         if let Some(o) = out.get_mut(j) {
             *o += acc;
@@ -135,24 +166,24 @@ fn profile_product<'a>(
 
 /// out = K̂ x: λ x on the modes, K̄ x on the interface.
 pub(super) fn stiffness_product(lb: &LocalBridge<'_>, x: &[f64], out: &mut [f64]) {
-    let m = lb.modes;
-    for (i, (o, xi)) in out.iter_mut().zip(x).enumerate().take(m) {
-        *o = lb.view.mode(i).map_or(0.0, |r| r.0) * xi;
+    let m = lb.modes.min(x.len()).min(out.len());
+    let (xe, xb) = x.split_at(m);
+    let (oe, ob) = out.split_at_mut(m);
+    for ((o, xi), (lambda, _, _)) in oe.iter_mut().zip(xe).zip(modes(&lb.view)) {
+        *o = lambda * xi;
     }
-    let (_, xb) = x.split_at(m.min(x.len()));
-    let (_, ob) = out.split_at_mut(m.min(out.len()));
-    profile_product(&lb.view, LocalView::k_row, xb, ob);
+    profile_product(&lb.view, ProfileMatrix::Stiffness, xb, ob);
 }
 
 /// out = M̂ x: x_η + C x_B on the modes, Cᵀ x_η + M̄ x_B on the interface.
 pub(super) fn mass_product(lb: &LocalBridge<'_>, x: &[f64], out: &mut [f64]) {
-    let m = lb.modes.min(x.len());
+    let m = lb.modes.min(x.len()).min(out.len());
     let (xe, xb) = x.split_at(m);
-    let (oe, ob) = out.split_at_mut(m.min(out.len()));
-    profile_product(&lb.view, LocalView::m_row, xb, ob);
-    for (i, (o, xi)) in oe.iter_mut().zip(xe).enumerate() {
+    let (oe, ob) = out.split_at_mut(m);
+    profile_product(&lb.view, ProfileMatrix::Mass, xb, ob);
+    for ((o, xi), (_, _, recs)) in oe.iter_mut().zip(xe).zip(modes(&lb.view)) {
         let mut s = *xi;
-        for rec in lb.view.mode_coupling(i).unwrap_or(&[]).as_chunks::<16>().0 {
+        for rec in recs {
             let (b, c) = coupling(rec);
             s += c * xb.get(b).copied().unwrap_or(0.0);
             if let Some(slot) = ob.get_mut(b) {
@@ -212,14 +243,13 @@ pub(super) fn step(
         bridge: br,
         cars,
         ws,
+        scratch,
         ..
     } = state;
     let a_n = br.a_step;
-    // Predictors, the right-hand side g (kept in `rhs`), the force this solve
+    let StepScratch { dx, rhs, corr } = scratch;
+    // The right-hand side g (into dx, kept in rhs), the force this solve
     // assumes (into force_used), and the force history shifted.
-    let mut dx: Coordinates = [0.0; MAX_COORDINATES];
-    let (mut pred1, mut pred0): (Coordinates, Coordinates) =
-        ([0.0; MAX_COORDINATES], [0.0; MAX_COORDINATES]);
     let gamma = lb.view.gamma().as_chunks::<24>().0;
     for (i, g3) in gamma.iter().enumerate().take(n) {
         let gam = |d: usize| {
@@ -233,30 +263,31 @@ pub(super) fn step(
         let (Some(x), Some(xd), Some(xdd)) = (br.x.get(i), br.xd.get(i), br.xdd.get(i)) else {
             continue;
         };
-        let (b1, b0) = (nm.b1(*x, *xd), nm.b0(*x, *xd, *xdd));
+        let _ = (x, xd, xdd);
         let f = br.force.get(i).copied().unwrap_or(0.0);
         let predicted = 2.0 * f - br.force_prev.get(i).copied().unwrap_or(0.0);
         let used = br.force_used.get(i).copied().unwrap_or(0.0);
         let g = -ground - predicted - used + nm.a2 * br.momentum.get(i).copied().unwrap_or(0.0)
             - 2.0 * br.elastic.get(i).copied().unwrap_or(0.0);
-        if let (Some(s1), Some(s0), Some(u), Some(p), Some(d)) = (
-            pred1.get_mut(i),
-            pred0.get_mut(i),
+        if let (Some(u), Some(p), Some(d), Some(r)) = (
             br.force_used.get_mut(i),
             br.force_prev.get_mut(i),
             dx.get_mut(i),
+            rhs.get_mut(i),
         ) {
-            (*s1, *s0, *u, *p, *d) = (b1, b0, predicted, f, g);
+            (*u, *p, *d, *r) = (predicted, f, g, g);
         }
     }
-    let mut rhs = dx;
-    solve(lb, &mut dx);
+    solve(lb, dx);
     let mut pass = Pass {
         model,
         cars,
         ws,
-        b1: &pred1,
-        b0: &pred0,
+        predictors: Predictors::Newmark {
+            x: &br.x,
+            xd: &br.xd,
+            xdd: &br.xdd,
+        },
         speed,
         accel,
     };
@@ -264,62 +295,55 @@ pub(super) fn step(
     let mut iterations = 0;
     let mut converged = false;
     let tol = model.cfg.coupling_tolerance;
-    let bound = 1.0 / lb.view.lambda_min();
-    let mut corr: Coordinates = [0.0; MAX_COORDINATES];
     while iterations < model.cfg.max_coupling_iterations {
         iterations += 1;
         if on_count > 0 {
             let trial = Trial {
                 base: &br.x,
-                delta: Some(&dx),
+                delta: Some(dx),
             };
             pass.linked_forces(trial, &mut br.force);
         } else {
             br.force.iter_mut().take(n).for_each(|f| *f = 0.0);
         }
-        let mut norm2 = 0.0f64;
-        let mut max_x = 0.0f64;
-        for ((((c, f), u), x), d) in corr
-            .iter_mut()
-            .zip(&br.force)
-            .zip(&br.force_used)
-            .zip(&br.x)
-            .zip(&dx)
-            .take(n)
-        {
+        // The correction of the force the solve assumed, and its effect on x.
+        let mut any = false;
+        for ((c, f), u) in corr.iter_mut().zip(&br.force).zip(&br.force_used).take(n) {
             *c = u - f;
-            norm2 += *c * *c;
-            max_x = max_x.max((x + d).abs());
+            any |= *c != 0.0;
         }
-        let shift = libm::sqrt(norm2) * bound;
-        if shift <= tol * max_x || norm2 == 0.0 {
+        if !any {
             converged = true;
             break;
         }
-        if iterations >= model.cfg.max_coupling_iterations {
-            break;
-        }
-        for (r, c) in rhs.iter_mut().zip(&corr).take(n) {
+        for (r, c) in rhs.iter_mut().zip(corr.iter()).take(n) {
             *r += c;
         }
-        solve(lb, &mut corr);
-        for (d, c) in dx.iter_mut().zip(&corr).take(n) {
+        solve(lb, corr);
+        let (mut max_dx, mut max_x) = (0.0f64, 0.0f64);
+        for ((d, c), x) in dx.iter_mut().zip(corr.iter()).zip(&br.x).take(n) {
             *d += c;
+            max_dx = max_dx.max(c.abs());
+            max_x = max_x.max((x + *d).abs());
         }
         let (used, force) = (&mut br.force_used, &br.force);
         used.iter_mut()
             .zip(force)
             .take(n)
             .for_each(|(u, f)| *u = *f);
+        if max_dx <= tol * max_x {
+            converged = true;
+            break;
+        }
     }
     let finite =
         br.x.iter()
-            .zip(&dx)
+            .zip(dx.iter())
             .take(n)
             .all(|(x, d)| (x + d).is_finite());
     if finite {
         // K̂Δx into corr, then M̂Δx = (g − (1 + a1β)K̂Δx)/σ.
-        stiffness_product(lb, &dx, &mut corr);
+        stiffness_product(lb, dx, corr);
         for i in 0..n {
             let (d, kd, g) = (
                 dx.get(i).copied().unwrap_or(0.0),

@@ -11,7 +11,7 @@
 //! factor each pass; it stops when the correction falls below
 //! `coupling_tolerance` × |q|.
 
-use super::coupling::{Pass, Trial};
+use super::coupling::{Pass, Predictors, Trial};
 use super::dense::entry;
 use super::model::{EngineModel, ModalBridge};
 use super::state::EngineState;
@@ -109,8 +109,10 @@ pub(super) fn step(
         model,
         cars,
         ws,
-        b1: &pred1,
-        b0: &pred0,
+        predictors: Predictors::Arrays {
+            b1: &pred1,
+            b0: &pred0,
+        },
         speed,
         accel,
     };

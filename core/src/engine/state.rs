@@ -60,6 +60,18 @@ impl BridgeState {
     };
 }
 
+/// Per-step work space of the local basis's solve (its contents mean
+/// nothing between steps; kept here so that a step zeroes nothing).
+#[derive(Clone, Debug)]
+pub(super) struct StepScratch {
+    /// The displacement increment Δx.
+    pub(super) dx: Coordinates,
+    /// The right-hand side Δx solves.
+    pub(super) rhs: Coordinates,
+    /// A force correction, then K̂Δx.
+    pub(super) corr: Coordinates,
+}
+
 /// A wheelset in one step: where it is, and its per-step constants
 /// (computed in the step's first coupled pass).
 #[derive(Clone, Copy, Debug, Default)]
@@ -75,6 +87,7 @@ pub(super) struct WheelsetStep {
 #[derive(Clone, Debug)]
 pub(super) struct EngineState {
     pub(super) bridge: BridgeState,
+    pub(super) scratch: StepScratch,
     pub(super) cars: [CarState; MAX_CARS],
     pub(super) ws: [WheelsetStep; MAX_WHEELSETS],
     pub(super) contact_lost: [bool; MAX_WHEELSETS],
@@ -100,6 +113,11 @@ impl EngineState {
     pub(super) fn new(cfg: &EngineConfig, train: TrainState) -> Self {
         Self {
             bridge: BridgeState::REST,
+            scratch: StepScratch {
+                dx: [0.0; MAX_COORDINATES],
+                rhs: [0.0; MAX_COORDINATES],
+                corr: [0.0; MAX_COORDINATES],
+            },
             cars: [CarState::REST; MAX_CARS],
             ws: [WheelsetStep::default(); MAX_WHEELSETS],
             contact_lost: [false; MAX_WHEELSETS],

@@ -245,3 +245,86 @@ pub fn shapes_of_all_modes(pkg: &ModelPackage<'_>, at: &TablePosition) -> [[f64;
     }
     out
 }
+
+/// The kernel values of one shape column (see
+/// `format::LOCAL_KERNEL_VALUES`): (φ, φ') of y, z, θ at the left station,
+/// then at the right one.
+#[inline(always)]
+fn kernel_column(col: &[[u8; 8]; 12]) -> [f64; 12] {
+    col.map(f64::from_le_bytes)
+}
+
+/// Σ_k v_k z_k over a segment's kernel columns (`kernel`: the local basis's
+/// table of one segment) for each of the K gathered vectors `z`: the twelve
+/// row products of the four rows around the wheelset at once, one
+/// contiguous read per column.
+pub fn kernel_sums<const K: usize>(kernel: &[u8], z: [&[f64]; K]) -> [[f64; 12]; K] {
+    let mut acc = [[0.0f64; 12]; K];
+    for (k, col) in kernel
+        .as_chunks::<8>()
+        .0
+        .as_chunks::<12>()
+        .0
+        .iter()
+        .enumerate()
+    {
+        let v = kernel_column(col);
+        for (a, zz) in acc.iter_mut().zip(z) {
+            let zk = zz.get(k).copied().unwrap_or(0.0);
+            for (ai, vi) in a.iter_mut().zip(v) {
+                *ai += vi * zk;
+            }
+        }
+    }
+    acc
+}
+
+/// The four row products (φ_k, φ'_k, φ_k+1, φ'_k+1 against z) of component
+/// c from kernel sums.
+#[inline(always)]
+fn rows_of(s: &[f64; 12], c: usize) -> [f64; 4] {
+    [0, 3, 6, 9].map(|r| s.get(r + c).copied().unwrap_or(0.0))
+}
+
+/// P0, P1, P2 of each component from the kernel sums of a vector (the same
+/// numbers as [`products`]).
+pub fn kernel_products(at: &TablePosition, s: &[f64; 12]) -> [[f64; 3]; 3] {
+    let w = |wt: &[f64; 4], d: [f64; 4]| wt.iter().zip(d).map(|(a, b)| a * b).sum::<f64>();
+    [0, 1, 2].map(|c| {
+        let d = rows_of(s, c);
+        [w(&at.value, d), w(&at.slope, d), w(&at.curvature, d)]
+    })
+}
+
+/// The step's constants from the kernel sums of b1 and b0 (the same numbers
+/// as [`products_with_constants`]).
+pub fn kernel_constants(at: &TablePosition, s1: &[f64; 12], s0: &[f64; 12]) -> StepConstants {
+    let w = |wt: &[f64; 4], d: [f64; 4]| wt.iter().zip(d).map(|(a, b)| a * b).sum::<f64>();
+    StepConstants {
+        b1: [0, 1, 2].map(|c| {
+            let d = rows_of(s1, c);
+            [w(&at.value, d), w(&at.slope, d)]
+        }),
+        b0: [0, 1, 2].map(|c| w(&at.value, rows_of(s0, c))),
+    }
+}
+
+/// f_k += Σ_c r_c φ_c,k(s) over a segment's kernel columns: the force of a
+/// wheelset on its shape columns.
+pub fn kernel_scatter(kernel: &[u8], at: &TablePosition, r: [f64; 3], f: &mut [f64]) {
+    let mut coef = [0.0f64; 12];
+    for (i, w) in at.value.iter().enumerate() {
+        for (c, rc) in r.iter().enumerate() {
+            if let Some(slot) = coef.get_mut(3 * i + c) {
+                *slot = w * rc;
+            }
+        }
+    }
+    for (fk, col) in f
+        .iter_mut()
+        .zip(kernel.as_chunks::<8>().0.as_chunks::<12>().0)
+    {
+        let v = kernel_column(col);
+        *fk += v.iter().zip(coef).map(|(a, b)| a * b).sum::<f64>();
+    }
+}

@@ -13,8 +13,6 @@ pub enum LocalField {
     Damping,
     /// The factor's dt differs from the provenance's (or is not positive).
     TimeStep,
-    /// The bound of the smallest eigenvalue is not positive.
-    LambdaMin,
     /// A mode's eigenvalue is negative or not finite.
     ModeEigenvalue,
     /// A Newmark diagonal or factor pivot that is not positive: the interface
@@ -42,7 +40,6 @@ impl LocalField {
             Self::Segments => "segment count",
             Self::Damping => "rayleigh damping",
             Self::TimeStep => "factor time step",
-            Self::LambdaMin => "smallest-eigenvalue bound",
             Self::ModeEigenvalue => "mode eigenvalue",
             Self::NotPositiveDefinite => "newmark matrix (not positive definite)",
             Self::CouplingRange => "mode coupling range",

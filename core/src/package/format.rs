@@ -133,8 +133,7 @@ pub const VEHICLE_FIXED_LEN: usize = 16 + NAME_LEN + 4 * 8;
 /// Local header: modes u32 | interface DOFs u32 | coupling entries u32 |
 /// profile entries u32 | shape columns per segment u32 | segment count u32 |
 /// reserved u32 × 2 | Rayleigh α \[1/s\] f64 | Rayleigh β \[s\] f64 | dt of the
-/// factor \[s\] f64 | lower bound of the Newmark matrix's smallest
-/// eigenvalue f64. Then, in order:
+/// factor \[s\] f64 | reserved f64. Then, in order:
 /// - per coordinate (modes, then interface DOFs): Γ̂_x, Γ̂_y, Γ̂_z \[kg\];
 /// - per mode: λ = ω² \[rad²/s²\] | Newmark diagonal D = a0 + a1(α + βλ) + λ |
 ///   first coupling entry u32 | coupling entry count u32;
@@ -144,7 +143,12 @@ pub const VEHICLE_FIXED_LEN: usize = 16 + NAME_LEN + 4 * 8;
 /// - K̄, M̄ and the LDLᵀ factor of the interface Schur complement (L below
 ///   the diagonal, D on it), each over the profile;
 /// - per track segment: its shape columns' coordinates, u32 each
-///   ([`LOCAL_PADDING`] for an unused column).
+///   ([`LOCAL_PADDING`] for an unused column);
+/// - per track segment and shape column, the [`LOCAL_KERNEL_VALUES`] values
+///   the engine's wheelset kernel reads: φ and φ' (y, z, θ) at the
+///   segment's first station, then at its second (the same numbers as the
+///   Shapes section, laid out column by column so that one contiguous read
+///   serves a column).
 pub const LOCAL_HEADER_LEN: usize = 8 * 4 + 4 * 8;
 /// Per mode of a local basis.
 pub const LOCAL_MODE_RECORD_LEN: usize = 24;
@@ -152,6 +156,9 @@ pub const LOCAL_MODE_RECORD_LEN: usize = 24;
 pub const LOCAL_COUPLING_RECORD_LEN: usize = 16;
 /// Per interface DOF of a local basis.
 pub const LOCAL_INTERFACE_RECORD_LEN: usize = 8;
+/// Values per column in a local basis's kernel table: (φ_y, φ_z, φ_θ),
+/// then (φ'_y, φ'_z, φ'_θ), at the first station, then at the second.
+pub const LOCAL_KERNEL_VALUES: usize = 12;
 /// A shape column that holds no coordinate (its shape values are zero).
 pub const LOCAL_PADDING: u32 = u32::MAX;
 

@@ -50,6 +50,7 @@ pub struct LocalView<'a> {
     m_bar: &'a [u8],
     factor: &'a [u8],
     columns: &'a [u8],
+    kernel: &'a [u8],
 }
 
 fn f64s(b: &[u8]) -> impl Iterator<Item = f64> + '_ {
@@ -58,6 +59,17 @@ fn f64s(b: &[u8]) -> impl Iterator<Item = f64> + '_ {
 
 fn err(field: LocalField, index: usize) -> PackageError {
     PackageError::Local { field, index }
+}
+
+/// Which matrix over the interface profile.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ProfileMatrix {
+    /// K̄.
+    Stiffness,
+    /// M̄.
+    Mass,
+    /// LDLᵀ of the Schur complement.
+    Factor,
 }
 
 /// One interface row of the profile: first column and the row's values.
@@ -120,17 +132,19 @@ impl<'a> LocalView<'a> {
             8 * counts.profile,
             8 * counts.profile,
             4 * counts.segments * counts.width,
+            8 * format::LOCAL_KERNEL_VALUES * counts.segments * counts.width,
         ];
         if bytes.len() != lens.iter().sum::<usize>() {
             return Err(bounds);
         }
-        let mut parts: [&[u8]; 9] = [&[]; 9];
+        let mut parts: [&[u8]; 10] = [&[]; 10];
         let mut at = 0;
         for (part, len) in parts.iter_mut().zip(lens) {
             *part = bytes.get(at..at + len).ok_or(bounds)?;
             at += len;
         }
-        let [header, gamma, modes, coupling, interface, k_bar, m_bar, factor, columns] = parts;
+        let [header, gamma, modes, coupling, interface, k_bar, m_bar, factor, columns, kernel] =
+            parts;
         let view = Self {
             counts,
             header,
@@ -142,6 +156,7 @@ impl<'a> LocalView<'a> {
             m_bar,
             factor,
             columns,
+            kernel,
         };
         for (i, v) in f64s(header.get(32..).unwrap_or(&[])).enumerate() {
             if !v.is_finite() {
@@ -156,9 +171,6 @@ impl<'a> LocalView<'a> {
         }
         if view.dt() != dt || dt <= 0.0 {
             return Err(err(LocalField::TimeStep, 0));
-        }
-        if view.lambda_min() <= 0.0 {
-            return Err(err(LocalField::LambdaMin, 0));
         }
         for (i, v) in f64s(gamma)
             .chain(f64s(k_bar))
@@ -259,9 +271,28 @@ impl<'a> LocalView<'a> {
         self.header_f64(2)
     }
 
-    /// Lower bound of the Newmark matrix's smallest eigenvalue.
-    pub fn lambda_min(&self) -> f64 {
-        self.header_f64(3)
+    /// The per-mode records, in order (see `format::LOCAL_MODE_RECORD_LEN`).
+    pub fn mode_bytes(&self) -> &'a [u8] {
+        self.modes
+    }
+
+    /// The coupling records of all modes, in order.
+    pub fn coupling_bytes(&self) -> &'a [u8] {
+        self.coupling
+    }
+
+    /// The interface records (first profile column, offset), in order.
+    pub fn interface_bytes(&self) -> &'a [u8] {
+        self.interface
+    }
+
+    /// K̄, M̄ or the factor over the whole profile, row after row.
+    pub fn profile_bytes(&self, which: ProfileMatrix) -> &'a [u8] {
+        match which {
+            ProfileMatrix::Stiffness => self.k_bar,
+            ProfileMatrix::Mass => self.m_bar,
+            ProfileMatrix::Factor => self.factor,
+        }
     }
 
     /// Ground loads Γ̂ of every coordinate, x, y, z interleaved.
@@ -329,6 +360,13 @@ impl<'a> LocalView<'a> {
 
     fn factor_value(&self, row: ProfileRow, col: usize) -> Option<f64> {
         f64_at(self.factor, row.offset + 8 * (col.checked_sub(row.first)?))
+    }
+
+    /// The kernel table of segment `k`: per shape column its
+    /// [`format::LOCAL_KERNEL_VALUES`] values.
+    pub fn segment_kernel(&self, k: usize) -> Option<&'a [u8]> {
+        let w = 8 * format::LOCAL_KERNEL_VALUES * self.counts.width;
+        self.kernel.get(w * k..w * (k + 1))
     }
 
     /// Shape columns of segment `k` (u32 each).

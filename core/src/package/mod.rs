@@ -14,7 +14,7 @@ mod vehicle;
 
 pub use error::{LocalField, PackageError};
 pub use irregularity::TrackInput;
-pub use local::{LocalCounts, LocalView, ProfileRow};
+pub use local::{LocalCounts, LocalView, ProfileMatrix, ProfileRow};
 pub use shapes::{ShapeAt, TrackSegment};
 pub use vehicle::VehicleView;
 

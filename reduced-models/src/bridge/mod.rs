@@ -3,6 +3,7 @@
 
 pub mod assembly;
 pub mod element;
+pub mod generate;
 pub mod geometry;
 pub mod mesh;
 pub mod modal;

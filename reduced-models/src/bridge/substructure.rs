@@ -134,9 +134,6 @@ pub struct NewmarkFactor {
     pub sigma: f64,
     /// LDLᵀ of the interface's Schur complement Z (profile of K̄).
     pub schur: Skyline,
-    /// A lower bound of S's smallest eigenvalue (for the coupled iteration's
-    /// convergence test): half the inverse-iteration estimate.
-    pub lambda_min: f64,
 }
 
 /// Dense block of a skyline matrix.
@@ -497,15 +494,12 @@ impl LocalBasis {
                 dof: e.column,
                 pivot: e.pivot,
             })?;
-        let mut f = NewmarkFactor {
+        Ok(NewmarkFactor {
             dt,
             d_eta,
             sigma,
             schur: z,
-            lambda_min: 0.0,
-        };
-        f.lambda_min = 0.5 / f.inverse_norm_estimate(self);
-        Ok(f)
+        })
     }
 }
 
@@ -537,21 +531,6 @@ impl NewmarkFactor {
             }
         }
         eta.copy_from_slice(&y);
-    }
-
-    /// ‖S⁻¹‖₂ by 60 inverse iterations from a fixed start (the power method
-    /// on the symmetric S⁻¹ converges to its largest eigenvalue from below).
-    fn inverse_norm_estimate(&self, basis: &LocalBasis) -> f64 {
-        let n = basis.coordinate_count();
-        let mut v: Vec<f64> = (0..n).map(|i| 1.0 + (i as f64 * 0.7).sin()).collect();
-        let mut norm = 0.0;
-        for _ in 0..60 {
-            let len = v.iter().map(|x| x * x).sum::<f64>().sqrt();
-            v.iter_mut().for_each(|x| *x /= len);
-            self.solve(basis, &mut v);
-            norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
-        }
-        norm
     }
 }
 
