@@ -631,6 +631,8 @@ pub fn write_with(
 ) -> Result<(Vec<u8>, Option<Modes>), BuildError> {
     match basis {
         Basis::Global { modes } => {
+            // Refuse before the eigen-solve what the core cannot hold.
+            check("modes", modes, capacity::MAX_MODES)?;
             let found = bridge.modes(modes)?;
             let bytes = write_for(bridge, &found, source_toml, vehicles, dt, irregularity)?;
             Ok((bytes, Some(found)))

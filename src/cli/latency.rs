@@ -34,6 +34,9 @@ pub struct LatencyArgs {
     /// Packets to time.
     #[arg(long, default_value_t = 2000)]
     pub packets: usize,
+    /// The bridge basis of the service's reduced model.
+    #[command(flatten)]
+    pub basis: super::basis::BasisArgs,
     /// Samples per packet (1–64).
     #[arg(long, default_value_t = 1)]
     pub samples_per_packet: usize,
@@ -156,7 +159,15 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
     let train = Train::load(&bundled("reduced-models/models/trains/crh380a-8.toml"))?;
     let text = std::fs::read_to_string(bundled("reduced-models/models/bridges/viaduct-10x32.toml"))
         .context("cannot read the bundled viaduct")?;
-    let bytes = railquake_rom::package::build(&text, &train.vehicles, 60, 1e-3)?;
+    let bridge = railquake_rom::bridge::BridgeModel::from_toml(&text)?;
+    let (bytes, _) = railquake_rom::package::write_with(
+        &bridge,
+        args.basis.basis()?,
+        &text,
+        &train.vehicles,
+        1e-3,
+        None,
+    )?;
     let pkg = ModelPackage::parse(&bytes).map_err(|e| anyhow::anyhow!("{e}"))?;
     let cfg = EngineConfig::with_limits(pkg.limits());
     // Standing with the head at the far abutment: every wheelset on the bridge.
