@@ -13,8 +13,9 @@
 //! the rail forces at the solved x₁ then give the actual f_w, the
 //! correction S⁻¹(f̃ − f_w) they imply is solved for and added, and the
 //! step is accepted once that correction is below `coupling_tolerance` ×
-//! max|x₁| (each pass contracts the force error about a hundredfold: two
-//! passes at the default 1e-8, measured in docs/local-basis.md).
+//! max|x₁|, both measured in mass-scaled coordinates √M_ii x_i (the modal
+//! coordinates' own scale, so that the tolerance means what it means on the
+//! global basis). Each pass contracts the error about a hundredfold.
 
 use super::coupling::{Pass, Predictors, Trial};
 use super::model::{EngineModel, LocalBridge};
@@ -69,6 +70,14 @@ fn rows<'a>(
             rest = after;
             (first, mine)
         })
+}
+
+/// √M_ii of every coordinate: 1 for the modes, √M̄_jj for the interface.
+fn mass_scales<'a>(lb: &LocalBridge<'a>) -> impl Iterator<Item = f64> + 'a {
+    let iface = rows(&lb.view, ProfileMatrix::Mass).map(|(_, vals)| {
+        libm::sqrt(vals.last().map_or(1.0, |d| f64::from_le_bytes(*d)).abs())
+    });
+    core::iter::repeat_n(1.0, lb.modes).chain(iface)
 }
 
 /// Interface DOF and value of one coupling record.
@@ -320,11 +329,21 @@ pub(super) fn step(
             *r += c;
         }
         solve(lb, corr);
+        // Sizes in mass-scaled coordinates √M_ii x_i: the modes are
+        // mass-normalised already (M_ii = 1), the interface DOFs are scaled
+        // by √M̄_jj, so that the test means what the global basis's test
+        // on its mass-normalised modal coordinates means.
         let (mut max_dx, mut max_x) = (0.0f64, 0.0f64);
-        for ((d, c), x) in dx.iter_mut().zip(corr.iter()).zip(&br.x).take(n) {
+        for (((d, c), x), w) in dx
+            .iter_mut()
+            .zip(corr.iter())
+            .zip(&br.x)
+            .zip(mass_scales(lb))
+            .take(n)
+        {
             *d += c;
-            max_dx = max_dx.max(c.abs());
-            max_x = max_x.max((x + *d).abs());
+            max_dx = max_dx.max(w * c.abs());
+            max_x = max_x.max(w * (x + *d).abs());
         }
         let (used, force) = (&mut br.force_used, &br.force);
         used.iter_mut()
