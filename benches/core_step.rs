@@ -91,8 +91,9 @@ fn engine<'a>(pkg: ModelPackage<'a>, consist: &[&str], s_head: f64, speed: f64) 
 /// first pass's 12 rows × 3 vectors of dot products over its shape columns
 /// and every further pass's 12 × 1, plus 12 row axpys of its force; per car
 /// the condensed maps (counted dense); the bridge: global, 20 flops per
-/// mode; local, the Schur solve (2 per coupling entry and profile entry,
-/// each twice) and K̂Δx (2 per profile entry, twice) plus 30 per coordinate.
+/// mode; local, per solve (the predictor's and one per pass) 2 flops per
+/// coupling and profile entry, each used twice, and K̂Δx (2 per profile
+/// entry, twice) plus 30 per coordinate.
 fn work(pkg: &ModelPackage<'_>, passes: f64, wheelsets: usize) -> (f64, f64) {
     let w = wheelsets as f64;
     let (nf, nw, cars) = (15.0, 12.0, 8.0);
@@ -104,7 +105,8 @@ fn work(pkg: &ModelPackage<'_>, passes: f64, wheelsets: usize) -> (f64, f64) {
         Some(l) => {
             let c = l.counts();
             let (nc, np, n) = (c.coupling as f64, c.profile as f64, c.coordinates() as f64);
-            let solves = passes.max(1.0).min(2.0);
+            // The predictor's solve, then one correction per pass.
+            let solves = 1.0 + passes;
             (
                 solves * 2.0 * 2.0 * (nc + np) + 2.0 * 2.0 * np + 30.0 * n,
                 (solves * (16.0 * nc + 8.0 * np) + 8.0 * np + 24.0 * l.counts().modes as f64)

@@ -202,6 +202,8 @@ impl Pass<'_, '_, '_> {
         };
         let (a0, a1) = (model.nm.a0, model.nm.a1);
         let (speed, accel) = (self.speed, self.accel);
+        // Gather buffers, once per car (zeroing them is not free).
+        let (mut buf, mut buf1, mut buf0) = ([0.0; COLUMNS], [0.0; COLUMNS], [0.0; COLUMNS]);
         for j in 0..ty.nt {
             let Some(step) = self.ws.get_mut(layout.first_ws + j) else {
                 continue;
@@ -225,7 +227,6 @@ impl Pass<'_, '_, '_> {
             let (Some(at), Some(x)) = (step.at, x) else {
                 continue;
             };
-            let mut buf = [0.0; MAX_MODES];
             let qs = gather(model, &at, x, &mut buf);
             let kernel = kernel_of(model, &at);
             let (p, constants) = match (step.constants, kernel) {
@@ -235,7 +236,6 @@ impl Pass<'_, '_, '_> {
                     (wheelset::kernel_products(&at, &s), k)
                 }
                 (None, kernel) => {
-                    let (mut buf1, mut buf0) = ([0.0; MAX_MODES], [0.0; MAX_MODES]);
                     let (b1, b0) = self.predictors.gather(model, &at, &mut buf1, &mut buf0);
                     let (p, k) = match kernel {
                         None => wheelset::products_with_constants(&model.pkg, &at, qs, b1, b0),

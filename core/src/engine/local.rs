@@ -74,9 +74,8 @@ fn rows<'a>(
 
 /// √M_ii of every coordinate: 1 for the modes, √M̄_jj for the interface.
 fn mass_scales<'a>(lb: &LocalBridge<'a>) -> impl Iterator<Item = f64> + 'a {
-    let iface = rows(&lb.view, ProfileMatrix::Mass).map(|(_, vals)| {
-        libm::sqrt(vals.last().map_or(1.0, |d| f64::from_le_bytes(*d)).abs())
-    });
+    let iface = rows(&lb.view, ProfileMatrix::Mass)
+        .map(|(_, vals)| libm::sqrt(vals.last().map_or(1.0, |d| f64::from_le_bytes(*d)).abs()));
     core::iter::repeat_n(1.0, lb.modes).chain(iface)
 }
 
