@@ -105,8 +105,9 @@ fn work(pkg: &ModelPackage<'_>, passes: f64, wheelsets: usize) -> (f64, f64) {
         Some(l) => {
             let c = l.counts();
             let (nc, np, n) = (c.coupling as f64, c.profile as f64, c.coordinates() as f64);
-            // The predictor's solve, then one correction per pass.
-            let solves = 1.0 + passes;
+            // The predictor's solve, then one correction per pass (none
+            // off the bridge, where no wheelset force changes).
+            let solves = if wheelsets > 0 { 1.0 + passes } else { 1.0 };
             (
                 solves * 2.0 * 2.0 * (nc + np) + 2.0 * 2.0 * np + 30.0 * n,
                 (solves * (16.0 * nc + 8.0 * np) + 8.0 * np + 24.0 * l.counts().modes as f64)

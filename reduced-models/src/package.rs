@@ -552,12 +552,25 @@ pub fn write_for(
     irregularity: Option<&TrackIrregularity>,
 ) -> Result<Vec<u8>, BuildError> {
     let tables = bridge.track_tables(&modes.modes);
+    let basis = BasisContents::Global {
+        modes,
+        tables: &tables,
+    };
+    write_basis(bridge, basis, source_toml, vehicles, dt, irregularity)
+}
+
+/// Serialises the package of `bridge` with `basis` and the default limits.
+fn write_basis(
+    bridge: &BridgeModel,
+    basis: BasisContents<'_>,
+    source_toml: &str,
+    vehicles: &[VehicleModel],
+    dt: f64,
+    irregularity: Option<&TrackIrregularity>,
+) -> Result<Vec<u8>, BuildError> {
     Ok(write(&PackageContents {
         bridge,
-        basis: BasisContents::Global {
-            modes,
-            tables: &tables,
-        },
+        basis,
         vehicles,
         source_toml,
         dt,
@@ -591,19 +604,12 @@ pub fn write_local_for(
     let basis = LocalBasis::new(bridge, opts)?;
     let factor = basis.newmark_factor(dt)?;
     let tables = bridge.local_tables(&basis);
-    Ok(write(&PackageContents {
-        bridge,
-        basis: BasisContents::Local {
-            basis: &basis,
-            factor: &factor,
-            tables: &tables,
-        },
-        vehicles,
-        source_toml,
-        dt,
-        limits: DEFAULT_LIMITS,
-        irregularity,
-    })?)
+    let contents = BasisContents::Local {
+        basis: &basis,
+        factor: &factor,
+        tables: &tables,
+    };
+    write_basis(bridge, contents, source_toml, vehicles, dt, irregularity)
 }
 
 /// Which reduced basis to build a package with.

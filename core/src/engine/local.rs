@@ -20,7 +20,7 @@
 use super::coupling::{Pass, Predictors, Trial};
 use super::model::{EngineModel, LocalBridge};
 use super::state::{Coordinates, EngineState, StepScratch, MAX_COORDINATES};
-use super::Outcome;
+use super::{Outcome, StepInput};
 use crate::package::{LocalView, ProfileMatrix};
 
 /// `f64` at byte `at` of a record (0 past its end, which validation excludes).
@@ -240,11 +240,14 @@ pub(super) fn step(
     model: &EngineModel<'_>,
     lb: &LocalBridge<'_>,
     state: &mut EngineState,
-    a: [f64; 3],
-    speed: f64,
-    accel: f64,
-    on_count: usize,
+    input: StepInput,
 ) -> Outcome {
+    let StepInput {
+        a,
+        speed,
+        accel,
+        on_count,
+    } = input;
     let n = lb.n.min(MAX_COORDINATES);
     let nm = model.nm;
     let EngineState {

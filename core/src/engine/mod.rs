@@ -78,6 +78,17 @@ pub enum Basis {
     Local,
 }
 
+/// What a basis's coupled step is given: the ground acceleration at t_n+1
+/// \[m/s²\], the train's speed \[m/s\] and acceleration \[m/s²\], and how
+/// many wheelsets are on the bridge.
+#[derive(Clone, Copy, Debug)]
+struct StepInput {
+    a: [f64; 3],
+    speed: f64,
+    accel: f64,
+    on_count: usize,
+}
+
 /// What a basis's coupled step reports.
 #[derive(Clone, Copy, Debug)]
 struct Outcome {
@@ -359,13 +370,15 @@ impl<'a> Engine<'a> {
         self.state.a_now = a;
         let (s_head, speed, accel) = self.state.train.at(t1);
         let on_count = placement::place(&self.model, &mut self.state, s_head, speed, a);
+        let input = StepInput {
+            a,
+            speed,
+            accel,
+            on_count,
+        };
         let outcome = match &self.model.bridge {
-            BridgeBasis::Modal(mb) => {
-                modal::step(&self.model, mb, &mut self.state, a, speed, accel, on_count)
-            }
-            BridgeBasis::Local(lb) => {
-                local::step(&self.model, lb, &mut self.state, a, speed, accel, on_count)
-            }
+            BridgeBasis::Modal(mb) => modal::step(&self.model, mb, &mut self.state, input),
+            BridgeBasis::Local(lb) => local::step(&self.model, lb, &mut self.state, input),
         };
         let moved_by_track = self.model.track_input;
         for c in 0..self.model.n_cars {

@@ -16,7 +16,7 @@ use super::dense::entry;
 use super::model::{EngineModel, ModalBridge};
 use super::state::EngineState;
 use super::wheelset;
-use super::Outcome;
+use super::{Outcome, StepInput};
 use crate::package::format::capacity::MAX_MODES;
 
 /// Steps between refreshes of the coupled iteration's preconditioner (it
@@ -64,11 +64,14 @@ pub(super) fn step(
     model: &EngineModel<'_>,
     mb: &ModalBridge,
     state: &mut EngineState,
-    a: [f64; 3],
-    speed: f64,
-    accel: f64,
-    on_count: usize,
+    input: StepInput,
 ) -> Outcome {
+    let StepInput {
+        a,
+        speed,
+        accel,
+        on_count,
+    } = input;
     let n = mb.n;
     let nm = model.nm;
     if state.steps.is_multiple_of(PRECONDITIONER_REFRESH)
