@@ -20,6 +20,7 @@
 use super::coupling::{Pass, Predictors, Trial};
 use super::model::{EngineModel, LocalBridge};
 use super::state::{Coordinates, EngineState, StepScratch, MAX_COORDINATES};
+use super::wheelset::dot;
 use super::{Outcome, StepInput};
 use crate::package::{LocalView, ProfileMatrix};
 
@@ -117,12 +118,7 @@ pub(super) fn solve(lb: &LocalBridge<'_>, g: &mut [f64]) {
 fn profile_solve(v: &LocalView<'_>, b: &mut [f64]) {
     for (j, (first, vals)) in rows(v, ProfileMatrix::Factor).enumerate() {
         let (off, _) = vals.split_at(vals.len().saturating_sub(1));
-        let prev = b.get(first..j).unwrap_or(&[]);
-        let s: f64 = off
-            .iter()
-            .zip(prev)
-            .map(|(l, x)| f64::from_le_bytes(*l) * x)
-            .sum();
+        let s = dot(off.as_flattened(), b.get(first..j).unwrap_or(&[]));
         if let Some(x) = b.get_mut(j) {
             *x -= s;
         }
@@ -156,15 +152,11 @@ fn profile_product(v: &LocalView<'_>, which: ProfileMatrix, x: &[f64], out: &mut
     for (j, (first, vals)) in rows(v, which).enumerate() {
         let (off, diag) = vals.split_at(vals.len().saturating_sub(1));
         let xj = x.get(j).copied().unwrap_or(0.0);
-        let mut acc = diag.first().map_or(0.0, |d| f64::from_le_bytes(*d)) * xj;
-        let (xs, outs) = (
-            x.get(first..j).unwrap_or(&[]),
-            out.get_mut(first..j).unwrap_or(&mut []),
-        );
-        for ((a, xi), o) in off.iter().zip(xs).zip(outs.iter_mut()) {
-            let a = f64::from_le_bytes(*a);
-            acc += a * xi;
-            *o += a * xj;
+        let xs = x.get(first..j).unwrap_or(&[]);
+        let acc =
+            diag.first().map_or(0.0, |d| f64::from_le_bytes(*d)) * xj + dot(off.as_flattened(), xs);
+        for (a, o) in off.iter().zip(out.get_mut(first..j).unwrap_or(&mut [])) {
+            *o += f64::from_le_bytes(*a) * xj;
         }
         if let Some(o) = out.get_mut(j) {
             *o += acc;

@@ -95,7 +95,7 @@ fn lane_sum(a: [f64; 4]) -> f64 {
 /// Dot product of a table row (little-endian bytes) with a modal vector, in
 /// four interleaved partial sums so that the loop vectorises (a fixed order:
 /// the result is the same on every run).
-fn dot(row: &[u8], z: &[f64]) -> f64 {
+pub(super) fn dot(row: &[u8], z: &[f64]) -> f64 {
     let n = z.len().min(row.len() / 8);
     let (row8, _) = row.get(..8 * n).unwrap_or(&[]).as_chunks::<8>();
     let (row4, row_tail) = row8.as_chunks::<4>();
