@@ -29,6 +29,7 @@
 use std::collections::BTreeSet;
 
 use nalgebra::{DMatrix, DVector};
+use railquake_core::newmark::Newmark;
 
 use super::assembly::Equation;
 use super::tables::TrackTables;
@@ -461,7 +462,7 @@ impl LocalBasis {
 
     /// The Newmark matrix for time step `dt`, factored.
     pub fn newmark_factor(&self, dt: f64) -> Result<NewmarkFactor, LocalBasisError> {
-        let (a0, a1) = (4.0 / (dt * dt), 2.0 / dt);
+        let Newmark { a0, a1, .. } = Newmark::new(dt);
         let (alpha, beta) = self.rayleigh;
         let sigma = a0 + a1 * alpha;
         let d_eta: Vec<f64> = self

@@ -14,6 +14,7 @@
 
 use crate::bridge::BridgeModel;
 use crate::linalg::{NotPositiveDefinite, Skyline};
+use railquake_core::newmark::Newmark;
 
 /// The nine track values (φ_y φ_y' φ_y'' φ_z φ_z' φ_z'' φ_θ φ_θ' φ_θ'') at a
 /// track position as sparse rows over the equation DOFs: value r is
@@ -59,7 +60,7 @@ pub struct FeDeck {
     k_hat: Skyline,
     /// L_d = Tᵀ M r_d for d = x, y, z.
     ground: [Vec<f64>; 3],
-    a: [f64; 3],
+    nm: Newmark,
     /// Displacement, velocity, acceleration at t_n over the equations.
     d: Vec<f64>,
     v: Vec<f64>,
@@ -112,7 +113,8 @@ pub trait Deck {
 impl FeDeck {
     /// The deck of `bridge` for time step dt, at rest.
     pub fn new(bridge: &BridgeModel, dt: f64) -> Result<Self, NotPositiveDefinite> {
-        let (a0, a1, a2) = (4.0 / (dt * dt), 2.0 / dt, 4.0 / dt);
+        let nm = Newmark::new(dt);
+        let (a0, a1) = (nm.a0, nm.a1);
         let asm = &bridge.assembled;
         let (alpha, beta) = bridge.spec.damping.rayleigh();
         // K̂ = (1 + a1 β) K + (a0 + a1 α) M.
@@ -129,7 +131,7 @@ impl FeDeck {
             beta,
             k_hat,
             ground: [0, 1, 2].map(|d| bridge.inertia_load(d).as_slice().to_vec()),
-            a: [a0, a1, a2],
+            nm,
             d: vec![0.0; n],
             v: vec![0.0; n],
             acc: vec![0.0; n],
@@ -169,24 +171,23 @@ impl FeDeck {
 
 /// b1 = a1 d + ḋ and b0 = a0 d + a2 ḋ + d̈.
 pub(super) fn physical_predictors(
-    a: [f64; 3],
+    nm: &Newmark,
     d: &[f64],
     v: &[f64],
     acc: &[f64],
 ) -> (Vec<f64>, Vec<f64>) {
-    let [a0, a1, a2] = a;
-    let b1 = d.iter().zip(v).map(|(d, v)| a1 * d + v).collect();
+    let b1 = d.iter().zip(v).map(|(d, v)| nm.b1(*d, *v)).collect();
     let b0 = d
         .iter()
         .zip(v.iter().zip(acc))
-        .map(|(d, (v, a))| a0 * d + a2 * v + a)
+        .map(|(d, (v, a))| nm.b0(*d, *v, *a))
         .collect();
     (b1, b0)
 }
 
 /// Newmark for the physical state: ḋ₁ = a1 d₁ − b1, d̈₁ = a0 d₁ − b0.
 pub(super) fn commit_physical(
-    a: [f64; 3],
+    nm: &Newmark,
     p: &StepPredictors,
     d1: &[f64],
     state: [&mut Vec<f64>; 3],
@@ -194,8 +195,8 @@ pub(super) fn commit_physical(
     let [d, v, acc] = state;
     let rows = d.iter_mut().zip(v.iter_mut().zip(acc.iter_mut()));
     for ((d, (v, ac)), (x, (b1, b0))) in rows.zip(d1.iter().zip(p.b1.iter().zip(&p.b0))) {
-        *v = a[1] * x - b1;
-        *ac = a[0] * x - b0;
+        *v = nm.a1 * x - b1;
+        *ac = nm.a0 * x - b0;
         *d = *x;
     }
 }
@@ -207,7 +208,7 @@ impl Deck for FeDeck {
 
     /// rhs = M b0 + C b1 − Σ L_d a_g,d, with C b1 = α M b1 + β K b1.
     fn predictors(&self, a_g: [f64; 3]) -> StepPredictors {
-        let (b1, b0) = physical_predictors(self.a, &self.d, &self.v, &self.acc);
+        let (b1, b0) = physical_predictors(&self.nm, &self.d, &self.v, &self.acc);
         let n = self.dofs();
         let mass_part: Vec<f64> = b0
             .iter()
@@ -232,7 +233,7 @@ impl Deck for FeDeck {
     }
 
     fn commit(&mut self, p: &StepPredictors, _f: &[f64], d1: &[f64]) {
-        commit_physical(self.a, p, d1, [&mut self.d, &mut self.v, &mut self.acc]);
+        commit_physical(&self.nm, p, d1, [&mut self.d, &mut self.v, &mut self.acc]);
     }
 
     fn reset(&mut self) {

@@ -16,6 +16,7 @@
 //! inertia, diverged within a second on ss32.)
 
 use nalgebra::{DMatrix, DVector};
+use railquake_core::newmark::Newmark;
 
 use super::deck::{commit_physical, physical_predictors, Deck, StepPredictors};
 use crate::bridge::modal::Modes;
@@ -49,7 +50,7 @@ pub struct ModalDeck {
     acc: Vec<f64>,
     /// Φq plus the quasi-static share: the displacement for output.
     whole: Vec<f64>,
-    a: [f64; 3],
+    nm: Newmark,
 }
 
 impl ModalDeck {
@@ -61,16 +62,18 @@ impl ModalDeck {
         dt: f64,
         static_correction: bool,
     ) -> Result<Self, NotPositiveDefinite> {
-        let a = [4.0 / (dt * dt), 2.0 / dt, 4.0 / dt];
+        let newmark = Newmark::new(dt);
         let n_eq = bridge.assembled.dofs.count;
-        let nm = modes.modes.len();
-        let phi = DMatrix::from_fn(n_eq, nm, |i, n| modes.modes[n].shape[i]);
-        let omega2 = DVector::from_fn(nm, |n, _| modes.modes[n].omega.powi(2));
-        let damping = DVector::from_fn(nm, |n, _| {
+        let n_modes = modes.modes.len();
+        let phi = DMatrix::from_fn(n_eq, n_modes, |i, n| modes.modes[n].shape[i]);
+        let omega2 = DVector::from_fn(n_modes, |n, _| modes.modes[n].omega.powi(2));
+        let damping = DVector::from_fn(n_modes, |n, _| {
             2.0 * modes.modes[n].damping_ratio * modes.modes[n].omega
         });
-        let gamma = DMatrix::from_fn(nm, 3, |n, d| modes.modes[n].participation[d]);
-        let diag = DVector::from_fn(nm, |n, _| a[0] + a[1] * damping[n] + omega2[n]);
+        let gamma = DMatrix::from_fn(n_modes, 3, |n, d| modes.modes[n].participation[d]);
+        let diag = DVector::from_fn(n_modes, |n, _| {
+            newmark.effective(omega2[n], damping[n], 1.0)
+        });
         let correction = if static_correction {
             let mut k = bridge.assembled.k.clone();
             k.factor_spd()?;
@@ -86,7 +89,7 @@ impl ModalDeck {
         } else {
             None
         };
-        let zero = DVector::zeros(nm);
+        let zero = DVector::zeros(n_modes);
         Ok(Self {
             phi,
             omega2,
@@ -101,7 +104,7 @@ impl ModalDeck {
             v: vec![0.0; n_eq],
             acc: vec![0.0; n_eq],
             whole: vec![0.0; n_eq],
-            a,
+            nm: newmark,
         })
     }
 
@@ -119,8 +122,8 @@ impl Deck for ModalDeck {
     }
 
     fn predictors(&self, a_g: [f64; 3]) -> StepPredictors {
-        let [a0, a1, a2] = self.a;
-        let (b1, b0) = physical_predictors(self.a, &self.d, &self.v, &self.acc);
+        let Newmark { a0, a1, a2, .. } = self.nm;
+        let (b1, b0) = physical_predictors(&self.nm, &self.d, &self.v, &self.acc);
         let b1q = &self.q * a1 + &self.qd;
         let b0q = &self.q * a0 + &self.qd * a2 + &self.qdd;
         let ground = &self.gamma * DVector::from_column_slice(&a_g);
@@ -158,7 +161,7 @@ impl Deck for ModalDeck {
     /// The modal state from q₁, the physical dynamic state from Φ q₁ by
     /// Newmark, and the whole displacement kept for output.
     fn commit(&mut self, p: &StepPredictors, f: &[f64], d1: &[f64]) {
-        let [a0, a1, a2] = self.a;
+        let Newmark { a0, a1, a2, .. } = self.nm;
         let (q1, _) = self.modal_response(p, f);
         let qd1 = (&q1 - &self.q) * a1 - &self.qd;
         let qdd1 = (&q1 - &self.q) * a0 - &self.qd * a2 - &self.qdd;
@@ -167,7 +170,7 @@ impl Deck for ModalDeck {
         self.qd = qd1;
         self.qdd = qdd1;
         commit_physical(
-            self.a,
+            &self.nm,
             p,
             &dynamic,
             [&mut self.d, &mut self.v, &mut self.acc],

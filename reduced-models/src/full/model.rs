@@ -22,6 +22,7 @@ use railquake_core::engine::{
     StepIndicators, TrainState,
 };
 use railquake_core::indicators::wheelset_indicators;
+use railquake_core::newmark::Newmark;
 use railquake_core::package::{ModelPackage, TrackInput};
 use railquake_core::triggers::GroundTriggers;
 
@@ -78,7 +79,7 @@ pub struct FullModel<'a, D: Deck = FeDeck> {
     bridge: &'a BridgeModel,
     pkg: ModelPackage<'a>,
     cfg: EngineConfig,
-    a: [f64; 3],
+    nm: Newmark,
     deck: D,
     types: Vec<VehicleType>,
     cars: Vec<CarState>,
@@ -161,7 +162,7 @@ impl<'a, D: Deck> FullModel<'a, D> {
             bridge,
             pkg,
             cfg,
-            a: [4.0 / (dt * dt), 2.0 / dt, 4.0 / dt],
+            nm: Newmark::new(dt),
             deck,
             types,
             cars,
@@ -225,7 +226,7 @@ impl<'a, D: Deck> FullModel<'a, D> {
     /// One Newmark step to t1 with ground acceleration `g` at t1.
     fn substep(&mut self, t1: f64, g: [f64; 3]) {
         self.a_now = g;
-        let [a0, a1, _] = self.a;
+        let Newmark { a0, a1, .. } = self.nm;
         let (s_head, speed, accel) = self.train.at(t1);
         let p = self.deck.predictors(g);
         // Where each wheelset is, the rail's own motion there, each car's ã.

@@ -12,6 +12,7 @@
 
 use nalgebra::{DMatrix, DVector};
 use railquake_core::indicators::WheelsetStatics;
+use railquake_core::newmark::Newmark;
 use railquake_core::package::format::VehicleBlock;
 use railquake_core::package::VehicleView;
 
@@ -44,7 +45,7 @@ pub struct VehicleType {
     /// Car-body output rows (lateral, vertical per point) over ẍ.
     pub carbody_rows: DMatrix<f64>,
     k_hat: nalgebra::Cholesky<f64, nalgebra::Dyn>,
-    a: [f64; 3],
+    nm: Newmark,
 }
 
 /// A car's state.
@@ -69,7 +70,8 @@ pub struct CarState {
 impl VehicleType {
     /// Reads a vehicle record; `None` if K̂_v is not positive definite.
     pub fn new(view: &VehicleView<'_>, dt: f64) -> Option<Self> {
-        let (a0, a1, a2) = (4.0 / (dt * dt), 2.0 / dt, 4.0 / dt);
+        let nm = Newmark::new(dt);
+        let Newmark { a0, a1, .. } = nm;
         let l = view.layout();
         let (nf, nt) = (l.nf, l.nt);
         let nw = 3 * nt;
@@ -109,7 +111,7 @@ impl VehicleType {
             statics,
             carbody_rows: block(VehicleBlock::CarbodyRows, 2 * l.np, nf),
             k_hat,
-            a: [a0, a1, a2],
+            nm,
         })
     }
 
@@ -130,7 +132,7 @@ impl VehicleType {
     /// The car's candidate state at t_n+1 and its rail forces for wheelset
     /// motion (u, u̇, ü) at t_n+1 and ground acceleration `acc` (x, y, z).
     pub fn step(&self, car: &mut CarState, u: &[DVector<f64>; 3], acc: [f64; 3]) {
-        let [a0, a1, a2] = self.a;
+        let Newmark { a0, a1, a2, .. } = self.nm;
         let g = DVector::from_column_slice(&acc);
         let inertia = &car.x * a0 + &car.v * a2 + &car.acc - &self.ground * &g;
         let damping = &car.x * a1 + &car.v;
