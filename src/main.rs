@@ -6,7 +6,7 @@ mod plot;
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
-    // Engines are built by value (~410 KB each, docs/engine.md): give every
+    // Engines are built by value (~425 KB each, docs/engine.md): give every
     // thread this process spawns 8 MiB of stack unless the user chose.
     if std::env::var_os("RUST_MIN_STACK").is_none() {
         std::env::set_var("RUST_MIN_STACK", "8388608");

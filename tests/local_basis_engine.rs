@@ -120,7 +120,8 @@ fn u32_at(b: &[u8], at: usize) -> usize {
 /// Each kind of inconsistency in the local section is refused with the
 /// field it breaks: a coupling entry pointing past the interface, a
 /// negative Newmark pivot (the interface matrix not positive definite), a
-/// segment whose shape columns are all empty, a factor that does not solve
+/// segment whose shape columns are all empty, a kernel table that differs
+/// from the shape tables, a factor that does not solve
 /// the stored matrices (refused when an engine is built), and a dt other
 /// than the factor's.
 #[test]
@@ -186,6 +187,19 @@ fn an_inconsistent_local_section_is_refused_by_name() {
         }
     );
     assert!(err.to_string().contains("segment without shapes"), "{err}");
+    // A kernel value that no longer matches the shape tables it lays out.
+    let kernel_at = columns_at + 4 * counts.width * counts.segments;
+    let err = refused(&|b| {
+        let v = f64::from_le_bytes(b[kernel_at..kernel_at + 8].try_into().unwrap());
+        b[kernel_at..kernel_at + 8].copy_from_slice(&(v + 1e-3).to_le_bytes())
+    });
+    assert_eq!(
+        err,
+        PackageError::Local {
+            field: LocalField::Kernel,
+            index: 0
+        }
+    );
     // A factor that no longer solves the matrices: the package parses, the
     // engine refuses it.
     let mut bad = good.clone();

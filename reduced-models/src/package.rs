@@ -264,6 +264,11 @@ fn local_section(
         n_profile,
         capacity::MAX_LOCAL_PROFILE,
     )?;
+    check(
+        "local coupling entries",
+        n_coupling,
+        capacity::MAX_LOCAL_PROFILE,
+    )?;
     let mut b = Buf::default();
     for v in [
         basis.mode_count(),

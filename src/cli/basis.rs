@@ -18,9 +18,9 @@ pub enum BasisKind {
 #[derive(Clone, Debug, clap::Args)]
 pub struct BasisArgs {
     /// Reduced basis of the bridge (global by default: on the ten-span
-    /// reference it runs the whole record 1.5× faster at the same loaded-step
-    /// cost; local is the one that scales to long viaducts, see
-    /// docs/local-basis.md).
+    /// reference it runs a whole record, mostly off the bridge, 1.5× faster;
+    /// local is 1.46× faster per step with the train on the bridge and the
+    /// one that scales to long viaducts, see docs/local-basis.md).
     #[arg(long, value_enum, default_value_t = BasisKind::Global)]
     pub basis: BasisKind,
     /// Bridge modes kept by a global basis.

@@ -263,10 +263,6 @@ pub(super) fn step(
             f64::from_le_bytes(b)
         };
         let ground = gam(0) * (a[0] + a_n[0]) + gam(1) * (a[1] + a_n[1]) + gam(2) * (a[2] + a_n[2]);
-        let (Some(x), Some(xd), Some(xdd)) = (br.x.get(i), br.xd.get(i), br.xdd.get(i)) else {
-            continue;
-        };
-        let _ = (x, xd, xdd);
         let f = br.force.get(i).copied().unwrap_or(0.0);
         let predicted = 2.0 * f - br.force_prev.get(i).copied().unwrap_or(0.0);
         let used = br.force_used.get(i).copied().unwrap_or(0.0);

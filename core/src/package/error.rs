@@ -7,7 +7,8 @@ use super::format::SectionId;
 pub enum LocalField {
     /// No interface or no shape columns.
     Counts,
-    /// Its segment count differs from the track's.
+    /// Its segment count differs from the track's, or a track segment has
+    /// other than two stations (the kernel table's layout).
     Segments,
     /// Rayleigh coefficients negative.
     Damping,
@@ -30,6 +31,8 @@ pub enum LocalField {
     ColumnIndex,
     /// A segment (part of a span) has no shape columns at all.
     EmptySegment,
+    /// The kernel table differs from the Shapes section it lays out.
+    Kernel,
 }
 
 impl LocalField {
@@ -48,6 +51,7 @@ impl LocalField {
             Self::Factor => "interface factor",
             Self::ColumnIndex => "segment column index",
             Self::EmptySegment => "segment without shapes",
+            Self::Kernel => "kernel table (differs from the shape tables)",
         }
     }
 }

@@ -72,17 +72,6 @@ pub enum ProfileMatrix {
     Factor,
 }
 
-/// One interface row of the profile: first column and the row's values.
-#[derive(Clone, Copy, Debug)]
-pub struct ProfileRow {
-    /// First stored column.
-    pub first: usize,
-    /// Byte offset of the row's first value in each profile array.
-    offset: usize,
-    /// Stored values (first ..= diagonal).
-    pub len: usize,
-}
-
 impl<'a> LocalView<'a> {
     /// Splits and validates the section `bytes`: counts against capacities and
     /// the track's segments, finite values, positive Newmark diagonals and
@@ -193,10 +182,11 @@ impl<'a> LocalView<'a> {
             if !(d.is_finite() && d > 0.0) {
                 return Err(err(LocalField::NotPositiveDefinite, m));
             }
-            if first != next_coupling || first + count > counts.coupling {
+            let end = first.saturating_add(count);
+            if first != next_coupling || end > counts.coupling {
                 return Err(err(LocalField::CouplingRange, m));
             }
-            next_coupling = first + count;
+            next_coupling = end;
         }
         if next_coupling != counts.coupling {
             return Err(err(LocalField::CouplingRange, counts.modes));
@@ -209,12 +199,13 @@ impl<'a> LocalView<'a> {
         }
         let mut next = 0;
         for j in 0..counts.interface {
-            let row = view.profile_row(j).ok_or(bounds)?;
-            if row.first > j || row.offset != 8 * next {
+            let (first, offset) = view.interface_record(j).ok_or(bounds)?;
+            if first > j || offset != 8 * next {
                 return Err(err(LocalField::Profile, j));
             }
-            next += row.len;
-            let pivot = view.factor_value(row, j).unwrap_or(f64::NAN);
+            next += j - first + 1;
+            // The row's last value is its pivot D_j.
+            let pivot = f64_at(factor, 8 * (next - 1)).unwrap_or(f64::NAN);
             if !(pivot.is_finite() && pivot > 0.0) {
                 return Err(err(LocalField::NotPositiveDefinite, counts.modes + j));
             }
@@ -320,46 +311,14 @@ impl<'a> LocalView<'a> {
         ))
     }
 
-    /// The coupling entries of mode `m` as raw records.
-    pub fn mode_coupling(&self, m: usize) -> Option<&'a [u8]> {
-        let (_, _, first, count) = self.mode(m)?;
-        let r = format::LOCAL_COUPLING_RECORD_LEN;
-        self.coupling.get(r * first..r * (first + count))
-    }
-
-    /// Interface row `j` of the profile.
-    pub fn profile_row(&self, j: usize) -> Option<ProfileRow> {
+    /// Interface row `j`'s first profile column and the byte offset of its
+    /// first value in each profile array.
+    fn interface_record(&self, j: usize) -> Option<(usize, usize)> {
         let at = format::LOCAL_INTERFACE_RECORD_LEN * j;
-        let first = u32_at(self.interface, at)? as usize;
-        let offset = u32_at(self.interface, at + 4)? as usize;
-        Some(ProfileRow {
-            first,
-            offset,
-            len: j.checked_sub(first)? + 1,
-        })
-    }
-
-    fn row_bytes(arr: &'a [u8], row: ProfileRow) -> Option<&'a [u8]> {
-        arr.get(row.offset..row.offset + 8 * row.len)
-    }
-
-    /// Row of K̄.
-    pub fn k_row(&self, row: ProfileRow) -> Option<&'a [u8]> {
-        Self::row_bytes(self.k_bar, row)
-    }
-
-    /// Row of M̄.
-    pub fn m_row(&self, row: ProfileRow) -> Option<&'a [u8]> {
-        Self::row_bytes(self.m_bar, row)
-    }
-
-    /// Row of the factor (L_j,first .. L_j,j−1, then D_j).
-    pub fn factor_row(&self, row: ProfileRow) -> Option<&'a [u8]> {
-        Self::row_bytes(self.factor, row)
-    }
-
-    fn factor_value(&self, row: ProfileRow, col: usize) -> Option<f64> {
-        f64_at(self.factor, row.offset + 8 * (col.checked_sub(row.first)?))
+        Some((
+            u32_at(self.interface, at)? as usize,
+            u32_at(self.interface, at + 4)? as usize,
+        ))
     }
 
     /// The kernel table of segment `k`: per shape column its

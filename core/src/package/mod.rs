@@ -14,7 +14,7 @@ mod vehicle;
 
 pub use error::{LocalField, PackageError};
 pub use irregularity::TrackInput;
-pub use local::{LocalCounts, LocalView, ProfileMatrix, ProfileRow};
+pub use local::{LocalCounts, LocalView, ProfileMatrix};
 pub use shapes::{ShapeAt, TrackSegment};
 pub use vehicle::VehicleView;
 
@@ -226,6 +226,7 @@ impl<'a> ModelPackage<'a> {
             pkg.validate_modal()?;
         }
         pkg.validate_shapes()?;
+        pkg.validate_local_kernel()?;
         pkg.validate_observe()?;
         pkg.validate_limits()?;
         pkg.validate_vehicles()?;
@@ -318,6 +319,16 @@ impl<'a> ModelPackage<'a> {
             .get(r.start..r.start + r.len)
             .ok_or(PackageError::SectionBounds(id))?;
         let view = LocalView::validate(bytes, self.n_segments, self.provenance().dt)?;
+        // The kernel table holds two stations per segment (one girder
+        // element): a segment of more would be read wrongly.
+        for k in 0..self.n_segments {
+            if self.segment(k).map(|seg| seg.count) != Some(2) {
+                return Err(PackageError::Local {
+                    field: LocalField::Segments,
+                    index: k,
+                });
+            }
+        }
         let declared = count_at(
             self.bytes,
             self.provenance.start + 32 + 2 * format::NAME_LEN,
@@ -328,6 +339,43 @@ impl<'a> ModelPackage<'a> {
         }
         self.n_columns = view.counts().width;
         self.local = Some(view);
+        Ok(())
+    }
+
+    /// The local basis's kernel table holds the Shapes section's φ and φ′ of
+    /// each segment's columns, value for value.
+    fn validate_local_kernel(&self) -> Result<(), PackageError> {
+        let Some(view) = self.local else {
+            return Ok(());
+        };
+        let width = view.counts().width;
+        for k in 0..self.n_segments {
+            let (Some(seg), Some(kernel)) = (self.segment(k), view.segment_kernel(k)) else {
+                return Err(PackageError::SectionBounds(SectionId::Local));
+            };
+            let columns = kernel.as_chunks::<8>().0.as_chunks::<12>().0;
+            for (c, col) in columns.iter().enumerate().take(width) {
+                for (half, station) in [seg.first_station, seg.first_station + 1]
+                    .into_iter()
+                    .enumerate()
+                {
+                    let v = self.shape_values(station, c).unwrap_or([f64::NAN; 9]);
+                    let expected = [v[0], v[3], v[6], v[1], v[4], v[7]];
+                    let stored = col.get(6 * half..6 * half + 6).unwrap_or(&[]);
+                    let same = stored.len() == 6
+                        && stored
+                            .iter()
+                            .zip(expected)
+                            .all(|(b, e)| f64::from_le_bytes(*b).to_bits() == e.to_bits());
+                    if !same {
+                        return Err(PackageError::Local {
+                            field: LocalField::Kernel,
+                            index: k,
+                        });
+                    }
+                }
+            }
+        }
         Ok(())
     }
 

@@ -64,6 +64,9 @@ pub enum LocalBasisError {
         /// What the component is.
         kind: &'static str,
     },
+    /// The bridge has no interface: nothing for the components to share.
+    #[error("the bridge has no interface DOFs (no pier tops, no bearing releases): a local basis needs them")]
+    NoInterface,
     /// The fixed-interface eigen-solve failed.
     #[error(transparent)]
     Eigen(#[from] EigenError),
@@ -159,6 +162,9 @@ impl LocalBasis {
             Equation::Node { node, .. } => support_nodes.contains(&node),
         };
         let interface: Vec<usize> = (0..n).filter(|e| is_interface(*e)).collect();
+        if interface.is_empty() {
+            return Err(LocalBasisError::NoInterface);
+        }
         let mut owner = vec![Owner::Interface(0); n];
         for (b, e) in interface.iter().enumerate() {
             owner[*e] = Owner::Interface(b);
