@@ -238,3 +238,65 @@ fn an_inconsistent_local_section_is_refused_by_name() {
         "{err}"
     );
 }
+
+/// Track irregularities and hunting keep working on the local basis: with
+/// an alignment and a vertical profile of 2 mm and 12 m and the default
+/// hunting, the whole train crossing the still viaduct at 300 km/h, the
+/// local engine's peaks agree with the full-order model's within 1 % (the
+/// rail's own motion enters both identically; what differs is the
+/// bridge's truncation).
+#[test]
+fn track_irregularities_and_hunting_work_on_the_local_basis() {
+    use railquake_rom::package::{Hunting, TrackIrregularity};
+    use std::f64::consts::PI;
+    let text = common::bridge_text("viaduct-10x32");
+    let train = common::train("crh380a-8");
+    let consist = common::consist(&train);
+    let (s_start, spacing) = (-400.0, 0.25);
+    let track = TrackIrregularity {
+        s_start,
+        spacing,
+        samples: (0..=4000)
+            .map(|i| {
+                let s = s_start + spacing * i as f64;
+                let w = (2.0 * PI * s / 12.0).sin();
+                [2e-3 * w, 2e-3 * w, 0.0]
+            })
+            .collect(),
+        hunting: Some(Hunting {
+            amplitude: 3.5e-3,
+            wavelength: 10.0,
+            phase: 0.0,
+            conicity: 0.2,
+        }),
+    };
+    let bridge = BridgeModel::from_toml(&text).unwrap();
+    let bytes = railquake_rom::package::write_local_for(
+        &bridge,
+        LocalOptions::default(),
+        &text,
+        &train.vehicles,
+        1e-3,
+        Some(&track),
+    )
+    .unwrap();
+    let pkg = ModelPackage::parse(&bytes).unwrap();
+    assert!(pkg.has_track_input() && pkg.local().is_some());
+    let cfg = EngineConfig::with_limits(pkg.limits());
+    let mut e = Engine::new(pkg, &consist, cfg, start()).unwrap();
+    let mut full = FullModel::new(&bridge, pkg, &consist, cfg, start()).unwrap();
+    for k in 0..=600 {
+        let t = k as f64 * 5e-3;
+        e.push_ground(t, [0.0; 3]).unwrap();
+        full.push_ground(t, [0.0; 3]).unwrap();
+    }
+    let (r, f) = (e.peaks(), full.peaks());
+    for (name, r, f) in [
+        ("D", r.derailment.value, f.derailment.value),
+        ("O", r.offload.value, f.offload.value),
+        ("U", r.unloading.value, f.unloading.value),
+    ] {
+        assert!(f > 0.01, "{name}: the track should load the wheels ({f})");
+        assert!((r - f).abs() <= 0.01 * f, "{name}: local {r}, full {f}");
+    }
+}
