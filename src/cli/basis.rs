@@ -19,7 +19,7 @@ pub enum BasisKind {
 pub struct BasisArgs {
     /// Reduced basis of the bridge (global by default: on the ten-span
     /// reference it runs a whole record, mostly off the bridge, 1.5× faster;
-    /// local is 1.46× faster per step with the train on the bridge and the
+    /// local is 1.5× faster per step with the train on the bridge and the
     /// one that scales to long viaducts, see docs/local-basis.md).
     #[arg(long, value_enum, default_value_t = BasisKind::Global)]
     pub basis: BasisKind,
