@@ -45,7 +45,7 @@ pub mod wheelset;
 pub use config::{EngineConfig, EngineError, InputError};
 pub use peaks::{assessment, Peak, Peaks, StepIndicators};
 pub use placement::unbalanced_acceleration;
-pub use train::TrainState;
+pub use train::{BrakeCommand, Brakes, TrainAction, TrainMotion, TrainState};
 
 use crate::advisory::{Advisory, Assessment, Reasons};
 use crate::indicators::{wheelset_indicators, WheelsetIndicators, WheelsetStatics};
@@ -192,9 +192,28 @@ impl<'a> Engine<'a> {
         self.model.n_cars
     }
 
-    /// The current train motion.
+    /// The train's motion at the engine's time, as a state.
     pub fn train_state(&self) -> TrainState {
+        self.state.train.state_at(self.state.t)
+    }
+
+    /// The train's motion (its last state and the brake application in
+    /// force, if any).
+    pub fn train_motion(&self) -> TrainMotion {
         self.state.train
+    }
+
+    /// Applies the brakes: from `command.t_command + command.delay` the
+    /// train decelerates to the command's target speed (docs/engine.md). A
+    /// command that is not finite, or has a negative delay or target or a
+    /// deceleration ≤ 0, is refused and degrades the advisory.
+    pub fn apply_brakes(&mut self, command: BrakeCommand) -> Result<(), InputError> {
+        if !command.is_valid() {
+            self.fault(Reasons::NON_FINITE_INPUT);
+            return Err(InputError::BadTrainState);
+        }
+        self.state.train.brake = Some(command);
+        Ok(())
     }
 
     /// Replaces the train motion (from a train-state message).
@@ -210,7 +229,8 @@ impl<'a> Engine<'a> {
             self.fault(Reasons::NON_FINITE_INPUT);
             return Err(InputError::BadTrainState);
         }
-        self.state.train = state;
+        // A measured state supersedes the motion planned so far.
+        self.state.train = TrainMotion { state, brake: None };
         Ok(())
     }
 

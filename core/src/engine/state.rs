@@ -6,7 +6,7 @@
 use super::peaks::{Peaks, StepIndicators};
 use super::vehicle::CarState;
 use super::wheelset::{StepConstants, TablePosition};
-use super::{EngineConfig, TrainState, MAX_CARS, MAX_WHEELSETS};
+use super::{EngineConfig, TrainMotion, TrainState, MAX_CARS, MAX_WHEELSETS};
 use crate::advisory::AdvisoryMachine;
 use crate::package::format::capacity::{MAX_LOCAL_COORDINATES, MAX_MODES};
 use crate::triggers::GroundTriggers;
@@ -91,7 +91,7 @@ pub(super) struct EngineState {
     pub(super) cars: [CarState; MAX_CARS],
     pub(super) ws: [WheelsetStep; MAX_WHEELSETS],
     pub(super) contact_lost: [bool; MAX_WHEELSETS],
-    pub(super) train: TrainState,
+    pub(super) train: TrainMotion,
     /// Time of step 0 \[s\].
     pub(super) t_start: f64,
     /// Time of the state \[s\].
@@ -121,7 +121,10 @@ impl EngineState {
             cars: [CarState::REST; MAX_CARS],
             ws: [WheelsetStep::default(); MAX_WHEELSETS],
             contact_lost: [false; MAX_WHEELSETS],
-            train,
+            train: TrainMotion {
+                state: train,
+                brake: None,
+            },
             t_start: train.t,
             t: train.t,
             a_now: [0.0; 3],

@@ -157,6 +157,23 @@ pub struct TrainSpec {
     pub vehicles: std::collections::BTreeMap<String, String>,
     /// Cars from the front.
     pub cars: Vec<CarSpec>,
+    /// The train's brakes (needed for any action but running on).
+    #[serde(default)]
+    pub brakes: Option<BrakesSpec>,
+}
+
+/// `[brakes]` of a train TOML.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BrakesSpec {
+    /// Service-brake deceleration \[m/s²\] (also a Caution's).
+    pub service_deceleration: f64,
+    /// Emergency-brake deceleration \[m/s²\].
+    pub emergency_deceleration: f64,
+    /// Command-to-full-deceleration dead time \[s\].
+    pub build_up_delay: f64,
+    /// Speed a Caution reduces to \[km/h\].
+    pub caution_speed_kmh: f64,
 }
 
 /// A group of identical consecutive cars.

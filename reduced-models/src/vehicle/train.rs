@@ -2,8 +2,9 @@
 
 use std::path::{Path, PathBuf};
 
-use super::spec::TrainSpec;
+use super::spec::{BrakesSpec, TrainSpec};
 use super::{VehicleError, VehicleModel};
+use railquake_core::engine::Brakes;
 
 /// A train that cannot be loaded.
 #[derive(Debug, thiserror::Error)]
@@ -33,6 +34,18 @@ pub enum TrainError {
         car: usize,
         /// The type.
         vehicle: String,
+    },
+    /// The `[brakes]` table has a value out of range.
+    #[error("{path}: brakes.{field}: {reason}, got {value}")]
+    Brakes {
+        /// The file.
+        path: PathBuf,
+        /// The field.
+        field: &'static str,
+        /// What it must be.
+        reason: &'static str,
+        /// Its value.
+        value: f64,
     },
     /// A vehicle file is invalid.
     #[error("{path}: {source}")]
@@ -64,6 +77,35 @@ pub struct Train {
     pub vehicles: Vec<VehicleModel>,
     /// Cars from the front.
     pub cars: Vec<Car>,
+    /// Its brakes, if the TOML gives them.
+    pub brakes: Option<Brakes>,
+}
+
+/// The core's brakes from a `[brakes]` table, each value checked.
+fn brakes_of(b: &BrakesSpec, path: &Path) -> Result<Brakes, TrainError> {
+    let check = |field: &'static str, value: f64, positive: bool| {
+        let ok = value.is_finite() && if positive { value > 0.0 } else { value >= 0.0 };
+        if ok {
+            Ok(value)
+        } else {
+            Err(TrainError::Brakes {
+                path: path.into(),
+                field,
+                reason: if positive {
+                    "must be a positive number"
+                } else {
+                    "must be a number not below zero"
+                },
+                value,
+            })
+        }
+    };
+    Ok(Brakes {
+        service_deceleration: check("service_deceleration", b.service_deceleration, true)?,
+        emergency_deceleration: check("emergency_deceleration", b.emergency_deceleration, true)?,
+        build_up_delay: check("build_up_delay", b.build_up_delay, false)?,
+        caution_speed: check("caution_speed_kmh", b.caution_speed_kmh, false)? / 3.6,
+    })
 }
 
 /// Reads and assembles a vehicle TOML file.
@@ -89,6 +131,11 @@ impl Train {
             path: path.into(),
             reason: e.to_string(),
         })?;
+        let brakes = spec
+            .brakes
+            .as_ref()
+            .map(|b| brakes_of(b, path))
+            .transpose()?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let mut vehicles = Vec::new();
         let mut keys = Vec::new();
@@ -121,6 +168,7 @@ impl Train {
             spec,
             vehicles,
             cars,
+            brakes,
         })
     }
 
