@@ -88,3 +88,61 @@ fn a_braked_train_stops_where_the_kinematics_say() {
         "stops on the bridge: {s_stop}"
     );
 }
+
+/// A snapshot resumes bit for bit: run 2 s of shaking with the train on
+/// the bridge, snapshot, brake and run 1.5 s more; restore and run the same
+/// 1.5 s again: the same peaks, the same state, the same train position.
+#[test]
+fn a_restored_snapshot_resumes_bit_for_bit() {
+    let text = common::bridge_text("viaduct-10x32");
+    let train = common::train("crh380a-8");
+    let bytes = common::package(&text, &train, 20);
+    let pkg = ModelPackage::parse(&bytes).unwrap();
+    let start = TrainState {
+        t: 0.0,
+        s_head: 150.0,
+        speed: 300.0 / 3.6,
+        acceleration: 0.0,
+    };
+    let cfg = EngineConfig::with_limits(pkg.limits());
+    let mut e = Engine::new(pkg, &common::consist(&train), cfg, start).unwrap();
+    let ground = |t: f64| {
+        [
+            0.3 * (5.0 * t).sin(),
+            2.0 * (9.0 * t).sin(),
+            1.0 * (13.0 * t).cos(),
+        ]
+    };
+    for k in 0..=400 {
+        let t = k as f64 * 5e-3;
+        e.push_ground(t, ground(t)).unwrap();
+    }
+    let snap = e.snapshot();
+    let run = |e: &mut Engine<'_>| {
+        e.apply_brakes(
+            train
+                .brakes
+                .unwrap()
+                .command(TrainAction::EmergencyBrake, 2.0)
+                .unwrap(),
+        )
+        .unwrap();
+        for k in 401..=700 {
+            let t = k as f64 * 5e-3;
+            e.push_ground(t, ground(t)).unwrap();
+        }
+        let (q, _, _) = e.modal_state();
+        (*e.peaks(), q.to_vec(), e.train_state())
+    };
+    let first = run(&mut e);
+    e.restore(&snap);
+    let second = run(&mut e);
+    assert_eq!(first.0, second.0);
+    assert!(first
+        .1
+        .iter()
+        .zip(&second.1)
+        .all(|(a, b)| a.to_bits() == b.to_bits()));
+    assert_eq!(first.2, second.2);
+    assert!(first.2.speed < 300.0 / 3.6, "the brakes acted");
+}

@@ -103,6 +103,13 @@ pub struct Engine<'a> {
     state: EngineState,
 }
 
+/// A copy of an engine's state (bridge, cars, clock, faults, triggers,
+/// advisory, peaks): restored into an engine of the same model, it resumes
+/// the simulation exactly where the snapshot was taken. What a look-ahead
+/// forks from.
+#[derive(Clone, Debug)]
+pub struct Snapshot(EngineState);
+
 impl<'a> Engine<'a> {
     /// Builds an engine on a validated package for a consist (vehicle type
     /// names from the front), with the train's head at `train.s_head` at
@@ -190,6 +197,18 @@ impl<'a> Engine<'a> {
     /// Number of cars.
     pub fn car_count(&self) -> usize {
         self.model.n_cars
+    }
+
+    /// A copy of the state, to resume from later with [`Engine::restore`].
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot(self.state.clone())
+    }
+
+    /// Puts the engine back at `snapshot` (taken from this engine, or from
+    /// one built on the same package, consist and configuration: the state
+    /// means nothing to another model).
+    pub fn restore(&mut self, snapshot: &Snapshot) {
+        self.state.clone_from(&snapshot.0);
     }
 
     /// The train's motion at the engine's time, as a state.
