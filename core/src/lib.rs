@@ -29,4 +29,5 @@ pub mod linalg;
 pub mod newmark;
 pub mod package;
 pub mod records;
+pub mod stochastic;
 pub mod triggers;

@@ -14,27 +14,7 @@ use std::f64::consts::PI;
 
 use crate::linalg::inverse_dft_unscaled;
 
-/// SplitMix64: a small, well-mixed generator, fully specified by its seed.
-#[derive(Clone, Debug)]
-pub struct SplitMix64(pub u64);
-
-impl SplitMix64 {
-    /// A uniform value in \[0, 1) with 53 random bits.
-    pub fn next_unit(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// The generator of stream `stream` of `seed` (independent streams of
-    /// one seed for the components of one synthesis).
-    pub fn stream(seed: u64, stream: u64) -> Self {
-        Self(seed ^ stream.wrapping_mul(0xA076_1D64_78BD_642F))
-    }
-}
+pub use railquake_core::stochastic::SplitMix64;
 
 /// Where and how a series is sampled.
 #[derive(Clone, Copy, Debug, PartialEq)]

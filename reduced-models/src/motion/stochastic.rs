@@ -20,72 +20,20 @@ use crate::random::{spectral_series, SeriesGrid, SplitMix64};
 /// Most samples a record may have (10⁸: 800 MB of f64).
 const MAX_SAMPLES: usize = 100_000_000;
 
-/// The filtered-white-noise spectrum.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GroundFilter {
-    /// Ground frequency ω_g \[rad/s\].
-    pub omega_g: f64,
-    /// Ground damping ζ_g.
-    pub zeta_g: f64,
-    /// Clough–Penzien high-pass (ω_f \[rad/s\], ζ_f), or Kanai–Tajimi alone.
-    pub clough_penzien: Option<(f64, f64)>,
-}
+pub use railquake_core::stochastic::{Envelope, GroundFilter};
 
-impl GroundFilter {
-    /// A firm-soil Clough–Penzien filter often used for strong motion:
-    /// ω_g = 15.6 rad/s, ζ_g = 0.6, ω_f = 1.56 rad/s, ζ_f = 0.6.
-    pub const FIRM_SOIL: Self = Self {
-        omega_g: 15.6,
-        zeta_g: 0.6,
-        clough_penzien: Some((1.56, 0.6)),
-    };
-
-    /// G(ω)/G₀.
-    pub fn shape(&self, omega: f64) -> f64 {
-        let (wg2, w2) = (self.omega_g * self.omega_g, omega * omega);
-        let cross = 4.0 * self.zeta_g * self.zeta_g * wg2 * w2;
-        let kt = (wg2 * wg2 + cross) / ((wg2 - w2).powi(2) + cross);
-        let cp = self.clough_penzien.map_or(1.0, |(wf, zf)| {
-            let wf2 = wf * wf;
-            w2 * w2 / ((wf2 - w2).powi(2) + 4.0 * zf * zf * wf2 * w2)
-        });
-        kt * cp
-    }
-
-    fn check(&self) -> Result<(), MotionError> {
-        let ok = |w: f64, z: f64| w.is_finite() && w > 0.0 && z.is_finite() && z > 0.0;
-        if ok(self.omega_g, self.zeta_g) && self.clough_penzien.is_none_or(|(w, z)| ok(w, z)) {
-            Ok(())
-        } else {
-            Err(MotionError::BadParameter(format!(
-                "filter frequencies and damping ratios must be positive (ω_g {}, ζ_g {}, Clough–Penzien {:?})",
-                self.omega_g, self.zeta_g, self.clough_penzien
-            )))
-        }
-    }
-}
-
-/// The time envelope (Jennings, Housner & Tsai 1968).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Envelope {
-    /// End of the quadratic rise t₁ \[s\].
-    pub rise_end: f64,
-    /// End of the strong phase t₂ \[s\].
-    pub strong_end: f64,
-    /// Decay rate c \[1/s\].
-    pub decay: f64,
-}
-
-impl Envelope {
-    /// Its value at t.
-    pub fn at(&self, t: f64) -> f64 {
-        if t < self.rise_end {
-            (t / self.rise_end).powi(2)
-        } else if t <= self.strong_end {
-            1.0
-        } else {
-            (-self.decay * (t - self.strong_end)).exp()
-        }
+/// Refuses a filter whose frequencies or damping ratios are not positive
+/// (the spectral synthesis takes any positive damping; the core's
+/// time-domain generator needs it below 1).
+fn check(filter: &GroundFilter) -> Result<(), MotionError> {
+    let ok = |w: f64, z: f64| w.is_finite() && w > 0.0 && z.is_finite() && z > 0.0;
+    if ok(filter.omega_g, filter.zeta_g) && filter.clough_penzien.is_none_or(|(w, z)| ok(w, z)) {
+        Ok(())
+    } else {
+        Err(MotionError::BadParameter(format!(
+            "filter frequencies and damping ratios must be positive (ω_g {}, ζ_g {}, Clough–Penzien {:?})",
+            filter.omega_g, filter.zeta_g, filter.clough_penzien
+        )))
     }
 }
 
@@ -110,7 +58,7 @@ impl StochasticMotion {
     /// Component `component` of the record of `seed` (the same record on
     /// every machine; components of one seed are independent streams).
     pub fn generate(&self, seed: u64, component: u64) -> Result<Accelerogram, MotionError> {
-        self.filter.check()?;
+        check(&self.filter)?;
         let positive = |v: f64| v.is_finite() && v > 0.0;
         let e = self.envelope;
         if !(positive(self.duration)
