@@ -24,6 +24,7 @@ extern crate std;
 pub mod advisory;
 pub mod crc32;
 pub mod engine;
+pub mod forecast;
 pub mod indicators;
 pub mod linalg;
 pub mod newmark;
