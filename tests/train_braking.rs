@@ -3,7 +3,7 @@
 
 mod common;
 
-use railquake_core::engine::{Engine, EngineConfig, InputError, TrainAction, TrainState};
+use railquake_core::engine::{Engine, EngineConfig, InputError, TrainAction};
 use railquake_core::package::ModelPackage;
 
 /// The CRH380A-8 TOML carries its brakes (0.6 / 0.8 m/s², 1.3 s, 160 km/h).
@@ -55,12 +55,7 @@ fn a_braked_train_stops_where_the_kinematics_say() {
     let bytes = common::package(&text, &train, 20);
     let pkg = ModelPackage::parse(&bytes).unwrap();
     let v0 = 300.0 / 3.6;
-    let start = TrainState {
-        t: 0.0,
-        s_head: -4400.0,
-        speed: v0,
-        acceleration: 0.0,
-    };
+    let start = common::cruising(-4400.0, v0);
     let cfg = EngineConfig::with_limits(pkg.limits());
     let mut e = Engine::new(pkg, &common::consist(&train), cfg, start).unwrap();
     let brakes = train.brakes.unwrap();
@@ -98,12 +93,7 @@ fn a_restored_snapshot_resumes_bit_for_bit() {
     let train = common::train("crh380a-8");
     let bytes = common::package(&text, &train, 20);
     let pkg = ModelPackage::parse(&bytes).unwrap();
-    let start = TrainState {
-        t: 0.0,
-        s_head: 150.0,
-        speed: 300.0 / 3.6,
-        acceleration: 0.0,
-    };
+    let start = common::cruising(150.0, 300.0 / 3.6);
     let cfg = EngineConfig::with_limits(pkg.limits());
     let mut e = Engine::new(pkg, &common::consist(&train), cfg, start).unwrap();
     let ground = |t: f64| {
