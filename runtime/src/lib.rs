@@ -12,6 +12,7 @@
 //! - [`monitor`]: the advisory subscriber and its timeline.
 
 pub mod decision;
+pub mod forecast;
 pub mod monitor;
 pub mod payload;
 pub mod placement;
