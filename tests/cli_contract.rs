@@ -561,3 +561,29 @@ fn simulate_scales_to_a_spectral_ordinate() {
     let psa_g = ordinate(&a, 1.0, 0.05).unwrap().psa_mps2 / 9.80665;
     assert!((psa_g / 0.4 - 1.0).abs() < 1e-5, "PSA {psa_g} g");
 }
+
+/// `forecast --json` reads the runtime's ShakeAlert fixture for a site in
+/// its MMI 6 contour: the contour's PGA and PGV in SI units and the S
+/// arrival 15.66 s after the origin (54.81 km at 3.5 km/s); a site no
+/// contour covers is an error that says so.
+#[test]
+fn forecast_reads_a_shakealert_message_for_a_site() {
+    let fixture = "runtime/tests/data/shakealert-event.xml";
+    let v = json(&railquake(&[
+        "forecast",
+        fixture,
+        "--site",
+        "35.80,-117.00",
+        "--json",
+    ]));
+    assert!((v["pga_mps2"]["median"].as_f64().unwrap() - 1.18).abs() < 1e-12);
+    assert!((v["pgv_mps"]["median"].as_f64().unwrap() - 0.115).abs() < 1e-12);
+    assert!((v["s_after_origin_s"].as_f64().unwrap() - 15.6604).abs() < 1e-3);
+    let out = railquake(&["forecast", fixture, "--site", "38.5,-117.6"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("no predicted contour covers the site"),
+        "{err}"
+    );
+}

@@ -4,6 +4,7 @@ mod basis;
 mod build;
 mod campaign;
 mod demo;
+mod forecast;
 mod inspect;
 mod latency;
 mod matrix;
@@ -91,6 +92,8 @@ enum Command {
     Campaign(campaign::CampaignArgs),
     /// Response spectra (SD, SV, PSA) and intensity measures of a record.
     Spectrum(spectrum::SpectrumArgs),
+    /// The forecast a ShakeAlert event_message gives a site.
+    Forecast(forecast::ForecastArgs),
     /// Seeded stochastic ground motions (Kanai–Tajimi / Clough–Penzien)
     /// written as records.
     Synth(synth::SynthArgs),
@@ -133,6 +136,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Simulate(args) => simulate::run(&args),
         Command::Verify(args) => verify::run(&args),
         Command::Spectrum(args) => spectrum::run(&args),
+        Command::Forecast(args) => forecast::run(&args),
         Command::Synth(args) => synth::run(&args),
         Command::Campaign(args) => campaign::run(&args),
         Command::Demo { out } => demo::run(&out),
