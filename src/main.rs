@@ -1,4 +1,4 @@
-//! `railquake`: the command-line front end (DESIGN §6).
+//! `railquake`: the command-line front end (README, "CLI").
 
 mod cli;
 mod plot;

@@ -1,4 +1,4 @@
-//! The CLI contract of DESIGN §6 for the foundation commands: JSON keys that
+//! The CLI contract (README, "CLI") for the foundation commands: JSON keys that
 //! external checks rely on, the closed form through the whole pipeline, and
 //! clear errors for bad input.
 
@@ -177,7 +177,7 @@ fn simulate_ss32(out: &Path, extra: &[&str]) -> Output {
     railquake(&args)
 }
 
-/// `simulate` writes the summary keys of DESIGN §6 and a time series, for a
+/// `simulate` writes the summary keys of the CLI contract (README, "CLI") and a time series, for a
 /// real record through the whole pipeline (build in memory, read, map, scale),
 /// for the reduced and for the full-order model.
 #[test]

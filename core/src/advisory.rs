@@ -1,4 +1,4 @@
-//! The braking-advisory state machine (DESIGN §3.6).
+//! The braking-advisory state machine (README, "The core engine").
 //!
 //! Each step the engine assesses the indicators as fractions of their limits.
 //! The target level is `EmergencyBrake` at or above `emergency` × limit,

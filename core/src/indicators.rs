@@ -1,4 +1,4 @@
-//! Wheel–rail safety indicators (DESIGN §3.5) from the rail reaction on one
+//! Wheel–rail safety indicators (README, "The core engine") from the rail reaction on one
 //! wheelset, R = (H, N, M_θ) in its [y, z, θ] DOFs at rail level, with contact
 //! half-spacing b:
 //!

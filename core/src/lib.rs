@@ -5,7 +5,7 @@
 //! *model package* (see [`package`]), a little-endian binary file written
 //! offline by `railquake-rom` and validated here once, before any hot path.
 //!
-//! Axes (DESIGN §2): x along the track (arc length `s` from the start of the
+//! Axes: x along the track (arc length `s` from the start of the
 //! bridge, positive in the direction of travel), y lateral (positive to the
 //! left looking forward), z up. SI units throughout.
 #![no_std]

@@ -1,4 +1,4 @@
-//! The model package writer (DESIGN §4). The layout lives in
+//! The model package writer (README, "Model package"). The layout lives in
 //! `railquake_core::package::format`; this module only fills it, and the
 //! core's reader validates what it writes (tests parse every package built).
 
@@ -37,7 +37,7 @@ pub enum WriteError {
     DuplicateVehicle(String),
 }
 
-/// Default limits of DESIGN §3.5.
+/// Default limits (README, "The core engine").
 pub const DEFAULT_LIMITS: Limits = Limits {
     derailment_factor: 0.8,
     offload_factor: 0.6,

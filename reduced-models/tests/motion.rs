@@ -254,7 +254,7 @@ fn fourier_amplitude_of_a_bin_centred_sine() {
     assert!(fas[100].1 < 1e-9 * peak);
 }
 
-/// DESIGN §3.5 / issue 6: the core's online PGA and railway SI of a stream
+/// The core's online PGA and railway SI of a stream
 /// agree with the offline values of the same record within 1 % (the core
 /// integrates 25 periods by the trapezoidal rule, the offline SI 241 by
 /// Simpson's; both use the exact step).

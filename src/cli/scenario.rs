@@ -305,7 +305,7 @@ impl Outcome {
             .map_or(Level::Clear, |i| Level::ALL[i])
     }
 
-    /// summary.json (DESIGN §6) for this outcome.
+    /// summary.json (README, "CLI") for this outcome.
     pub fn summary(&self, sc: &Scenario, model: &str, modes: usize, dt: f64) -> Value {
         let where_ =
             |p: &Peak| json!({"value": p.value, "t_s": p.t, "car": p.car, "wheelset": p.wheelset});

@@ -1,5 +1,5 @@
 //! `railquake simulate`: the reduced model (or with `--full` the full-order
-//! model) on a record (DESIGN §6), writing `summary.json` and
+//! model) on a record (README, "CLI"), writing `summary.json` and
 //! `timeseries.csv`.
 
 use std::path::{Path, PathBuf};

@@ -1,5 +1,5 @@
 //! `railquake spectrum`: elastic response spectra and intensity measures of
-//! each component of a record (DESIGN §6), as JSON or a table, and a PNG of
+//! each component of a record (README, "CLI"), as JSON or a table, and a PNG of
 //! the spectra and the Fourier amplitude.
 
 use std::path::{Path, PathBuf};

@@ -19,7 +19,7 @@ pub struct TrackArgs {
     /// Track sampled this far before and after the bridge \[m\].
     #[arg(long, default_value_t = 300.0)]
     pub approach: f64,
-    /// Wheel hunting: A_h = 3.5 mm, L_h = 10 m (DESIGN §3.3), conicity from
+    /// Wheel hunting: A_h = 3.5 mm, L_h = 10 m (docs/engine.md), conicity from
     /// L_h = 2π√(b r₀/λ) with the first vehicle type's b and r₀.
     #[arg(long)]
     pub hunting: bool,

@@ -1,9 +1,9 @@
-//! `railquake verify` (DESIGN §6): the reduced model against the full-order
+//! `railquake verify` (README, "CLI"): the reduced model against the full-order
 //! model over a matrix of records × speeds × PGA, with the same package
 //! (vehicles, track input, limits) and the same samples for both, so that
 //! the differences are the modal truncation's.
 //!
-//! Pass/fail per case (issue 4): peak D, O and U within 5 % of the full
+//! Pass/fail per case: peak D, O and U within 5 % of the full
 //! model's, or within 0.02 absolute where the full value is below 0.4; every
 //! observe point's peak vertical and lateral deck displacement within 2 %;
 //! the same maximum advisory. H/H_lim and car-body accelerations are reported

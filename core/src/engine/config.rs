@@ -28,7 +28,7 @@ pub struct EngineConfig {
 }
 
 impl EngineConfig {
-    /// Defaults of DESIGN §3 with the package's limits: dt = 1 ms, 40 gal,
+    /// Defaults (README, "The core engine") with the package's limits: dt = 1 ms, 40 gal,
     /// 18 cm/s, gaps over 0.5 s are time jumps, faults hold 2 s, coupling
     /// tolerance 1e-10 in at most 50 iterations.
     pub fn with_limits(limits: Limits) -> Self {

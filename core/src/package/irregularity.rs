@@ -1,4 +1,4 @@
-//! Track input from the optional irregularity section (DESIGN §3.3): the
+//! Track input from the optional irregularity section (docs/engine.md): the
 //! vertical profile z, alignment y and cross level c sampled along the track
 //! (bridge and approaches), and wheel hunting y_h = A_h sin(2πs/L_h + α),
 //! θ_h = λ y_h / b. At a wheelset the rail-level input is

@@ -1,4 +1,4 @@
-//! The model package reader (DESIGN §4): zero-copy over a `&[u8]`, no
+//! The model package reader (README, "Model package"): zero-copy over a `&[u8]`, no
 //! alignment assumptions (every value is read with `from_le_bytes`), validated
 //! completely once in [`ModelPackage::parse`]. After a successful parse every
 //! accessor is a bounds-checked read that cannot fail for an index below the
@@ -58,7 +58,7 @@ pub struct Provenance<'a> {
     pub rail_height: f64,
 }
 
-/// Default safety limits of DESIGN §3.5.
+/// Default safety limits (README, "The core engine").
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Limits {
     /// Derailment factor D.

@@ -1,4 +1,4 @@
-//! Streaming accelerogram readers (DESIGN §6), `no_std` and allocation-free:
+//! Streaming accelerogram readers (README, "CLI"), `no_std` and allocation-free:
 //! the caller feeds one line at a time and receives the samples that line
 //! completes, in m/s². Formats: PEER AT2 (both forms of line 4), NIED K-NET
 //! ASCII, COSMOS V2, plain CSV (time plus one to three components, with or without a

@@ -1,4 +1,4 @@
-//! Mode shapes along the track (DESIGN §3.3) for the model package.
+//! Mode shapes along the track (docs/engine.md) for the model package.
 //!
 //! At track position s on span j the track centre at rail-head level lies at
 //! r(s) = e(s) n_c + h_r Z from the girder shear centre, where n_c is the

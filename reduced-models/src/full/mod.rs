@@ -1,4 +1,4 @@
-//! The full-order train–bridge model (DESIGN §3.4 in physical coordinates):
+//! The full-order train–bridge model (the engine's equations, docs/engine.md, in physical coordinates):
 //! the reference the reduced (modal) model is verified against.
 //!
 //! - [`deck`]: the FE bridge with its constant Newmark matrix factored once,

@@ -1,6 +1,6 @@
 //! Vehicles of the full-order model, read from the same package records the
 //! core uses, but integrated directly (no condensation onto the wheelsets):
-//! an independent implementation of DESIGN §3.4's vehicle equations.
+//! an independent implementation of the engine's vehicle equations (docs/engine.md).
 //!
 //! Free DOFs x (nf), wheelset DOFs u = \[Y, Z, Θ\] per track body (3nt):
 //!   M_v ẍ + C_vv ẋ + K_vv x = −M_v r_v ã − C_vw u̇ − K_vw u,

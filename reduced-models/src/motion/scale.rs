@@ -45,7 +45,7 @@ pub fn scaled(a: &Accelerogram, k: f64) -> Accelerogram {
 /// Two orthogonal horizontal components, of azimuths `azimuths_deg`
 /// (clockwise from north, as recorded: 0 and 90 for N and E), resolved on a
 /// track whose +x points to azimuth `track_deg`: x along the track, y to its
-/// left (DESIGN §2, z up), i.e. towards azimuth track − 90°.
+/// left (track axes, z up), i.e. towards azimuth track − 90°.
 ///
 /// A component of azimuth α is the projection of the ground vector on the
 /// unit vector (sin α, cos α) (east, north); for an orthogonal pair the

@@ -1,4 +1,4 @@
-//! Assembly of a multibody vehicle into partitioned matrices (DESIGN §3.2).
+//! Assembly of a multibody vehicle into partitioned matrices (README, "How the full-order model is built").
 //!
 //! Every body gets six coordinates [u; θ] at its reference point (its CG, or
 //! for a track-following body the contact reference point at rail level
@@ -12,7 +12,7 @@
 //! Statics on rigid track: K_vv x_s = F_v (gravity and applied forces), and the
 //! static rail reaction on the track bodies W = K_wv x_s − F_w, so that in
 //! motion about x_s the rail reaction is R_w = M_w(ü_w + r a_g) + K_wv x +
-//! K_ww u_w + C_wv ẋ + C_ww u̇_w + W (DESIGN §3.4).
+//! K_ww u_w + C_wv ẋ + C_ww u̇_w + W (docs/engine.md).
 
 use std::collections::HashMap;
 

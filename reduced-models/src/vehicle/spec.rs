@@ -1,4 +1,4 @@
-//! Vehicle and train descriptions read from TOML (DESIGN §3.2).
+//! Vehicle and train descriptions read from TOML (README, "How the full-order model is built").
 //!
 //! Vehicle frame: x forward from the vehicle's centre, y to the left, z up
 //! from the top of the rail (or the road surface). Every body is rigid; its

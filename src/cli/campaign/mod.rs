@@ -1,4 +1,4 @@
-//! `railquake campaign` (issue 6): a matrix of records × orientations ×
+//! `railquake campaign`: a matrix of records × orientations ×
 //! speeds × PGA on the reduced model, in parallel, with one CSV row per case
 //! and a summary with plots comparing the physics advisory with the legacy
 //! 40 gal and SI triggers. `--shard i/n` runs every n-th case (from the
