@@ -73,10 +73,10 @@ fn rows<'a>(
         })
 }
 
-/// √M_ii of every coordinate: 1 for the modes, √M̄_jj for the interface.
-fn mass_scales<'a>(lb: &LocalBridge<'a>) -> impl Iterator<Item = f64> + 'a {
+/// M_ii of every coordinate: 1 for the modes, M̄_jj for the interface.
+fn mass_diagonal<'a>(lb: &LocalBridge<'a>) -> impl Iterator<Item = f64> + 'a {
     let iface = rows(&lb.view, ProfileMatrix::Mass)
-        .map(|(_, vals)| libm::sqrt(vals.last().map_or(1.0, |d| f64::from_le_bytes(*d)).abs()));
+        .map(|(_, vals)| vals.last().map_or(1.0, |d| f64::from_le_bytes(*d)).abs());
     core::iter::repeat_n(1.0, lb.modes).chain(iface)
 }
 
@@ -319,28 +319,29 @@ pub(super) fn step(
             *r += c;
         }
         solve(lb, corr);
-        // Sizes in mass-scaled coordinates √M_ii x_i: the modes are
-        // mass-normalised already (M_ii = 1), the interface DOFs are scaled
-        // by √M̄_jj, so that the test means what the global basis's test
-        // on its mass-normalised modal coordinates means.
-        let (mut max_dx, mut max_x) = (0.0f64, 0.0f64);
-        for (((d, c), x), w) in dx
+        // Sizes in mass-scaled coordinates √M_ii x_i (compared squared): the
+        // modes are mass-normalised already (M_ii = 1), the interface DOFs
+        // are scaled by √M̄_jj, so that the test means what the global
+        // basis's test on its mass-normalised modal coordinates means.
+        let (mut max_dx2, mut max_x2) = (0.0f64, 0.0f64);
+        for (((d, c), x), m) in dx
             .iter_mut()
             .zip(corr.iter())
             .zip(&br.x)
-            .zip(mass_scales(lb))
+            .zip(mass_diagonal(lb))
             .take(n)
         {
             *d += c;
-            max_dx = max_dx.max(w * c.abs());
-            max_x = max_x.max(w * (x + *d).abs());
+            let x1 = x + *d;
+            max_dx2 = max_dx2.max(m * c * c);
+            max_x2 = max_x2.max(m * x1 * x1);
         }
         let (used, force) = (&mut br.force_used, &br.force);
         used.iter_mut()
             .zip(force)
             .take(n)
             .for_each(|(u, f)| *u = *f);
-        if max_dx <= tol * max_x {
+        if max_dx2 <= tol * tol * max_x2 {
             converged = true;
             break;
         }

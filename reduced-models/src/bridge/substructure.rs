@@ -183,7 +183,8 @@ impl LocalBasis {
             if !interior_dof(j) {
                 continue;
             }
-            for i in 0..j {
+            // K and M share one profile: entries left of it are zero.
+            for i in asm.k.first(j)..j {
                 if interior_dof(i) && (asm.k.get(i, j) != 0.0 || asm.m.get(i, j) != 0.0) {
                     let (ri, rj) = (root(&mut parent, i), root(&mut parent, j));
                     if ri != rj {
