@@ -9,10 +9,12 @@
 //! - [`decision`]: the decision service (one engine per bridge, one WaitSet
 //!   with deadlines, fault handling);
 //! - [`replay`]: the replay publisher with fault injection;
+//! - [`lookahead`]: the look-ahead ensembles behind predictive advisories;
 //! - [`monitor`]: the advisory subscriber and its timeline.
 
 pub mod decision;
 pub mod forecast;
+pub mod lookahead;
 pub mod monitor;
 pub mod payload;
 pub mod placement;

@@ -62,6 +62,32 @@ pub fn fifo_priority(priority: i32) -> io::Result<()> {
     }
 }
 
+/// Lowers the calling thread's scheduling weight to nice `nice` (0–19):
+/// background work (a look-ahead) then yields the CPU to the per-packet
+/// path whenever both want it. Raising a thread's nice value needs no
+/// privilege.
+pub fn background_priority(nice: i32) -> io::Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        // SAFETY: gettid has no preconditions; setpriority(PRIO_PROCESS,
+        // tid) changes only the calling thread's nice value on Linux.
+        let rc = unsafe {
+            let tid = libc::gettid();
+            libc::setpriority(libc::PRIO_PROCESS, tid as libc::id_t, nice)
+        };
+        if rc == 0 {
+            Ok(())
+        } else {
+            Err(io::Error::last_os_error())
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        let _ = nice;
+        Err(io::ErrorKind::Unsupported.into())
+    }
+}
+
 #[cfg(all(test, target_os = "linux"))]
 mod tests {
     use super::*;
@@ -82,6 +108,23 @@ mod tests {
             assert_eq!(allowed, "0");
             let e = pin_current_thread(1 << 20).unwrap_err();
             assert_eq!(e.kind(), io::ErrorKind::InvalidInput);
+        })
+        .join()
+        .unwrap();
+    }
+
+    /// The nice value the kernel reports for the thread
+    /// (/proc/thread-self/stat, field 19) is the one set.
+    #[test]
+    fn background_priority_is_what_the_kernel_reports() {
+        std::thread::spawn(|| {
+            background_priority(12).unwrap();
+            let stat = std::fs::read_to_string("/proc/thread-self/stat").unwrap();
+            // Fields after the command name's closing parenthesis: state is
+            // field 3, nice field 19.
+            let rest = &stat[stat.rfind(')').unwrap() + 2..];
+            let nice: i32 = rest.split(' ').nth(16).unwrap().parse().unwrap();
+            assert_eq!(nice, 12);
         })
         .join()
         .unwrap();

@@ -202,13 +202,5 @@ pub const PEAK_NAMES: [&str; 6] = [
 
 /// A case's peak of each indicator.
 pub fn peak_values(o: &Outcome) -> [f64; 6] {
-    let p = &o.peaks;
-    [
-        p.derailment.value,
-        p.offload.value,
-        p.unloading.value,
-        p.lateral_force_ratio.value,
-        p.carbody_acc_z.value,
-        p.carbody_acc_y.value,
-    ]
+    o.peaks.values()
 }

@@ -97,7 +97,9 @@ struct Outcome {
     finite: bool,
 }
 
-/// The engine: its validated model and its state.
+/// The engine: its validated model and its state. A clone is an
+/// independent engine at the same state (what a look-ahead's workers run).
+#[derive(Clone)]
 pub struct Engine<'a> {
     model: EngineModel<'a>,
     state: EngineState,
@@ -279,9 +281,15 @@ impl<'a> Engine<'a> {
         self.state.advisory.reset();
     }
 
-    /// Peaks since the start.
+    /// Peaks since the start, or since the last [`Engine::reset_peaks`].
     pub fn peaks(&self) -> &Peaks {
         &self.state.peaks
+    }
+
+    /// Restarts the peaks from zero (a look-ahead's horizon counts from its
+    /// fork); the advisory and everything else are kept.
+    pub fn reset_peaks(&mut self) {
+        self.state.peaks = Peaks::default();
     }
 
     /// Indicators of the last step.

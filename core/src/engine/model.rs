@@ -59,6 +59,7 @@ impl BridgeBasis<'_> {
 }
 
 /// The validated model of an engine.
+#[derive(Clone)]
 pub(super) struct EngineModel<'a> {
     pub(super) pkg: ModelPackage<'a>,
     pub(super) cfg: EngineConfig,

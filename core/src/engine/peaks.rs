@@ -53,6 +53,19 @@ pub struct Peaks {
 }
 
 impl Peaks {
+    /// The six peak values in the order D, O, U, H/H_lim, car-body a_z, a_y
+    /// (that of `Limits::values`).
+    pub fn values(&self) -> [f64; 6] {
+        [
+            self.derailment.value,
+            self.offload.value,
+            self.unloading.value,
+            self.lateral_force_ratio.value,
+            self.carbody_acc_z.value,
+            self.carbody_acc_y.value,
+        ]
+    }
+
     /// Offers wheelset `ws` of car `car` at time t.
     pub fn offer_wheelset(&mut self, wi: &WheelsetIndicators, t: f64, car: usize, ws: usize) {
         self.derailment.offer(wi.derailment, t, car, ws);

@@ -1,0 +1,407 @@
+//! The look-ahead (docs/predictive.md): from the engine's present state,
+//! what each action — Continue, Caution, ServiceBrake, EmergencyBrake —
+//! would do to the train over the coming seconds, over an ensemble of
+//! ground-motion continuations, and the action that a decision rule
+//! recommends.
+//!
+//! Each member is one continuation of the ground motion ([`members`]); for
+//! each action the engine is forked from one snapshot (its peaks restarted
+//! at the fork), the action's brake command is applied at `now`, and the
+//! member is fed to the horizon. The peaks of the six indicators over the
+//! horizon make the member's row; the rows make the [`outlook`].
+//!
+//! Workers take members in index order from a shared counter, each on its
+//! own copy of the engine, at background priority: on a machine whose
+//! cores the per-packet path also uses, the look-ahead takes what is left.
+//! With a wall-time budget a worker starts a member only when the mean
+//! member so far would still finish within it; the outlook then states how
+//! many members it rests on.
+
+pub mod members;
+pub mod outlook;
+
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use railquake_core::engine::{Brakes, Engine, InputError, Snapshot, TrainAction};
+use railquake_core::forecast::{Forecast, ForecastError};
+
+pub use members::MemberShape;
+pub use outlook::{ActionOutlook, DecisionRule, ACTIONS};
+
+/// How a look-ahead runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LookaheadConfig {
+    /// Members to draw from a forecast.
+    pub members: usize,
+    /// Fewest members an outlook may rest on (fewer within the budget is
+    /// an error, and the decision stays reactive).
+    pub min_members: usize,
+    /// Horizon from now \[s\]; `None`: to the forecast's strong-motion end
+    /// (S arrival + duration), at least `min_horizon`.
+    pub horizon: Option<f64>,
+    /// Shortest horizon \[s\].
+    pub min_horizon: f64,
+    /// How the action is chosen.
+    pub rule: DecisionRule,
+    /// Seed of the members.
+    pub seed: u64,
+    /// Worker threads.
+    pub threads: usize,
+    /// Wall-time budget of one look-ahead; `None`: every member.
+    pub budget: Option<Duration>,
+    /// Nice value of the workers (0: unchanged).
+    pub nice: i32,
+    /// Oldest forecast accepted \[s\].
+    pub max_forecast_age: f64,
+    /// How members are drawn.
+    pub shape: MemberShape,
+}
+
+impl Default for LookaheadConfig {
+    /// 16 members (at least 4), the risk rule at 1 %, both cores, a 1 s
+    /// budget, nice 10, forecasts up to 30 s old, a 5 s shortest horizon.
+    fn default() -> Self {
+        Self {
+            members: 16,
+            min_members: 4,
+            horizon: None,
+            min_horizon: 5.0,
+            rule: DecisionRule::default(),
+            seed: 0x5EED,
+            threads: 2,
+            budget: Some(Duration::from_secs(1)),
+            nice: 10,
+            max_forecast_age: 30.0,
+            shape: MemberShape::default(),
+        }
+    }
+}
+
+/// The ground motion after now.
+#[derive(Clone, Copy, Debug)]
+pub enum Continuation<'r> {
+    /// Members drawn from a forecast.
+    Forecast(&'r Forecast),
+    /// One known continuation (samples after now, in order): a record, or
+    /// a test's truth.
+    Record(&'r [(f64, [f64; 3])]),
+}
+
+/// What a look-ahead predicts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Outlook {
+    /// The fork \[s\].
+    pub now: f64,
+    /// End of the horizon \[s\].
+    pub horizon_end: f64,
+    /// Per action, in [`ACTIONS`] order.
+    pub actions: [ActionOutlook; 4],
+    /// The rule's choice.
+    pub recommended: TrainAction,
+    /// Members the outlook rests on.
+    pub members: usize,
+    /// Members asked for.
+    pub requested: usize,
+    /// Per action (in [`ACTIONS`] order), each member's peaks over the
+    /// horizon (D, O, U, H/H_lim, car-body a_z, a_y), in member order.
+    pub peaks: [Vec<[f64; 6]>; 4],
+    /// Wall time \[s\].
+    pub wall_s: f64,
+}
+
+impl Outlook {
+    /// The outlook of `action`.
+    pub fn of(&self, action: TrainAction) -> &ActionOutlook {
+        let k = ACTIONS.iter().position(|a| *a == action).unwrap_or(0);
+        &self.actions[k]
+    }
+}
+
+/// Why a look-ahead gave no outlook (the decision stays reactive, and
+/// degraded).
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum LookaheadError {
+    /// A configuration value is out of range.
+    #[error("look-ahead configuration: {0} is out of range")]
+    Config(&'static str),
+    /// The train's brakes are not valid.
+    #[error("look-ahead: the train's brakes are not valid")]
+    Brakes,
+    /// The forecast was refused.
+    #[error("look-ahead: {0}")]
+    Forecast(ForecastError),
+    /// The continuation ends before the first sample after now.
+    #[error("look-ahead: no ground motion after t = {now} s")]
+    EmptyHorizon {
+        /// The fork \[s\].
+        now: f64,
+    },
+    /// The engine refused a member's sample.
+    #[error("look-ahead: member {member}: sample at t = {t} s refused: {error}")]
+    Refused {
+        /// The member.
+        member: usize,
+        /// The sample's time \[s\].
+        t: f64,
+        /// The engine's reason.
+        error: InputError,
+    },
+    /// The budget ran out before enough members.
+    #[error("look-ahead: {done} members within the {budget_s} s budget, {needed} needed")]
+    TooFewMembers {
+        /// Members done.
+        done: usize,
+        /// Members needed.
+        needed: usize,
+        /// The budget \[s\].
+        budget_s: f64,
+    },
+    /// A worker thread could not start.
+    #[error("look-ahead: worker thread: {0}")]
+    Thread(String),
+}
+
+impl LookaheadConfig {
+    fn validate(&self) -> Result<(), LookaheadError> {
+        let bad = LookaheadError::Config;
+        if self.members == 0 || self.min_members == 0 || self.min_members > self.members {
+            return Err(bad("members"));
+        }
+        if self.horizon.is_some_and(|h| !(h.is_finite() && h > 0.0)) {
+            return Err(bad("horizon"));
+        }
+        if !(self.min_horizon.is_finite() && self.min_horizon > 0.0) {
+            return Err(bad("min_horizon"));
+        }
+        if !self.rule.is_valid() {
+            return Err(bad("rule"));
+        }
+        if self.threads == 0 {
+            return Err(bad("threads"));
+        }
+        if !(0..=19).contains(&self.nice) {
+            return Err(bad("nice"));
+        }
+        if !(self.max_forecast_age.is_finite() && self.max_forecast_age >= 0.0) {
+            return Err(bad("max_forecast_age"));
+        }
+        if !self.shape.is_valid() {
+            return Err(bad("shape"));
+        }
+        Ok(())
+    }
+}
+
+/// Stack of a worker: an engine is a value of about 0.4 MB.
+const WORKER_STACK: usize = 8 << 20;
+
+/// What every worker shares.
+struct Shared<'s, 'a> {
+    engine: &'s Engine<'a>,
+    snapshot: Snapshot,
+    brakes: &'s Brakes,
+    continuation: Continuation<'s>,
+    last: (f64, [f64; 3]),
+    end: f64,
+    cfg: &'s LookaheadConfig,
+    next: AtomicUsize,
+    member_ns: AtomicU64,
+    members_done: AtomicUsize,
+    started: Instant,
+    rows: Mutex<Vec<(usize, Result<[[f64; 6]; 4], LookaheadError>)>>,
+}
+
+/// Runs the look-ahead from the engine's present state. `last` is the last
+/// ground sample the engine was fed (time = the engine's time), onto which
+/// forecast members are spliced.
+pub fn look_ahead(
+    engine: &Engine<'_>,
+    brakes: &Brakes,
+    last: (f64, [f64; 3]),
+    continuation: Continuation<'_>,
+    cfg: &LookaheadConfig,
+) -> Result<Outlook, LookaheadError> {
+    cfg.validate()?;
+    if !brakes.is_valid() {
+        return Err(LookaheadError::Brakes);
+    }
+    let now = engine.time();
+    let (end, requested) = match continuation {
+        Continuation::Forecast(f) => {
+            f.validate(now, cfg.max_forecast_age)
+                .map_err(LookaheadError::Forecast)?;
+            let end = cfg.horizon.map_or_else(
+                || members::strong_motion_end(f).max(now + cfg.min_horizon),
+                |h| now + h,
+            );
+            (end, cfg.members)
+        }
+        Continuation::Record(samples) => {
+            let last_t = samples.last().map_or(now, |s| s.0);
+            (cfg.horizon.map_or(last_t, |h| last_t.min(now + h)), 1)
+        }
+    };
+    if end <= now {
+        return Err(LookaheadError::EmptyHorizon { now });
+    }
+    let shared = Shared {
+        engine,
+        snapshot: engine.snapshot(),
+        brakes,
+        continuation,
+        last,
+        end,
+        cfg,
+        next: AtomicUsize::new(0),
+        member_ns: AtomicU64::new(0),
+        members_done: AtomicUsize::new(0),
+        started: Instant::now(),
+        rows: Mutex::new(Vec::with_capacity(requested)),
+    };
+    let threads = cfg.threads.min(requested);
+    let spawned: Result<(), LookaheadError> = std::thread::scope(|scope| {
+        for w in 0..threads {
+            std::thread::Builder::new()
+                .name(format!("lookahead-{w}"))
+                .stack_size(WORKER_STACK)
+                .spawn_scoped(scope, || work(&shared, requested))
+                .map_err(|e| LookaheadError::Thread(e.to_string()))?;
+        }
+        Ok(())
+    });
+    spawned?;
+    let mut rows = shared.rows.into_inner().unwrap_or_else(|e| e.into_inner());
+    rows.sort_by_key(|(k, _)| *k);
+    let mut peaks: [Vec<[f64; 6]>; 4] = Default::default();
+    for (_, row) in rows {
+        let row = row?;
+        for (p, r) in peaks.iter_mut().zip(row) {
+            p.push(r);
+        }
+    }
+    let done = peaks[0].len();
+    let needed = cfg.min_members.min(requested);
+    if done < needed {
+        return Err(LookaheadError::TooFewMembers {
+            done,
+            needed,
+            budget_s: cfg.budget.map_or(f64::INFINITY, |b| b.as_secs_f64()),
+        });
+    }
+    let limits = engine.config().limits.values();
+    let mut actions = [ActionOutlook {
+        action: TrainAction::Continue,
+        p_exceed: [0.0; 6],
+        p_danger: 0.0,
+        median: [0.0; 6],
+        p90: [0.0; 6],
+    }; 4];
+    for (k, slot) in actions.iter_mut().enumerate() {
+        if let Some(o) = ActionOutlook::of(ACTIONS[k], &peaks[k], &limits) {
+            *slot = o;
+        }
+    }
+    Ok(Outlook {
+        now,
+        horizon_end: end,
+        recommended: outlook::recommend(&actions, &cfg.rule),
+        actions,
+        members: done,
+        requested,
+        peaks,
+        wall_s: shared.started.elapsed().as_secs_f64(),
+    })
+}
+
+/// One worker: members in index order until none is left or the budget
+/// would be overrun.
+fn work(shared: &Shared<'_, '_>, requested: usize) {
+    let cfg = shared.cfg;
+    if cfg.nice > 0 {
+        // Best effort: a thread left at normal priority still computes the
+        // same outlook.
+        let _ = crate::placement::background_priority(cfg.nice);
+    }
+    let mut engine = shared.engine.clone();
+    loop {
+        if let Some(budget) = cfg.budget {
+            let done = shared.members_done.load(Ordering::Acquire) as u64;
+            let mean_ns = shared
+                .member_ns
+                .load(Ordering::Acquire)
+                .checked_div(done)
+                .unwrap_or(0);
+            if shared.started.elapsed() + Duration::from_nanos(mean_ns) > budget {
+                return;
+            }
+        }
+        let k = shared.next.fetch_add(1, Ordering::AcqRel);
+        if k >= requested {
+            return;
+        }
+        let started = Instant::now();
+        let row = run_member(shared, &mut engine, k);
+        shared
+            .member_ns
+            .fetch_add(started.elapsed().as_nanos() as u64, Ordering::AcqRel);
+        shared.members_done.fetch_add(1, Ordering::AcqRel);
+        let failed = row.is_err();
+        if let Ok(mut rows) = shared.rows.lock() {
+            rows.push((k, row));
+        }
+        if failed {
+            return;
+        }
+    }
+}
+
+/// Member `k`'s peaks for each action.
+fn run_member(
+    shared: &Shared<'_, '_>,
+    engine: &mut Engine<'_>,
+    k: usize,
+) -> Result<[[f64; 6]; 4], LookaheadError> {
+    let now = shared.engine.time();
+    let drawn;
+    let samples: &[(f64, [f64; 3])] = match shared.continuation {
+        Continuation::Forecast(f) => {
+            drawn = members::forecast_member(
+                &shared.cfg.shape,
+                f,
+                (now, shared.last.1),
+                shared.end,
+                shared.engine.triggers().pga(),
+                (shared.cfg.seed, k as u64),
+            );
+            &drawn
+        }
+        Continuation::Record(samples) => samples,
+    };
+    let mut rows = [[0.0; 6]; 4];
+    for (row, action) in rows.iter_mut().zip(ACTIONS) {
+        engine.restore(&shared.snapshot);
+        engine.reset_peaks();
+        if let Some(command) = shared.brakes.command(action, now) {
+            engine
+                .apply_brakes(command)
+                .map_err(|error| LookaheadError::Refused {
+                    member: k,
+                    t: now,
+                    error,
+                })?;
+        }
+        for &(t, a) in samples.iter().filter(|(t, _)| *t > now && *t <= shared.end) {
+            engine
+                .push_ground(t, a)
+                .map_err(|error| LookaheadError::Refused {
+                    member: k,
+                    t,
+                    error,
+                })?;
+        }
+        *row = engine.peaks().values();
+    }
+    Ok(rows)
+}
