@@ -218,8 +218,8 @@ mod tests {
             // Before the envelope, the first sample is the last measured one
             // times the taper at one sample.
             let w = splice_weight(shape.dt, shape.splice);
-            for c in 0..3 {
-                assert!((m[0].1[c] - w * last[c]).abs() < 1e-12);
+            for (first, measured) in m[0].1.iter().zip(last) {
+                assert!((first - w * measured).abs() < 1e-12);
             }
         }
     }

@@ -197,6 +197,9 @@ impl LookaheadConfig {
 /// Stack of a worker: an engine is a value of about 0.4 MB.
 const WORKER_STACK: usize = 8 << 20;
 
+/// A member's peaks for each action (in [`ACTIONS`] order).
+type MemberRow = [[f64; 6]; 4];
+
 /// What every worker shares.
 struct Shared<'s, 'a> {
     engine: &'s Engine<'a>,
@@ -210,7 +213,7 @@ struct Shared<'s, 'a> {
     member_ns: AtomicU64,
     members_done: AtomicUsize,
     started: Instant,
-    rows: Mutex<Vec<(usize, Result<[[f64; 6]; 4], LookaheadError>)>>,
+    rows: Mutex<Vec<(usize, Result<MemberRow, LookaheadError>)>>,
 }
 
 /// Runs the look-ahead from the engine's present state. `last` is the last
@@ -362,7 +365,7 @@ fn run_member(
     shared: &Shared<'_, '_>,
     engine: &mut Engine<'_>,
     k: usize,
-) -> Result<[[f64; 6]; 4], LookaheadError> {
+) -> Result<MemberRow, LookaheadError> {
     let now = shared.engine.time();
     let drawn;
     let samples: &[(f64, [f64; 3])] = match shared.continuation {
