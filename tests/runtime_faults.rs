@@ -76,6 +76,7 @@ fn run_with(test: &str, faults: Vec<Fault>, deadline: Duration, grace: Duration)
                 station: 3,
                 track: "t".into(),
                 engine,
+                prediction: None,
             }];
             serve(&n, &names, bridges, deadline, (&ready, &stop))
         });
@@ -284,6 +285,7 @@ fn a_restarted_service_takes_the_stream_over() {
                         station: 3,
                         track: "t".into(),
                         engine,
+                        prediction: None,
                     }];
                     serve(&n, names, bridges, Duration::from_secs(1), (&ready, &stop))
                 });

@@ -91,6 +91,12 @@ impl Reasons {
     pub const NUMERICAL_DIVERGENCE: u32 = 1 << 13;
     /// Limit reached (the level is `EmergencyBrake` because of an indicator).
     pub const LIMIT_EXCEEDED: u32 = 1 << 14;
+    /// The level was raised by a look-ahead on a forecast (a predicted
+    /// exceedance), not by the present response.
+    pub const PREDICTED: u32 = 1 << 15;
+    /// A forecast, or the look-ahead on it, was refused: the decision is
+    /// the reactive one, degraded.
+    pub const FORECAST_REFUSED: u32 = 1 << 16;
 
     /// Set of the safety indicators.
     pub const INDICATORS: u32 =

@@ -15,10 +15,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use iceoryx2::prelude::*;
-use railquake_core::advisory::Reasons;
-use railquake_core::engine::{Engine, TrainState};
+use railquake_core::advisory::{Advisory, Reasons};
+use railquake_core::engine::{Brakes, Engine, TrainState};
 
-use crate::payload::{AdvisoryPacket, GroundPacket, TrainStatePacket};
+use crate::lookahead::LookaheadConfig;
+use crate::payload::{AdvisoryPacket, ForecastPacket, GroundPacket, TrainStatePacket};
+use crate::predictive::{Predictive, PredictiveStats};
 use crate::services::{Names, Receiver, Sender, TransportError};
 
 /// One monitored bridge: its engine and its streams' names.
@@ -33,6 +35,19 @@ pub struct Bridge<'a> {
     pub track: String,
     /// The engine.
     pub engine: Engine<'a>,
+    /// Predictive advisories from the forecasts of a site, if configured.
+    pub prediction: Option<PredictionSetup>,
+}
+
+/// What a bridge's predictive advisories need.
+#[derive(Clone, Debug)]
+pub struct PredictionSetup {
+    /// Site whose forecasts (`forecast/<site>`) the bridge follows.
+    pub site: String,
+    /// The train's brakes (without them every forecast is refused).
+    pub brakes: Option<Brakes>,
+    /// How the look-ahead runs.
+    pub lookahead: LookaheadConfig,
 }
 
 /// Packet timings kept in [`ServiceStats::compute_ns`] (8 MB).
@@ -58,12 +73,15 @@ pub struct ServiceStats {
     /// first [`MAX_TIMINGS`] packets only, so that a long-running service
     /// does not grow.
     pub compute_ns: Vec<u64>,
+    /// Forecasts and look-aheads, over every bridge.
+    pub prediction: PredictiveStats,
 }
 
 /// A bridge's streams (borrowed by the WaitSet's guards).
 struct Streams {
     ground: Receiver<GroundPacket>,
     train: Receiver<TrainStatePacket>,
+    forecast: Option<Receiver<ForecastPacket>>,
     out: Sender<AdvisoryPacket>,
 }
 
@@ -72,24 +90,45 @@ struct Running<'a> {
     bridge: Bridge<'a>,
     next_sequence: Option<u64>,
     published: u64,
+    predictive: Option<Predictive>,
+    /// The last sample the engine was fed (a look-ahead's splice point).
+    last_sample: Option<(f64, [f64; 3])>,
 }
 
 impl Running<'_> {
+    /// The advisory to publish: the engine's, joined with the prediction.
+    fn advisory(&self) -> Advisory {
+        let reactive = self.bridge.engine.advisory();
+        self.predictive
+            .as_ref()
+            .map_or(reactive, |p| p.advisory(reactive))
+    }
+
     fn publish(
         &mut self,
         out: &Sender<AdvisoryPacket>,
         stats: &mut ServiceStats,
     ) -> Result<(), TransportError> {
         let e = &self.bridge.engine;
-        let packet = AdvisoryPacket::from_state(
+        let mut packet = AdvisoryPacket::from_state(
             self.published,
             e.time(),
-            e.advisory(),
+            self.advisory(),
             &e.last_step().worst,
             e.peaks(),
             [e.triggers().pga(), e.triggers().si_cmps()],
             self.bridge.model,
         );
+        if let Some(p) = &self.predictive {
+            let (state, outlook) = p.status();
+            packet.prediction = state;
+            if let Some(o) = outlook {
+                packet.p_danger = o.actions.map(|a| a.p_danger);
+                packet.prediction_t_ns = (o.now * 1e9).round() as i64;
+                packet.prediction_members = o.members.min(usize::from(u16::MAX)) as u16;
+                packet.predicted = o.recommended as u8;
+            }
+        }
         out.send(packet)?;
         self.published += 1;
         stats.advisories += 1;
@@ -127,10 +166,12 @@ impl Running<'_> {
         self.next_sequence = Some(p.sequence + 1);
         stats.packets += 1;
         for (i, a) in p.samples.iter().take(p.n as usize).enumerate() {
-            let before = self.bridge.engine.advisory();
+            let before = self.advisory();
             // Refused samples degrade the advisory inside the engine.
-            let _ = self.bridge.engine.push_ground(p.time_of(i), *a);
-            let after = self.bridge.engine.advisory();
+            if self.bridge.engine.push_ground(p.time_of(i), *a).is_ok() {
+                self.last_sample = Some((self.bridge.engine.time(), *a));
+            }
+            let after = self.advisory();
             let last = i + 1 == p.n as usize;
             if !last && (after.level != before.level || after.health != before.health) {
                 self.publish(out, stats)?;
@@ -156,6 +197,47 @@ impl Running<'_> {
             stats.invalid += 1;
         }
     }
+
+    /// A forecast for the bridge's site: checked by the predictive side (a
+    /// refusal degrades the advisory, published at once).
+    fn forecast_packet(
+        &mut self,
+        p: &ForecastPacket,
+        out: &Sender<AdvisoryPacket>,
+        stats: &mut ServiceStats,
+    ) -> Result<(), TransportError> {
+        let now = self.bridge.engine.time();
+        if let Some(pred) = &mut self.predictive {
+            pred.on_forecast(p.forecast(), now);
+        }
+        self.publish(out, stats)
+    }
+
+    /// Between wake-ups: takes a finished outlook (published at once),
+    /// expires what is over, and starts a look-ahead when one is due.
+    fn predict<'scope, 'env: 'scope>(
+        &mut self,
+        scope: &'scope std::thread::Scope<'scope, 'env>,
+        out: &Sender<AdvisoryPacket>,
+        stats: &mut ServiceStats,
+    ) -> Result<(), TransportError>
+    where
+        Self: 'env,
+    {
+        let now = self.bridge.engine.time();
+        let Some(pred) = &mut self.predictive else {
+            return Ok(());
+        };
+        let changed = pred.poll(now);
+        pred.expire(now);
+        if let Some(last) = self.last_sample.filter(|_| pred.due(now)) {
+            pred.launch(scope, &self.bridge.engine, last);
+        }
+        if changed {
+            self.publish(out, stats)?;
+        }
+        Ok(())
+    }
 }
 
 /// Runs the service until `stop` is set: `deadline` is how long a ground
@@ -171,15 +253,26 @@ pub fn serve(
     let mut streams = Vec::with_capacity(bridges.len());
     let mut running = Vec::with_capacity(bridges.len());
     for bridge in bridges {
+        let forecast = match &bridge.prediction {
+            Some(setup) => Some(Receiver::open(node, &names.forecast(&setup.site))?),
+            None => None,
+        };
         streams.push(Streams {
             ground: Receiver::open(node, &names.ground(bridge.station))?,
             train: Receiver::open(node, &names.train(&bridge.track))?,
+            forecast,
             out: Sender::open(node, &names.advisory(&bridge.name))?,
         });
+        let predictive = bridge
+            .prediction
+            .as_ref()
+            .map(|setup| Predictive::new(setup.lookahead, setup.brakes));
         running.push(Running {
             bridge,
             next_sequence: None,
             published: 0,
+            predictive,
+            last_sample: None,
         });
     }
     let waitset = WaitSetBuilder::new()
@@ -194,51 +287,92 @@ pub fn serve(
         let train = waitset
             .attach_notification(s.train.listener())
             .map_err(|e| transport("attach", e))?;
-        guards.push((ground, train));
+        let forecast = match &s.forecast {
+            Some(f) => Some(
+                waitset
+                    .attach_notification(f.listener())
+                    .map_err(|e| transport("attach", e))?,
+            ),
+            None => None,
+        };
+        guards.push((ground, train, forecast));
     }
     ready.store(true, Ordering::Release);
     let mut stats = ServiceStats::default();
     let mut events: Vec<(usize, Wake)> = Vec::new();
-    while !stop.load(Ordering::Relaxed) {
-        events.clear();
-        let on_event = |id: WaitSetAttachmentId<ipc::Service>| {
-            for (k, (ground, train)) in guards.iter().enumerate() {
-                if id.has_event_from(ground) {
-                    events.push((k, Wake::Ground));
-                } else if id.has_missed_deadline(ground) {
-                    events.push((k, Wake::Stale));
-                } else if id.has_event_from(train) {
-                    events.push((k, Wake::Train));
+    // Look-aheads run on threads of this scope: they borrow the engines'
+    // packages, and the scope joins them before the service returns.
+    std::thread::scope(|scope| -> Result<(), TransportError> {
+        while !stop.load(Ordering::Relaxed) {
+            events.clear();
+            let on_event = |id: WaitSetAttachmentId<ipc::Service>| {
+                for (k, (ground, train, forecast)) in guards.iter().enumerate() {
+                    if id.has_event_from(ground) {
+                        events.push((k, Wake::Ground));
+                    } else if id.has_missed_deadline(ground) {
+                        events.push((k, Wake::Stale));
+                    } else if id.has_event_from(train) {
+                        events.push((k, Wake::Train));
+                    } else if forecast.as_ref().is_some_and(|f| id.has_event_from(f)) {
+                        events.push((k, Wake::Forecast));
+                    }
                 }
-            }
-            CallbackProgression::Continue
-        };
-        waitset
-            .wait_and_process_once_with_timeout(on_event, Duration::from_millis(100))
-            .map_err(|e| transport("wait", e))?;
-        for &(k, wake) in &events {
-            let (s, r) = (&streams[k], &mut running[k]);
-            match wake {
-                Wake::Ground => {
-                    for p in s.ground.drain()? {
-                        let started = std::time::Instant::now();
-                        r.ground_packet(&p, &s.out, &mut stats)?;
-                        if stats.compute_ns.len() < MAX_TIMINGS {
-                            stats.compute_ns.push(started.elapsed().as_nanos() as u64);
+                CallbackProgression::Continue
+            };
+            // While a look-ahead runs, wake often enough to publish its
+            // outlook soon after it is ready.
+            let pending = running
+                .iter()
+                .any(|r| r.predictive.as_ref().is_some_and(Predictive::running));
+            let timeout = Duration::from_millis(if pending { 10 } else { 100 });
+            waitset
+                .wait_and_process_once_with_timeout(on_event, timeout)
+                .map_err(|e| transport("wait", e))?;
+            for &(k, wake) in &events {
+                let (s, r) = (&streams[k], &mut running[k]);
+                match wake {
+                    Wake::Ground => {
+                        for p in s.ground.drain()? {
+                            let started = std::time::Instant::now();
+                            r.ground_packet(&p, &s.out, &mut stats)?;
+                            if stats.compute_ns.len() < MAX_TIMINGS {
+                                stats.compute_ns.push(started.elapsed().as_nanos() as u64);
+                            }
+                        }
+                    }
+                    Wake::Stale => {
+                        stats.stale += 1;
+                        r.bridge.engine.report_fault(Reasons::STALE_STREAM);
+                        r.publish(&s.out, &mut stats)?;
+                    }
+                    Wake::Train => {
+                        for p in s.train.drain()? {
+                            r.train_packet(&p, &mut stats);
+                        }
+                    }
+                    Wake::Forecast => {
+                        if let Some(f) = &s.forecast {
+                            for p in f.drain()? {
+                                r.forecast_packet(&p, &s.out, &mut stats)?;
+                            }
                         }
                     }
                 }
-                Wake::Stale => {
-                    stats.stale += 1;
-                    r.bridge.engine.report_fault(Reasons::STALE_STREAM);
-                    r.publish(&s.out, &mut stats)?;
-                }
-                Wake::Train => {
-                    for p in s.train.drain()? {
-                        r.train_packet(&p, &mut stats);
-                    }
-                }
             }
+            for (s, r) in streams.iter().zip(running.iter_mut()) {
+                r.predict(scope, &s.out, &mut stats)?;
+            }
+        }
+        Ok(())
+    })?;
+    for r in &running {
+        if let Some(p) = &r.predictive {
+            let (a, b) = (&mut stats.prediction, p.stats);
+            a.forecasts += b.forecasts;
+            a.refused_forecasts += b.refused_forecasts;
+            a.launched += b.launched;
+            a.outlooks += b.outlooks;
+            a.failed += b.failed;
         }
     }
     Ok(stats)
@@ -250,6 +384,7 @@ enum Wake {
     Ground,
     Stale,
     Train,
+    Forecast,
 }
 
 fn transport(what: &str, e: impl core::fmt::Debug) -> TransportError {

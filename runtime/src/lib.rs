@@ -10,6 +10,8 @@
 //!   with deadlines, fault handling);
 //! - [`replay`]: the replay publisher with fault injection;
 //! - [`lookahead`]: the look-ahead ensembles behind predictive advisories;
+//! - [`predictive`]: a bridge's forecast, its background look-ahead and how
+//!   the outlook joins the reactive advisory;
 //! - [`monitor`]: the advisory subscriber and its timeline.
 
 pub mod decision;
@@ -18,6 +20,7 @@ pub mod lookahead;
 pub mod monitor;
 pub mod payload;
 pub mod placement;
+pub mod predictive;
 pub mod replay;
 pub mod services;
 pub mod shutdown;

@@ -13,7 +13,7 @@ use crate::payload::{AdvisoryPacket, INDICATORS};
 use crate::services::{Names, Receiver, TransportError};
 
 /// The names of the `Reasons` bits, in bit order.
-const REASON_NAMES: [(u32, &str); 15] = [
+const REASON_NAMES: [(u32, &str); 17] = [
     (Reasons::DERAILMENT, "derailment factor"),
     (Reasons::OFFLOAD, "offload factor"),
     (Reasons::UNLOADING, "wheel unloading"),
@@ -29,6 +29,8 @@ const REASON_NAMES: [(u32, &str); 15] = [
     (Reasons::OUT_OF_ORDER, "out of order"),
     (Reasons::NUMERICAL_DIVERGENCE, "numerical divergence"),
     (Reasons::LIMIT_EXCEEDED, "limit exceeded"),
+    (Reasons::PREDICTED, "predicted by the look-ahead"),
+    (Reasons::FORECAST_REFUSED, "forecast refused"),
 ];
 
 /// "Ok" or "Degraded" for a packet's health byte.

@@ -5,6 +5,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 use railquake_core::advisory::{Advisory, Health, Level, Reasons};
 use railquake_core::engine::{Peak, Peaks};
+use railquake_core::forecast::{Forecast, LogNormal, MAX_FORECAST_PERIODS};
 
 /// Samples a ground packet can carry.
 pub const MAX_SAMPLES: usize = 64;
@@ -78,6 +79,96 @@ pub struct AdvisoryPacket {
     pub current_at: [[u16; 2]; 6],
     /// Legacy PGA \[m/s²\] and SI \[cm/s\] so far.
     pub legacy: [f64; 2],
+    /// The look-ahead's probability of a safety exceedance per action
+    /// (Continue, Caution, ServiceBrake, EmergencyBrake), when `prediction`
+    /// is [`PREDICTION_CURRENT`].
+    pub p_danger: [f64; 4],
+    /// Fork time of that outlook \[ns\].
+    pub prediction_t_ns: i64,
+    /// Members the outlook rests on.
+    pub prediction_members: u16,
+    /// The outlook's recommended action (0 Continue … 3 EmergencyBrake).
+    pub predicted: u8,
+    /// [`PREDICTION_NONE`], [`PREDICTION_CURRENT`] or [`PREDICTION_REFUSED`].
+    pub prediction: u8,
+    /// Padding (zero).
+    pub reserved3: u32,
+}
+
+/// No forecast in force: the advisory is the reactive one.
+pub const PREDICTION_NONE: u8 = 0;
+/// A look-ahead outlook is in force (its level may raise the advisory).
+pub const PREDICTION_CURRENT: u8 = 1;
+/// The forecast or its look-ahead was refused: reactive, degraded.
+pub const PREDICTION_REFUSED: u8 = 2;
+
+/// A forecast of the shaking at a site (the core's `Forecast` in shared
+/// memory). Times on the stream's clock \[ns\]; intensities SI.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+pub struct ForecastPacket {
+    /// Sequence number.
+    pub sequence: u64,
+    /// Issue time \[ns\].
+    pub issued_ns: i64,
+    /// Origin time \[ns\].
+    pub origin_ns: i64,
+    /// Expected S arrival at the site \[ns\].
+    pub s_arrival_ns: i64,
+    /// PGA median \[m/s²\] and σ_ln.
+    pub pga: [f64; 2],
+    /// PGV median \[m/s\] and σ_ln.
+    pub pgv: [f64; 2],
+    /// Spectral accelerations: period \[s\] (0: none), median \[m/s²\],
+    /// σ_ln.
+    pub psa: [[f64; 3]; MAX_FORECAST_PERIODS],
+    /// Strong-motion duration \[s\].
+    pub duration_s: f64,
+}
+
+impl ForecastPacket {
+    /// The packet of a forecast.
+    pub fn from_forecast(sequence: u64, f: &Forecast) -> Self {
+        let ns = |t: f64| (t * 1e9).round() as i64;
+        Self {
+            sequence,
+            issued_ns: ns(f.issued),
+            origin_ns: ns(f.origin_time),
+            s_arrival_ns: ns(f.s_arrival),
+            pga: [f.pga.median, f.pga.sigma_ln],
+            pgv: [f.pgv.median, f.pgv.sigma_ln],
+            psa: f
+                .psa
+                .map(|p| p.map_or([0.0; 3], |(t, l)| [t, l.median, l.sigma_ln])),
+            duration_s: f.duration,
+        }
+    }
+
+    /// The forecast it carries (not yet validated: see `Forecast::validate`).
+    pub fn forecast(&self) -> Forecast {
+        let s = |ns: i64| ns as f64 * 1e-9;
+        let ln = |v: [f64; 2]| LogNormal {
+            median: v[0],
+            sigma_ln: v[1],
+        };
+        Forecast {
+            issued: s(self.issued_ns),
+            origin_time: s(self.origin_ns),
+            s_arrival: s(self.s_arrival_ns),
+            pga: ln(self.pga),
+            pgv: ln(self.pgv),
+            psa: self.psa.map(|p| {
+                (p[0] != 0.0).then_some((
+                    p[0],
+                    LogNormal {
+                        median: p[1],
+                        sigma_ln: p[2],
+                    },
+                ))
+            }),
+            duration: self.duration_s,
+        }
+    }
 }
 
 /// Why a packet was refused.
@@ -188,6 +279,7 @@ impl AdvisoryPacket {
             peak: peak_values(peaks).map(|p| p.value),
             current_at: cur.map(|p| [p.car as u16, p.wheelset as u16]),
             legacy,
+            ..Self::default()
         }
     }
 
@@ -213,6 +305,39 @@ impl AdvisoryPacket {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A forecast survives the trip through its packet (times to the
+    /// nanosecond, absent periods as absent).
+    #[test]
+    fn a_forecast_round_trips_through_its_packet() {
+        let f = Forecast {
+            issued: 12.5,
+            origin_time: 4.0,
+            s_arrival: 20.25,
+            pga: LogNormal {
+                median: 2.0,
+                sigma_ln: 0.6,
+            },
+            pgv: LogNormal {
+                median: 0.2,
+                sigma_ln: 0.5,
+            },
+            psa: [
+                Some((
+                    1.0,
+                    LogNormal {
+                        median: 3.0,
+                        sigma_ln: 0.7,
+                    },
+                )),
+                None,
+                None,
+                None,
+            ],
+            duration: 12.0,
+        };
+        assert_eq!(ForecastPacket::from_forecast(3, &f).forecast(), f);
+    }
 
     #[test]
     fn a_packet_with_a_nan_or_a_bad_count_is_refused() {

@@ -3,7 +3,7 @@
 //! blocks on a WaitSet (with a deadline) instead of polling.
 //!
 //! Names: `<prefix>/ground/<station>`, `<prefix>/train/<track>`,
-//! `<prefix>/advisory/<bridge>`, where the prefix is `railquake` or, for a
+//! `<prefix>/forecast/<site>`, `<prefix>/advisory/<bridge>`, where the prefix is `railquake` or, for a
 //! run that must not meet another (the demo, the tests),
 //! `railquake/<run id>`.
 
@@ -65,6 +65,11 @@ impl Names {
     /// Train states of a track.
     pub fn train(&self, track: &str) -> String {
         format!("{}/train/{track}", self.prefix)
+    }
+
+    /// Forecasts for a site.
+    pub fn forecast(&self, site: &str) -> String {
+        format!("{}/forecast/{site}", self.prefix)
     }
 
     /// Advisories of a bridge.

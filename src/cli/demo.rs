@@ -90,6 +90,7 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
                 station: 1,
                 track: "up".into(),
                 engine,
+                prediction: None,
             }];
             Ok(serve(
                 &n,

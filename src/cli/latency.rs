@@ -226,6 +226,7 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
                 station: 1,
                 track: "up".into(),
                 engine,
+                prediction: None,
             }];
             serve(&n, &names, bridges, Duration::from_secs(2), (&ready, &stop))
                 .map_err(anyhow::Error::from)

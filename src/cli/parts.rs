@@ -180,6 +180,7 @@ pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
             station: b.station,
             track: b.track.clone(),
             engine,
+            prediction: None,
         });
     }
     let names = args.run.names();

@@ -11,6 +11,8 @@
 //! × h1, and the train's middle is at mid-bridge at the record's peak
 //! (`simulate --entry-time auto`).
 
+mod fragility;
+mod predict;
 mod rows;
 mod summary;
 
@@ -24,7 +26,7 @@ use railquake_core::records::Sample;
 use serde_json::{json, Value};
 
 use super::matrix::{peak_values, record_files, run_parallel, MatrixArgs};
-use super::record::{ground_motion, parse_components, read_samples};
+use super::record::{ground_motion, parse_components, read_samples, GroundMotion};
 use super::scenario::{self, Scenario};
 use rows::CaseRow;
 
@@ -70,6 +72,9 @@ pub struct RunArgs {
     /// Output directory: cases.csv, summary.json, meta.json, plots.
     #[arg(long, default_value = "out/campaign")]
     pub out: PathBuf,
+    /// `--predict` and its options.
+    #[command(flatten)]
+    pub predict: predict::PredictArgs,
 }
 
 /// One case of the matrix.
@@ -83,6 +88,50 @@ struct Case {
 
 /// The component maps of "h1 across" and "h2 across".
 const ACROSS: [(&str, &str); 2] = [("h1", "h1=y,h2=x"), ("h2", "h2=y,h1=x")];
+
+/// The records named on the command line, read (name, samples); a record
+/// that does not read, or whose name holds a comma (the CSV's separator),
+/// is an error.
+fn load_records(inputs: &[PathBuf]) -> anyhow::Result<Vec<(String, Vec<Sample>)>> {
+    record_files(inputs)?
+        .iter()
+        .map(|f| {
+            let name = f.file_name().map_or_else(
+                || f.display().to_string(),
+                |n| n.to_string_lossy().into_owned(),
+            );
+            anyhow::ensure!(!name.contains(','), "record name {name:?} contains a comma");
+            Ok((name, read_samples(f)?))
+        })
+        .collect()
+}
+
+/// A case's ground motion in track axes: orientation `across` (an index of
+/// [`ACROSS`]) scaled to `pga_g`; a record's own vertical drives z,
+/// otherwise `vertical_ratio` × h1.
+fn case_ground(
+    samples: &[Sample],
+    across: usize,
+    pga_g: f64,
+    vertical_ratio: f64,
+) -> anyhow::Result<GroundMotion> {
+    let components = samples.first().map_or(1, |s| s.components);
+    let map = parse_components(&match components {
+        0 | 1 => "h1=y".to_string(),
+        2 => ACROSS[across].1.to_string(),
+        _ => format!("{},v=z", ACROSS[across].1),
+    })?;
+    ground_motion(samples, map, Some(pga_g), Some(vertical_ratio))
+}
+
+/// How many orientations `--across` asks for.
+fn orientations(across: &str) -> anyhow::Result<usize> {
+    match across {
+        "both" => Ok(2),
+        "h1" => Ok(1),
+        other => bail!("--across {other:?}: use both or h1"),
+    }
+}
 
 /// `i/n` → (i − 1, n).
 fn parse_shard(text: &str) -> anyhow::Result<(usize, usize)> {
@@ -102,6 +151,7 @@ fn parse_shard(text: &str) -> anyhow::Result<(usize, usize)> {
 pub fn run(args: &CampaignArgs) -> anyhow::Result<()> {
     match &args.command {
         Some(CampaignCommand::Merge { shards, out }) => merge(shards, out),
+        None if args.run.predict.predict => predict::run(&args.run),
         None => run_matrix(&args.run),
     }
 }
@@ -110,25 +160,10 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
     let started = Instant::now();
     let m = &args.matrix;
     let (bridge, train) = m.checked()?;
-    let orientations = match args.across.as_str() {
-        "both" => 2,
-        "h1" => 1,
-        other => bail!("--across {other:?}: use both or h1"),
-    };
+    let orientations = orientations(&args.across)?;
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
     // Read every record before building anything: a bad file fails at once.
-    let files = record_files(&m.records)?;
-    let records: Vec<(String, Vec<Sample>)> = files
-        .iter()
-        .map(|f| {
-            let name = f.file_name().map_or_else(
-                || f.display().to_string(),
-                |n| n.to_string_lossy().into_owned(),
-            );
-            anyhow::ensure!(!name.contains(','), "record name {name:?} contains a comma");
-            Ok((name, read_samples(f)?))
-        })
-        .collect::<anyhow::Result<_>>()?;
+    let records = load_records(&m.records)?;
     let model = m.reduced_model()?;
     let pkg = ModelPackage::parse(&model.bytes)
         .map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
@@ -171,14 +206,7 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
     );
     let run_case = |case: &Case| -> anyhow::Result<CaseRow> {
         let (name, samples) = &records[case.record];
-        let components = samples.first().map_or(1, |s| s.components);
-        // A record's own vertical drives z; otherwise --vertical-ratio × h1.
-        let map = parse_components(&match components {
-            0 | 1 => "h1=y".to_string(),
-            2 => ACROSS[case.across].1.to_string(),
-            _ => format!("{},v=z", ACROSS[case.across].1),
-        })?;
-        let ground = ground_motion(samples, map, Some(case.pga_g), Some(m.vertical_ratio))?;
+        let ground = case_ground(samples, case.across, case.pga_g, m.vertical_ratio)?;
         let sc = Scenario::new(
             &ground,
             (pkg.track_length(), model.train.length()),

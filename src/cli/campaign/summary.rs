@@ -70,7 +70,7 @@ fn lead_times(rows: &[&CaseRow], trigger: usize) -> Vec<(f64, f64)> {
         .collect()
 }
 
-fn median(mut v: Vec<f64>) -> Option<f64> {
+pub(super) fn median(mut v: Vec<f64>) -> Option<f64> {
     if v.is_empty() {
         return None;
     }

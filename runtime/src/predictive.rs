@@ -1,0 +1,397 @@
+//! The predictive side of a bridge's decision (docs/predictive.md): the
+//! forecast in force, the look-ahead running on it in the background, and
+//! how its outlook joins the reactive advisory.
+//!
+//! - A forecast is checked when it arrives (finite, in range, S arrival in
+//!   the future, not older than the look-ahead accepts); a refused one, or
+//!   a look-ahead that fails, makes the decision the reactive one,
+//!   *degraded* (health Degraded, reason `FORECAST_REFUSED`, and so at
+//!   least Caution) for [`REFUSAL_HOLD`] seconds of model time or until a
+//!   good forecast comes.
+//! - A look-ahead forks the engine at each new forecast and then every
+//!   [`RELAUNCH_INTERVAL`] of model time while the forecast is in force; it
+//!   runs on background threads, never on the per-packet path, which only
+//!   copies the engine (about 0.4 MB) to start one and polls a channel.
+//! - The outlook's recommended action maps to a level (Continue → Clear,
+//!   Caution, ServiceBrake, EmergencyBrake). The published level is the
+//!   higher of the reactive level and that level; a predicted level holds
+//!   until the end of its outlook's horizon (a later outlook may raise it,
+//!   not lower it), so that a stop once advised is not withdrawn by the
+//!   next draw of the ensemble.
+//! - The forecast leaves force, quietly, once its strong motion has ended
+//!   (S arrival + duration) and the held level's horizon is over.
+
+use std::sync::mpsc;
+use std::thread::Scope;
+
+use railquake_core::advisory::{Advisory, Health, Level, Reasons};
+use railquake_core::engine::{Brakes, Engine, TrainAction};
+use railquake_core::forecast::Forecast;
+
+use crate::lookahead::{look_ahead, Continuation, LookaheadConfig, LookaheadError, Outlook};
+use crate::payload::{PREDICTION_CURRENT, PREDICTION_NONE, PREDICTION_REFUSED};
+
+/// How long a refusal keeps the decision degraded \[s\] (model time).
+pub const REFUSAL_HOLD: f64 = 10.0;
+/// Model time between two look-aheads on one forecast \[s\].
+pub const RELAUNCH_INTERVAL: f64 = 1.0;
+
+/// The level an action asks for.
+pub fn level_of(action: TrainAction) -> Level {
+    match action {
+        TrainAction::Continue => Level::Clear,
+        TrainAction::Caution => Level::Caution,
+        TrainAction::ServiceBrake => Level::ServiceBrake,
+        TrainAction::EmergencyBrake => Level::EmergencyBrake,
+    }
+}
+
+/// What the predictive side counted.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PredictiveStats {
+    /// Forecasts received.
+    pub forecasts: u64,
+    /// Forecasts refused.
+    pub refused_forecasts: u64,
+    /// Look-aheads started.
+    pub launched: u64,
+    /// Outlooks received.
+    pub outlooks: u64,
+    /// Look-aheads that failed.
+    pub failed: u64,
+}
+
+/// A bridge's predictive state.
+pub struct Predictive {
+    cfg: LookaheadConfig,
+    brakes: Option<Brakes>,
+    forecast: Option<Forecast>,
+    fresh: bool,
+    last_launch: Option<f64>,
+    pending: Option<mpsc::Receiver<Result<Outlook, LookaheadError>>>,
+    outlook: Option<Outlook>,
+    held: Option<(Level, f64)>,
+    refused_until: Option<f64>,
+    /// What happened.
+    pub stats: PredictiveStats,
+    /// The last refusal, in words.
+    pub last_refusal: Option<String>,
+}
+
+impl Predictive {
+    /// The predictive side of a bridge whose train brakes as `brakes`
+    /// (without brakes every forecast is refused: the look-ahead cannot
+    /// model an action).
+    pub fn new(cfg: LookaheadConfig, brakes: Option<Brakes>) -> Self {
+        Self {
+            cfg,
+            brakes,
+            forecast: None,
+            fresh: false,
+            last_launch: None,
+            pending: None,
+            outlook: None,
+            held: None,
+            refused_until: None,
+            stats: PredictiveStats::default(),
+            last_refusal: None,
+        }
+    }
+
+    fn refuse(&mut self, now: f64, why: String) {
+        self.refused_until = Some(now + REFUSAL_HOLD);
+        self.last_refusal = Some(why);
+    }
+
+    /// A forecast arrives at model time `now`.
+    pub fn on_forecast(&mut self, f: Forecast, now: f64) {
+        self.stats.forecasts += 1;
+        let checked = f
+            .validate(now, self.cfg.max_forecast_age)
+            .map_err(|e| e.to_string());
+        let checked = checked.and_then(|()| {
+            self.brakes
+                .map(|_| ())
+                .ok_or_else(|| "forecast: the train has no brakes to predict with".to_string())
+        });
+        match checked {
+            Ok(()) => {
+                self.forecast = Some(f);
+                self.fresh = true;
+                self.refused_until = None;
+            }
+            Err(why) => {
+                self.stats.refused_forecasts += 1;
+                self.forecast = None;
+                self.refuse(now, why);
+            }
+        }
+    }
+
+    /// Whether a look-ahead should start at `now`: a forecast in force, none
+    /// running, and the forecast new or the last fork a relaunch interval
+    /// ago.
+    pub fn due(&self, now: f64) -> bool {
+        self.forecast.is_some()
+            && self.pending.is_none()
+            && (self.fresh
+                || self
+                    .last_launch
+                    .is_none_or(|t| now - t >= RELAUNCH_INTERVAL))
+    }
+
+    /// Starts a look-ahead from `engine` (copied) on `scope`'s background
+    /// thread; `last` is the last sample the engine was fed.
+    pub fn launch<'scope, 'env: 'scope, 'a: 'env>(
+        &mut self,
+        scope: &'scope Scope<'scope, 'env>,
+        engine: &Engine<'a>,
+        last: (f64, [f64; 3]),
+    ) {
+        let (Some(f), Some(brakes)) = (self.forecast, self.brakes) else {
+            return;
+        };
+        let (tx, rx) = mpsc::channel();
+        let fork = engine.clone();
+        let cfg = self.cfg;
+        let spawned = std::thread::Builder::new()
+            .name("lookahead".into())
+            .stack_size(8 << 20)
+            .spawn_scoped(scope, move || {
+                let _ = tx.send(look_ahead(
+                    &fork,
+                    &brakes,
+                    last,
+                    Continuation::Forecast(&f),
+                    &cfg,
+                ));
+            });
+        self.fresh = false;
+        self.last_launch = Some(engine.time());
+        match spawned {
+            Ok(_) => {
+                self.stats.launched += 1;
+                self.pending = Some(rx);
+            }
+            Err(e) => {
+                self.stats.failed += 1;
+                self.refuse(engine.time(), format!("look-ahead: worker thread: {e}"));
+            }
+        }
+    }
+
+    /// Takes a finished look-ahead's result, if any; true when it changed
+    /// the state.
+    pub fn poll(&mut self, now: f64) -> bool {
+        let Some(rx) = &self.pending else {
+            return false;
+        };
+        let result = match rx.try_recv() {
+            Ok(r) => r,
+            Err(mpsc::TryRecvError::Empty) => return false,
+            Err(mpsc::TryRecvError::Disconnected) => Err(LookaheadError::Thread(
+                "worker ended without an outlook".into(),
+            )),
+        };
+        self.pending = None;
+        match result {
+            Ok(o) => {
+                self.stats.outlooks += 1;
+                let level = level_of(o.recommended);
+                let until = o.horizon_end;
+                // A milder outlook neither lowers nor prolongs a level held.
+                self.held = Some(match self.held {
+                    Some((held, held_until)) if held >= level && held_until > now => {
+                        (held, held_until)
+                    }
+                    _ => (level, until),
+                });
+                self.outlook = Some(o);
+            }
+            Err(e) => {
+                self.stats.failed += 1;
+                self.refuse(now, e.to_string());
+            }
+        }
+        true
+    }
+
+    /// Whether a look-ahead is running.
+    pub fn running(&self) -> bool {
+        self.pending.is_some()
+    }
+
+    /// Drops what has expired at `now`: the refusal after its hold, the held
+    /// level after its horizon, the forecast after its strong motion.
+    pub fn expire(&mut self, now: f64) {
+        if self.refused_until.is_some_and(|t| now > t) {
+            self.refused_until = None;
+        }
+        if self.held.is_some_and(|(_, until)| now > until) {
+            self.held = None;
+        }
+        if self
+            .forecast
+            .is_some_and(|f| now > f.s_arrival + f.duration && self.held.is_none())
+        {
+            self.forecast = None;
+            self.outlook = None;
+        }
+    }
+
+    /// The advisory to publish, from the reactive one: raised to the held
+    /// predicted level (reason `PREDICTED`), or, after a refusal, degraded
+    /// to at least Caution (reason `FORECAST_REFUSED`).
+    pub fn advisory(&self, reactive: Advisory) -> Advisory {
+        let mut a = reactive;
+        if let Some((level, _)) = self.held {
+            if level > a.level {
+                a.level = level;
+                a.reasons.0 |= Reasons::PREDICTED;
+            }
+        }
+        if self.refused_until.is_some() {
+            a.health = Health::Degraded;
+            a.reasons.0 |= Reasons::FORECAST_REFUSED;
+            a.level = a.level.max(Level::Caution);
+        }
+        a
+    }
+
+    /// The prediction fields of an advisory packet: state code, outlook
+    /// (when current).
+    pub fn status(&self) -> (u8, Option<&Outlook>) {
+        if self.refused_until.is_some() {
+            (PREDICTION_REFUSED, self.outlook.as_ref())
+        } else if self.held.is_some() || self.forecast.is_some() {
+            (PREDICTION_CURRENT, self.outlook.as_ref())
+        } else {
+            (PREDICTION_NONE, None)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use railquake_core::forecast::LogNormal;
+
+    fn brakes() -> Brakes {
+        Brakes {
+            service_deceleration: 0.6,
+            emergency_deceleration: 0.8,
+            build_up_delay: 1.3,
+            caution_speed: 44.0,
+        }
+    }
+
+    fn forecast(issued: f64) -> Forecast {
+        Forecast {
+            issued,
+            origin_time: issued - 5.0,
+            s_arrival: issued + 8.0,
+            pga: LogNormal {
+                median: 2.0,
+                sigma_ln: 0.6,
+            },
+            pgv: LogNormal {
+                median: 0.2,
+                sigma_ln: 0.6,
+            },
+            psa: [None; 4],
+            duration: 10.0,
+        }
+    }
+
+    fn outlook(action: TrainAction, horizon_end: f64) -> Outlook {
+        let a = crate::lookahead::ActionOutlook {
+            action,
+            p_exceed: [0.0; 6],
+            p_danger: 0.0,
+            median: [0.0; 6],
+            p90: [0.0; 6],
+        };
+        Outlook {
+            now: 0.0,
+            horizon_end,
+            actions: [a; 4],
+            recommended: action,
+            members: 4,
+            requested: 4,
+            wall_s: 0.0,
+            peaks: Default::default(),
+        }
+    }
+
+    fn deliver(p: &mut Predictive, r: Result<Outlook, LookaheadError>, now: f64) {
+        let (tx, rx) = mpsc::channel();
+        tx.send(r).unwrap_or(());
+        p.pending = Some(rx);
+        assert!(p.poll(now));
+    }
+
+    /// A stale or non-finite forecast degrades the reactive advisory (never
+    /// below Caution) for the hold, and a good forecast clears that.
+    #[test]
+    fn a_refused_forecast_degrades_and_never_clears() {
+        let mut p = Predictive::new(LookaheadConfig::default(), Some(brakes()));
+        let clear = Advisory::default();
+        p.on_forecast(forecast(0.0), 100.0);
+        let a = p.advisory(clear);
+        assert_eq!((a.level, a.health), (Level::Caution, Health::Degraded));
+        assert!(a.reasons.any(Reasons::FORECAST_REFUSED));
+        assert_eq!(p.status().0, PREDICTION_REFUSED);
+        assert!(p.last_refusal.as_deref().unwrap_or("").contains("old"));
+        let mut nan = forecast(100.0);
+        nan.pga.sigma_ln = f64::NAN;
+        p.on_forecast(nan, 100.0);
+        assert!(p
+            .last_refusal
+            .as_deref()
+            .unwrap_or("")
+            .contains("pga.sigma_ln"));
+        p.on_forecast(forecast(100.0), 101.0);
+        assert_eq!(p.advisory(clear), clear);
+        assert!(p.due(101.0));
+        // A failed look-ahead degrades too.
+        deliver(
+            &mut p,
+            Err(LookaheadError::TooFewMembers {
+                done: 1,
+                needed: 4,
+                budget_s: 1.0,
+            }),
+            102.0,
+        );
+        assert_eq!(p.advisory(clear).health, Health::Degraded);
+        p.expire(102.0 + REFUSAL_HOLD + 0.1);
+        assert_eq!(p.advisory(clear).health, Health::Ok);
+        // Without brakes nothing can be predicted: refused.
+        let mut q = Predictive::new(LookaheadConfig::default(), None);
+        q.on_forecast(forecast(0.0), 1.0);
+        assert_eq!(q.advisory(clear).health, Health::Degraded);
+    }
+
+    /// A predicted stop raises the advisory and holds to its horizon's end
+    /// against a milder later outlook; afterwards the reactive level returns.
+    #[test]
+    fn a_predicted_stop_holds_to_its_horizon() {
+        let mut p = Predictive::new(LookaheadConfig::default(), Some(brakes()));
+        p.on_forecast(forecast(0.0), 0.5);
+        deliver(&mut p, Ok(outlook(TrainAction::ServiceBrake, 18.0)), 1.0);
+        let a = p.advisory(Advisory::default());
+        assert_eq!(a.level, Level::ServiceBrake);
+        assert!(a.reasons.any(Reasons::PREDICTED));
+        deliver(&mut p, Ok(outlook(TrainAction::Continue, 19.0)), 2.0);
+        assert_eq!(p.advisory(Advisory::default()).level, Level::ServiceBrake);
+        // The reactive level wins when higher.
+        let emergency = Advisory {
+            level: Level::EmergencyBrake,
+            ..Advisory::default()
+        };
+        assert_eq!(p.advisory(emergency).level, Level::EmergencyBrake);
+        p.expire(19.5);
+        assert_eq!(p.advisory(Advisory::default()).level, Level::Clear);
+        assert_eq!(p.status().0, PREDICTION_NONE);
+    }
+}
