@@ -5,7 +5,8 @@
 //! P = Φ(a + b ln x) with b = 1/β and a = −ln θ / β, the log-likelihood
 //! Σ wᵢ [yᵢ ln P(xᵢ) + (1 − yᵢ) ln(1 − P(xᵢ))] is concave in (a, b), so
 //! Fisher scoring from (0, 1) converges to the unique maximum when one
-//! exists. It does not exist when the outcomes are separated (every
+//! exists (each step halved until the likelihood rises: the plain step
+//! overshoots from a poor start). It does not exist when the outcomes are separated (every
 //! exceedance at a larger IM than every non-exceedance, or all outcomes
 //! alike): then no finite β fits, and the fit says so.
 
@@ -60,6 +61,14 @@ pub fn fit(points: &[(f64, f64, f64)]) -> Result<Fragility, NoFit> {
     if pts.is_empty() || exceed <= 0.0 || exceed >= total {
         return Err(NoFit::AllAlike);
     }
+    let log_likelihood = |a: f64, b: f64| -> f64 {
+        pts.iter()
+            .map(|&(u, y, w)| {
+                let p = phi_cdf(a + b * u).clamp(1e-300, 1.0 - 1e-16);
+                w * (y * p.ln() + (1.0 - y) * (1.0 - p).ln())
+            })
+            .sum()
+    };
     let (mut a, mut b) = (0.0f64, 1.0f64);
     for _ in 0..200 {
         let (mut g, mut info) = ([0.0f64; 2], [[0.0f64; 2]; 2]);
@@ -79,8 +88,15 @@ pub fn fit(points: &[(f64, f64, f64)]) -> Result<Fragility, NoFit> {
         if !(det.is_finite() && det > 0.0) {
             return Err(NoFit::Separated);
         }
-        let da = (info[1][1] * g[0] - info[0][1] * g[1]) / det;
-        let db = (info[0][0] * g[1] - info[0][1] * g[0]) / det;
+        let (mut da, mut db) = (
+            (info[1][1] * g[0] - info[0][1] * g[1]) / det,
+            (info[0][0] * g[1] - info[0][1] * g[0]) / det,
+        );
+        let here = log_likelihood(a, b);
+        while log_likelihood(a + da, b + db) < here && (da.abs() + db.abs()) > 1e-14 {
+            da *= 0.5;
+            db *= 0.5;
+        }
         a += da;
         b += db;
         // β below 1e-3 (the IM known to 0.1 %) is a step, not a curve.
