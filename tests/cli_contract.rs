@@ -564,8 +564,9 @@ fn simulate_scales_to_a_spectral_ordinate() {
 
 /// `forecast --json` reads the runtime's ShakeAlert fixture for a site in
 /// its MMI 6 contour: the contour's PGA and PGV in SI units and the S
-/// arrival 15.66 s after the origin (54.81 km at 3.5 km/s); a site no
-/// contour covers is an error that says so.
+/// arrival 15.66 s after the origin (54.81 km at 3.5 km/s), printed as the
+/// forecast form, which reads back to the same forecast; a site no contour
+/// covers is an error that says so.
 #[test]
 fn forecast_reads_a_shakealert_message_for_a_site() {
     let fixture = "runtime/tests/data/shakealert-event.xml";
@@ -578,7 +579,15 @@ fn forecast_reads_a_shakealert_message_for_a_site() {
     ]));
     assert!((v["pga_mps2"]["median"].as_f64().unwrap() - 1.18).abs() < 1e-12);
     assert!((v["pgv_mps"]["median"].as_f64().unwrap() - 0.115).abs() < 1e-12);
-    assert!((v["s_after_origin_s"].as_f64().unwrap() - 15.6604).abs() < 1e-3);
+    let after_origin = v["s_arrival_s"].as_f64().unwrap() - v["origin_time_s"].as_f64().unwrap();
+    assert!((after_origin - 15.6604).abs() < 1e-3, "{after_origin}");
+    let dir = std::env::temp_dir().join(format!("railquake-forecast-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let form = dir.join("forecast.json");
+    std::fs::write(&form, serde_json::to_string(&v).unwrap()).unwrap();
+    let again = json(&railquake(&["forecast", form.to_str().unwrap(), "--json"]));
+    assert_eq!(again, v);
+    std::fs::remove_dir_all(&dir).ok();
     let out = railquake(&["forecast", fixture, "--site", "38.5,-117.6"]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);

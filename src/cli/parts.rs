@@ -30,7 +30,7 @@ pub struct RunArgs {
 }
 
 impl RunArgs {
-    fn names(&self) -> Names {
+    pub fn names(&self) -> Names {
         self.run
             .as_deref()
             .map_or_else(Names::production, Names::for_run)
