@@ -10,7 +10,7 @@ use railquake_core::forecast::{Forecast, ForecastError, LogNormal};
 use railquake_core::package::ModelPackage;
 use railquake_core::records::{Format, RecordReader, Units};
 use railquake_runtime::lookahead::{
-    look_ahead, Continuation, LookaheadConfig, LookaheadError, ACTIONS,
+    look_ahead, members, Continuation, LookaheadConfig, LookaheadError, ACTIONS,
 };
 
 /// FEMA P695 far-field #1 (Northridge, Beverly Hills), h1 across the track
@@ -159,6 +159,28 @@ fn forecast_ensembles_converge_as_they_grow() {
             "N = {n}: {} against {m64} ± {bound}",
             mean(n)
         );
+    }
+    // The members fork after their shared part (the splice before the
+    // envelope): member 3 fed as a known record, from the fork itself, gives
+    // the same peaks to the bit.
+    let member = members::forecast_member(
+        &cfg.shape,
+        &f,
+        (0.0, [0.0; 3]),
+        8.0,
+        e.triggers().pga(),
+        (cfg.seed, 3),
+    );
+    let alone = look_ahead(
+        &e,
+        &train.brakes.unwrap(),
+        (0.0, [0.0; 3]),
+        Continuation::Record(&member),
+        &cfg,
+    )
+    .unwrap();
+    for k in 0..4 {
+        assert_eq!(alone.peaks[k][0], o.peaks[k][3], "action {k}");
     }
     // Determinism: the same seed gives the same members on any thread count.
     let one = look_ahead(

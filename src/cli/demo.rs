@@ -3,8 +3,15 @@
 //! viaduct-10x32), a monitor and a replay publisher run as three parts with
 //! their own nodes; the replay sends FEMA P695 far-field record 06 (RSN 174,
 //! 1979 Imperial Valley, scaled to PGA 0.3 g; h1 lateral, h2 longitudinal,
-//! vertical 2/3 of h1) at ten times real time in packets of ten samples,
-//! while crh380a-8 crosses at 300 km/h during the strong shaking. Service
+//! vertical 2/3 of h1), after 10 s of still ground, at twice real time in
+//! packets of ten samples, while crh380a-8 crosses at 300 km/h during the
+//! strong shaking. An early-warning forecast for the bridge's site is
+//! published on `forecast/<site>` 10 s before the record's first 40 gal
+//! (median PGA the record's, σ_ln 0.3, S arrival at that first 40 gal,
+//! duration its D5–95): the service's look-ahead turns it into a predictive
+//! advisory, and the summary gives its lead over the legacy triggers.
+//! Twice real time, not faster: the look-ahead's budget is wall time, and
+//! the outlook must come before the shaking it predicts. Service
 //! names carry a per-run id, so two demos at once do not meet, and dead
 //! nodes of a crashed run are cleaned up when a node is created.
 
@@ -14,16 +21,22 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use railquake_core::advisory::Level;
+use railquake_core::advisory::Reasons;
 use railquake_core::engine::{Engine, EngineConfig};
+use railquake_core::forecast::{Forecast, LogNormal};
 use railquake_core::package::ModelPackage;
 use railquake_rom::vehicle::Train;
-use railquake_runtime::decision::{serve, Bridge};
+use railquake_runtime::decision::{serve, Bridge, PredictionSetup};
+use railquake_runtime::lookahead::LookaheadConfig;
 use railquake_runtime::monitor::{timeline_line, to_csv, watch};
-use railquake_runtime::payload::{AdvisoryPacket, TrainStatePacket};
+use railquake_runtime::payload::{
+    AdvisoryPacket, ForecastPacket, TrainStatePacket, PREDICTION_CURRENT,
+};
+use railquake_runtime::predictive::level_of;
 use railquake_runtime::replay::{replay, ReplayOptions};
 use railquake_runtime::services::{node, Names, Sender};
 
-use super::record::{ground_motion, parse_components, read_samples};
+use super::record::{ground_motion, parse_components, read_samples, record_measures, still_before};
 use super::scenario::Scenario;
 use crate::plot::{limit_line, Figure, Mark, Panel, Series, PALETTE};
 
@@ -47,12 +60,15 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
         ModelPackage::parse(&bytes).map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
     let record = bundled("data/ground-motions/fema-p695/farfield-06-RSN174.csv");
     let samples = read_samples(&record)?;
-    let ground = ground_motion(
-        &samples,
-        parse_components("h1=y,h2=x")?,
-        Some(0.3),
-        Some(2.0 / 3.0),
-    )?;
+    let ground = still_before(
+        ground_motion(
+            &samples,
+            parse_components("h1=y,h2=x")?,
+            Some(0.3),
+            Some(2.0 / 3.0),
+        )?,
+        STILL_S,
+    );
     let sc = Scenario::new(
         &ground,
         (pkg.track_length(), train.length()),
@@ -62,6 +78,7 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
         Vec::new(),
     )?;
     let cfg = EngineConfig::with_limits(pkg.limits());
+    let forecast = demo_forecast(&ground, cfg.pga_trigger)?;
     let consist = train.consist();
     let engine = Engine::new(pkg, &consist, cfg, sc.start()).map_err(|e| anyhow::anyhow!("{e}"))?;
     let run_id = format!(
@@ -77,6 +94,10 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
         record.file_name().map_or_else(String::new, |f| f.to_string_lossy().into_owned()),
         sc.entry
     );
+    println!(
+        "forecast for the site published at t = {:.2} s: PGA {:.2} m/s2 (sigma_ln {}), S waves at t = {:.2} s, {:.1} s of strong motion",
+        forecast.issued, forecast.pga.median, forecast.pga.sigma_ln, forecast.s_arrival, forecast.duration
+    );
     println!("advisory timeline (each change of level, health, legacy trigger or fault):");
     let (service_ready, service_stop) = (AtomicBool::new(false), AtomicBool::new(false));
     let (monitor_ready, monitor_stop) = (AtomicBool::new(false), AtomicBool::new(false));
@@ -90,7 +111,11 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
                 station: 1,
                 track: "up".into(),
                 engine,
-                prediction: None,
+                prediction: Some(PredictionSetup {
+                    site: SITE.into(),
+                    brakes: train.brakes,
+                    lookahead: LookaheadConfig::default(),
+                }),
             }];
             Ok(serve(
                 &n,
@@ -144,10 +169,39 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
                 let opts = ReplayOptions {
                     station: 1,
                     samples_per_packet: 10,
-                    speedup: Some(10.0),
+                    speedup: Some(SPEEDUP),
                     faults: Vec::new(),
                 };
-                Ok(replay(&ground, &sc.feed, &opts)?)
+                // The forecast goes out when the replay's clock reaches its
+                // issue time.
+                let first = sc.feed.first().map_or(0.0, |s| s.0);
+                let due = Duration::from_secs_f64(((forecast.issued - first) / SPEEDUP).max(0.0));
+                let replay_start = Instant::now();
+                let replay_done = AtomicBool::new(false);
+                std::thread::scope(|inner| -> anyhow::Result<_> {
+                    // Ports stay on the thread that made them.
+                    let warned = inner.spawn(|| -> anyhow::Result<()> {
+                        let n = node("railquake-demo-forecast")?;
+                        let out: Sender<ForecastPacket> = Sender::open(&n, &names.forecast(SITE))?;
+                        if let Some(wait) = due.checked_sub(replay_start.elapsed()) {
+                            std::thread::sleep(wait);
+                        }
+                        out.send(ForecastPacket::from_forecast(0, &forecast))?;
+                        // A sample lives as long as its publisher: hold it
+                        // until the replay is over.
+                        while !replay_done.load(Ordering::Acquire) {
+                            std::thread::sleep(Duration::from_millis(20));
+                        }
+                        Ok(())
+                    });
+                    let sent = replay(&ground, &sc.feed, &opts);
+                    replay_done.store(true, Ordering::Release);
+                    let sent = sent?;
+                    warned
+                        .join()
+                        .map_err(|_| anyhow::anyhow!("the forecast publisher panicked"))??;
+                    Ok(sent)
+                })
             });
         // Let the service answer the last packets, then stop both.
         std::thread::sleep(Duration::from_millis(300));
@@ -172,6 +226,12 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
         &out.join("demo.png"),
     )?;
     summary(&packets, &cfg);
+    predictive_summary(&packets, &forecast, &cfg);
+    let p = &stats.prediction;
+    println!(
+        "look-ahead: {} forecast(s), {} refused; {} look-aheads, {} outlooks, {} failed",
+        p.forecasts, p.refused_forecasts, p.launched, p.outlooks, p.failed
+    );
     println!(
         "transport: {} ground packets sent, {} accepted, {} advisories published; gaps {}, out of order {}, invalid {}, stale {}",
         sent.sent, stats.packets, stats.advisories, stats.gaps, stats.out_of_order, stats.invalid, stats.stale
@@ -183,6 +243,100 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
         started.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// Still ground before the record \[s\].
+const STILL_S: f64 = 10.0;
+/// Warning lead of the demo's forecast before the first 40 gal \[s\].
+const LEAD_S: f64 = 10.0;
+/// Record seconds per wall second.
+const SPEEDUP: f64 = 2.0;
+/// The bridge's forecast site.
+const SITE: &str = "viaduct-10x32-site";
+
+/// The forecast an early-warning network could have issued for the record:
+/// `LEAD_S` before its first 40 gal, the record's own PGA and PGV as
+/// medians with σ_ln 0.3, the S arrival at that first 40 gal and the
+/// record's D5–95 as the duration.
+fn demo_forecast(ground: &super::record::GroundMotion, trigger: f64) -> anyhow::Result<Forecast> {
+    let (pga, _) = super::record::horizontal_peak(ground);
+    let (_, pgv, d595) = record_measures(ground)?;
+    let t40 = ground
+        .t
+        .iter()
+        .zip(&ground.a)
+        .find(|(_, a)| a[0].hypot(a[1]) >= trigger)
+        .map(|(t, _)| *t)
+        .context("the demo record never reaches 40 gal")?;
+    let issued = (t40 - LEAD_S).max(0.0);
+    Ok(Forecast {
+        issued,
+        origin_time: issued - 5.0,
+        s_arrival: t40,
+        pga: LogNormal {
+            median: pga,
+            sigma_ln: 0.3,
+        },
+        pgv: LogNormal {
+            median: pgv,
+            sigma_ln: 0.3,
+        },
+        psa: [None; 4],
+        duration: d595,
+    })
+}
+
+/// When the predictive advisory first stopped the train, and its lead
+/// over the reactive advisory and the legacy triggers.
+fn predictive_summary(packets: &[AdvisoryPacket], f: &Forecast, cfg: &EngineConfig) {
+    let at = |t: Option<f64>| t.map_or_else(|| "never".to_string(), |t| format!("t = {t:.2} s"));
+    let first_outlook = packets
+        .iter()
+        .find(|p| p.prediction == PREDICTION_CURRENT && p.prediction_members > 0);
+    let Some(o) = first_outlook else {
+        println!("  predictive: no outlook was published");
+        return;
+    };
+    let action = railquake_runtime::lookahead::ACTIONS[usize::from(o.predicted.min(3))];
+    println!(
+        "  predictive: first outlook at {} ({} members, forked at t = {:.2} s): recommends {} (P(exceedance) continue {:.2}, caution {:.2}, service {:.2}, emergency {:.2})",
+        at(Some(o.time())),
+        o.prediction_members,
+        o.prediction_t_ns as f64 * 1e-9,
+        level_of(action).name(),
+        o.p_danger[0],
+        o.p_danger[1],
+        o.p_danger[2],
+        o.p_danger[3]
+    );
+    let stop = |pred: &dyn Fn(&AdvisoryPacket) -> bool| {
+        packets
+            .iter()
+            .find(|p| p.level() >= Level::ServiceBrake && pred(p))
+            .map(AdvisoryPacket::time)
+    };
+    let predicted = stop(&|p| p.reasons().any(Reasons::PREDICTED));
+    let reactive = stop(&|p| !p.reasons().any(Reasons::PREDICTED));
+    let legacy = packets
+        .iter()
+        .find(|p| p.legacy[0] >= cfg.pga_trigger)
+        .map(AdvisoryPacket::time);
+    let si = packets
+        .iter()
+        .find(|p| p.legacy[1] >= cfg.si_trigger)
+        .map(AdvisoryPacket::time);
+    let lead = |other: Option<f64>| match (predicted, other) {
+        (Some(p), Some(o)) => format!("{:+.2} s", o - p),
+        _ => "-".into(),
+    };
+    println!(
+        "  predictive stop (ServiceBrake or above) {}: lead over the 40 gal trigger {}, over SI {}, over the reactive stop {} (forecast issued {:.1} s before the S arrival)",
+        at(predicted),
+        lead(legacy),
+        lead(si),
+        lead(reactive),
+        f.s_arrival - f.issued
+    );
 }
 
 fn summary(packets: &[AdvisoryPacket], cfg: &EngineConfig) {

@@ -54,6 +54,10 @@ pub struct ForecastArgs {
     /// Publish the forecast on `forecast/<SITE>` (iceoryx2).
     #[arg(long)]
     pub publish: Option<String>,
+    /// With --publish: how long the forecast stays readable \[s\] (a sample
+    /// lives as long as its publisher).
+    #[arg(long, default_value_t = 5.0)]
+    pub hold: f64,
     /// Service names.
     #[command(flatten)]
     pub names: super::parts::RunArgs,
@@ -231,7 +235,16 @@ pub fn run(args: &ForecastArgs) -> anyhow::Result<()> {
         let n = node("railquake-forecast")?;
         let out: Sender<ForecastPacket> = Sender::open(&n, &names.forecast(site))?;
         out.send(ForecastPacket::from_forecast(0, &f))?;
-        eprintln!("published on {}", names.forecast(site));
+        eprintln!(
+            "published on {}; holding it {} s",
+            names.forecast(site),
+            args.hold
+        );
+        anyhow::ensure!(
+            args.hold.is_finite() && args.hold >= 0.0,
+            "--hold must be seconds ≥ 0"
+        );
+        std::thread::sleep(std::time::Duration::from_secs_f64(args.hold));
     }
     Ok(())
 }

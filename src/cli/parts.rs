@@ -10,7 +10,8 @@ use anyhow::{bail, Context};
 use railquake_core::engine::{Engine, EngineConfig, TrainState};
 use railquake_core::package::ModelPackage;
 use railquake_rom::vehicle::Train;
-use railquake_runtime::decision::{serve, Bridge};
+use railquake_runtime::decision::{serve, Bridge, PredictionSetup};
+use railquake_runtime::lookahead::LookaheadConfig;
 use railquake_runtime::monitor::{timeline_line, to_csv, watch};
 use railquake_runtime::payload::GroundPacket;
 use railquake_runtime::placement::{fifo_priority, pin_current_thread};
@@ -77,6 +78,13 @@ struct BridgeEntry {
     /// speed \[km/h\].
     s_head: f64,
     speed_kmh: f64,
+    /// Site whose forecasts (`forecast/<site>`) drive predictive
+    /// advisories (the train TOML's `[brakes]` give the actions).
+    #[serde(default)]
+    forecast_site: Option<String>,
+    /// Look-ahead members per forecast.
+    #[serde(default)]
+    lookahead_members: Option<usize>,
 }
 
 fn default_modes() -> usize {
@@ -180,7 +188,16 @@ pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
             station: b.station,
             track: b.track.clone(),
             engine,
-            prediction: None,
+            prediction: b.forecast_site.as_ref().map(|site| PredictionSetup {
+                site: site.clone(),
+                brakes: trains[k].brakes,
+                lookahead: LookaheadConfig {
+                    members: b
+                        .lookahead_members
+                        .unwrap_or(LookaheadConfig::default().members),
+                    ..LookaheadConfig::default()
+                },
+            }),
         });
     }
     let names = args.run.names();
@@ -224,6 +241,13 @@ pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
         "served: {} packets, {} advisories; refused {}, gaps {}, out of order {}, stale {}",
         stats.packets, stats.advisories, stats.invalid, stats.gaps, stats.out_of_order, stats.stale
     );
+    let p = &stats.prediction;
+    if p.forecasts > 0 {
+        eprintln!(
+            "forecasts: {} received, {} refused; look-aheads: {} started, {} outlooks, {} failed",
+            p.forecasts, p.refused_forecasts, p.launched, p.outlooks, p.failed
+        );
+    }
     Ok(())
 }
 

@@ -118,3 +118,42 @@ pub fn ground_motion(
     }
     Ok(g)
 }
+
+/// The record's horizontal intensities: PSA(1 s, 5 %) \[m/s²\] (larger
+/// horizontal), PGV \[m/s\] (larger horizontal) and D5–95 \[s\] (across).
+pub fn record_measures(g: &GroundMotion) -> anyhow::Result<(f64, f64, f64)> {
+    let dt = match g.t.as_slice() {
+        [t0, t1, ..] => t1 - t0,
+        _ => bail!("the record has fewer than two samples"),
+    };
+    let (mut psa, mut pgv, mut d595) = (0.0f64, 0.0f64, 0.0f64);
+    for axis in [1, 0] {
+        let acc =
+            railquake_rom::motion::Accelerogram::new(dt, g.a.iter().map(|a| a[axis]).collect())?;
+        psa = psa.max(railquake_rom::motion::spectrum::ordinate(&acc, 1.0, 0.05)?.psa_mps2);
+        let m = railquake_rom::motion::intensity::intensities(&acc)?;
+        pgv = pgv.max(m.pgv_mps);
+        if axis == 1 {
+            d595 = m.d5_95_s;
+        }
+    }
+    Ok((psa, pgv, d595))
+}
+
+/// The record preceded by `pad` seconds of still ground: a record starts
+/// with its own first motion, and a warning L seconds before its first
+/// 40 gal needs those seconds before it.
+pub fn still_before(g: GroundMotion, pad: f64) -> GroundMotion {
+    let dt = match g.t.as_slice() {
+        [t0, t1, ..] => t1 - t0,
+        _ => return g,
+    };
+    let n = (pad / dt).ceil() as usize;
+    let shift = n as f64 * dt;
+    let t = (0..n)
+        .map(|k| k as f64 * dt)
+        .chain(g.t.iter().map(|t| t + shift))
+        .collect();
+    let a = std::iter::repeat_n([0.0; 3], n).chain(g.a).collect();
+    GroundMotion { t, a }
+}

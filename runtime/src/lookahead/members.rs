@@ -93,6 +93,15 @@ impl MemberShape {
     }
 }
 
+/// Until when every member is the same \[s\]: before its envelope starts
+/// (S arrival − rise) a member is the splice alone, so the look-ahead runs
+/// that part once per action and forks the members from there. One and a
+/// half generator steps are kept clear of the envelope's start, where a
+/// member's interpolation begins to read its first non-zero sample.
+pub fn shared_until(shape: &MemberShape, f: &Forecast) -> f64 {
+    f.s_arrival - shape.rise - 1.5 * shape.dt
+}
+
 /// The end of a forecast's strong motion as the members see it: the S
 /// arrival plus the forecast duration (plateau and decay to 10 %).
 pub fn strong_motion_end(f: &Forecast) -> f64 {
@@ -250,6 +259,20 @@ mod tests {
         let sd = (ln.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1.0)).sqrt();
         assert!((mean - 2.0f64.ln()).abs() < 0.1, "mean ln PGA {mean}");
         assert!((sd - 0.5).abs() < 0.07, "sd ln PGA {sd}");
+    }
+
+    /// Members agree to the bit before [`shared_until`] and differ after.
+    #[test]
+    fn members_share_their_part_before_the_envelope() {
+        let shape = MemberShape::default();
+        let f = forecast(0.3);
+        let until = shared_until(&shape, &f);
+        let a = forecast_member(&shape, &f, (0.0, [0.2, 0.1, 0.0]), 20.0, 0.0, (5, 0));
+        let b = forecast_member(&shape, &f, (0.0, [0.2, 0.1, 0.0]), 20.0, 0.0, (5, 1));
+        let before = a.iter().take_while(|s| s.0 < until).count();
+        assert!(before > 300, "{before} shared samples");
+        assert_eq!(a[..before], b[..before]);
+        assert_ne!(a[before + 300..], b[before + 300..]);
     }
 
     /// A member never has a PGA below what was already measured.

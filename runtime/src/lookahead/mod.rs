@@ -7,7 +7,9 @@
 //! Each member is one continuation of the ground motion ([`members`]); for
 //! each action the engine is forked from one snapshot (its peaks restarted
 //! at the fork), the action's brake command is applied at `now`, and the
-//! member is fed to the horizon. The peaks of the six indicators over the
+//! member is fed to the horizon. The part every member shares (the splice
+//! before a forecast's envelope starts) is run once per action, and the
+//! members fork from the end of it: the same arithmetic, done once. The peaks of the six indicators over the
 //! horizon make the member's row; the rows make the [`outlook`].
 //!
 //! Workers take members in index order from a shared counter, each on its
@@ -203,8 +205,11 @@ type MemberRow = [[f64; 6]; 4];
 /// What every worker shares.
 struct Shared<'s, 'a> {
     engine: &'s Engine<'a>,
-    snapshot: Snapshot,
-    brakes: &'s Brakes,
+    /// Per action: the engine after the shared prefix, brakes applied and
+    /// peaks counted from the fork.
+    starts: Vec<Snapshot>,
+    /// Time of the last shared sample (the fork itself without a prefix).
+    after: f64,
     continuation: Continuation<'s>,
     last: (f64, [f64; 3]),
     end: f64,
@@ -249,10 +254,28 @@ pub fn look_ahead(
     if end <= now {
         return Err(LookaheadError::EmptyHorizon { now });
     }
+    let started = Instant::now();
+    let prefix = match continuation {
+        Continuation::Forecast(f) => {
+            let until = members::shared_until(&cfg.shape, f).min(end);
+            let mut p = members::forecast_member(
+                &cfg.shape,
+                f,
+                (now, last.1),
+                until,
+                engine.triggers().pga(),
+                (cfg.seed, 0),
+            );
+            p.retain(|s| s.0 < until);
+            p
+        }
+        Continuation::Record(_) => Vec::new(),
+    };
+    let starts = action_starts(engine, brakes, &prefix, cfg.threads)?;
     let shared = Shared {
         engine,
-        snapshot: engine.snapshot(),
-        brakes,
+        starts,
+        after: prefix.last().map_or(now, |s| s.0),
         continuation,
         last,
         end,
@@ -260,7 +283,7 @@ pub fn look_ahead(
         next: AtomicUsize::new(0),
         member_ns: AtomicU64::new(0),
         members_done: AtomicUsize::new(0),
-        started: Instant::now(),
+        started,
         rows: Mutex::new(Vec::with_capacity(requested)),
     };
     let threads = cfg.threads.min(requested);
@@ -316,6 +339,68 @@ pub fn look_ahead(
         peaks,
         wall_s: shared.started.elapsed().as_secs_f64(),
     })
+}
+
+/// Per action, the engine forked at now with the action's brake command,
+/// its peaks restarted, fed `prefix`, in [`ACTIONS`] order (the actions
+/// spread over `threads`).
+fn action_starts(
+    engine: &Engine<'_>,
+    brakes: &Brakes,
+    prefix: &[(f64, [f64; 3])],
+    threads: usize,
+) -> Result<Vec<Snapshot>, LookaheadError> {
+    let now = engine.time();
+    let start = |action: TrainAction| -> Result<Snapshot, LookaheadError> {
+        let mut e = engine.clone();
+        e.reset_peaks();
+        let refused = |t: f64| {
+            move |error| LookaheadError::Refused {
+                member: 0,
+                t,
+                error,
+            }
+        };
+        if let Some(command) = brakes.command(action, now) {
+            e.apply_brakes(command).map_err(refused(now))?;
+        }
+        for &(t, a) in prefix {
+            e.push_ground(t, a).map_err(refused(t))?;
+        }
+        Ok(e.snapshot())
+    };
+    let threads = threads.clamp(1, ACTIONS.len());
+    let mut out: Vec<Option<Result<Snapshot, LookaheadError>>> =
+        (0..ACTIONS.len()).map(|_| None).collect();
+    std::thread::scope(|scope| -> Result<(), LookaheadError> {
+        let mut handles = Vec::new();
+        for w in 0..threads {
+            let start = &start;
+            let handle = std::thread::Builder::new()
+                .name(format!("lookahead-start-{w}"))
+                .stack_size(WORKER_STACK)
+                .spawn_scoped(scope, move || {
+                    (w..ACTIONS.len())
+                        .step_by(threads)
+                        .map(|k| (k, start(ACTIONS[k])))
+                        .collect::<Vec<_>>()
+                })
+                .map_err(|e| LookaheadError::Thread(e.to_string()))?;
+            handles.push(handle);
+        }
+        for h in handles {
+            let done = h
+                .join()
+                .map_err(|_| LookaheadError::Thread("a prefix worker panicked".into()))?;
+            for (k, r) in done {
+                out[k] = Some(r);
+            }
+        }
+        Ok(())
+    })?;
+    out.into_iter()
+        .map(|r| r.unwrap_or_else(|| Err(LookaheadError::Thread("a prefix was not run".into()))))
+        .collect()
 }
 
 /// One worker: members in index order until none is left or the budget
@@ -383,19 +468,12 @@ fn run_member(
         Continuation::Record(samples) => samples,
     };
     let mut rows = [[0.0; 6]; 4];
-    for (row, action) in rows.iter_mut().zip(ACTIONS) {
-        engine.restore(&shared.snapshot);
-        engine.reset_peaks();
-        if let Some(command) = shared.brakes.command(action, now) {
-            engine
-                .apply_brakes(command)
-                .map_err(|error| LookaheadError::Refused {
-                    member: k,
-                    t: now,
-                    error,
-                })?;
-        }
-        for &(t, a) in samples.iter().filter(|(t, _)| *t > now && *t <= shared.end) {
+    for (row, start) in rows.iter_mut().zip(&shared.starts) {
+        engine.restore(start);
+        let fed = samples
+            .iter()
+            .filter(|(t, _)| *t > shared.after && *t <= shared.end);
+        for &(t, a) in fed {
             engine
                 .push_ground(t, a)
                 .map_err(|error| LookaheadError::Refused {
