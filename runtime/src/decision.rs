@@ -75,6 +75,8 @@ pub struct ServiceStats {
     pub compute_ns: Vec<u64>,
     /// Forecasts and look-aheads, over every bridge.
     pub prediction: PredictiveStats,
+    /// The last refusal of a forecast or a look-ahead (bridge: reason).
+    pub last_prediction_refusal: Option<String>,
 }
 
 /// A bridge's streams (borrowed by the WaitSet's guards).
@@ -119,6 +121,7 @@ impl Running<'_> {
             [e.triggers().pga(), e.triggers().si_cmps()],
             self.bridge.model,
         );
+        packet.reactive_level = e.advisory().level as u8;
         if let Some(p) = &self.predictive {
             let (state, outlook) = p.status();
             packet.prediction = state;
@@ -373,6 +376,9 @@ pub fn serve(
             a.launched += b.launched;
             a.outlooks += b.outlooks;
             a.failed += b.failed;
+            if let Some(why) = &p.last_refusal {
+                stats.last_prediction_refusal = Some(format!("{}: {why}", r.bridge.name));
+            }
         }
     }
     Ok(stats)

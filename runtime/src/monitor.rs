@@ -155,7 +155,8 @@ pub fn watch(
 }
 
 /// The advisories as CSV: time, level, health, reasons, current and peak
-/// indicators, legacy PGA and SI.
+/// indicators, legacy PGA and SI, the reactive level, and the prediction
+/// (state, recommended action, members, P(exceedance) per action).
 pub fn to_csv(packets: &[AdvisoryPacket]) -> String {
     let mut csv = String::from("sequence,t_s,level,health,reasons");
     for n in INDICATORS {
@@ -164,7 +165,7 @@ pub fn to_csv(packets: &[AdvisoryPacket]) -> String {
     for n in INDICATORS {
         let _ = write!(csv, ",peak_{n}");
     }
-    csv.push_str(",pga_mps2,si_cmps\n");
+    csv.push_str(",pga_mps2,si_cmps,reactive_level,prediction,predicted,members,p_danger_continue,p_danger_caution,p_danger_service,p_danger_emergency\n");
     for p in packets {
         let _ = write!(
             csv,
@@ -178,7 +179,30 @@ pub fn to_csv(packets: &[AdvisoryPacket]) -> String {
         for v in p.current.iter().chain(&p.peak) {
             let _ = write!(csv, ",{v:.6e}");
         }
-        let _ = writeln!(csv, ",{:.6e},{:.6e}", p.legacy[0], p.legacy[1]);
+        let reactive = Level::ALL
+            .get(usize::from(p.reactive_level))
+            .map_or("?", |l| l.name());
+        let prediction = ["none", "current", "refused"]
+            .get(usize::from(p.prediction))
+            .unwrap_or(&"?");
+        let predicted = if p.prediction_members > 0 {
+            Level::ALL
+                .get(usize::from(p.predicted))
+                .map_or("?", |l| l.name())
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            csv,
+            ",{:.6e},{:.6e},{reactive},{prediction},{predicted},{},{:.4},{:.4},{:.4},{:.4}",
+            p.legacy[0],
+            p.legacy[1],
+            p.prediction_members,
+            p.p_danger[0],
+            p.p_danger[1],
+            p.p_danger[2],
+            p.p_danger[3]
+        );
     }
     csv
 }

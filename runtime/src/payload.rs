@@ -63,8 +63,11 @@ pub struct AdvisoryPacket {
     pub level: u8,
     /// Health (0 Ok, 1 Degraded).
     pub health: u8,
+    /// The reactive level alone (the engine's, before a prediction raises
+    /// it), as `level`.
+    pub reactive_level: u8,
     /// Padding (zero).
-    pub reserved: [u8; 2],
+    pub reserved: u8,
     /// `Reasons` bits.
     pub reasons: u32,
     /// Model id (the package's).
@@ -271,7 +274,8 @@ impl AdvisoryPacket {
             t_ns: (t * 1e9).round() as i64,
             level: advisory.level as u8,
             health: u8::from(advisory.health == Health::Degraded),
-            reserved: [0; 2],
+            reactive_level: advisory.level as u8,
+            reserved: 0,
             reasons: advisory.reasons.0,
             model,
             reserved2: 0,

@@ -17,9 +17,11 @@
 //!   higher of the reactive level and that level; a predicted level holds
 //!   until the end of its outlook's horizon (a later outlook may raise it,
 //!   not lower it), so that a stop once advised is not withdrawn by the
-//!   next draw of the ensemble.
+//!   next draw of the ensemble; a predicted EmergencyBrake latches, as the
+//!   reactive one does, and ends the look-aheads (nothing stronger is left
+//!   to advise).
 //! - The forecast leaves force, quietly, once its strong motion has ended
-//!   (S arrival + duration) and the held level's horizon is over.
+//!   (S arrival + duration).
 
 use std::sync::mpsc;
 use std::thread::Scope;
@@ -134,6 +136,7 @@ impl Predictive {
     pub fn due(&self, now: f64) -> bool {
         self.forecast.is_some()
             && self.pending.is_none()
+            && !self.latched()
             && (self.fresh
                 || self
                     .last_launch
@@ -216,6 +219,12 @@ impl Predictive {
         true
     }
 
+    /// Whether a predicted EmergencyBrake is latched.
+    pub fn latched(&self) -> bool {
+        self.held
+            .is_some_and(|(level, _)| level == Level::EmergencyBrake)
+    }
+
     /// Whether a look-ahead is running.
     pub fn running(&self) -> bool {
         self.pending.is_some()
@@ -227,14 +236,16 @@ impl Predictive {
         if self.refused_until.is_some_and(|t| now > t) {
             self.refused_until = None;
         }
-        if self.held.is_some_and(|(_, until)| now > until) {
+        if !self.latched() && self.held.is_some_and(|(_, until)| now > until) {
             self.held = None;
         }
         if self
             .forecast
-            .is_some_and(|f| now > f.s_arrival + f.duration && self.held.is_none())
+            .is_some_and(|f| now > f.s_arrival + f.duration)
         {
             self.forecast = None;
+        }
+        if self.forecast.is_none() && self.held.is_none() {
             self.outlook = None;
         }
     }
@@ -393,5 +404,11 @@ mod tests {
         p.expire(19.5);
         assert_eq!(p.advisory(Advisory::default()).level, Level::Clear);
         assert_eq!(p.status().0, PREDICTION_NONE);
+        // A predicted EmergencyBrake latches and stops the look-aheads.
+        p.on_forecast(forecast(20.0), 20.0);
+        deliver(&mut p, Ok(outlook(TrainAction::EmergencyBrake, 30.0)), 21.0);
+        assert!(!p.due(25.0));
+        p.expire(100.0);
+        assert_eq!(p.advisory(Advisory::default()).level, Level::EmergencyBrake);
     }
 }

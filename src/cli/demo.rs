@@ -114,7 +114,10 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
                 prediction: Some(PredictionSetup {
                     site: SITE.into(),
                     brakes: train.brakes,
-                    lookahead: LookaheadConfig::default(),
+                    lookahead: LookaheadConfig {
+                        budget: Some(Duration::from_secs_f64(BUDGET_S)),
+                        ..LookaheadConfig::default()
+                    },
                 }),
             }];
             Ok(serve(
@@ -223,6 +226,7 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
     plot(
         &packets,
         [limits.derailment_factor, limits.offload_factor],
+        cfg.pga_trigger,
         &out.join("demo.png"),
     )?;
     summary(&packets, &cfg);
@@ -232,6 +236,9 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
         "look-ahead: {} forecast(s), {} refused; {} look-aheads, {} outlooks, {} failed",
         p.forecasts, p.refused_forecasts, p.launched, p.outlooks, p.failed
     );
+    if let Some(why) = &stats.last_prediction_refusal {
+        println!("  last refusal: {why}");
+    }
     println!(
         "transport: {} ground packets sent, {} accepted, {} advisories published; gaps {}, out of order {}, invalid {}, stale {}",
         sent.sent, stats.packets, stats.advisories, stats.gaps, stats.out_of_order, stats.invalid, stats.stale
@@ -251,6 +258,11 @@ const STILL_S: f64 = 10.0;
 const LEAD_S: f64 = 10.0;
 /// Record seconds per wall second.
 const SPEEDUP: f64 = 2.0;
+/// The look-ahead's wall-time budget \[s\]: with the whole train on the
+/// bridge a member costs about a second of one core (README,
+/// "Predictive advisories"), so the default 1 s allows too few; 4 s at
+/// twice real time is 8 s of record, within the forecast's 10 s lead.
+const BUDGET_S: f64 = 4.0;
 /// The bridge's forecast site.
 const SITE: &str = "viaduct-10x32-site";
 
@@ -316,7 +328,10 @@ fn predictive_summary(packets: &[AdvisoryPacket], f: &Forecast, cfg: &EngineConf
             .map(AdvisoryPacket::time)
     };
     let predicted = stop(&|p| p.reasons().any(Reasons::PREDICTED));
-    let reactive = stop(&|p| !p.reasons().any(Reasons::PREDICTED));
+    let reactive = packets
+        .iter()
+        .find(|p| p.reactive_level >= Level::ServiceBrake as u8)
+        .map(AdvisoryPacket::time);
     let legacy = packets
         .iter()
         .find(|p| p.legacy[0] >= cfg.pga_trigger)
@@ -385,8 +400,14 @@ fn summary(packets: &[AdvisoryPacket], cfg: &EngineConfig) {
     );
 }
 
-/// D and O against time with their limits.
-fn plot(packets: &[AdvisoryPacket], limits: [f64; 2], path: &Path) -> anyhow::Result<()> {
+/// D and O against time with their limits, and the advisory level with
+/// the look-ahead's action and the legacy trigger.
+fn plot(
+    packets: &[AdvisoryPacket],
+    limits: [f64; 2],
+    pga_trigger: f64,
+    path: &Path,
+) -> anyhow::Result<()> {
     let panel = |k: usize, name: &str| {
         let pts: Vec<(f64, f64)> = packets.iter().map(|p| (p.time(), p.current[k])).collect();
         let limit = limit_line("limit", limits[k], &pts, PALETTE[1]);
@@ -400,9 +421,54 @@ fn plot(packets: &[AdvisoryPacket], limits: [f64; 2], path: &Path) -> anyhow::Re
             legend_left: false,
         }
     };
+    let level: Vec<(f64, f64)> = packets
+        .iter()
+        .map(|p| (p.time(), f64::from(p.level)))
+        .collect();
+    let reactive: Vec<(f64, f64)> = packets
+        .iter()
+        .map(|p| (p.time(), f64::from(p.reactive_level)))
+        .collect();
+    let predicted: Vec<(f64, f64)> = packets
+        .iter()
+        .filter(|p| p.prediction == PREDICTION_CURRENT && p.prediction_members > 0)
+        .map(|p| (p.time(), f64::from(p.predicted)))
+        .collect();
+    let legacy: Vec<(f64, f64)> = packets
+        .iter()
+        .map(|p| {
+            (
+                p.time(),
+                f64::from(u8::from(p.legacy[0] >= pga_trigger)) * 3.0,
+            )
+        })
+        .collect();
+    let levels = Panel {
+        title: "advisory level (0 Clear, 1 Caution, 2 ServiceBrake, 3 EmergencyBrake)".into(),
+        x_label: "t [s]".into(),
+        y_label: "level".into(),
+        series: vec![
+            Series::new("published", level, PALETTE[0], Mark::Line),
+            Series::new(
+                "reactive (present response)",
+                reactive,
+                PALETTE[1],
+                Mark::Line,
+            ),
+            Series::new("look-ahead's action", predicted, PALETTE[2], Mark::Dots),
+            Series::new(
+                "legacy 40 gal (3 = fired)",
+                legacy,
+                PALETTE[3],
+                Mark::Dashed,
+            ),
+        ],
+        legend_left: true,
+    };
     Figure::new(vec![
         panel(0, "derailment factor D"),
         panel(1, "offload factor O"),
+        levels,
     ])
     .save(path)
 }

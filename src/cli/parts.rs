@@ -248,6 +248,9 @@ pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
             p.forecasts, p.refused_forecasts, p.launched, p.outlooks, p.failed
         );
     }
+    if let Some(why) = &stats.last_prediction_refusal {
+        eprintln!("last refusal: {why}");
+    }
     Ok(())
 }
 
