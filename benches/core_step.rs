@@ -17,6 +17,9 @@
 //! - `packet/1x200Hz`, `packet/10x100Hz`: one ground packet as the decision
 //!   service feeds it, the train standing across the bridge (local basis).
 //!
+//! - `lookahead/decision/{4,8}`: a look-ahead of 4 and 8 members at a
+//!   forecast, on both cores (see `lookahead_bench`).
+//!
 //! After each loaded-step bench the work of a step is printed: flops and
 //! bytes of tables and matrices read, counted from the algorithm.
 
@@ -297,5 +300,75 @@ fn bench(c: &mut Criterion) {
     eprintln!("scenario: {duration:.2} s of record per iteration; real-time factor = {duration:.2} s / time per iteration");
 }
 
-criterion_group!(benches, bench);
+/// The look-ahead at a forecast (the demo's geometry): the forecast issued
+/// 10 s before the S waves, 8.7 s of strong motion at 0.3 g (σ_ln 0.3),
+/// crh380a-8 at 300 km/h reaching viaduct-10x32 11.9 s after the fork, so
+/// that it crosses in the strong motion. `lookahead/decision/N` is one
+/// look-ahead of N members on the machine's two cores, no budget: the wall
+/// time of a decision. The ensemble a budget B allows is (B − a)/b for the
+/// fitted wall time a + b·N, printed after the group.
+fn lookahead_bench(c: &mut Criterion) {
+    use railquake_core::forecast::{Forecast, LogNormal};
+    use railquake_runtime::lookahead::{look_ahead, Continuation, LookaheadConfig};
+    let train = train();
+    let consist: Vec<String> = train
+        .cars
+        .iter()
+        .map(|c| train.vehicles[c.vehicle].spec.name.clone())
+        .collect();
+    let consist: Vec<&str> = consist.iter().map(String::as_str).collect();
+    let reference =
+        std::fs::read_to_string(root().join("reduced-models/models/bridges/viaduct-10x32.toml"))
+            .unwrap();
+    let bytes = package(&reference, &train.vehicles, GLOBAL);
+    let pkg = ModelPackage::parse(&bytes).unwrap();
+    let mut e = engine(pkg, &consist, -11.9 * SPEED, SPEED);
+    e.push_ground(0.0, [0.0; 3]).unwrap();
+    let forecast = Forecast {
+        issued: 0.0,
+        origin_time: -5.0,
+        s_arrival: 10.0,
+        pga: LogNormal {
+            median: 0.3 * G,
+            sigma_ln: 0.3,
+        },
+        pgv: LogNormal {
+            median: 0.3,
+            sigma_ln: 0.3,
+        },
+        psa: [None; 4],
+        duration: 8.7,
+    };
+    let brakes = train.brakes.unwrap();
+    let mut group = c.benchmark_group("lookahead");
+    group.sample_size(10);
+    let sizes = [4usize, 8];
+    for n in sizes {
+        let cfg = LookaheadConfig {
+            members: n,
+            budget: None,
+            nice: 0,
+            ..LookaheadConfig::default()
+        };
+        group.bench_function(BenchmarkId::new("decision", n), |b| {
+            b.iter(|| {
+                let o = look_ahead(
+                    &e,
+                    &brakes,
+                    (0.0, [0.0; 3]),
+                    Continuation::Forecast(&forecast),
+                    &cfg,
+                )
+                .unwrap();
+                black_box(o.recommended)
+            })
+        });
+    }
+    group.finish();
+    eprintln!(
+        "lookahead: fit the medians of decision/4 and decision/8 as a + b·N; a 1 s budget allows N = (1 s − a)/b members"
+    );
+}
+
+criterion_group!(benches, bench, lookahead_bench);
 criterion_main!(benches);

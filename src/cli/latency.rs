@@ -18,10 +18,12 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use iceoryx2::prelude::*;
 use railquake_core::engine::{Engine, EngineConfig, TrainState};
+use railquake_core::forecast::{Forecast, LogNormal};
 use railquake_core::package::ModelPackage;
 use railquake_rom::vehicle::Train;
-use railquake_runtime::decision::{serve, Bridge};
-use railquake_runtime::payload::{AdvisoryPacket, GroundPacket};
+use railquake_runtime::decision::{serve, Bridge, PredictionSetup};
+use railquake_runtime::lookahead::LookaheadConfig;
+use railquake_runtime::payload::{AdvisoryPacket, ForecastPacket, GroundPacket};
 use railquake_runtime::placement::{fifo_priority, pin_current_thread};
 use railquake_runtime::services::{node, quiet_logs, Names, Receiver, Sender};
 use serde_json::json;
@@ -46,6 +48,12 @@ pub struct LatencyArgs {
     /// Keep the other core busy with a spinning thread.
     #[arg(long)]
     pub load: bool,
+    /// Run look-aheads in the background the whole time (a forecast in
+    /// force from the start: one look-ahead per second of stream, on both
+    /// cores at background priority), to measure what they cost the
+    /// per-packet path.
+    #[arg(long)]
+    pub lookahead: bool,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
@@ -226,7 +234,11 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
                 station: 1,
                 track: "up".into(),
                 engine,
-                prediction: None,
+                prediction: args.lookahead.then(|| PredictionSetup {
+                    site: SITE.into(),
+                    brakes: train.brakes,
+                    lookahead: LookaheadConfig::default(),
+                }),
             }];
             serve(&n, &names, bridges, Duration::from_secs(2), (&ready, &stop))
                 .map_err(anyhow::Error::from)
@@ -239,6 +251,11 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
         }
         let n = node("railquake-latency-driver")?;
         let tx: Sender<GroundPacket> = Sender::open(&n, &names.ground(1))?;
+        // Kept open for the run: a sample lives as long as its publisher.
+        let forecasts: Sender<ForecastPacket> = Sender::open(&n, &names.forecast(SITE))?;
+        if args.lookahead {
+            forecasts.send(ForecastPacket::from_forecast(0, &standing_forecast()))?;
+        }
         let rx: Receiver<AdvisoryPacket> = Receiver::open(&n, &names.advisory("viaduct-10x32"))?;
         let ws = WaitSetBuilder::new()
             .signal_handling_mode(SignalHandlingMode::Disabled)
@@ -316,6 +333,10 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
         "rate_hz": args.rate,
         "packet_duration_us": 1e6 / args.rate,
         "load": args.load,
+        "lookahead": args.lookahead,
+        "lookaheads": stats.prediction.launched,
+        "outlooks": stats.prediction.outlooks,
+        "lookaheads_failed": stats.prediction.failed,
     });
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
@@ -324,7 +345,12 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
             "{} packets of {k} sample(s) at {} Hz{}: end to end p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; compute p50 {:.1} µs, p99 {:.1} µs; bare hop p50 {:.1} µs",
             e2e.len(),
             args.rate,
-            if args.load { " with the other core loaded" } else { "" },
+            match (args.load, args.lookahead) {
+                (true, true) => " with the other core loaded and look-aheads running",
+                (true, false) => " with the other core loaded",
+                (false, true) => " with look-aheads running",
+                (false, false) => "",
+            },
             report["p50_us"].as_f64().unwrap_or(f64::NAN),
             report["p99_us"].as_f64().unwrap_or(f64::NAN),
             report["p999_us"].as_f64().unwrap_or(f64::NAN),
@@ -334,5 +360,41 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
             report["raw_hop_p50_us"].as_f64().unwrap_or(f64::NAN),
         );
     }
+    if args.lookahead {
+        let p = &stats.prediction;
+        println!(
+            "look-aheads: {} started, {} outlooks, {} failed{}",
+            p.launched,
+            p.outlooks,
+            p.failed,
+            stats
+                .last_prediction_refusal
+                .as_deref()
+                .map_or(String::new(), |w| format!(" (last: {w})"))
+        );
+    }
     Ok(())
+}
+
+/// The forecast site of the latency run.
+const SITE: &str = "latency-site";
+
+/// A forecast in force for the whole run: S waves 2 s in, an hour of
+/// strong motion at 0.3 g (the look-ahead's horizon is capped).
+fn standing_forecast() -> Forecast {
+    Forecast {
+        issued: 0.0,
+        origin_time: -5.0,
+        s_arrival: 2.0,
+        pga: LogNormal {
+            median: 0.3 * 9.80665,
+            sigma_ln: 0.6,
+        },
+        pgv: LogNormal {
+            median: 0.3,
+            sigma_ln: 0.6,
+        },
+        psa: [None; 4],
+        duration: 3600.0,
+    }
 }

@@ -12,7 +12,8 @@
 //!   then a decay to 10 % over the other half;
 //! - the horizontals are scaled so that their vector peak over the whole
 //!   envelope is the drawn PGA, the vertical so that its peak is
-//!   `vertical_ratio` times it;
+//!   `vertical_ratio` times it (the envelope drawn at most 60 s past the
+//!   horizon);
 //! - it is spliced onto the record measured so far: the difference between
 //!   the last measured sample and the member's value at that instant is
 //!   added back with a cos² taper over `splice` seconds, so that the
@@ -93,6 +94,9 @@ impl MemberShape {
     }
 }
 
+/// How far past the horizon a member is drawn for its scaling \[s\].
+const SCALING_BEYOND: f64 = 60.0;
+
 /// Until when every member is the same \[s\]: before its envelope starts
 /// (S arrival − rise) a member is the splice alone, so the look-ahead runs
 /// that part once per action and forks the members from there. One and a
@@ -123,7 +127,11 @@ pub fn forecast_member(
     let pga = (f.pga.median * f64::exp(f.pga.sigma_ln * draw.next_normal())).max(measured_pga);
     let (env, origin, env_end) = shape.envelope(f);
     let start = origin - shape.run_in;
-    let n = ((env_end.max(end) - start) / shape.dt).ceil().max(0.0) as usize + 1;
+    // The member is drawn over its whole envelope, but at most
+    // SCALING_BEYOND past the horizon (a forecast of very long shaking is
+    // scaled on that window).
+    let drawn_end = env_end.min(end + SCALING_BEYOND).max(end);
+    let n = ((drawn_end - start) / shape.dt).ceil().max(0.0) as usize + 1;
     // One generator per component, white-noise intensity 1 (scaled below).
     let mut raw = vec![[0.0f64; 3]; n];
     for (c, stream) in (0..3).zip(4 * k..) {

@@ -16,8 +16,8 @@
 //! own copy of the engine, at background priority: on a machine whose
 //! cores the per-packet path also uses, the look-ahead takes what is left.
 //! With a wall-time budget a worker starts a member only when the mean
-//! member so far would still finish within it; the outlook then states how
-//! many members it rests on.
+//! member so far would still finish within it, and abandons a member that
+//! runs past it; the outlook then states how many members it rests on.
 
 pub mod members;
 pub mod outlook;
@@ -41,10 +41,13 @@ pub struct LookaheadConfig {
     /// an error, and the decision stays reactive).
     pub min_members: usize,
     /// Horizon from now \[s\]; `None`: to the forecast's strong-motion end
-    /// (S arrival + duration), at least `min_horizon`.
+    /// (S arrival + duration), between `min_horizon` and `max_horizon`.
     pub horizon: Option<f64>,
     /// Shortest horizon \[s\].
     pub min_horizon: f64,
+    /// Longest horizon \[s\] (a forecast of long shaking is looked at
+    /// this far ahead, and again at the next look-ahead).
+    pub max_horizon: f64,
     /// How the action is chosen.
     pub rule: DecisionRule,
     /// Seed of the members.
@@ -63,13 +66,14 @@ pub struct LookaheadConfig {
 
 impl Default for LookaheadConfig {
     /// 16 members (at least 4), the risk rule at 1 %, both cores, a 1 s
-    /// budget, nice 10, forecasts up to 30 s old, a 5 s shortest horizon.
+    /// budget, nice 10, forecasts up to 30 s old, horizons of 5 to 60 s.
     fn default() -> Self {
         Self {
             members: 16,
             min_members: 4,
             horizon: None,
             min_horizon: 5.0,
+            max_horizon: 60.0,
             rule: DecisionRule::default(),
             seed: 0x5EED,
             threads: 2,
@@ -177,6 +181,9 @@ impl LookaheadConfig {
         if !(self.min_horizon.is_finite() && self.min_horizon > 0.0) {
             return Err(bad("min_horizon"));
         }
+        if !(self.max_horizon.is_finite() && self.max_horizon >= self.min_horizon) {
+            return Err(bad("max_horizon"));
+        }
         if !self.rule.is_valid() {
             return Err(bad("rule"));
         }
@@ -241,7 +248,11 @@ pub fn look_ahead(
             f.validate(now, cfg.max_forecast_age)
                 .map_err(LookaheadError::Forecast)?;
             let end = cfg.horizon.map_or_else(
-                || members::strong_motion_end(f).max(now + cfg.min_horizon),
+                || {
+                    members::strong_motion_end(f)
+                        .min(now + cfg.max_horizon)
+                        .max(now + cfg.min_horizon)
+                },
                 |h| now + h,
             );
             (end, cfg.members)
@@ -430,7 +441,12 @@ fn work(shared: &Shared<'_, '_>, requested: usize) {
             return;
         }
         let started = Instant::now();
-        let row = run_member(shared, &mut engine, k);
+        let row = match run_member(shared, &mut engine, k) {
+            Ok(Some(row)) => Ok(row),
+            // Abandoned at the budget: not a member of the outlook.
+            Ok(None) => return,
+            Err(e) => Err(e),
+        };
         shared
             .member_ns
             .fetch_add(started.elapsed().as_nanos() as u64, Ordering::AcqRel);
@@ -445,12 +461,17 @@ fn work(shared: &Shared<'_, '_>, requested: usize) {
     }
 }
 
-/// Member `k`'s peaks for each action.
+/// Samples between two looks at the budget inside a member.
+const BUDGET_CHECK_EVERY: usize = 64;
+
+/// Member `k`'s peaks for each action; `None` when the budget ran out
+/// during it (the member is abandoned: the look-ahead ends within its
+/// budget whatever a member costs).
 fn run_member(
     shared: &Shared<'_, '_>,
     engine: &mut Engine<'_>,
     k: usize,
-) -> Result<MemberRow, LookaheadError> {
+) -> Result<Option<MemberRow>, LookaheadError> {
     let now = shared.engine.time();
     let drawn;
     let samples: &[(f64, [f64; 3])] = match shared.continuation {
@@ -473,7 +494,11 @@ fn run_member(
         let fed = samples
             .iter()
             .filter(|(t, _)| *t > shared.after && *t <= shared.end);
-        for &(t, a) in fed {
+        for (j, &(t, a)) in fed.enumerate() {
+            let over = |b: Duration| shared.started.elapsed() > b;
+            if j % BUDGET_CHECK_EVERY == 0 && shared.cfg.budget.is_some_and(over) {
+                return Ok(None);
+            }
             engine
                 .push_ground(t, a)
                 .map_err(|error| LookaheadError::Refused {
@@ -484,5 +509,5 @@ fn run_member(
         }
         *row = engine.peaks().values();
     }
-    Ok(rows)
+    Ok(Some(rows))
 }
