@@ -176,12 +176,7 @@ fn step_bench(
 
 fn bench(c: &mut Criterion) {
     let train = train();
-    let consist: Vec<String> = train
-        .cars
-        .iter()
-        .map(|c| train.vehicles[c.vehicle].spec.name.clone())
-        .collect();
-    let consist: Vec<&str> = consist.iter().map(String::as_str).collect();
+    let consist = train.consist();
     let text = railquake_rom::bridge::generate::viaduct(10);
     let reference =
         std::fs::read_to_string(root().join("reduced-models/models/bridges/viaduct-10x32.toml"))
@@ -311,12 +306,7 @@ fn lookahead_bench(c: &mut Criterion) {
     use railquake_core::forecast::{Forecast, LogNormal};
     use railquake_runtime::lookahead::{look_ahead, Continuation, LookaheadConfig};
     let train = train();
-    let consist: Vec<String> = train
-        .cars
-        .iter()
-        .map(|c| train.vehicles[c.vehicle].spec.name.clone())
-        .collect();
-    let consist: Vec<&str> = consist.iter().map(String::as_str).collect();
+    let consist = train.consist();
     let reference =
         std::fs::read_to_string(root().join("reduced-models/models/bridges/viaduct-10x32.toml"))
             .unwrap();

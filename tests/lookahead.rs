@@ -94,19 +94,16 @@ fn a_fork_fed_the_coming_record_predicts_a_plain_run() {
     assert!(outlook.of(TrainAction::Continue).median[0] > pre[0]);
 }
 
+/// A forecast issued at `now`: S waves 3 s later, 4 s of strong motion,
+/// median PGA 2 m/s² and PGV 0.2 m/s, both with `sigma_ln`.
 fn forecast(now: f64, sigma_ln: f64) -> Forecast {
+    let ln = |median: f64| LogNormal { median, sigma_ln };
     Forecast {
         issued: now,
         origin_time: now - 5.0,
         s_arrival: now + 3.0,
-        pga: LogNormal {
-            median: 2.0,
-            sigma_ln,
-        },
-        pgv: LogNormal {
-            median: 0.2,
-            sigma_ln,
-        },
+        pga: ln(2.0),
+        pgv: ln(0.2),
         psa: [None; 4],
         duration: 4.0,
     }

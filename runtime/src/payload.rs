@@ -314,30 +314,16 @@ mod tests {
     /// nanosecond, absent periods as absent).
     #[test]
     fn a_forecast_round_trips_through_its_packet() {
+        let ln = |median: f64, sigma_ln: f64| LogNormal { median, sigma_ln };
+        let mut psa = [None; MAX_FORECAST_PERIODS];
+        psa[0] = Some((1.0, ln(3.0, 0.7)));
         let f = Forecast {
             issued: 12.5,
             origin_time: 4.0,
             s_arrival: 20.25,
-            pga: LogNormal {
-                median: 2.0,
-                sigma_ln: 0.6,
-            },
-            pgv: LogNormal {
-                median: 0.2,
-                sigma_ln: 0.5,
-            },
-            psa: [
-                Some((
-                    1.0,
-                    LogNormal {
-                        median: 3.0,
-                        sigma_ln: 0.7,
-                    },
-                )),
-                None,
-                None,
-                None,
-            ],
+            pga: ln(2.0, 0.6),
+            pgv: ln(0.2, 0.5),
+            psa,
             duration: 12.0,
         };
         assert_eq!(ForecastPacket::from_forecast(3, &f).forecast(), f);

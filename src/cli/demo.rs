@@ -332,14 +332,7 @@ fn predictive_summary(packets: &[AdvisoryPacket], f: &Forecast, cfg: &EngineConf
         .iter()
         .find(|p| p.reactive_level >= Level::ServiceBrake as u8)
         .map(AdvisoryPacket::time);
-    let legacy = packets
-        .iter()
-        .find(|p| p.legacy[0] >= cfg.pga_trigger)
-        .map(AdvisoryPacket::time);
-    let si = packets
-        .iter()
-        .find(|p| p.legacy[1] >= cfg.si_trigger)
-        .map(AdvisoryPacket::time);
+    let [legacy, si] = legacy_times(packets, cfg);
     let lead = |other: Option<f64>| match (predicted, other) {
         (Some(p), Some(o)) => format!("{:+.2} s", o - p),
         _ => "-".into(),
@@ -352,6 +345,17 @@ fn predictive_summary(packets: &[AdvisoryPacket], f: &Forecast, cfg: &EngineConf
         lead(reactive),
         f.s_arrival - f.issued
     );
+}
+
+/// When the legacy PGA (40 gal) and SI triggers first fired.
+fn legacy_times(packets: &[AdvisoryPacket], cfg: &EngineConfig) -> [Option<f64>; 2] {
+    let first = |k: usize, trigger: f64| {
+        packets
+            .iter()
+            .find(|p| p.legacy[k] >= trigger)
+            .map(AdvisoryPacket::time)
+    };
+    [first(0, cfg.pga_trigger), first(1, cfg.si_trigger)]
 }
 
 fn summary(packets: &[AdvisoryPacket], cfg: &EngineConfig) {
@@ -382,14 +386,7 @@ fn summary(packets: &[AdvisoryPacket], cfg: &EngineConfig) {
         "  peaks: D {:.3}  O {:.3}  U {:.3}  H/Hlim {:.3}  car body z {:.2} y {:.2} m/s2",
         p[0], p[1], p[2], p[3], p[4], p[5]
     );
-    let pga = packets
-        .iter()
-        .find(|p| p.legacy[0] >= cfg.pga_trigger)
-        .map(AdvisoryPacket::time);
-    let si = packets
-        .iter()
-        .find(|p| p.legacy[1] >= cfg.si_trigger)
-        .map(AdvisoryPacket::time);
+    let [pga, si] = legacy_times(packets, cfg);
     let at = |t: Option<f64>| t.map_or_else(|| "never".to_string(), |t| format!("t = {t:.2} s"));
     println!(
         "  legacy triggers (reported, not acted on): PGA >= 40 gal {}, SI >= 18 cm/s {} (PGA {:.2} m/s2, SI {:.1} cm/s)",

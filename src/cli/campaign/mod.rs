@@ -78,6 +78,7 @@ pub struct RunArgs {
 }
 
 /// One case of the matrix.
+#[derive(Clone, Copy, Debug)]
 struct Case {
     index: usize,
     record: usize,
@@ -124,6 +125,42 @@ fn case_ground(
     ground_motion(samples, map, Some(pga_g), Some(vertical_ratio))
 }
 
+/// The matrix's cases in order: records × orientations (those a record
+/// has) × speeds × PGA.
+fn matrix(
+    records: &[(String, Vec<Sample>)],
+    orientations: usize,
+    speeds: &[f64],
+    pga: &[f64],
+) -> Vec<Case> {
+    let mut cases = Vec::new();
+    for (record, (_, samples)) in records.iter().enumerate() {
+        let components = samples.first().map_or(1, |s| usize::from(s.components));
+        for across in 0..orientations.min(components.max(1)) {
+            for &speed_kmh in speeds {
+                for &pga_g in pga {
+                    cases.push(Case {
+                        index: cases.len(),
+                        record,
+                        across,
+                        speed_kmh,
+                        pga_g,
+                    });
+                }
+            }
+        }
+    }
+    cases
+}
+
+/// The engine configuration of a matrix: the package's limits at `dt`.
+fn engine_config(pkg: &ModelPackage<'_>, dt: f64) -> EngineConfig {
+    EngineConfig {
+        dt,
+        ..EngineConfig::with_limits(pkg.limits())
+    }
+}
+
 /// How many orientations `--across` asks for.
 fn orientations(across: &str) -> anyhow::Result<usize> {
     match across {
@@ -168,27 +205,8 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
     let pkg = ModelPackage::parse(&model.bytes)
         .map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
     let consist = model.train.consist();
-    let cfg = EngineConfig {
-        dt: m.dt,
-        ..EngineConfig::with_limits(pkg.limits())
-    };
-    let mut cases = Vec::new();
-    for (record, (_, samples)) in records.iter().enumerate() {
-        let components = samples.first().map_or(1, |s| usize::from(s.components));
-        for across in 0..orientations.min(components.max(1)) {
-            for &speed_kmh in &m.speeds {
-                for &pga_g in &m.pga {
-                    cases.push(Case {
-                        index: cases.len(),
-                        record,
-                        across,
-                        speed_kmh,
-                        pga_g,
-                    });
-                }
-            }
-        }
-    }
+    let cfg = engine_config(&pkg, m.dt);
+    let mut cases = matrix(&records, orientations, &m.speeds, &m.pga);
     let total = cases.len();
     if let Some((i, n)) = shard {
         cases.retain(|c| c.index % n == i);

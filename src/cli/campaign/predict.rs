@@ -43,7 +43,7 @@ use serde_json::{json, Value};
 
 use super::fragility::{self, Fragility};
 use super::summary::median;
-use super::{case_ground, load_records, orientations, RunArgs, ACROSS};
+use super::{case_ground, engine_config, load_records, matrix, orientations, RunArgs, ACROSS};
 use crate::cli::matrix::{run_parallel, PEAK_NAMES};
 use crate::cli::record::{horizontal_peak, record_measures, still_before};
 use crate::cli::scenario::{self, Scenario};
@@ -131,13 +131,10 @@ impl Position {
     }
 }
 
-/// One base case: a record, orientation, speed, PGA and position.
+/// One case: a case of the plain matrix, and a train position.
 struct Case {
     index: usize,
-    record: usize,
-    across: usize,
-    speed_kmh: f64,
-    pga_g: f64,
+    base: super::Case,
     position: Position,
 }
 
@@ -205,30 +202,17 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let pkg = ModelPackage::parse(&model.bytes)
         .map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
     let consist = model.train.consist();
-    let cfg = EngineConfig {
-        dt: m.dt,
-        ..EngineConfig::with_limits(pkg.limits())
-    };
-    let mut cases = Vec::new();
-    for (record, (_, samples)) in records.iter().enumerate() {
-        let components = samples.first().map_or(1, |s| usize::from(s.components));
-        for across in 0..orientations.min(components.max(1)) {
-            for &speed_kmh in &m.speeds {
-                for &pga_g in &m.pga {
-                    for &position in &positions {
-                        cases.push(Case {
-                            index: cases.len(),
-                            record,
-                            across,
-                            speed_kmh,
-                            pga_g,
-                            position,
-                        });
-                    }
-                }
-            }
-        }
-    }
+    let cfg = engine_config(&pkg, m.dt);
+    let cases: Vec<Case> = matrix(&records, orientations, &m.speeds, &m.pga)
+        .into_iter()
+        .flat_map(|base| positions.iter().map(move |&position| (base, position)))
+        .enumerate()
+        .map(|(index, (base, position))| Case {
+            index,
+            base,
+            position,
+        })
+        .collect();
     eprintln!(
         "{} cases × {} leads × {} σ, {} members per forecast",
         cases.len(),
@@ -245,17 +229,17 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         vertical_ratio: m.vertical_ratio,
         predict: p,
     };
-    let results = run_parallel(&cases, m.jobs, |c| ctx.run_case(c, &records[c.record]));
+    let results = run_parallel(&cases, m.jobs, |c| ctx.run_case(c, &records[c.base.record]));
     let mut done = Vec::with_capacity(results.len());
     for (c, r) in cases.iter().zip(results) {
         done.push(r.with_context(|| {
             format!(
                 "case {} ({} {} across, {} km/h, {} g, {})",
                 c.index,
-                records[c.record].0,
-                ACROSS[c.across].0,
-                c.speed_kmh,
-                c.pga_g,
+                records[c.base.record].0,
+                ACROSS[c.base.across].0,
+                c.base.speed_kmh,
+                c.base.pga_g,
                 c.position.name()
             )
         })?);
@@ -309,7 +293,7 @@ impl Shared<'_> {
     ) -> anyhow::Result<CaseResult> {
         let p = self.predict;
         let ground = still_before(
-            case_ground(samples, c.across, c.pga_g, self.vertical_ratio)?,
+            case_ground(samples, c.base.across, c.base.pga_g, self.vertical_ratio)?,
             p.leads.iter().fold(0.0f64, |m, l| m.max(*l)) + 1.0,
         );
         let (pga, t_peak) = horizontal_peak(&ground);
@@ -320,7 +304,7 @@ impl Shared<'_> {
         let sc = Scenario::new(
             &ground,
             (self.pkg.track_length(), self.train_length),
-            c.speed_kmh / 3.6,
+            c.base.speed_kmh / 3.6,
             entry.as_deref(),
             None,
             Vec::new(),
@@ -344,9 +328,9 @@ impl Shared<'_> {
         Ok(CaseResult {
             case: c.index,
             record: name.clone(),
-            across: ACROSS[c.across].0,
-            speed_kmh: c.speed_kmh,
-            pga_g: c.pga_g,
+            across: ACROSS[c.base.across].0,
+            speed_kmh: c.base.speed_kmh,
+            pga_g: c.base.pga_g,
             position: c.position,
             psa1_g: psa1 / G,
             peaks,
