@@ -19,6 +19,15 @@ fn the_reference_train_carries_its_brakes() {
         (0.6, 0.8, 1.3)
     );
     assert!((b.caution_speed - 160.0 / 3.6).abs() < 1e-12);
+    // The other reference trains that run in service carry theirs (assumed,
+    // as their descriptions say); the academic load models carry none.
+    for name in ["manchester-8", "xia-test-train"] {
+        let b = common::train(name).brakes;
+        assert!(b.is_some_and(|b| b.is_valid()), "{name}: {b:?}");
+    }
+    for name in ["moving-force", "yang-yau-sprung-mass"] {
+        assert!(common::train(name).brakes.is_none(), "{name}");
+    }
 }
 
 /// A `[brakes]` value out of range is refused with the file and the field.
