@@ -133,3 +133,85 @@ fn a_bad_shard_is_refused() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--shard"));
 }
+
+/// `campaign --predict` on one record: summary.json carries, per lead and
+/// σ, the four deciders with their counts and median lead, and the
+/// fragility fits; the legacy PGA decider stops in every case at lead 0 by
+/// definition, a predictive stop at lead L leads the first 40 gal by L
+/// (the record is preceded by still ground), and every count is within the
+/// cases; a train TOML without brakes is refused by name.
+#[test]
+fn predict_summarises_the_four_deciders() {
+    let out = dir("campaign-predict");
+    ok(campaign(
+        &out,
+        &[
+            "--predict",
+            "--modes",
+            "20",
+            "--leads",
+            "0,5",
+            "--sigmas",
+            "0.3",
+            "--members",
+            "2",
+            "--positions",
+            "on",
+            "--across",
+            "h1",
+        ],
+    ));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let groups = s["groups"].as_array().unwrap();
+    assert_eq!(groups.len(), 2);
+    for g in groups {
+        let cases = g["cases"].as_u64().unwrap();
+        assert_eq!(cases, 2, "{g}");
+        for d in ["predictive", "reactive", "legacy_pga", "legacy_si"] {
+            let v = &g["deciders"][d];
+            for k in ["stops", "unnecessary_stops", "missed_dangers"] {
+                assert!(v[k].as_u64().unwrap() <= cases, "{d}.{k}: {v}");
+            }
+            assert!(v.get("median_lead_s").is_some(), "{d}: {v}");
+        }
+        assert_eq!(g["deciders"]["legacy_pga"]["stops"], cases);
+        assert_eq!(g["deciders"]["legacy_pga"]["median_lead_s"], 0.0);
+        let lead = g["lead_s"].as_f64().unwrap();
+        if let Some(m) = g["deciders"]["predictive"]["median_lead_s"].as_f64() {
+            assert!((m - lead).abs() < 1e-9, "predictive lead {m} at L = {lead}");
+        }
+    }
+    for im in ["pga_g", "psa_1s_g"] {
+        for name in ["derailment_factor", "offload_factor", "unloading_rate"] {
+            let f = &s["fragility"][im][name];
+            assert!(
+                f["median"].is_f64() || f["reason"].is_string(),
+                "{im} {name}: {f}"
+            );
+        }
+    }
+    assert!(out.join("predict.csv").is_file() && out.join("deciders.png").is_file());
+    let nobrakes = dir("campaign-predict-nobrakes");
+    let refused = railquake(&[
+        "campaign",
+        "--predict",
+        "--bridge",
+        "reduced-models/models/bridges/ss32.toml",
+        "--train",
+        "reduced-models/models/trains/moving-force.toml",
+        "--records",
+        "data/ground-motions/fema-p695/farfield-06-RSN174.csv",
+        "--speeds",
+        "300",
+        "--pga",
+        "0.3",
+        "--modes",
+        "4",
+        "--out",
+        nobrakes.to_str().unwrap(),
+    ]);
+    assert!(!refused.status.success());
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(err.contains("[brakes]"), "{err}");
+}
