@@ -587,6 +587,9 @@ fn forecast_reads_a_shakealert_message_for_a_site() {
     std::fs::write(&form, serde_json::to_string(&v).unwrap()).unwrap();
     let again = json(&railquake(&["forecast", form.to_str().unwrap(), "--json"]));
     assert_eq!(again, v);
+    // The bundled example of the form reads, in TOML.
+    let example = json(&railquake(&["forecast", "config/forecast.toml", "--json"]));
+    assert_eq!(example["psa"][0]["period_s"], 1.0);
     std::fs::remove_dir_all(&dir).ok();
     let out = railquake(&["forecast", fixture, "--site", "38.5,-117.6"]);
     assert!(!out.status.success());
