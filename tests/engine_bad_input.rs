@@ -5,8 +5,10 @@
 mod common;
 
 use proptest::prelude::*;
-use railquake_core::advisory::{Health, Level};
-use railquake_core::engine::{Engine, EngineConfig, InputError, TrainState};
+use railquake_core::advisory::{Health, Level, Reasons};
+use railquake_core::engine::{
+    Engine, EngineConfig, EngineError, InputError, Peak, TrainState, SATURATED,
+};
 use railquake_core::package::ModelPackage;
 use std::sync::OnceLock;
 
@@ -63,6 +65,8 @@ fn each_fault_is_typed_and_degrades_the_advisory() {
     // A jump of an hour costs no hour of integration.
     let steps = e.steps();
     assert_eq!(e.push_ground(3602.0, [0.0; 3]), Err(InputError::TimeJump));
+    // Regression: a jump longer than the fault hold cleared its own fault.
+    assert_eq!(e.advisory().health, Health::Degraded);
     assert_eq!(e.steps(), steps);
     e.push_ground(3602.01, [0.0; 3]).unwrap();
     assert_eq!(e.steps(), steps + 10);
@@ -102,11 +106,106 @@ proptest! {
                 }
             }
             t += dt;
-            let _ = e.push_ground(t, [ax, ay, az]);
+            let refused = e.push_ground(t, [ax, ay, az]).is_err();
             let adv = e.advisory();
-            prop_assert!(adv.level >= Level::Clear);
+            // A refused sample leaves the advisory fail-safe at once.
+            if refused {
+                prop_assert!(adv.health == Health::Degraded && adv.level >= Level::Caution, "{adv:?}");
+            }
             let (q, _, _) = e.modal_state();
             prop_assert!(q.iter().all(|v| v.is_finite()));
         }
     }
+}
+
+/// Regression: a record at 1e300 g ran to the end with a healthy status and
+/// D = 6.8. A component beyond the plausible acceleration (4 g by default,
+/// a strong-motion sensor's full scale) is refused as implausible, and the
+/// advisory degrades; 3.9 g is accepted.
+#[test]
+fn a_record_at_1e300_g_is_refused_as_implausible() {
+    let g = 9.80665;
+    let mut e = engine();
+    e.push_ground(0.0, [0.0; 3]).unwrap();
+    e.push_ground(0.01, [0.0, 3.9 * g, 0.0]).unwrap();
+    assert_eq!(e.advisory().health, Health::Ok);
+    assert_eq!(
+        e.push_ground(0.02, [0.0, 1e300 * g, 0.0]),
+        Err(InputError::Implausible)
+    );
+    let a = e.advisory();
+    assert_eq!(a.health, Health::Degraded);
+    assert!(a.level >= Level::Caution);
+    assert!(a.reasons.any(Reasons::IMPLAUSIBLE_INPUT));
+    // The state did not take the sample in.
+    let (q, _, _) = e.modal_state();
+    assert!(q.iter().all(|v| v.abs() < 1.0));
+}
+
+/// Regression: `Peak::offer` ignored a NaN (read as "no exceedance"). A
+/// non-finite value is kept as saturated, far above every limit, and
+/// reported as not finite.
+#[test]
+fn a_nan_indicator_saturates_instead_of_vanishing() {
+    let mut p = Peak::default();
+    assert!(p.offer(0.3, 1.0, 0, 0));
+    assert!(!p.offer(f64::NAN, 2.0, 1, 2));
+    assert_eq!((p.value, p.t, p.car, p.wheelset), (SATURATED, 2.0, 1, 2));
+    assert!(!p.offer(f64::INFINITY, 3.0, 0, 0));
+    assert_eq!(p.value, SATURATED);
+}
+
+/// A configuration or initial state out of range is named with its value
+/// and the range allowed.
+#[test]
+fn bad_configuration_is_named() {
+    let pkg = ModelPackage::parse(bytes()).unwrap();
+    let cfg = EngineConfig {
+        dt: 0.1,
+        ..EngineConfig::with_limits(pkg.limits())
+    };
+    let err = cfg.validate().unwrap_err();
+    assert!(
+        matches!(err, EngineError::Config { field: "dt", value, .. } if value == 0.1),
+        "{err}"
+    );
+    assert!(
+        err.to_string().contains("dt = 0.1") && err.to_string().contains("0.05"),
+        "{err}"
+    );
+    let cfg = EngineConfig {
+        max_ground_acceleration: -1.0,
+        ..EngineConfig::with_limits(pkg.limits())
+    };
+    assert!(matches!(
+        cfg.validate(),
+        Err(EngineError::Config {
+            field: "max_ground_acceleration",
+            ..
+        })
+    ));
+    let start = TrainState {
+        t: 0.0,
+        s_head: 0.0,
+        speed: f64::NAN,
+        acceleration: 0.0,
+    };
+    let err = Engine::new(
+        pkg,
+        &["manchester"],
+        EngineConfig::with_limits(pkg.limits()),
+        start,
+    )
+    .err()
+    .unwrap();
+    assert!(
+        matches!(
+            err,
+            EngineError::Config {
+                field: "train.speed",
+                ..
+            }
+        ),
+        "{err}"
+    );
 }

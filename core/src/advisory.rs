@@ -97,6 +97,9 @@ impl Reasons {
     /// A forecast, or the look-ahead on it, was refused: the decision is
     /// the reactive one, degraded.
     pub const FORECAST_REFUSED: u32 = 1 << 16;
+    /// A ground sample beyond the plausible acceleration (the sensor's full
+    /// scale) was refused.
+    pub const IMPLAUSIBLE_INPUT: u32 = 1 << 17;
 
     /// Set of the safety indicators.
     pub const INDICATORS: u32 =
@@ -104,6 +107,7 @@ impl Reasons {
     /// Set of the health faults.
     pub const FAULTS: u32 = Self::STALE_STREAM
         | Self::NON_FINITE_INPUT
+        | Self::IMPLAUSIBLE_INPUT
         | Self::SEQUENCE_GAP
         | Self::OUT_OF_ORDER
         | Self::NUMERICAL_DIVERGENCE;

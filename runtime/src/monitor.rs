@@ -13,7 +13,7 @@ use crate::payload::{AdvisoryPacket, INDICATORS};
 use crate::services::{Names, Receiver, TransportError};
 
 /// The names of the `Reasons` bits, in bit order.
-const REASON_NAMES: [(u32, &str); 17] = [
+const REASON_NAMES: [(u32, &str); 18] = [
     (Reasons::DERAILMENT, "derailment factor"),
     (Reasons::OFFLOAD, "offload factor"),
     (Reasons::UNLOADING, "wheel unloading"),
@@ -31,6 +31,7 @@ const REASON_NAMES: [(u32, &str); 17] = [
     (Reasons::LIMIT_EXCEEDED, "limit exceeded"),
     (Reasons::PREDICTED, "predicted by the look-ahead"),
     (Reasons::FORECAST_REFUSED, "forecast refused"),
+    (Reasons::IMPLAUSIBLE_INPUT, "implausible input"),
 ];
 
 /// "Ok" or "Degraded" for a packet's health byte.

@@ -25,12 +25,19 @@ pub struct EngineConfig {
     pub coupling_tolerance: f64,
     /// Iteration limit of the coupled solve.
     pub max_coupling_iterations: u32,
+    /// Largest plausible ground acceleration component \[m/s²\] (the
+    /// sensor's full scale): a sample beyond it is refused as implausible.
+    pub max_ground_acceleration: f64,
 }
+
+/// Standard gravity \[m/s²\].
+const G: f64 = 9.80665;
 
 impl EngineConfig {
     /// Defaults (README, "The core engine") with the package's limits: dt = 1 ms, 40 gal,
     /// 18 cm/s, gaps over 0.5 s are time jumps, faults hold 2 s, coupling
-    /// tolerance 1e-10 in at most 50 iterations.
+    /// tolerance 1e-8 in at most 50 iterations, samples beyond 4 g (a
+    /// strong-motion sensor's common full scale) implausible.
     pub fn with_limits(limits: Limits) -> Self {
         Self {
             dt: 1e-3,
@@ -42,46 +49,76 @@ impl EngineConfig {
             fault_hold: 2.0,
             coupling_tolerance: 1e-8,
             max_coupling_iterations: 50,
+            max_ground_acceleration: 4.0 * G,
         }
     }
 
-    /// Checks every field.
+    /// Checks every field; the first out of range is named with its value
+    /// and the range allowed.
     pub fn validate(&self) -> Result<(), EngineError> {
-        let others = [
-            self.dt,
-            self.pga_trigger,
-            self.si_trigger,
-            self.max_sample_gap,
-            self.coupling_tolerance,
-        ];
-        if self
-            .limits
-            .values()
-            .iter()
-            .chain(&others)
-            .any(|v| v.is_nan() || *v <= 0.0 || v.is_infinite())
-            || self.dt > 0.05
-            || self.fault_hold.is_nan()
-            || self.fault_hold < 0.0
-            || self.max_coupling_iterations == 0
-        {
-            return Err(EngineError::BadConfig);
+        let out = |field: &'static str, value: f64, allowed: &'static str| {
+            Err(EngineError::Config {
+                field,
+                value,
+                allowed,
+            })
+        };
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        if !(positive(self.dt) && self.dt <= 0.05) {
+            return out("dt", self.dt, "0 < dt <= 0.05 s");
+        }
+        let l = &self.limits;
+        for (field, v) in [
+            ("limits.derailment_factor", l.derailment_factor),
+            ("limits.offload_factor", l.offload_factor),
+            ("limits.unloading_rate", l.unloading_rate),
+            (
+                "limits.lateral_axle_force_ratio",
+                l.lateral_axle_force_ratio,
+            ),
+            ("limits.carbody_acc_z", l.carbody_acc_z),
+            ("limits.carbody_acc_y", l.carbody_acc_y),
+            ("pga_trigger", self.pga_trigger),
+            ("si_trigger", self.si_trigger),
+            ("max_sample_gap", self.max_sample_gap),
+            ("coupling_tolerance", self.coupling_tolerance),
+            ("max_ground_acceleration", self.max_ground_acceleration),
+        ] {
+            if !positive(v) {
+                return out(field, v, "a positive finite number");
+            }
+        }
+        if !(self.fault_hold.is_finite() && self.fault_hold >= 0.0) {
+            return out("fault_hold", self.fault_hold, "a finite number >= 0 s");
+        }
+        if self.max_coupling_iterations == 0 {
+            return out("max_coupling_iterations", 0.0, "at least 1");
         }
         if !self.advisory.is_valid() {
-            return Err(EngineError::BadConfig);
+            return out(
+                "advisory",
+                self.advisory.caution,
+                "0 < caution <= service <= emergency, hold_s >= 0",
+            );
         }
         Ok(())
     }
 }
 
 /// Why an engine could not be built.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum EngineError {
     /// The package was rejected.
     Package(PackageError),
-    /// A configuration value is out of range (dt ≤ 0 or > 50 ms, a limit ≤ 0,
-    /// thresholds out of order, …).
-    BadConfig,
+    /// A configuration or initial-state value is out of range.
+    Config {
+        /// The field.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// What is allowed.
+        allowed: &'static str,
+    },
     /// A car names a vehicle type the package does not hold.
     UnknownVehicle {
         /// Index of the car in the consist.
@@ -110,7 +147,11 @@ impl core::fmt::Display for EngineError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             Self::Package(e) => write!(f, "model package: {e}"),
-            Self::BadConfig => write!(f, "engine configuration out of range"),
+            Self::Config {
+                field,
+                value,
+                allowed,
+            } => write!(f, "engine configuration: {field} = {value} is out of range ({allowed})"),
             Self::UnknownVehicle { car } => {
                 write!(f, "car {car}: vehicle type not in the model package (package does not match the consist)")
             }
@@ -152,12 +193,15 @@ pub enum InputError {
     TimeJump,
     /// A train state with negative speed.
     BadTrainState,
+    /// A component beyond the plausible ground acceleration.
+    Implausible,
 }
 
 impl core::fmt::Display for InputError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         let s = match self {
             Self::NonFinite => "sample not finite",
+            Self::Implausible => "sample beyond the plausible ground acceleration",
             Self::OutOfOrder => "sample out of order",
             Self::Duplicate => "duplicate sample",
             Self::TimeJump => "time jump in the input",

@@ -43,7 +43,7 @@ mod vehicle;
 pub mod wheelset;
 
 pub use config::{EngineConfig, EngineError, InputError};
-pub use peaks::{assessment, Peak, Peaks, StepIndicators};
+pub use peaks::{assessment, Peak, Peaks, StepIndicators, SATURATED};
 pub use placement::unbalanced_acceleration;
 pub use train::{BrakeCommand, Brakes, TrainAction, TrainMotion, TrainState};
 
@@ -123,20 +123,27 @@ impl<'a> Engine<'a> {
         cfg: EngineConfig,
         train: TrainState,
     ) -> Result<Self, EngineError> {
-        if train.speed.is_nan()
-            || train.speed < 0.0
-            || ![train.t, train.s_head, train.acceleration]
-                .iter()
-                .all(|v| v.is_finite())
-        {
-            cfg.validate()?;
-            return Err(if consist.len() > MAX_CARS {
-                EngineError::ConsistTooLarge
-            } else {
-                EngineError::BadConfig
+        let model = EngineModel::new(pkg, consist, cfg)?;
+        for (field, value) in [
+            ("train.t", train.t),
+            ("train.s_head", train.s_head),
+            ("train.acceleration", train.acceleration),
+        ] {
+            if !value.is_finite() {
+                return Err(EngineError::Config {
+                    field,
+                    value,
+                    allowed: "a finite number",
+                });
+            }
+        }
+        if !(train.speed.is_finite() && train.speed >= 0.0) {
+            return Err(EngineError::Config {
+                field: "train.speed",
+                value: train.speed,
+                allowed: "a finite speed >= 0 m/s",
             });
         }
-        let model = EngineModel::new(pkg, consist, cfg)?;
         if let BridgeBasis::Local(lb) = &model.bridge {
             if !local::factor_solves_matrices(lb) {
                 return Err(model::factor_mismatch());
@@ -331,6 +338,13 @@ impl<'a> Engine<'a> {
             self.assess_only();
             return Err(InputError::NonFinite);
         }
+        if a.iter()
+            .any(|v| v.abs() > self.model.cfg.max_ground_acceleration)
+        {
+            self.fault(Reasons::IMPLAUSIBLE_INPUT);
+            self.assess_only();
+            return Err(InputError::Implausible);
+        }
         let Some((t_prev, a_prev)) = self.state.last_sample else {
             self.state.last_sample = Some((t, a));
             self.state.triggers.push(t, [a[0], a[1]]);
@@ -355,10 +369,12 @@ impl<'a> Engine<'a> {
             // The ground motion of the gap is unknown: do not invent it (nor
             // spend the time integrating a long gap). The state is held, the
             // clock moves to the new sample, the advisory degrades.
-            self.fault(Reasons::SEQUENCE_GAP);
             let dt = self.model.cfg.dt;
             self.state.t_start = t - self.state.steps as f64 * dt;
             self.state.t = t;
+            // The fault holds from the new clock (from the old one, a jump
+            // longer than the hold would clear it at once).
+            self.fault(Reasons::SEQUENCE_GAP);
             self.state.last_sample = Some((t, a));
             self.state.triggers.resume(t, [a[0], a[1]]);
             self.assess_only();
@@ -434,10 +450,17 @@ impl<'a> Engine<'a> {
                 ty.finish(car, &self.model.nm, moved);
             }
         }
-        if !outcome.converged || !outcome.finite {
+        let cars_finite = (0..self.model.n_cars).all(|c| {
+            self.model
+                .car(c)
+                .zip(self.state.cars.get(c))
+                .is_none_or(|((_, ty), car)| car.is_finite(ty.nf))
+        });
+        let finite = outcome.finite && cars_finite;
+        if !outcome.converged || !finite {
             self.fault(Reasons::NUMERICAL_DIVERGENCE);
         }
-        if outcome.finite {
+        if finite {
             for c in 0..self.model.n_cars {
                 if let (Some((_, ty)), Some(car)) = (self.model.car(c), self.state.cars.get_mut(c))
                 {
@@ -457,6 +480,7 @@ impl<'a> Engine<'a> {
     fn evaluate_indicators(&mut self, t: f64, iterations: u32) {
         let mut contact_lost = self.state.contact_lost;
         let mut worst = Peaks::default();
+        let mut finite = true;
         let mut w_index = 0;
         let mut new_losses = 0;
         for c in 0..self.model.n_cars {
@@ -473,7 +497,7 @@ impl<'a> Engine<'a> {
                     r,
                     ty.statics_w.get(j).unwrap_or(&WheelsetStatics::default()),
                 );
-                worst.offer_wheelset(&wi, t, c, j);
+                finite &= worst.offer_wheelset(&wi, t, c, j);
                 if let Some(lost) = contact_lost.get_mut(w_index + j) {
                     if wi.contact_loss && !*lost {
                         new_losses += 1;
@@ -490,10 +514,15 @@ impl<'a> Engine<'a> {
                 for (p, point) in ty.rows.chunks_exact(2).enumerate().take(ty.points) {
                     let ay = dot(point.first()) + self.state.a_now[1];
                     let az = dot(point.get(1)) + self.state.a_now[2];
-                    worst.offer_carbody(ay, az, t, c, p);
+                    finite &= worst.offer_carbody(ay, az, t, c, p);
                 }
             }
             w_index += ty.nt;
+        }
+        if !finite {
+            // A value the model could not compute is saturated (an
+            // exceedance) and the model is at fault.
+            self.fault(Reasons::NUMERICAL_DIVERGENCE);
         }
         self.state.contact_lost = contact_lost;
         worst.contact_loss_events = new_losses;

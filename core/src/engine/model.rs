@@ -141,7 +141,11 @@ impl<'a> EngineModel<'a> {
             .zip(b.gamma.iter_mut())
             .zip(b.diag.iter_mut());
         for (m, ((cm, g), d)) in slots.enumerate().take(n) {
-            let info = pkg.mode(m).ok_or(EngineError::BadConfig)?;
+            let info = pkg.mode(m).ok_or(EngineError::Config {
+                field: "mode",
+                value: m as f64,
+                allowed: "a mode the package holds",
+            })?;
             let (w, c) = (info.omega, 2.0 * info.zeta * info.omega);
             *cm = c;
             *g = info.participation;

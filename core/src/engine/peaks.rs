@@ -19,9 +19,18 @@ pub struct Peak {
     pub wheelset: usize,
 }
 
+/// What a non-finite indicator is taken as: far above every limit, so that
+/// a value the model could not compute reads as an exceedance, never as
+/// "no exceedance" (and stays a number in every output).
+pub const SATURATED: f64 = 1e9;
+
 impl Peak {
-    /// Keeps `value` (with where and when) if it exceeds the peak so far.
-    pub fn offer(&mut self, value: f64, t: f64, car: usize, wheelset: usize) {
+    /// Keeps `value` (with where and when) if it exceeds the peak so far; a
+    /// NaN or infinite value is kept as [`SATURATED`]. Returns whether
+    /// `value` was finite.
+    pub fn offer(&mut self, value: f64, t: f64, car: usize, wheelset: usize) -> bool {
+        let finite = value.is_finite();
+        let value = if finite { value } else { SATURATED };
         if value > self.value {
             *self = Self {
                 value,
@@ -30,6 +39,7 @@ impl Peak {
                 wheelset,
             };
         }
+        finite
     }
 }
 
@@ -67,19 +77,30 @@ impl Peaks {
     }
 
     /// Offers wheelset `ws` of car `car` at time t.
-    pub fn offer_wheelset(&mut self, wi: &WheelsetIndicators, t: f64, car: usize, ws: usize) {
-        self.derailment.offer(wi.derailment, t, car, ws);
-        self.offload.offer(wi.offload, t, car, ws);
-        self.unloading.offer(wi.unloading, t, car, ws);
-        self.lateral_force_ratio
+    /// Returns whether every indicator was finite.
+    pub fn offer_wheelset(
+        &mut self,
+        wi: &WheelsetIndicators,
+        t: f64,
+        car: usize,
+        ws: usize,
+    ) -> bool {
+        let d = self.derailment.offer(wi.derailment, t, car, ws);
+        let o = self.offload.offer(wi.offload, t, car, ws);
+        let u = self.unloading.offer(wi.unloading, t, car, ws);
+        let h = self
+            .lateral_force_ratio
             .offer(wi.lateral_force_ratio, t, car, ws);
+        d && o && u && h
     }
 
     /// Offers the absolute car-body accelerations (lateral `ay`, vertical
     /// `az`, m/s²) at output point `point` of car `car`.
-    pub fn offer_carbody(&mut self, ay: f64, az: f64, t: f64, car: usize, point: usize) {
-        self.carbody_acc_y.offer(ay.abs(), t, car, point);
-        self.carbody_acc_z.offer(az.abs(), t, car, point);
+    /// Returns whether both were finite.
+    pub fn offer_carbody(&mut self, ay: f64, az: f64, t: f64, car: usize, point: usize) -> bool {
+        let y = self.carbody_acc_y.offer(ay.abs(), t, car, point);
+        let z = self.carbody_acc_z.offer(az.abs(), t, car, point);
+        y && z
     }
 
     /// Running peaks: keeps each of `step`'s values that exceeds its peak so

@@ -367,6 +367,15 @@ impl CarState {
         on_bridge: false,
     };
 
+    /// Whether the step's candidate (first `nf` DOFs) and its rail forces
+    /// are finite numbers.
+    pub(super) fn is_finite(&self, nf: usize) -> bool {
+        [&self.x1, &self.xd1, &self.xdd1]
+            .iter()
+            .all(|v| v.iter().take(nf).all(|x| x.is_finite()))
+            && self.r.iter().all(|x| x.is_finite())
+    }
+
     /// Makes the step's candidate the state (first `nf` DOFs).
     pub(super) fn commit(&mut self, nf: usize) {
         for (to, from) in [
