@@ -188,3 +188,28 @@ fn moving_force_carries_its_load() {
     assert!(v.free.is_empty());
     assert_eq!(v.static_loads, vec![[0.0, 100e3, 0.0]]);
 }
+
+/// Regression: a vehicle whose TOML names no output point reported car-body
+/// accelerations of 0 (and so never met the comfort limits). Every vehicle
+/// with a free body reports at least one point; without named points it is
+/// the heaviest free body's centre of gravity, whose rows pick that body's
+/// own lateral and vertical DOFs with weight 1 (a point at the CG moves
+/// with the body's translation, whatever its rotations).
+#[test]
+fn every_vehicle_with_a_free_body_reports_car_body_accelerations() {
+    for name in ALL {
+        let v = vehicle(name);
+        let spec: VehicleSpec = toml::from_str(
+            &std::fs::read_to_string(models_dir().join(format!("vehicles/{name}.toml"))).unwrap(),
+        )
+        .unwrap();
+        let has_free = spec.bodies.iter().any(|b| b.follows == Follows::Free);
+        assert_eq!(!v.outputs.is_empty(), has_free, "{name}");
+    }
+    let v = vehicle("sprung-mass");
+    assert_eq!(v.outputs.len(), 1);
+    let (label, lateral, vertical) = &v.outputs[0];
+    assert_eq!(label, "mass_cg");
+    assert!((vertical.sum() - 1.0).abs() < 1e-12 && vertical.iter().all(|w| *w == 0.0 || *w == 1.0));
+    assert!(lateral.iter().all(|w| *w == 0.0 || *w == 1.0));
+}

@@ -18,7 +18,7 @@ use std::collections::HashMap;
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
-use super::spec::{Dof, Follows, VehicleSpec};
+use super::spec::{Dof, Follows, OutputSpec, VehicleSpec};
 use crate::kinematics::{point_map, rigid_mass};
 use crate::GRAVITY;
 
@@ -296,9 +296,28 @@ impl VehicleModel {
                 3,
                 |r, d| if free[r].1.index() == d { 1.0 } else { 0.0 },
             );
+        // Without named points, the car body's centre of gravity: the
+        // heaviest free body's (every vehicle reports car-body accelerations,
+        // so the comfort limits are never silently 0).
+        let default_point: Vec<OutputSpec> = if spec.outputs.is_empty() {
+            spec.bodies
+                .iter()
+                .filter(|b| b.follows == Follows::Free)
+                .max_by(|a, b| a.mass.total_cmp(&b.mass))
+                .map(|b| OutputSpec {
+                    name: format!("{}_cg", b.name),
+                    body: b.name.clone(),
+                    at: b.cg,
+                })
+                .into_iter()
+                .collect()
+        } else {
+            Vec::new()
+        };
         let outputs = spec
             .outputs
             .iter()
+            .chain(&default_point)
             .map(|o| {
                 let b = index[o.body.as_str()];
                 let g = point_map(Vector3::from(o.at) - Self::reference_point(&spec, b));
