@@ -210,6 +210,8 @@ fn every_vehicle_with_a_free_body_reports_car_body_accelerations() {
     assert_eq!(v.outputs.len(), 1);
     let (label, lateral, vertical) = &v.outputs[0];
     assert_eq!(label, "mass_cg");
-    assert!((vertical.sum() - 1.0).abs() < 1e-12 && vertical.iter().all(|w| *w == 0.0 || *w == 1.0));
+    assert!(
+        (vertical.sum() - 1.0).abs() < 1e-12 && vertical.iter().all(|w| *w == 0.0 || *w == 1.0)
+    );
     assert!(lateral.iter().all(|w| *w == 0.0 || *w == 1.0));
 }
