@@ -47,19 +47,26 @@ fn modes_json_has_the_contract_keys() {
     ]));
     let modes = v["modes"].as_array().unwrap();
     assert_eq!(modes.len(), 12);
-    for m in modes {
-        for key in [
-            "n",
-            "freq_hz",
-            "damping_ratio",
-            "participation",
-            "effective_mass_ratio",
-            "dominant",
-        ] {
-            assert!(m.get(key).is_some(), "missing {key}");
-        }
+    // Each key with a value in its range: n counts from 1, frequencies rise,
+    // Rayleigh damping ratios are small and positive, effective-mass
+    // ratios are fractions, the dominant direction is one of four.
+    let mut last_freq = 0.0;
+    for (i, m) in modes.iter().enumerate() {
+        assert_eq!(m["n"].as_u64(), Some(i as u64 + 1), "{m}");
+        let f = m["freq_hz"].as_f64().unwrap();
+        assert!(f > 0.0 && f >= last_freq, "{m}");
+        last_freq = f;
+        let zeta = m["damping_ratio"].as_f64().unwrap();
+        assert!(zeta > 0.0 && zeta < 0.2, "{m}");
+        assert!(
+            ["vertical", "lateral", "longitudinal", "torsion"]
+                .contains(&m["dominant"].as_str().unwrap()),
+            "{m}"
+        );
         for d in ["x", "y", "z"] {
-            assert!(m["participation"][d].is_number() && m["effective_mass_ratio"][d].is_number());
+            assert!(m["participation"][d].as_f64().unwrap().is_finite(), "{m}");
+            let r = m["effective_mass_ratio"][d].as_f64().unwrap();
+            assert!((0.0..=1.0 + 1e-9).contains(&r), "{m}");
         }
     }
     let first_vertical = modes.iter().find(|m| m["dominant"] == "vertical").unwrap();
@@ -221,6 +228,25 @@ fn check_simulate_outputs(model: &str) {
     ] {
         assert!(s.get(key).is_some(), "summary.json lacks {key}");
     }
+    // Values in their ranges: peaks are non-negative numbers (the record
+    // moves the train: D is not 0), the advisory a level's name, the step
+    // the default.
+    for key in [
+        "peak_derailment_factor",
+        "peak_offload_factor",
+        "peak_unloading_rate",
+        "peak_lateral_axle_force_ratio",
+        "peak_carbody_acc_z",
+        "peak_carbody_acc_y",
+    ] {
+        let v = s[key].as_f64().unwrap();
+        assert!(v.is_finite() && v >= 0.0, "{key} = {v}");
+    }
+    assert!(s["peak_derailment_factor"].as_f64().unwrap() > 0.0);
+    assert!(["Clear", "Caution", "ServiceBrake", "EmergencyBrake"]
+        .contains(&s["max_advisory"].as_str().unwrap()));
+    assert_eq!(s["dt"].as_f64(), Some(1e-3));
+    assert!(s["realtime_factor"].as_f64().unwrap() > 0.0);
     assert_eq!(s["model"], model);
     assert!(
         s["observations"]["midspan"]["peak_disp_z"]
@@ -228,8 +254,18 @@ fn check_simulate_outputs(model: &str) {
             .unwrap()
             > 0.0
     );
+    // Each level's first time: null (never) or a time within the run, in
+    // the levels' order.
+    let mut previous = 0.0;
     for level in ["Caution", "ServiceBrake", "EmergencyBrake"] {
-        assert!(s["first_advisory_time_s"].get(level).is_some());
+        let t = &s["first_advisory_time_s"][level];
+        match t.as_f64() {
+            Some(t) => {
+                assert!((previous..=12.0).contains(&t), "{level} at {t}");
+                previous = t;
+            }
+            None => assert!(t.is_null(), "{level}: {t}"),
+        }
     }
     // PGA scaled to 0.2 g of the horizontal (single) component.
     assert!((s["legacy"]["pga_mps2"].as_f64().unwrap() - 0.2 * 9.80665).abs() < 1e-9);
@@ -400,6 +436,11 @@ fn spectrum_json_has_the_contract_keys() {
     assert!(components[1]["railway_si_cmps"].as_f64().unwrap() > 0.0);
     let bad = railquake(&["spectrum", "Cargo.toml", "--out", out]);
     assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        err.contains("Cargo.toml") && err.contains("fewer than two samples"),
+        "{err}"
+    );
     let bad = railquake(&[
         "spectrum",
         "data/ground-motions/el-centro-1940/elcentro-ns-chopra.csv",
@@ -530,6 +571,13 @@ fn rotating_to_the_track_matches_the_component_map() {
         &["--track-azimuth", "90", "--components", "h1=y"],
     );
     assert!(!conflict.status.success());
+    let err = String::from_utf8_lossy(&conflict.stderr);
+    assert!(
+        err.contains("--track-azimuth")
+            && err.contains("--components")
+            && err.contains("cannot be used with"),
+        "{err}"
+    );
 }
 
 /// `simulate --scale-psa 1.0,0.05,0.4`: the lateral ground acceleration the
@@ -598,4 +646,46 @@ fn forecast_reads_a_shakealert_message_for_a_site() {
         err.contains("no predicted contour covers the site"),
         "{err}"
     );
+}
+
+/// The reference scenario (README, "Worked example") ends in the same
+/// state, bit for bit, in two fresh processes, and that state is the
+/// golden one: a change of the engine's arithmetic (or of the package
+/// builder's) changes this hash, and the commit that makes it says why and
+/// updates it. Two runs in one process could share a cache or a static;
+/// two processes share nothing but the files.
+#[test]
+fn the_reference_scenario_ends_in_its_golden_state() {
+    const GOLDEN: &str = "eb28bdd92cb4e539d7f4b8fc7c6b15e3a687e234be1364d632f12420354b0ede";
+    for run in ["golden-a", "golden-b"] {
+        let dir = tempdir(run);
+        let out = railquake(&[
+            "simulate",
+            "--bridge",
+            "reduced-models/models/bridges/viaduct-10x32.toml",
+            "--train",
+            "reduced-models/models/trains/crh380a-8.toml",
+            "--speed",
+            "300",
+            "--record",
+            "data/ground-motions/fema-p695/farfield-06-RSN174.csv",
+            "--components",
+            "h1=y,h2=x",
+            "--vertical-ratio",
+            "0.6667",
+            "--pga",
+            "0.3",
+            "--modes",
+            "60",
+            "--dt",
+            "0.001",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        assert_ok(&out);
+        let s: Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(s["state_sha256"], GOLDEN, "{run}");
+    }
 }

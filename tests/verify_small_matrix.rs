@@ -53,11 +53,11 @@ fn reduced_model_is_within_the_stated_tolerances_of_the_full_model() {
         ] {
             let (a, b) = (r[key].as_f64().unwrap(), f[key].as_f64().unwrap());
             assert!(b > 0.05, "{key}: the full model barely moved ({b})");
-            let ok = if b < 0.4 {
-                (a - b).abs() <= 0.02
-            } else {
-                (a / b - 1.0).abs() <= 0.05
-            };
+            // 2 % relative: the accuracy the reduced model is held to against
+            // independent references; 60 modes measured within 0.5 % of the
+            // full model on six far-field records (README, "Reduced against
+            // full"). An absolute band would pass a 40 % error on D = 0.05.
+            let ok = (a / b - 1.0).abs() <= 0.02;
             assert!(ok, "{}: {key} reduced {a} full {b}", c["record"]);
         }
         let observations = f["observations"].as_object().unwrap();

@@ -320,7 +320,7 @@ mod tests {
         let mut m = AdvisoryMachine::new(AdvisoryConfig::default());
         let a = m.update(0.0, &ratio(1.2));
         assert_eq!(a.level, Level::EmergencyBrake);
-        assert!(a.reasons.any(Reasons::LIMIT_EXCEEDED | Reasons::DERAILMENT));
+        assert!(a.reasons.any(Reasons::LIMIT_EXCEEDED) && a.reasons.any(Reasons::DERAILMENT));
         assert_eq!(m.update(100.0, &ratio(0.0)).level, Level::EmergencyBrake);
         m.reset();
         assert_eq!(m.update(101.0, &ratio(0.0)).level, Level::Clear);

@@ -199,6 +199,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     };
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let mut state_hash = None;
     let (outcome, model) = if args.full {
         let Some(text) = bridge_toml else {
             bail!("--full needs --bridge (the full model is the FE model of the bridge TOML)")
@@ -212,11 +213,14 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     } else {
         let mut engine =
             Engine::new(pkg, &consist, cfg, sc.start()).map_err(|e| anyhow::anyhow!("{e}"))?;
-        (scenario::run(&mut engine, &sc, &cfg, |_| ())?, "reduced")
+        let outcome = scenario::run(&mut engine, &sc, &cfg, |_| ())?;
+        state_hash = Some(state_sha256(&engine));
+        (outcome, "reduced")
     };
     let mut summary = outcome.summary(&sc, model, pkg.mode_count(), args.dt);
     if !args.full {
         super::basis::add_fields(&mut summary, &pkg);
+        summary["state_sha256"] = json!(state_hash);
     }
     summary["record"] = json!(args.record.as_ref().map(|p| p.display().to_string()));
     let write = |name: &str, text: &str| -> anyhow::Result<()> {
@@ -227,6 +231,27 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     write("timeseries.csv", &outcome.timeseries_csv(&sc))?;
     print_summary(&summary, &args.out);
     Ok(())
+}
+
+/// SHA-256 of the engine's final state, bit for bit: the bridge
+/// coordinates' x, ẋ, ẍ, then each car's free DOFs' (little-endian f64).
+/// Two runs agree on it only if they did the same arithmetic.
+fn state_sha256(engine: &Engine<'_>) -> String {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    let mut add = |v: &[f64]| v.iter().for_each(|x| h.update(x.to_bits().to_le_bytes()));
+    let (x, xd, xdd) = engine.modal_state();
+    for v in [x, xd, xdd] {
+        add(v);
+    }
+    for c in 0..engine.car_count() {
+        if let Some((x, xd, xdd)) = engine.car_state(c) {
+            for v in [x, xd, xdd] {
+                add(v);
+            }
+        }
+    }
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
 fn print_summary(s: &Value, out: &Path) {
