@@ -259,7 +259,7 @@ impl AdvisoryMachine {
                 cur
             }
         };
-        self.current = Advisory {
+        let next = Advisory {
             level,
             health: if a.faults != 0 {
                 Health::Degraded
@@ -268,11 +268,22 @@ impl AdvisoryMachine {
             },
             reasons: Reasons(reasons),
         };
+        if next.level != self.current.level || next.health != self.current.health {
+            log::info!(
+                "t = {t:.3} s: advisory {} -> {}, {:?} (reasons {:#x})",
+                self.current.level.name(),
+                level.name(),
+                next.health,
+                reasons
+            );
+        }
+        self.current = next;
         self.current
     }
 
     /// Releases a latched `EmergencyBrake` (an explicit operator reset).
     pub fn reset(&mut self) {
+        log::info!("advisory reset from {}", self.current.level.name());
         self.current.level = Level::Clear;
         self.below_since = None;
     }

@@ -149,18 +149,34 @@ impl Running<'_> {
         stats: &mut ServiceStats,
     ) -> Result<(), TransportError> {
         let engine = &mut self.bridge.engine;
-        if p.validate().is_err() {
+        if let Err(e) = p.validate() {
+            log::warn!(
+                "{}: ground packet {} refused: {e}",
+                self.bridge.name,
+                p.sequence
+            );
             stats.invalid += 1;
             engine.report_fault(Reasons::NON_FINITE_INPUT);
             return self.publish(out, stats);
         }
         match self.next_sequence {
             Some(next) if p.sequence < next => {
+                log::warn!(
+                    "{}: ground packet {} out of order (expected {next})",
+                    self.bridge.name,
+                    p.sequence
+                );
                 stats.out_of_order += 1;
                 engine.report_fault(Reasons::OUT_OF_ORDER);
                 return self.publish(out, stats);
             }
             Some(next) if p.sequence > next => {
+                log::warn!(
+                    "{}: {} ground packet(s) missing before {}",
+                    self.bridge.name,
+                    p.sequence - next,
+                    p.sequence
+                );
                 stats.gaps += p.sequence - next;
                 engine.report_fault(Reasons::SEQUENCE_GAP);
             }
@@ -300,6 +316,11 @@ pub fn serve(
         };
         guards.push((ground, train, forecast));
     }
+    log::info!(
+        "decision service: {} bridge(s) under {}",
+        running.len(),
+        names.advisory("*")
+    );
     ready.store(true, Ordering::Release);
     let mut stats = ServiceStats::default();
     let mut events: Vec<(usize, Wake)> = Vec::new();
@@ -344,6 +365,7 @@ pub fn serve(
                         }
                     }
                     Wake::Stale => {
+                        log::warn!("{}: ground stream stale", r.bridge.name);
                         stats.stale += 1;
                         r.bridge.engine.report_fault(Reasons::STALE_STREAM);
                         r.publish(&s.out, &mut stats)?;

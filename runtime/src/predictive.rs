@@ -101,6 +101,7 @@ impl Predictive {
     }
 
     fn refuse(&mut self, now: f64, why: String) {
+        log::warn!("t = {now:.2} s: prediction refused: {why}");
         self.refused_until = Some(now + REFUSAL_HOLD);
         self.last_refusal = Some(why);
     }
@@ -118,6 +119,12 @@ impl Predictive {
         });
         match checked {
             Ok(()) => {
+                log::info!(
+                    "forecast at t = {now:.2} s: PGA {:.2} m/s2 (sigma_ln {}), S waves at {:.2} s",
+                    f.pga.median,
+                    f.pga.sigma_ln,
+                    f.s_arrival
+                );
                 self.forecast = Some(f);
                 self.fresh = true;
                 self.refused_until = None;
@@ -199,6 +206,14 @@ impl Predictive {
         self.pending = None;
         match result {
             Ok(o) => {
+                log::info!(
+                    "outlook forked at t = {:.2} s: {:?} on {} members in {:.2} s; P(exceedance) {:?}",
+                    o.now,
+                    o.recommended,
+                    o.members,
+                    o.wall_s,
+                    o.actions.map(|a| a.p_danger)
+                );
                 self.stats.outlooks += 1;
                 let level = level_of(o.recommended);
                 let until = o.horizon_end;

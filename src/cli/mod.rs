@@ -30,6 +30,28 @@ use clap::{Parser, Subcommand};
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// More log output on stderr: -v advisory changes and service events,
+    /// -vv debug, -vvv trace (RUST_LOG, e.g. `railquake_runtime=info`,
+    /// overrides). Without it only warnings (faults, refused input).
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
+}
+
+/// Installs the logger: the level from `-v`, unless RUST_LOG says more.
+fn install_logger(verbose: u8) {
+    let level = match verbose {
+        0 => log::LevelFilter::Warn,
+        1 => log::LevelFilter::Info,
+        2 => log::LevelFilter::Debug,
+        _ => log::LevelFilter::Trace,
+    };
+    let mut builder = env_logger::Builder::new();
+    builder.filter_level(level);
+    if let Ok(spec) = std::env::var("RUST_LOG") {
+        builder.parse_filters(&spec);
+    }
+    // A second logger (a test harness's) is not an error.
+    let _ = builder.try_init();
 }
 
 #[derive(Debug, Subcommand)]
@@ -117,6 +139,7 @@ enum Command {
 
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
+    install_logger(cli.verbose);
     match cli.command {
         Command::Modes {
             bridge,

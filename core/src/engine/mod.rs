@@ -263,6 +263,7 @@ impl<'a> Engine<'a> {
     }
 
     fn fault(&mut self, bits: u32) {
+        log::warn!("t = {:.3} s: fault {bits:#x}", self.state.t);
         self.state.faults |= bits;
         self.state.fault_until = self.state.t + self.model.cfg.fault_hold;
     }
@@ -333,6 +334,15 @@ impl<'a> Engine<'a> {
     /// advisory; after a time jump (a gap longer than `max_sample_gap`) the
     /// state is held and the clock moves on to the new sample.
     pub fn push_ground(&mut self, t: f64, a: [f64; 3]) -> Result<Advisory, InputError> {
+        let result = self.take_ground(t, a);
+        if let Err(e) = &result {
+            log::warn!("ground sample at t = {t} s refused: {e}");
+        }
+        result
+    }
+
+    /// [`Engine::push_ground`] without its log line.
+    fn take_ground(&mut self, t: f64, a: [f64; 3]) -> Result<Advisory, InputError> {
         if !t.is_finite() || a.iter().any(|v| !v.is_finite()) {
             self.fault(Reasons::NON_FINITE_INPUT);
             self.assess_only();
