@@ -266,3 +266,68 @@ fn tables_on_the_curved_bridge_stay_within_the_stated_error() {
         "φ {e0:e}, φ' {e1:e}, φ'' {e2:e}"
     );
 }
+
+/// The section table of a package: (id, offset, length) per entry.
+fn sections(bytes: &[u8]) -> Vec<(u32, usize, usize)> {
+    let word = |at: usize| u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap());
+    (0..word(12) as usize)
+        .map(|k| {
+            let e = 16 + 12 * k;
+            (word(e), word(e + 4) as usize, word(e + 8) as usize)
+        })
+        .collect()
+}
+
+/// Every package the reader accepts answers its accessors and runs an
+/// engine for a few steps without panicking.
+fn exercise(bytes: &[u8]) {
+    if let Ok(p) = ModelPackage::parse(bytes) {
+        let _ = p.shape_at(17.3, 0);
+        let cfg = railquake_core::engine::EngineConfig::with_limits(p.limits());
+        let start = railquake_core::engine::TrainState {
+            t: 0.0,
+            s_head: 150.0,
+            speed: 80.0,
+            acceleration: 0.0,
+        };
+        if let Ok(mut e) = railquake_core::engine::Engine::new(p, &["crh380a"; 2], cfg, start) {
+            for k in 0..5 {
+                let _ = e.push_ground(k as f64 * 0.01, [0.1, 0.5, 0.2]);
+            }
+        }
+    }
+}
+
+/// Mutations by section, resealed past the checksum: a bit flipped at the
+/// start, the middle and the end of every section, and the package cut at
+/// every section's start and end. Each flip gives a typed error or a package
+/// that runs without panicking; each cut (the sections after it missing or
+/// short) is refused.
+#[test]
+fn every_section_survives_bit_flips_and_truncation() {
+    let good = viaduct_package();
+    let table = sections(good);
+    assert!(table.len() >= 5, "{table:?}");
+    for &(id, off, len) in &table {
+        for at in [off, off + len / 2, off + len.saturating_sub(1)] {
+            for bit in [0u8, 3, 7] {
+                let mut bytes = good.to_vec();
+                bytes[at] ^= 1 << bit;
+                reseal(&mut bytes);
+                exercise(&bytes);
+            }
+        }
+        for cut in [off, off + len] {
+            if cut + 4 >= good.len() {
+                continue;
+            }
+            let mut bytes = good[..cut].to_vec();
+            bytes.extend_from_slice(&[0; 4]);
+            reseal(&mut bytes);
+            assert!(
+                ModelPackage::parse(&bytes).is_err(),
+                "section {id}: a package cut at byte {cut} was accepted"
+            );
+        }
+    }
+}
