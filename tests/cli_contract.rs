@@ -728,3 +728,45 @@ fn verbose_logs_the_advisory_changes() {
     assert!(loud.contains("advisory Clear -> Caution"), "{loud}");
     assert!(!run(false).contains("advisory Clear -> "));
 }
+
+/// Regression: `build --dt` was written into the package and never used.
+/// `simulate --model` runs at the package's own step unless `--dt` says
+/// otherwise.
+#[test]
+fn simulate_runs_a_package_at_the_step_it_was_built_for() {
+    let dir = tempdir("build-dt");
+    let pkg = dir.join("ss32-2ms.rqmp");
+    assert_ok(&railquake(&[
+        "build",
+        "reduced-models/models/bridges/ss32.toml",
+        "--vehicles",
+        "reduced-models/models/trains/manchester-8.toml",
+        "--modes",
+        "10",
+        "--dt",
+        "0.002",
+        "-o",
+        pkg.to_str().unwrap(),
+    ]));
+    let run = |extra: &[&str], out: &str| -> Value {
+        let out = dir.join(out);
+        let mut args = vec![
+            "simulate",
+            "--model",
+            pkg.to_str().unwrap(),
+            "--train",
+            "reduced-models/models/trains/manchester-8.toml",
+            "--speed",
+            "200",
+            "--duration",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        assert_ok(&railquake(&args));
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+    };
+    assert_eq!(run(&[], "own")["dt"].as_f64(), Some(0.002));
+    assert_eq!(run(&["--dt", "0.001"], "asked")["dt"].as_f64(), Some(0.001));
+}

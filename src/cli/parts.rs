@@ -175,13 +175,13 @@ pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
             speed: b.speed_kmh / 3.6,
             acceleration: 0.0,
         };
-        let engine = Engine::new(
-            pkg,
-            &trains[k].consist(),
-            EngineConfig::with_limits(pkg.limits()),
-            start,
-        )
-        .map_err(|e| anyhow::anyhow!("bridge {}: {e}", b.name))?;
+        // The engine runs at the step its package was built for.
+        let cfg = EngineConfig {
+            dt: pkg.provenance().dt,
+            ..EngineConfig::with_limits(pkg.limits())
+        };
+        let engine = Engine::new(pkg, &trains[k].consist(), cfg, start)
+            .map_err(|e| anyhow::anyhow!("bridge {}: {e}", b.name))?;
         bridges.push(Bridge {
             name: b.name.clone(),
             model: k as u32 + 1,

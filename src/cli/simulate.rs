@@ -67,9 +67,10 @@ pub struct SimulateArgs {
     /// The reduced model's bridge basis (with --bridge).
     #[command(flatten)]
     pub basis: super::basis::BasisArgs,
-    /// Time step \[s\].
-    #[arg(long, default_value_t = 1e-3)]
-    pub dt: f64,
+    /// Time step \[s\] (default: a `--model` package's own, which it was
+    /// built for; 1 ms when the package is built from `--bridge`).
+    #[arg(long)]
+    pub dt: Option<f64>,
     /// Simulated duration \[s\] (default: the record's, or the crossing's).
     #[arg(long)]
     pub duration: Option<f64>,
@@ -110,7 +111,7 @@ fn load_package(args: &SimulateArgs, train: &Train) -> anyhow::Result<(Option<St
         args.basis.basis()?,
         &text,
         &train.vehicles,
-        args.dt,
+        args.dt.unwrap_or(DEFAULT_DT),
         section.as_ref(),
     )
     .with_context(|| format!("building the reduced model of {}", bridge.display()))?;
@@ -132,6 +133,9 @@ fn scaled_to_psa(
         .for_each(|a| a.iter_mut().for_each(|v| *v *= k));
     Ok(g)
 }
+
+/// The time step of a package built from `--bridge` without `--dt` \[s\].
+const DEFAULT_DT: f64 = 1e-3;
 
 /// Runs the command.
 pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
@@ -193,8 +197,11 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         args.duration,
         observe,
     )?;
+    // A package is built for a time step (a local basis's matrix is
+    // factored for it): by default the engine runs at it.
+    let dt = args.dt.unwrap_or(pkg.provenance().dt);
     let cfg = EngineConfig {
-        dt: args.dt,
+        dt,
         ..EngineConfig::with_limits(pkg.limits())
     };
     std::fs::create_dir_all(&args.out)
@@ -217,7 +224,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         state_hash = Some(state_sha256(&engine));
         (outcome, "reduced")
     };
-    let mut summary = outcome.summary(&sc, model, pkg.mode_count(), args.dt);
+    let mut summary = outcome.summary(&sc, model, pkg.mode_count(), dt);
     if !args.full {
         super::basis::add_fields(&mut summary, &pkg);
         summary["state_sha256"] = json!(state_hash);
