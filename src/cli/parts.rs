@@ -22,6 +22,9 @@ use serde::Deserialize;
 
 use super::record::{ground_motion, parse_components, read_samples};
 
+/// Standard gravity \[m/s²\].
+const G: f64 = railquake_core::records::G;
+
 /// Which service names to use.
 #[derive(Debug, Clone, clap::Args)]
 pub struct RunArgs {
@@ -52,6 +55,10 @@ struct ServiceConfig {
     /// needs the privilege).
     #[serde(default)]
     fifo_priority: Option<i32>,
+    /// The stations' full scale \[g\]: a sample beyond it is refused as
+    /// implausible (default 4 g).
+    #[serde(default)]
+    full_scale_g: Option<f64>,
     bridges: Vec<BridgeEntry>,
 }
 
@@ -176,11 +183,15 @@ pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
             acceleration: 0.0,
         };
         // The engine runs at the step its package was built for.
-        let cfg = EngineConfig {
+        let defaults = EngineConfig::with_limits(pkg.limits());
+        let engine_cfg = EngineConfig {
             dt: pkg.provenance().dt,
-            ..EngineConfig::with_limits(pkg.limits())
+            max_ground_acceleration: cfg
+                .full_scale_g
+                .map_or(defaults.max_ground_acceleration, |g| g * G),
+            ..defaults
         };
-        let engine = Engine::new(pkg, &trains[k].consist(), cfg, start)
+        let engine = Engine::new(pkg, &trains[k].consist(), engine_cfg, start)
             .map_err(|e| anyhow::anyhow!("bridge {}: {e}", b.name))?;
         bridges.push(Bridge {
             name: b.name.clone(),
