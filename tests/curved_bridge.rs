@@ -1,4 +1,4 @@
-//! The curved xia-miandian bridge under the Xia et al. test train (issue 4):
+//! The curved xia-miandian bridge under the Xia et al. test train:
 //! the pier tops move outwards more the faster the train runs (centrifugal
 //! force against the 55 mm cant, as Xia et al. measured), in proportion to the
 //! unbalanced acceleration a_u = V²/R − gΔh/(2B₀) while the crossing is

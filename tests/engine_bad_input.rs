@@ -1,6 +1,6 @@
 //! Bad input never panics: NaN and infinite samples, samples out of order or
 //! duplicated, time jumps and bad train states become typed errors and a
-//! degraded advisory, and the engine goes on (issue 3).
+//! degraded advisory, and the engine goes on.
 
 mod common;
 

@@ -1,4 +1,4 @@
-//! The core engine against independent references (issue 3): Frýba's closed
+//! The core engine against independent references: Frýba's closed
 //! form for a moving force, an RK4 integration of the sprung-mass equations,
 //! statics, symmetry, energy balance and determinism.
 

@@ -1,4 +1,4 @@
-//! Track irregularities and hunting from the package (issue 3): a vehicle on
+//! Track irregularities and hunting from the package: a vehicle on
 //! a sinusoidal profile against the closed form of a base-excited oscillator,
 //! and hunting against its own definition.
 

@@ -1,4 +1,4 @@
-//! The full-order model (issue 4) against independent references: Frýba's
+//! The full-order model against independent references: Frýba's
 //! closed form, the reduced model with every mode (where modal and physical
 //! coordinates describe the same system), and the reduced model of the
 //! acceptance case (yang-yau beam, sprung mass, 100 km/h).
@@ -159,7 +159,7 @@ fn with_every_mode_the_reduced_model_is_the_full_model() {
     }
 }
 
-/// Acceptance (issue 4): yang-yau beam, Yang & Yau's sprung mass at 100 km/h:
+/// The yang-yau beam with Yang & Yau's sprung mass at 100 km/h:
 /// the reduced model (12 modes, the package default for this bridge's
 /// acceptance) within 0.5 % of the full model's peak midspan displacement and
 /// 2 % of its peak vehicle acceleration.

@@ -1,5 +1,5 @@
-//! Fault handling of the decision service over real iceoryx2 shared memory
-//! (issue 5): the service, the replay publisher and a reader run on their own
+//! Fault handling of the decision service over real iceoryx2 shared memory:
+//! the service, the replay publisher and a reader run on their own
 //! nodes and threads, under a service prefix private to each test. Each
 //! fault must give its health state and a fail-safe advisory (at least
 //! Caution while degraded), and the service must keep running.

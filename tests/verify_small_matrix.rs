@@ -1,4 +1,4 @@
-//! `railquake verify` on the small matrix of issue 4: two bundled FEMA P695
+//! `railquake verify` on a small matrix: two bundled FEMA P695
 //! far-field records × 300 km/h × 0.2 g, viaduct-10x32 with crh380a-8 and the
 //! default 60 modes. The tolerances are re-checked here from the reported
 //! peaks, not taken from the report's own pass flags.
