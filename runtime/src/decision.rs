@@ -327,68 +327,79 @@ pub fn serve(
     // Look-aheads run on threads of this scope: they borrow the engines'
     // packages, and the scope joins them before the service returns.
     std::thread::scope(|scope| -> Result<(), TransportError> {
-        while !stop.load(Ordering::Relaxed) {
-            events.clear();
-            let on_event = |id: WaitSetAttachmentId<ipc::Service>| {
-                for (k, (ground, train, forecast)) in guards.iter().enumerate() {
-                    if id.has_event_from(ground) {
-                        events.push((k, Wake::Ground));
-                    } else if id.has_missed_deadline(ground) {
-                        events.push((k, Wake::Stale));
-                    } else if id.has_event_from(train) {
-                        events.push((k, Wake::Train));
-                    } else if forecast.as_ref().is_some_and(|f| id.has_event_from(f)) {
-                        events.push((k, Wake::Forecast));
+        let mut serve_loop = || -> Result<(), TransportError> {
+            while !stop.load(Ordering::Relaxed) {
+                events.clear();
+                let on_event = |id: WaitSetAttachmentId<ipc::Service>| {
+                    for (k, (ground, train, forecast)) in guards.iter().enumerate() {
+                        if id.has_event_from(ground) {
+                            events.push((k, Wake::Ground));
+                        } else if id.has_missed_deadline(ground) {
+                            events.push((k, Wake::Stale));
+                        } else if id.has_event_from(train) {
+                            events.push((k, Wake::Train));
+                        } else if forecast.as_ref().is_some_and(|f| id.has_event_from(f)) {
+                            events.push((k, Wake::Forecast));
+                        }
+                    }
+                    CallbackProgression::Continue
+                };
+                // While a look-ahead runs, wake often enough to publish its
+                // outlook soon after it is ready.
+                let pending = running
+                    .iter()
+                    .any(|r| r.predictive.as_ref().is_some_and(Predictive::running));
+                let timeout = Duration::from_millis(if pending { 10 } else { 100 });
+                waitset
+                    .wait_and_process_once_with_timeout(on_event, timeout)
+                    .map_err(|e| transport("wait", e))?;
+                for &(k, wake) in &events {
+                    let (s, r) = (&streams[k], &mut running[k]);
+                    match wake {
+                        Wake::Ground => {
+                            for p in s.ground.drain()? {
+                                let started = std::time::Instant::now();
+                                r.ground_packet(&p, &s.out, &mut stats)?;
+                                if stats.compute_ns.len() < MAX_TIMINGS {
+                                    stats.compute_ns.push(started.elapsed().as_nanos() as u64);
+                                }
+                            }
+                        }
+                        Wake::Stale => {
+                            log::warn!("{}: ground stream stale", r.bridge.name);
+                            stats.stale += 1;
+                            r.bridge.engine.report_fault(Reasons::STALE_STREAM);
+                            r.publish(&s.out, &mut stats)?;
+                        }
+                        Wake::Train => {
+                            for p in s.train.drain()? {
+                                r.train_packet(&p, &mut stats);
+                            }
+                        }
+                        Wake::Forecast => {
+                            if let Some(f) = &s.forecast {
+                                for p in f.drain()? {
+                                    r.forecast_packet(&p, &s.out, &mut stats)?;
+                                }
+                            }
+                        }
                     }
                 }
-                CallbackProgression::Continue
-            };
-            // While a look-ahead runs, wake often enough to publish its
-            // outlook soon after it is ready.
-            let pending = running
-                .iter()
-                .any(|r| r.predictive.as_ref().is_some_and(Predictive::running));
-            let timeout = Duration::from_millis(if pending { 10 } else { 100 });
-            waitset
-                .wait_and_process_once_with_timeout(on_event, timeout)
-                .map_err(|e| transport("wait", e))?;
-            for &(k, wake) in &events {
-                let (s, r) = (&streams[k], &mut running[k]);
-                match wake {
-                    Wake::Ground => {
-                        for p in s.ground.drain()? {
-                            let started = std::time::Instant::now();
-                            r.ground_packet(&p, &s.out, &mut stats)?;
-                            if stats.compute_ns.len() < MAX_TIMINGS {
-                                stats.compute_ns.push(started.elapsed().as_nanos() as u64);
-                            }
-                        }
-                    }
-                    Wake::Stale => {
-                        log::warn!("{}: ground stream stale", r.bridge.name);
-                        stats.stale += 1;
-                        r.bridge.engine.report_fault(Reasons::STALE_STREAM);
-                        r.publish(&s.out, &mut stats)?;
-                    }
-                    Wake::Train => {
-                        for p in s.train.drain()? {
-                            r.train_packet(&p, &mut stats);
-                        }
-                    }
-                    Wake::Forecast => {
-                        if let Some(f) = &s.forecast {
-                            for p in f.drain()? {
-                                r.forecast_packet(&p, &s.out, &mut stats)?;
-                            }
-                        }
-                    }
+                for (s, r) in streams.iter().zip(running.iter_mut()) {
+                    r.predict(scope, &s.out, &mut stats)?;
                 }
             }
-            for (s, r) in streams.iter().zip(running.iter_mut()) {
-                r.predict(scope, &s.out, &mut stats)?;
+            Ok(())
+        };
+        let result = serve_loop();
+        // The look-ahead threads end with their job channels; the scope
+        // waits for them, so the channels close after an error too.
+        for r in running.iter_mut() {
+            if let Some(p) = &mut r.predictive {
+                p.stop_worker();
             }
         }
-        Ok(())
+        result
     })?;
     for r in &running {
         if let Some(p) = &r.predictive {

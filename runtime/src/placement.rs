@@ -88,6 +88,28 @@ pub fn background_priority(nice: i32) -> io::Result<()> {
     }
 }
 
+/// Puts the calling thread under SCHED_IDLE: it runs only when no ordinary
+/// thread wants the CPU, and a waking ordinary thread preempts it at once
+/// (a nice value only weights the share). Needs no privilege.
+pub fn idle_policy() -> io::Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        let param = libc::sched_param { sched_priority: 0 };
+        // SAFETY: `param` is a valid sched_param for the call's duration; pid
+        // 0 is the calling thread.
+        let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) };
+        if rc == 0 {
+            Ok(())
+        } else {
+            Err(io::Error::last_os_error())
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        Err(io::ErrorKind::Unsupported.into())
+    }
+}
+
 #[cfg(all(test, target_os = "linux"))]
 mod tests {
     use super::*;
@@ -108,6 +130,26 @@ mod tests {
             assert_eq!(allowed, "0");
             let e = pin_current_thread(1 << 20).unwrap_err();
             assert_eq!(e.kind(), io::ErrorKind::InvalidInput);
+        })
+        .join()
+        .unwrap();
+    }
+
+    /// The policy the kernel reports for the thread (/proc/thread-self/sched,
+    /// `policy`: 5 is SCHED_IDLE).
+    #[test]
+    fn idle_policy_is_what_the_kernel_reports() {
+        std::thread::spawn(|| {
+            idle_policy().unwrap();
+            let sched = std::fs::read_to_string("/proc/thread-self/sched").unwrap();
+            let policy = sched
+                .lines()
+                .find(|l| l.starts_with("policy"))
+                .and_then(|l| l.split(':').nth(1))
+                .unwrap()
+                .trim()
+                .to_string();
+            assert_eq!(policy, libc::SCHED_IDLE.to_string());
         })
         .join()
         .unwrap();

@@ -10,8 +10,9 @@
 //!   good forecast comes.
 //! - A look-ahead forks the engine at each new forecast and then every
 //!   [`RELAUNCH_INTERVAL`] of model time while the forecast is in force; it
-//!   runs on background threads, never on the per-packet path, which only
-//!   copies the engine (about 0.4 MB) to start one and polls a channel.
+//!   runs on the bridge's look-ahead thread and its workers, never on the
+//!   per-packet path, which only copies the engine's state (a quarter of a
+//!   megabyte) into a channel and polls another.
 //! - The outlook's recommended action maps to a level (Continue → Clear,
 //!   Caution, ServiceBrake, EmergencyBrake). The published level is the
 //!   higher of the reactive level and that level; a predicted level holds
@@ -27,7 +28,7 @@ use std::sync::mpsc;
 use std::thread::Scope;
 
 use railquake_core::advisory::{Advisory, Health, Level, Reasons};
-use railquake_core::engine::{Brakes, Engine, TrainAction};
+use railquake_core::engine::{Brakes, Engine, Snapshot, TrainAction};
 use railquake_core::forecast::Forecast;
 
 use crate::lookahead::{look_ahead, Continuation, LookaheadConfig, LookaheadError, Outlook};
@@ -46,6 +47,45 @@ pub fn level_of(action: TrainAction) -> Level {
         TrainAction::ServiceBrake => Level::ServiceBrake,
         TrainAction::EmergencyBrake => Level::EmergencyBrake,
     }
+}
+
+/// A look-ahead to run: the engine's state to fork from, and what the
+/// look-ahead needs.
+struct Job {
+    snapshot: Snapshot,
+    forecast: Forecast,
+    brakes: Brakes,
+    last: (f64, [f64; 3]),
+    reply: mpsc::Sender<Result<Outlook, LookaheadError>>,
+}
+
+/// Starts a bridge's look-ahead thread: it keeps `engine` (a copy of the
+/// bridge's), restores each job's state into it and runs the look-ahead; it
+/// ends when the job channel closes.
+fn spawn_worker<'scope, 'env: 'scope, 'a: 'env>(
+    scope: &'scope Scope<'scope, 'env>,
+    mut engine: Engine<'a>,
+    cfg: LookaheadConfig,
+) -> std::io::Result<mpsc::Sender<Job>> {
+    let (jobs, inbox) = mpsc::channel::<Job>();
+    std::thread::Builder::new()
+        .name("lookahead".into())
+        .stack_size(8 << 20)
+        .spawn_scoped(scope, move || {
+            for job in inbox {
+                engine.restore(&job.snapshot);
+                let outlook = look_ahead(
+                    &engine,
+                    &job.brakes,
+                    job.last,
+                    Continuation::Forecast(&job.forecast),
+                    &cfg,
+                );
+                // The service may have stopped listening: nothing to do.
+                let _ = job.reply.send(outlook);
+            }
+        })?;
+    Ok(jobs)
 }
 
 /// What the predictive side counted.
@@ -71,6 +111,7 @@ pub struct Predictive {
     fresh: bool,
     last_launch: Option<f64>,
     pending: Option<mpsc::Receiver<Result<Outlook, LookaheadError>>>,
+    jobs: Option<mpsc::Sender<Job>>,
     outlook: Option<Outlook>,
     held: Option<(Level, f64)>,
     refused_until: Option<f64>,
@@ -92,6 +133,7 @@ impl Predictive {
             fresh: false,
             last_launch: None,
             pending: None,
+            jobs: None,
             outlook: None,
             held: None,
             refused_until: None,
@@ -150,44 +192,59 @@ impl Predictive {
                     .is_none_or(|t| now - t >= RELAUNCH_INTERVAL))
     }
 
-    /// Starts a look-ahead from `engine` (copied) on `scope`'s background
-    /// thread; `last` is the last sample the engine was fed.
+    /// Starts a look-ahead from `engine`'s present state on the bridge's
+    /// look-ahead thread (started on `scope` at the first launch with its
+    /// own copy of the engine); `last` is the last sample the engine was
+    /// fed. The per-packet path pays a copy of the engine's state (a quarter
+    /// of a megabyte) and a channel send, nothing more.
     pub fn launch<'scope, 'env: 'scope, 'a: 'env>(
         &mut self,
         scope: &'scope Scope<'scope, 'env>,
         engine: &Engine<'a>,
         last: (f64, [f64; 3]),
     ) {
-        let (Some(f), Some(brakes)) = (self.forecast, self.brakes) else {
+        let (Some(forecast), Some(brakes)) = (self.forecast, self.brakes) else {
             return;
         };
-        let (tx, rx) = mpsc::channel();
-        let fork = engine.clone();
-        let cfg = self.cfg;
-        let spawned = std::thread::Builder::new()
-            .name("lookahead".into())
-            .stack_size(8 << 20)
-            .spawn_scoped(scope, move || {
-                let _ = tx.send(look_ahead(
-                    &fork,
-                    &brakes,
-                    last,
-                    Continuation::Forecast(&f),
-                    &cfg,
-                ));
-            });
         self.fresh = false;
         self.last_launch = Some(engine.time());
-        match spawned {
-            Ok(_) => {
+        if self.jobs.is_none() {
+            match spawn_worker(scope, engine.clone(), self.cfg) {
+                Ok(jobs) => self.jobs = Some(jobs),
+                Err(e) => {
+                    self.stats.failed += 1;
+                    self.refuse(engine.time(), format!("look-ahead: worker thread: {e}"));
+                    return;
+                }
+            }
+        }
+        let (tx, rx) = mpsc::channel();
+        let job = Job {
+            snapshot: engine.snapshot(),
+            forecast,
+            brakes,
+            last,
+            reply: tx,
+        };
+        match self.jobs.as_ref().map(|jobs| jobs.send(job)) {
+            Some(Ok(())) => {
                 self.stats.launched += 1;
                 self.pending = Some(rx);
             }
-            Err(e) => {
+            _ => {
+                self.jobs = None;
                 self.stats.failed += 1;
-                self.refuse(engine.time(), format!("look-ahead: worker thread: {e}"));
+                self.refuse(
+                    engine.time(),
+                    "look-ahead: the worker thread has ended".into(),
+                );
             }
         }
+    }
+
+    /// Ends the look-ahead thread (after the look-ahead it is running).
+    pub fn stop_worker(&mut self) {
+        self.jobs = None;
     }
 
     /// Takes a finished look-ahead's result, if any; true when it changed

@@ -92,6 +92,9 @@ struct BridgeEntry {
     /// Look-ahead members per forecast.
     #[serde(default)]
     lookahead_members: Option<usize>,
+    /// The look-ahead's wall-time budget \[s\] (default 1 s).
+    #[serde(default)]
+    lookahead_budget_s: Option<f64>,
 }
 
 fn default_modes() -> usize {
@@ -206,6 +209,10 @@ pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
                     members: b
                         .lookahead_members
                         .unwrap_or(LookaheadConfig::default().members),
+                    budget: b
+                        .lookahead_budget_s
+                        .map(Duration::from_secs_f64)
+                        .or(LookaheadConfig::default().budget),
                     ..LookaheadConfig::default()
                 },
             }),

@@ -58,6 +58,10 @@ pub struct LookaheadConfig {
     pub budget: Option<Duration>,
     /// Nice value of the workers (0: unchanged).
     pub nice: i32,
+    /// Run the workers under SCHED_IDLE (where the OS has it): they then
+    /// yield the CPU to the per-packet path at once, not by a weighted
+    /// share.
+    pub idle_policy: bool,
     /// Oldest forecast accepted \[s\].
     pub max_forecast_age: f64,
     /// How members are drawn.
@@ -66,7 +70,8 @@ pub struct LookaheadConfig {
 
 impl Default for LookaheadConfig {
     /// 16 members (at least 4), the risk rule at 1 %, both cores, a 1 s
-    /// budget, nice 10, forecasts up to 30 s old, horizons of 5 to 60 s.
+    /// budget, nice 10 and SCHED_IDLE, forecasts up to 30 s old, horizons
+    /// of 5 to 60 s.
     fn default() -> Self {
         Self {
             members: 16,
@@ -79,6 +84,7 @@ impl Default for LookaheadConfig {
             threads: 2,
             budget: Some(Duration::from_secs(1)),
             nice: 10,
+            idle_policy: true,
             max_forecast_age: 30.0,
             shape: MemberShape::default(),
         }
@@ -282,7 +288,7 @@ pub fn look_ahead(
         }
         Continuation::Record(_) => Vec::new(),
     };
-    let starts = action_starts(engine, brakes, &prefix, cfg.threads)?;
+    let starts = action_starts(engine, brakes, &prefix, cfg)?;
     let shared = Shared {
         engine,
         starts,
@@ -352,6 +358,17 @@ pub fn look_ahead(
     })
 }
 
+/// Lowers the calling worker's priority as configured. Best effort: a
+/// thread left at normal priority computes the same outlook.
+fn into_background(cfg: &LookaheadConfig) {
+    if cfg.nice > 0 {
+        let _ = crate::placement::background_priority(cfg.nice);
+    }
+    if cfg.idle_policy {
+        let _ = crate::placement::idle_policy();
+    }
+}
+
 /// Per action, the engine forked at now with the action's brake command,
 /// its peaks restarted, fed `prefix`, in [`ACTIONS`] order (the actions
 /// spread over `threads`).
@@ -359,8 +376,9 @@ fn action_starts(
     engine: &Engine<'_>,
     brakes: &Brakes,
     prefix: &[(f64, [f64; 3])],
-    threads: usize,
+    cfg: &LookaheadConfig,
 ) -> Result<Vec<Snapshot>, LookaheadError> {
+    let threads = cfg.threads;
     let now = engine.time();
     let start = |action: TrainAction| -> Result<Snapshot, LookaheadError> {
         let mut e = engine.clone();
@@ -391,6 +409,7 @@ fn action_starts(
                 .name(format!("lookahead-start-{w}"))
                 .stack_size(WORKER_STACK)
                 .spawn_scoped(scope, move || {
+                    into_background(cfg);
                     (w..ACTIONS.len())
                         .step_by(threads)
                         .map(|k| (k, start(ACTIONS[k])))
@@ -418,11 +437,7 @@ fn action_starts(
 /// would be overrun.
 fn work(shared: &Shared<'_, '_>, requested: usize) {
     let cfg = shared.cfg;
-    if cfg.nice > 0 {
-        // Best effort: a thread left at normal priority still computes the
-        // same outlook.
-        let _ = crate::placement::background_priority(cfg.nice);
-    }
+    into_background(cfg);
     let mut engine = shared.engine.clone();
     loop {
         if let Some(budget) = cfg.budget {
