@@ -226,8 +226,9 @@ impl Predictive {
             last,
             reply: tx,
         };
-        match self.jobs.as_ref().map(|jobs| jobs.send(job)) {
-            Some(Ok(())) => {
+        // A refused send hands the job back; it is not needed.
+        match self.jobs.as_ref().map(|jobs| jobs.send(job).is_ok()) {
+            Some(true) => {
                 self.stats.launched += 1;
                 self.pending = Some(rx);
             }
