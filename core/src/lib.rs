@@ -26,6 +26,7 @@ pub mod crc32;
 pub mod engine;
 pub mod forecast;
 pub mod indicators;
+pub mod input;
 pub mod linalg;
 pub mod newmark;
 pub mod package;

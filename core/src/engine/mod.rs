@@ -48,6 +48,7 @@ pub use placement::unbalanced_acceleration;
 pub use train::{BrakeCommand, Brakes, TrainAction, TrainMotion, TrainState};
 
 use crate::advisory::{Advisory, Assessment, Reasons};
+use crate::input::{self, SampleKind};
 use crate::indicators::{wheelset_indicators, WheelsetIndicators, WheelsetStatics};
 use crate::package::format::capacity::MAX_TRACK_BODIES;
 use crate::package::ModelPackage;
@@ -264,8 +265,9 @@ impl<'a> Engine<'a> {
 
     fn fault(&mut self, bits: u32) {
         log::warn!("t = {:.3} s: fault {bits:#x}", self.state.t);
-        self.state.faults |= bits;
-        self.state.fault_until = self.state.t + self.model.cfg.fault_hold;
+        self.state
+            .faults
+            .raise(bits, self.state.t, self.model.cfg.fault_hold);
     }
 
     /// Reports a fault the engine cannot see from its samples alone — a
@@ -312,7 +314,7 @@ impl<'a> Engine<'a> {
 
     /// Steps taken.
     pub fn steps(&self) -> u64 {
-        self.state.steps
+        self.state.clock.steps
     }
 
     /// Deck response at track position s: vertical displacement at the track
@@ -343,79 +345,50 @@ impl<'a> Engine<'a> {
 
     /// [`Engine::push_ground`] without its log line.
     fn take_ground(&mut self, t: f64, a: [f64; 3]) -> Result<Advisory, InputError> {
-        if !t.is_finite() || a.iter().any(|v| !v.is_finite()) {
-            self.fault(Reasons::NON_FINITE_INPUT);
-            self.assess_only();
-            return Err(InputError::NonFinite);
-        }
-        if a.iter()
-            .any(|v| v.abs() > self.model.cfg.max_ground_acceleration)
-        {
-            self.fault(Reasons::IMPLAUSIBLE_INPUT);
-            self.assess_only();
-            return Err(InputError::Implausible);
-        }
-        let Some((t_prev, a_prev)) = self.state.last_sample else {
-            self.state.last_sample = Some((t, a));
-            self.state.triggers.push(t, [a[0], a[1]]);
-            self.state.a_now = a;
-            if t > self.state.t {
-                // Rest until the first sample: the ground is still.
-                self.advance_to(t, (t, a), (t, a));
+        let kind = match input::classify(t, a, self.state.last_sample, &self.model.cfg) {
+            Ok(kind) => kind,
+            Err((error, bits)) => {
+                self.fault(bits);
+                self.assess_only();
+                return Err(error);
             }
-            return Ok(self.advisory());
         };
-        if t == t_prev {
-            self.fault(Reasons::OUT_OF_ORDER);
-            self.assess_only();
-            return Err(InputError::Duplicate);
+        match kind {
+            SampleKind::First => {
+                self.state.last_sample = Some((t, a));
+                self.state.triggers.push(t, [a[0], a[1]]);
+                self.state.a_now = a;
+                // Rest until the first sample: the ground is still.
+                self.advance((t, a), (t, a));
+                Ok(self.advisory())
+            }
+            SampleKind::AfterGap => {
+                // The ground motion of the gap is unknown: do not invent it
+                // (nor spend the time integrating a long gap). The state is
+                // held, the clock moves to the new sample, and the fault
+                // holds from the new clock (from the old one, a jump longer
+                // than the hold would clear it at once).
+                self.state.clock.resume_at(t, self.model.cfg.dt);
+                self.state.t = t;
+                self.fault(Reasons::SEQUENCE_GAP);
+                self.state.last_sample = Some((t, a));
+                self.state.triggers.resume(t, [a[0], a[1]]);
+                self.assess_only();
+                Err(InputError::TimeJump)
+            }
+            SampleKind::After { from } => {
+                self.state.triggers.push(t, [a[0], a[1]]);
+                self.advance(from, (t, a));
+                self.state.last_sample = Some((t, a));
+                Ok(self.advisory())
+            }
         }
-        if t < t_prev {
-            self.fault(Reasons::OUT_OF_ORDER);
-            self.assess_only();
-            return Err(InputError::OutOfOrder);
-        }
-        if t - t_prev > self.model.cfg.max_sample_gap {
-            // The ground motion of the gap is unknown: do not invent it (nor
-            // spend the time integrating a long gap). The state is held, the
-            // clock moves to the new sample, the advisory degrades.
-            let dt = self.model.cfg.dt;
-            self.state.t_start = t - self.state.steps as f64 * dt;
-            self.state.t = t;
-            // The fault holds from the new clock (from the old one, a jump
-            // longer than the hold would clear it at once).
-            self.fault(Reasons::SEQUENCE_GAP);
-            self.state.last_sample = Some((t, a));
-            self.state.triggers.resume(t, [a[0], a[1]]);
-            self.assess_only();
-            return Err(InputError::TimeJump);
-        }
-        self.state.triggers.push(t, [a[0], a[1]]);
-        self.advance_to(t, (t_prev, a_prev), (t, a));
-        self.state.last_sample = Some((t, a));
-        Ok(self.advisory())
     }
 
-    fn advance_to(&mut self, t: f64, from: (f64, [f64; 3]), to: (f64, [f64; 3])) {
+    /// Steps from sample `from` to sample `to` on the step clock.
+    fn advance(&mut self, from: (f64, [f64; 3]), to: (f64, [f64; 3])) {
         let dt = self.model.cfg.dt;
-        let span = to.0 - from.0;
-        // Step k ends at t₀ + k·dt exactly (no drift from repeated additions).
-        let t_start = self.state.t_start;
-        let at = |k: u64| t_start + k as f64 * dt;
-        while at(self.state.steps + 1) <= t + 1e-9 * dt {
-            let t1 = at(self.state.steps + 1);
-            let w = if span > 0.0 {
-                ((t1 - from.0) / span).clamp(0.0, 1.0)
-            } else {
-                1.0
-            };
-            let a: [f64; 3] = core::array::from_fn(|i| {
-                let (p, q) = (
-                    from.1.get(i).copied().unwrap_or(0.0),
-                    to.1.get(i).copied().unwrap_or(0.0),
-                );
-                p + (q - p) * w
-            });
+        while let Some((t1, a)) = self.state.clock.next_step(dt, from, to) {
             self.substep(t1, a);
         }
     }
@@ -428,10 +401,7 @@ impl<'a> Engine<'a> {
     }
 
     fn active_faults(&mut self) -> u32 {
-        if self.state.t > self.state.fault_until {
-            self.state.faults = 0;
-        }
-        self.state.faults
+        self.state.faults.active(self.state.t)
     }
 
     fn assessment_of(&self, w: &Peaks) -> Assessment {
@@ -482,7 +452,7 @@ impl<'a> Engine<'a> {
             self.state.reset_motion();
         }
         self.state.t = t1;
-        self.state.steps += 1;
+        self.state.clock.steps += 1;
         self.evaluate_indicators(t1, outcome.iterations);
     }
 

@@ -9,6 +9,7 @@ use super::wheelset::{StepConstants, TablePosition};
 use super::{EngineConfig, TrainMotion, TrainState, MAX_CARS, MAX_WHEELSETS};
 use crate::advisory::AdvisoryMachine;
 use crate::package::format::capacity::{MAX_LOCAL_COORDINATES, MAX_MODES};
+use crate::input::{FaultHold, StepClock};
 use crate::triggers::GroundTriggers;
 
 /// Bridge coordinates the state holds (the larger of the two bases).
@@ -92,20 +93,18 @@ pub(super) struct EngineState {
     pub(super) ws: [WheelsetStep; MAX_WHEELSETS],
     pub(super) contact_lost: [bool; MAX_WHEELSETS],
     pub(super) train: TrainMotion,
-    /// Time of step 0 \[s\].
-    pub(super) t_start: f64,
+    /// The step clock (time of step 0, steps taken).
+    pub(super) clock: StepClock,
     /// Time of the state \[s\].
     pub(super) t: f64,
     /// Ground acceleration at t \[m/s²\].
     pub(super) a_now: [f64; 3],
     pub(super) last_sample: Option<(f64, [f64; 3])>,
-    pub(super) fault_until: f64,
-    pub(super) faults: u32,
+    pub(super) faults: FaultHold,
     pub(super) triggers: GroundTriggers,
     pub(super) advisory: AdvisoryMachine,
     pub(super) peaks: Peaks,
     pub(super) step: StepIndicators,
-    pub(super) steps: u64,
 }
 
 impl EngineState {
@@ -125,17 +124,15 @@ impl EngineState {
                 state: train,
                 brake: None,
             },
-            t_start: train.t,
+            clock: StepClock::new(train.t),
             t: train.t,
             a_now: [0.0; 3],
             last_sample: None,
-            fault_until: f64::NEG_INFINITY,
-            faults: 0,
+            faults: FaultHold::default(),
             triggers: GroundTriggers::default(),
             advisory: AdvisoryMachine::new(cfg.advisory),
             peaks: Peaks::default(),
             step: StepIndicators::default(),
-            steps: 0,
         }
     }
 
