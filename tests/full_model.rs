@@ -384,3 +384,55 @@ fn regression_mixing_the_whole_displacement_leaked_the_static_share_into_the_rat
         m.peaks().unloading.value
     );
 }
+
+/// Regression: the full model flagged no fault on a refused sample,
+/// ignored the sample-gap limit, and its faults never expired. It now takes
+/// samples through the core's intake: on the same stream of good, NaN,
+/// implausible, duplicate, late and gapped samples both models answer with
+/// the same error or none, the same health, and the same level, sample for
+/// sample, and both recover once the fault hold has passed.
+#[test]
+fn both_models_refuse_fault_and_recover_alike() {
+    let text = common::bridge_text("ss32");
+    let bridge = BridgeModel::from_toml(&text).unwrap();
+    let train = common::train("manchester-8");
+    let bytes = common::package(&text, &train, 8);
+    let pkg = ModelPackage::parse(&bytes).unwrap();
+    let consist = common::consist(&train);
+    let cfg = EngineConfig::with_limits(pkg.limits());
+    let s0 = common::cruising(-100.0, 30.0);
+    let mut reduced = Engine::new(pkg, &consist, cfg, s0).unwrap();
+    let mut full = FullModel::new(&bridge, pkg, &consist, cfg, s0).unwrap();
+    let g = 9.80665;
+    let mut stream: Vec<(f64, [f64; 3])> = (0..50)
+        .map(|k| (k as f64 * 0.01, [0.0, 0.1, 0.0]))
+        .collect();
+    stream.extend([
+        (0.50, [f64::NAN, 0.0, 0.0]),
+        (0.51, [0.0, 5.0 * g, 0.0]),
+        (0.49, [0.0; 3]),
+        (0.49, [0.0; 3]),
+        (3.0, [0.0; 3]),
+    ]);
+    stream.extend((1..600).map(|k| (3.0 + k as f64 * 0.01, [0.0, 0.1, 0.0])));
+    let mut refusals = 0;
+    for (t, a) in stream {
+        let (r, f) = (reduced.push_ground(t, a), full.push_ground(t, a));
+        assert_eq!(r.is_err(), f.is_err(), "t = {t}: {r:?} vs {f:?}");
+        if let (Err(er), Err(ef)) = (r, f) {
+            assert_eq!(er, ef, "t = {t}");
+            refusals += 1;
+        }
+        let (ar, af) = (reduced.advisory(), full.advisory());
+        assert_eq!((ar.health, ar.level), (af.health, af.level), "t = {t}");
+        if r.is_err() {
+            assert_eq!(
+                af.health,
+                railquake_core::advisory::Health::Degraded,
+                "t = {t}"
+            );
+        }
+    }
+    assert_eq!(refusals, 5);
+    assert_eq!(full.advisory().health, railquake_core::advisory::Health::Ok);
+}

@@ -48,8 +48,8 @@ pub use placement::unbalanced_acceleration;
 pub use train::{BrakeCommand, Brakes, TrainAction, TrainMotion, TrainState};
 
 use crate::advisory::{Advisory, Assessment, Reasons};
-use crate::input::{self, SampleKind};
 use crate::indicators::{wheelset_indicators, WheelsetIndicators, WheelsetStatics};
+use crate::input::{self, SampleKind};
 use crate::package::format::capacity::MAX_TRACK_BODIES;
 use crate::package::ModelPackage;
 use crate::triggers::GroundTriggers;

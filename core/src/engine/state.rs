@@ -8,8 +8,8 @@ use super::vehicle::CarState;
 use super::wheelset::{StepConstants, TablePosition};
 use super::{EngineConfig, TrainMotion, TrainState, MAX_CARS, MAX_WHEELSETS};
 use crate::advisory::AdvisoryMachine;
-use crate::package::format::capacity::{MAX_LOCAL_COORDINATES, MAX_MODES};
 use crate::input::{FaultHold, StepClock};
+use crate::package::format::capacity::{MAX_LOCAL_COORDINATES, MAX_MODES};
 use crate::triggers::GroundTriggers;
 
 /// Bridge coordinates the state holds (the larger of the two bases).

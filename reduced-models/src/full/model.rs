@@ -22,6 +22,7 @@ use railquake_core::engine::{
     StepIndicators, TrainState,
 };
 use railquake_core::indicators::wheelset_indicators;
+use railquake_core::input::{self, FaultHold, SampleKind, StepClock};
 use railquake_core::newmark::Newmark;
 use railquake_core::package::{ModelPackage, TrackInput};
 use railquake_core::triggers::GroundTriggers;
@@ -88,7 +89,7 @@ pub struct FullModel<'a, D: Deck = FeDeck> {
     contact_lost: Vec<bool>,
     observe: Vec<(f64, Option<DeckPoint>)>,
     train: TrainState,
-    t_start: f64,
+    clock: StepClock,
     t: f64,
     a_now: [f64; 3],
     last_sample: Option<(f64, [f64; 3])>,
@@ -96,8 +97,7 @@ pub struct FullModel<'a, D: Deck = FeDeck> {
     advisory: AdvisoryMachine,
     peaks: Peaks,
     step: StepIndicators,
-    steps: u64,
-    faults: u32,
+    faults: FaultHold,
 }
 
 impl<'a> FullModel<'a, FeDeck> {
@@ -171,7 +171,7 @@ impl<'a, D: Deck> FullModel<'a, D> {
             contact_lost: vec![false; wheelsets],
             observe,
             train,
-            t_start: train.t,
+            clock: StepClock::new(train.t),
             t: train.t,
             a_now: [0.0; 3],
             last_sample: None,
@@ -179,48 +179,59 @@ impl<'a, D: Deck> FullModel<'a, D> {
             advisory: AdvisoryMachine::new(cfg.advisory),
             peaks: Peaks::default(),
             step: StepIndicators::default(),
-            steps: 0,
-            faults: 0,
+            faults: FaultHold::default(),
         })
     }
 
     /// Feeds a ground sample (track axes, m/s²) at time t and advances to it
     /// in steps of dt, the ground acceleration interpolated linearly between
-    /// samples (as the core does). Non-finite, repeated or earlier samples are
-    /// refused with the core's errors and leave the state as it was.
+    /// samples: the core's intake (`railquake_core::input`), so both models
+    /// refuse, fault, jump gaps and hold faults alike. A refused sample
+    /// leaves the state as it was and degrades the advisory.
     pub fn push_ground(&mut self, t: f64, a: [f64; 3]) -> Result<Advisory, InputError> {
-        if !t.is_finite() || a.iter().any(|v| !v.is_finite()) {
-            return Err(InputError::NonFinite);
-        }
-        let from = match self.last_sample {
-            Some((tp, _)) if t == tp => return Err(InputError::Duplicate),
-            Some((tp, _)) if t < tp => return Err(InputError::OutOfOrder),
-            Some(prev) => prev,
-            None => {
-                self.triggers.push(t, [a[0], a[1]]);
+        let kind = match input::classify(t, a, self.last_sample, &self.cfg) {
+            Ok(kind) => kind,
+            Err((error, bits)) => {
+                self.fault(bits);
+                self.assess_only();
+                return Err(error);
+            }
+        };
+        let from = match kind {
+            SampleKind::First => {
                 self.a_now = a;
                 (t, a)
             }
+            SampleKind::AfterGap => {
+                self.clock.resume_at(t, self.cfg.dt);
+                self.t = t;
+                self.fault(Reasons::SEQUENCE_GAP);
+                self.last_sample = Some((t, a));
+                self.triggers.resume(t, [a[0], a[1]]);
+                self.assess_only();
+                return Err(InputError::TimeJump);
+            }
+            SampleKind::After { from } => from,
         };
-        if self.last_sample.is_some() {
-            self.triggers.push(t, [a[0], a[1]]);
-        }
+        self.triggers.push(t, [a[0], a[1]]);
         self.last_sample = Some((t, a));
-        let dt = self.cfg.dt;
-        let span = t - from.0;
-        let t_start = self.t_start;
-        let at = |k: u64| t_start + k as f64 * dt;
-        while at(self.steps + 1) <= t + 1e-9 * dt {
-            let t1 = at(self.steps + 1);
-            let w = if span > 0.0 {
-                ((t1 - from.0) / span).clamp(0.0, 1.0)
-            } else {
-                1.0
-            };
-            let g = std::array::from_fn(|i| from.1[i] + (a[i] - from.1[i]) * w);
+        while let Some((t1, g)) = self.clock.next_step(self.cfg.dt, from, (t, a)) {
             self.substep(t1, g);
         }
         Ok(self.advisory())
+    }
+
+    /// Records a fault: it holds for the configuration's fault hold.
+    fn fault(&mut self, bits: u32) {
+        self.faults.raise(bits, self.t, self.cfg.fault_hold);
+    }
+
+    /// Re-evaluates the advisory without stepping (after a refused input).
+    fn assess_only(&mut self) {
+        let mut a = assessment(&self.step.worst, &self.cfg, &self.triggers);
+        a.contact_loss = self.contact_lost.iter().any(|l| *l);
+        a.faults = self.faults.active(self.t);
+        self.advisory.update(self.t, &a);
     }
 
     /// One Newmark step to t1 with ground acceleration `g` at t1.
@@ -336,7 +347,7 @@ impl<'a, D: Deck> FullModel<'a, D> {
         let d1 = whole(&x, n);
         let finite = d1.iter().all(|v| v.is_finite());
         if !converged || !finite {
-            self.faults |= Reasons::NUMERICAL_DIVERGENCE;
+            self.fault(Reasons::NUMERICAL_DIVERGENCE);
         }
         if finite {
             self.deck.commit(&p, &force, &d1);
@@ -351,7 +362,7 @@ impl<'a, D: Deck> FullModel<'a, D> {
         std::mem::swap(&mut self.f_prev2, &mut self.f_prev);
         self.f_prev = force;
         self.t = t1;
-        self.steps += 1;
+        self.clock.steps += 1;
         self.evaluate_indicators(t1, iterations);
     }
 
@@ -359,6 +370,7 @@ impl<'a, D: Deck> FullModel<'a, D> {
     /// core's rules).
     fn evaluate_indicators(&mut self, t: f64, iterations: u32) {
         let mut worst = Peaks::default();
+        let mut finite = true;
         let mut w_index = 0;
         let mut new_losses = 0;
         for (c, car) in self.cars.iter().enumerate() {
@@ -366,7 +378,7 @@ impl<'a, D: Deck> FullModel<'a, D> {
             for j in 0..ty.nt {
                 let r = [car.r[3 * j], car.r[3 * j + 1], car.r[3 * j + 2]];
                 let wi = wheelset_indicators(r, &ty.statics_w[j]);
-                worst.offer_wheelset(&wi, t, c, j);
+                finite &= worst.offer_wheelset(&wi, t, c, j);
                 let lost = &mut self.contact_lost[w_index + j];
                 if wi.contact_loss && !*lost {
                     new_losses += 1;
@@ -378,10 +390,13 @@ impl<'a, D: Deck> FullModel<'a, D> {
                 for point in 0..rows.len() / 2 {
                     let ay = rows[2 * point] + self.a_now[1];
                     let az = rows[2 * point + 1] + self.a_now[2];
-                    worst.offer_carbody(ay, az, t, c, point);
+                    finite &= worst.offer_carbody(ay, az, t, c, point);
                 }
             }
             w_index += ty.nt;
+        }
+        if !finite {
+            self.fault(Reasons::NUMERICAL_DIVERGENCE);
         }
         worst.contact_loss_events = new_losses;
         self.peaks.absorb(&worst);
@@ -392,7 +407,7 @@ impl<'a, D: Deck> FullModel<'a, D> {
         };
         let mut a = assessment(&worst, &self.cfg, &self.triggers);
         a.contact_loss = self.contact_lost.iter().any(|l| *l);
-        a.faults = self.faults;
+        a.faults = self.faults.active(t);
         self.advisory.update(t, &a);
     }
 
@@ -468,7 +483,7 @@ impl<'a, D: Deck> FullModel<'a, D> {
 
     /// Steps taken.
     pub fn steps(&self) -> u64 {
-        self.steps
+        self.clock.steps
     }
 
     /// The package the vehicles and track input come from.
