@@ -18,6 +18,7 @@ pub mod linalg;
 pub mod motion;
 pub mod package;
 pub mod random;
+pub mod simulator;
 pub mod vehicle;
 
 /// Standard gravity \[m/s²\].

@@ -8,74 +8,11 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
 use railquake_core::advisory::{Advisory, Health, Level};
-use railquake_core::engine::{
-    Engine, EngineConfig, InputError, Peak, Peaks, StepIndicators, TrainState,
-};
-use railquake_core::triggers::GroundTriggers;
-use railquake_rom::full::modal_deck::ModalDeck;
-use railquake_rom::full::FullModel;
+use railquake_core::engine::{EngineConfig, Peak, Peaks, TrainState};
+use railquake_rom::simulator::Simulator;
 use serde_json::{json, Value};
 
 use super::record::{horizontal_peak, GroundMotion};
-
-/// What the case loop needs from a model.
-pub trait Simulator {
-    /// Feeds one ground sample.
-    fn push_ground(&mut self, t: f64, a: [f64; 3]) -> Result<Advisory, InputError>;
-    /// The last step's worst indicators.
-    fn last_step(&self) -> &StepIndicators;
-    /// Current advisory.
-    fn advisory(&self) -> Advisory;
-    /// Online PGA / SI.
-    fn triggers(&self) -> &GroundTriggers;
-    /// The train.
-    fn train_state(&self) -> TrainState;
-    /// Deck (z, y, a_z) at s.
-    fn deck_response(&self, s: f64) -> Option<[f64; 3]>;
-    /// Running peaks.
-    fn peaks(&self) -> &Peaks;
-    /// Time of the state.
-    fn time(&self) -> f64;
-    /// Steps taken.
-    fn steps(&self) -> u64;
-}
-
-macro_rules! simulator_by_delegation {
-    ($t:ty) => {
-        impl Simulator for $t {
-            fn push_ground(&mut self, t: f64, a: [f64; 3]) -> Result<Advisory, InputError> {
-                <$t>::push_ground(self, t, a)
-            }
-            fn last_step(&self) -> &StepIndicators {
-                <$t>::last_step(self)
-            }
-            fn advisory(&self) -> Advisory {
-                <$t>::advisory(self)
-            }
-            fn triggers(&self) -> &GroundTriggers {
-                <$t>::triggers(self)
-            }
-            fn train_state(&self) -> TrainState {
-                <$t>::train_state(self)
-            }
-            fn deck_response(&self, s: f64) -> Option<[f64; 3]> {
-                <$t>::deck_response(self, s)
-            }
-            fn peaks(&self) -> &Peaks {
-                <$t>::peaks(self)
-            }
-            fn time(&self) -> f64 {
-                <$t>::time(self)
-            }
-            fn steps(&self) -> u64 {
-                <$t>::steps(self)
-            }
-        }
-    };
-}
-simulator_by_delegation!(Engine<'_>);
-simulator_by_delegation!(FullModel<'_>);
-simulator_by_delegation!(FullModel<'_, ModalDeck>);
 
 /// The samples fed, the train's start and the deck points observed.
 #[derive(Clone, Debug)]
