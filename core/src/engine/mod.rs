@@ -43,12 +43,11 @@ mod vehicle;
 pub mod wheelset;
 
 pub use config::{EngineConfig, EngineError, InputError};
-pub use peaks::{assessment, Peak, Peaks, StepIndicators, SATURATED};
+pub use peaks::{assessment, Gathered, Peak, Peaks, StepGather, StepIndicators, SATURATED};
 pub use placement::unbalanced_acceleration;
 pub use train::{BrakeCommand, Brakes, TrainAction, TrainMotion, TrainState};
 
 use crate::advisory::{Advisory, Assessment, Reasons};
-use crate::indicators::{wheelset_indicators, WheelsetIndicators, WheelsetStatics};
 use crate::input::{self, SampleKind};
 use crate::package::format::capacity::MAX_TRACK_BODIES;
 use crate::package::ModelPackage;
@@ -459,10 +458,7 @@ impl<'a> Engine<'a> {
     /// Indicators of every wheelset and car body at t, peaks, advisory.
     fn evaluate_indicators(&mut self, t: f64, iterations: u32) {
         let mut contact_lost = self.state.contact_lost;
-        let mut worst = Peaks::default();
-        let mut finite = true;
-        let mut w_index = 0;
-        let mut new_losses = 0;
+        let mut gather = StepGather::new(&mut contact_lost);
         for c in 0..self.model.n_cars {
             let (Some((_, ty)), Some(car)) = (self.model.car(c), self.state.cars.get(c)) else {
                 continue;
@@ -473,17 +469,8 @@ impl<'a> Engine<'a> {
                     car.r.get(3 * j + 1).copied().unwrap_or(0.0),
                     car.r.get(3 * j + 2).copied().unwrap_or(0.0),
                 ];
-                let wi: WheelsetIndicators = wheelset_indicators(
-                    r,
-                    ty.statics_w.get(j).unwrap_or(&WheelsetStatics::default()),
-                );
-                finite &= worst.offer_wheelset(&wi, t, c, j);
-                if let Some(lost) = contact_lost.get_mut(w_index + j) {
-                    if wi.contact_loss && !*lost {
-                        new_losses += 1;
-                    }
-                    *lost = wi.contact_loss;
-                }
+                let statics = ty.statics_w.get(j).copied().unwrap_or_default();
+                gather.wheelset(r, &statics, t, c, j);
             }
             let nf = ty.nf;
             if nf > 0 {
@@ -494,26 +481,30 @@ impl<'a> Engine<'a> {
                 for (p, point) in ty.rows.chunks_exact(2).enumerate().take(ty.points) {
                     let ay = dot(point.first()) + self.state.a_now[1];
                     let az = dot(point.get(1)) + self.state.a_now[2];
-                    finite &= worst.offer_carbody(ay, az, t, c, p);
+                    gather.carbody(ay, az, t, c, p);
                 }
             }
-            w_index += ty.nt;
         }
-        if !finite {
-            // A value the model could not compute is saturated (an
-            // exceedance) and the model is at fault.
+        let step = gather.finish();
+        self.state.contact_lost = contact_lost;
+        self.conclude_step(t, iterations, step);
+    }
+
+    /// What follows a step's gathering: a non-finite value is a numerical
+    /// fault (the value itself is saturated), the peaks absorb the step,
+    /// and the advisory machine assesses it.
+    fn conclude_step(&mut self, t: f64, iterations: u32, step: Gathered) {
+        if !step.finite {
             self.fault(Reasons::NUMERICAL_DIVERGENCE);
         }
-        self.state.contact_lost = contact_lost;
-        worst.contact_loss_events = new_losses;
-        self.state.peaks.absorb(&worst);
+        self.state.peaks.absorb(&step.worst);
         self.state.step = StepIndicators {
             t,
-            worst,
+            worst: step.worst,
             iterations,
         };
-        let mut assessment = self.assessment_of(&worst);
-        assessment.contact_loss = self.state.contact_lost.iter().any(|l| *l);
+        let mut assessment = self.assessment_of(&step.worst);
+        assessment.contact_loss = step.contact_loss;
         assessment.faults = self.active_faults();
         self.state.advisory.update(t, &assessment);
     }

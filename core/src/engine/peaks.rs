@@ -3,7 +3,7 @@
 
 use super::EngineConfig;
 use crate::advisory::{Assessment, Reasons};
-use crate::indicators::WheelsetIndicators;
+use crate::indicators::{wheelset_indicators, WheelsetIndicators, WheelsetStatics};
 use crate::triggers::GroundTriggers;
 
 /// Peak of an indicator with where it happened.
@@ -177,5 +177,83 @@ pub fn assessment(w: &Peaks, cfg: &EngineConfig, triggers: &GroundTriggers) -> A
         legacy,
         faults: 0,
         contact_loss: w.contact_loss_events > 0,
+    }
+}
+
+/// The worst indicators of one step, gathered wheelset by wheelset (in
+/// consist order) and car body by car body — the same in every model: D,
+/// O, U, H from each wheelset's rail forces, the absolute car-body
+/// accelerations, the contact-loss transitions against the previous step,
+/// and whether every value was a finite number.
+#[derive(Debug)]
+pub struct StepGather<'c> {
+    worst: Peaks,
+    finite: bool,
+    contact_lost: &'c mut [bool],
+    next: usize,
+    new_losses: u32,
+}
+
+/// What a step's gathering gives.
+#[derive(Clone, Copy, Debug)]
+pub struct Gathered {
+    /// The step's worst values (contact-loss events counted).
+    pub worst: Peaks,
+    /// Every value was finite (else the model is at fault: the value is
+    /// saturated).
+    pub finite: bool,
+    /// Some wheelset has lost contact at this step.
+    pub contact_loss: bool,
+}
+
+impl<'c> StepGather<'c> {
+    /// Starts a step; `contact_lost` holds each wheelset's contact state of
+    /// the previous step and is updated in place.
+    pub fn new(contact_lost: &'c mut [bool]) -> Self {
+        Self {
+            worst: Peaks::default(),
+            finite: true,
+            contact_lost,
+            next: 0,
+            new_losses: 0,
+        }
+    }
+
+    /// The next wheelset (wheelset `ws` of car `car`): its rail reaction
+    /// `r` = (H, N, M_θ) \[N, N, N·m\] against its statics.
+    pub fn wheelset(
+        &mut self,
+        r: [f64; 3],
+        statics: &WheelsetStatics,
+        t: f64,
+        car: usize,
+        ws: usize,
+    ) {
+        let wi = wheelset_indicators(r, statics);
+        self.finite &= self.worst.offer_wheelset(&wi, t, car, ws);
+        if let Some(lost) = self.contact_lost.get_mut(self.next) {
+            if wi.contact_loss && !*lost {
+                self.new_losses += 1;
+            }
+            *lost = wi.contact_loss;
+        }
+        self.next += 1;
+    }
+
+    /// Car-body output point `point` of car `car`: its absolute lateral and
+    /// vertical accelerations \[m/s²\].
+    pub fn carbody(&mut self, ay: f64, az: f64, t: f64, car: usize, point: usize) {
+        self.finite &= self.worst.offer_carbody(ay, az, t, car, point);
+    }
+
+    /// The step's result.
+    pub fn finish(self) -> Gathered {
+        let mut worst = self.worst;
+        worst.contact_loss_events = self.new_losses;
+        Gathered {
+            worst,
+            finite: self.finite,
+            contact_loss: self.contact_lost.iter().any(|l| *l),
+        }
     }
 }

@@ -18,10 +18,9 @@
 use nalgebra::DVector;
 use railquake_core::advisory::{Advisory, AdvisoryMachine, Reasons};
 use railquake_core::engine::{
-    assessment, unbalanced_acceleration, EngineConfig, EngineError, InputError, Peaks,
+    assessment, unbalanced_acceleration, EngineConfig, EngineError, InputError, Peaks, StepGather,
     StepIndicators, TrainState,
 };
-use railquake_core::indicators::wheelset_indicators;
 use railquake_core::input::{self, FaultHold, SampleKind, StepClock};
 use railquake_core::newmark::Newmark;
 use railquake_core::package::{ModelPackage, TrackInput};
@@ -369,44 +368,34 @@ impl<'a, D: Deck> FullModel<'a, D> {
     /// Indicators of every wheelset and car body at t, peaks, advisory (the
     /// core's rules).
     fn evaluate_indicators(&mut self, t: f64, iterations: u32) {
-        let mut worst = Peaks::default();
-        let mut finite = true;
-        let mut w_index = 0;
-        let mut new_losses = 0;
+        let mut gather = StepGather::new(&mut self.contact_lost);
         for (c, car) in self.cars.iter().enumerate() {
             let ty = &self.types[car.ty];
             for j in 0..ty.nt {
                 let r = [car.r[3 * j], car.r[3 * j + 1], car.r[3 * j + 2]];
-                let wi = wheelset_indicators(r, &ty.statics_w[j]);
-                finite &= worst.offer_wheelset(&wi, t, c, j);
-                let lost = &mut self.contact_lost[w_index + j];
-                if wi.contact_loss && !*lost {
-                    new_losses += 1;
-                }
-                *lost = wi.contact_loss;
+                gather.wheelset(r, &ty.statics_w[j], t, c, j);
             }
             if ty.nf > 0 {
                 let rows = &ty.carbody_rows * &car.acc;
                 for point in 0..rows.len() / 2 {
                     let ay = rows[2 * point] + self.a_now[1];
                     let az = rows[2 * point + 1] + self.a_now[2];
-                    finite &= worst.offer_carbody(ay, az, t, c, point);
+                    gather.carbody(ay, az, t, c, point);
                 }
             }
-            w_index += ty.nt;
         }
-        if !finite {
+        let step = gather.finish();
+        if !step.finite {
             self.fault(Reasons::NUMERICAL_DIVERGENCE);
         }
-        worst.contact_loss_events = new_losses;
-        self.peaks.absorb(&worst);
+        self.peaks.absorb(&step.worst);
         self.step = StepIndicators {
             t,
-            worst,
+            worst: step.worst,
             iterations,
         };
-        let mut a = assessment(&worst, &self.cfg, &self.triggers);
-        a.contact_loss = self.contact_lost.iter().any(|l| *l);
+        let mut a = assessment(&step.worst, &self.cfg, &self.triggers);
+        a.contact_loss = step.contact_loss;
         a.faults = self.faults.active(t);
         self.advisory.update(t, &a);
     }
