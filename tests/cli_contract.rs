@@ -696,31 +696,19 @@ fn the_reference_scenario_ends_in_its_golden_state() {
 fn verbose_logs_the_advisory_changes() {
     let run = |verbose: bool| {
         let dir = tempdir(if verbose { "log-v" } else { "log-quiet" });
-        let mut args = vec![];
-        if verbose {
-            args.push("-v");
-        }
-        args.extend([
-            "simulate",
-            "--bridge",
-            "reduced-models/models/bridges/ss32.toml",
-            "--train",
-            "reduced-models/models/trains/manchester-8.toml",
-            "--speed",
-            "200",
-            "--modes",
-            "12",
+        let mut extra = vec![
             "--record",
             "data/ground-motions/el-centro-1940/elcentro-ns-chopra.csv",
             "--pga",
             "1.0",
             "--duration",
             "8",
-            "--out",
-        ]);
-        let d = dir.to_str().unwrap().to_string();
-        args.push(&d);
-        let out = railquake(&args);
+        ];
+        if verbose {
+            // A global option: it may follow the subcommand.
+            extra.push("-v");
+        }
+        let out = simulate_ss32(&dir, &extra);
         assert_ok(&out);
         String::from_utf8_lossy(&out.stderr).into_owned()
     };
