@@ -1,45 +1,25 @@
-//! In-place radix-2 FFT (iterative Cooley–Tukey) for the spectral
-//! representation of random profiles.
+//! The inverse DFT of the spectral representation of random profiles and
+//! stochastic records, and of the Fourier amplitude spectrum, by rustfft.
 
-use std::f64::consts::PI;
+use rustfft::num_complex::Complex;
+use rustfft::FftPlanner;
 
 /// Σ_k x_k e^{+i2πjk/N} for every j, in place (the inverse DFT without the
-/// 1/N factor). `re.len()` must equal `im.len()` and be a power of two;
-/// otherwise nothing is done and `false` is returned.
+/// 1/N factor). `re.len()` must equal `im.len()` and be a power of two (the
+/// callers pad to one); otherwise nothing is done and `false` is returned.
 pub fn inverse_dft_unscaled(re: &mut [f64], im: &mut [f64]) -> bool {
     let n = re.len();
     if n != im.len() || !n.is_power_of_two() {
         return false;
     }
-    // Bit-reversal permutation.
-    let mut j = 0;
-    for i in 1..n {
-        let mut bit = n >> 1;
-        while j & bit != 0 {
-            j ^= bit;
-            bit >>= 1;
-        }
-        j |= bit;
-        if i < j {
-            re.swap(i, j);
-            im.swap(i, j);
-        }
-    }
-    let mut len = 2;
-    while len <= n {
-        let angle = 2.0 * PI / len as f64;
-        for start in (0..n).step_by(len) {
-            for k in 0..len / 2 {
-                let (s, c) = (angle * k as f64).sin_cos();
-                let (a, b) = (start + k, start + k + len / 2);
-                let (br, bi) = (re[b] * c - im[b] * s, re[b] * s + im[b] * c);
-                re[b] = re[a] - br;
-                im[b] = im[a] - bi;
-                re[a] += br;
-                im[a] += bi;
-            }
-        }
-        len <<= 1;
+    let mut buffer: Vec<Complex<f64>> = re
+        .iter()
+        .zip(im.iter())
+        .map(|(&r, &i)| Complex::new(r, i))
+        .collect();
+    FftPlanner::new().plan_fft_inverse(n).process(&mut buffer);
+    for ((r, i), z) in re.iter_mut().zip(im.iter_mut()).zip(&buffer) {
+        (*r, *i) = (z.re, z.im);
     }
     true
 }
@@ -47,6 +27,7 @@ pub fn inverse_dft_unscaled(re: &mut [f64], im: &mut [f64]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
 
     /// Against the direct sum on a random complex vector.
     #[test]
