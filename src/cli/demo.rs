@@ -222,11 +222,18 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     std::fs::write(out.join("advisories.csv"), to_csv(&packets))
         .with_context(|| format!("cannot write {}", out.join("advisories.csv").display()))?;
-    let limits = pkg.limits();
+    let [legacy_pga, legacy_si] = legacy_times(&packets, &cfg);
+    let marks = Marks {
+        forecast: forecast.issued,
+        legacy: [legacy_pga, legacy_si],
+        entry: sc.entry,
+        exit: sc.entry + (pkg.track_length() + train.length()) / sc.speed,
+    };
     plot(
         &packets,
-        [limits.derailment_factor, limits.offload_factor],
-        cfg.pga_trigger,
+        &sc.feed,
+        pkg.limits().values(),
+        &marks,
         &out.join("demo.png"),
     )?;
     summary(&packets, &cfg);
@@ -397,75 +404,132 @@ fn summary(packets: &[AdvisoryPacket], cfg: &EngineConfig) {
     );
 }
 
-/// D and O against time with their limits, and the advisory level with
-/// the look-ahead's action and the legacy trigger.
+/// Times the figure marks: the forecast's issue, the legacy triggers, the
+/// train's entry onto the bridge and the exit of its tail \[s\].
+struct Marks {
+    forecast: f64,
+    legacy: [Option<f64>; 2],
+    entry: f64,
+    exit: f64,
+}
+
+/// A dashed vertical line at `t` over `[lo, hi]`.
+fn mark(label: &str, t: f64, (lo, hi): (f64, f64), color: [u8; 3]) -> Series {
+    let points = (0..=20)
+        .map(|k| (t, lo + (hi - lo) * k as f64 / 20.0))
+        .collect();
+    Series::new(label, points, color, Mark::Dashed)
+}
+
+/// demo.png: the ground acceleration, D, O, U and H/H_lim against their
+/// limits, and the advisory levels (published, reactive, the look-ahead's
+/// action), with the forecast's issue, the legacy triggers' times and the
+/// train's entry and exit marked.
 fn plot(
     packets: &[AdvisoryPacket],
-    limits: [f64; 2],
-    pga_trigger: f64,
+    ground: &[(f64, [f64; 3])],
+    limits: [f64; 6],
+    marks: &Marks,
     path: &Path,
 ) -> anyhow::Result<()> {
-    let panel = |k: usize, name: &str| {
-        let pts: Vec<(f64, f64)> = packets.iter().map(|p| (p.time(), p.current[k])).collect();
-        let limit = limit_line("limit", limits[k], &pts, PALETTE[1]);
-        Panel {
-            title: format!(
-                "{name}, worst wheelset of crh380a-8 on viaduct-10x32 (FEMA far-field 06 at 0.3 g)"
-            ),
-            x_label: "t [s]".into(),
-            y_label: name.to_string(),
-            series: vec![Series::new(name, pts, PALETTE[0], Mark::Line), limit],
-            legend_left: false,
+    let marked = |series: &mut Vec<Series>, range: (f64, f64)| {
+        series.push(mark("forecast issued", marks.forecast, range, PALETTE[2]));
+        if let Some(t) = marks.legacy[0] {
+            series.push(mark("legacy 40 gal", t, range, PALETTE[3]));
         }
+        if let Some(t) = marks.legacy[1] {
+            series.push(mark("legacy SI", t, range, PALETTE[4]));
+        }
+        series.push(mark(
+            "train on / off the bridge",
+            marks.entry,
+            range,
+            PALETTE[5],
+        ));
+        series.push(mark("", marks.exit, range, PALETTE[5]));
     };
-    let level: Vec<(f64, f64)> = packets
+    let lateral: Vec<(f64, f64)> = ground.iter().map(|(t, a)| (*t, a[1])).collect();
+    let along: Vec<(f64, f64)> = ground.iter().map(|(t, a)| (*t, a[0])).collect();
+    let peak = lateral
         .iter()
-        .map(|p| (p.time(), f64::from(p.level)))
-        .collect();
-    let reactive: Vec<(f64, f64)> = packets
-        .iter()
-        .map(|p| (p.time(), f64::from(p.reactive_level)))
-        .collect();
-    let predicted: Vec<(f64, f64)> = packets
-        .iter()
-        .filter(|p| p.prediction == PREDICTION_CURRENT && p.prediction_members > 0)
-        .map(|p| (p.time(), f64::from(p.predicted)))
-        .collect();
-    let legacy: Vec<(f64, f64)> = packets
-        .iter()
-        .map(|p| {
-            (
-                p.time(),
-                f64::from(u8::from(p.legacy[0] >= pga_trigger)) * 3.0,
-            )
-        })
-        .collect();
-    let levels = Panel {
+        .chain(&along)
+        .fold(0.0f64, |m, p| m.max(p.1.abs()));
+    let mut g = vec![
+        Series::new("lateral a_y", lateral, PALETTE[0], Mark::Line),
+        Series::new("longitudinal a_x", along, PALETTE[1], Mark::Line),
+    ];
+    marked(&mut g, (-peak, peak));
+    let mut panels = vec![Panel {
+        title: "ground acceleration at the bridge (FEMA far-field 06 at 0.3 g)".into(),
+        x_label: "t [s]".into(),
+        y_label: "a [m/s2]".into(),
+        series: g,
+        legend_left: true,
+    }];
+    for (k, name) in [
+        "derailment factor D",
+        "offload factor O",
+        "wheel unloading U",
+        "lateral axle force H/H_lim",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let pts: Vec<(f64, f64)> = packets.iter().map(|p| (p.time(), p.current[k])).collect();
+        let top = pts.iter().fold(limits[k], |m, p| m.max(p.1));
+        let mut series = vec![
+            Series::new(name, pts.clone(), PALETTE[0], Mark::Line),
+            limit_line("limit", limits[k], &pts, PALETTE[1]),
+        ];
+        marked(&mut series, (0.0, top));
+        panels.push(Panel {
+            title: format!("{name}, worst wheelset of crh380a-8 on viaduct-10x32"),
+            x_label: "t [s]".into(),
+            y_label: (*name).to_string(),
+            series,
+            legend_left: true,
+        });
+    }
+    let level = |f: &dyn Fn(&AdvisoryPacket) -> Option<f64>| -> Vec<(f64, f64)> {
+        packets
+            .iter()
+            .filter_map(|p| Some((p.time(), f(p)?)))
+            .collect()
+    };
+    let mut series = vec![
+        Series::new(
+            "published",
+            level(&|p| Some(f64::from(p.level))),
+            PALETTE[0],
+            Mark::Line,
+        ),
+        Series::new(
+            "reactive (present response)",
+            level(&|p| Some(f64::from(p.reactive_level))),
+            PALETTE[1],
+            Mark::Line,
+        ),
+        Series::new(
+            "look-ahead's action",
+            level(&|p| {
+                (p.prediction == PREDICTION_CURRENT && p.prediction_members > 0)
+                    .then_some(f64::from(p.predicted))
+            }),
+            PALETTE[2],
+            Mark::Dots,
+        ),
+    ];
+    marked(&mut series, (0.0, 3.0));
+    panels.push(Panel {
         title: "advisory level (0 Clear, 1 Caution, 2 ServiceBrake, 3 EmergencyBrake)".into(),
         x_label: "t [s]".into(),
         y_label: "level".into(),
-        series: vec![
-            Series::new("published", level, PALETTE[0], Mark::Line),
-            Series::new(
-                "reactive (present response)",
-                reactive,
-                PALETTE[1],
-                Mark::Line,
-            ),
-            Series::new("look-ahead's action", predicted, PALETTE[2], Mark::Dots),
-            Series::new(
-                "legacy 40 gal (3 = fired)",
-                legacy,
-                PALETTE[3],
-                Mark::Dashed,
-            ),
-        ],
+        series,
         legend_left: true,
-    };
-    Figure::new(vec![
-        panel(0, "derailment factor D"),
-        panel(1, "offload factor O"),
-        levels,
-    ])
+    });
+    Figure {
+        panel_height: 260,
+        ..Figure::new(panels)
+    }
     .save(path)
 }
