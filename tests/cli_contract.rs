@@ -212,33 +212,28 @@ fn check_simulate_outputs(model: &str) {
     assert_ok(&simulate_ss32(&dir, &extra));
     let s: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    for key in [
+    const PEAKS: [&str; 6] = [
         "peak_derailment_factor",
         "peak_offload_factor",
         "peak_unloading_rate",
         "peak_lateral_axle_force_ratio",
         "peak_carbody_acc_z",
         "peak_carbody_acc_y",
+    ];
+    for key in PEAKS.iter().chain(&[
         "max_advisory",
         "contact_loss_events",
         "modes",
         "dt",
         "wall_time_s",
         "realtime_factor",
-    ] {
+    ]) {
         assert!(s.get(key).is_some(), "summary.json lacks {key}");
     }
     // Values in their ranges: peaks are non-negative numbers (the record
     // moves the train: D is not 0), the advisory a level's name, the step
     // the default.
-    for key in [
-        "peak_derailment_factor",
-        "peak_offload_factor",
-        "peak_unloading_rate",
-        "peak_lateral_axle_force_ratio",
-        "peak_carbody_acc_z",
-        "peak_carbody_acc_y",
-    ] {
+    for key in PEAKS {
         let v = s[key].as_f64().unwrap();
         assert!(v.is_finite() && v >= 0.0, "{key} = {v}");
     }
