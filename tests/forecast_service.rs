@@ -124,7 +124,12 @@ fn forecasts_over_iceoryx2_give_published_outlooks() {
     let (stats, advisories) = run_with("forecast-good", forecast(0.0));
     assert_eq!(stats.prediction.forecasts, 1);
     assert_eq!(stats.prediction.refused_forecasts, 0);
-    assert!(stats.prediction.outlooks >= 1, "{:?}", stats.prediction);
+    assert!(
+        stats.prediction.outlooks >= 1,
+        "{:?} {:?}",
+        stats.prediction,
+        stats.last_prediction_refusal
+    );
     let with_outlook: Vec<&AdvisoryPacket> = advisories
         .iter()
         .filter(|p| p.prediction == PREDICTION_CURRENT && p.prediction_members > 0)

@@ -2,8 +2,8 @@
 //! forecast in force, the look-ahead running on it in the background, and
 //! how its outlook joins the reactive advisory.
 //!
-//! - A forecast is checked when it arrives (finite, in range, S arrival in
-//!   the future, not older than the look-ahead accepts); a refused one, or
+//! - A forecast is checked when it arrives (finite, in range, S arrival
+//!   after its issue and origin, not older than the look-ahead accepts); a refused one, or
 //!   a look-ahead that fails, makes the decision the reactive one,
 //!   *degraded* (health Degraded, reason `FORECAST_REFUSED`, and so at
 //!   least Caution) for [`REFUSAL_HOLD`] seconds of model time or until a
@@ -72,6 +72,12 @@ fn spawn_worker<'scope, 'env: 'scope, 'a: 'env>(
         .name("lookahead".into())
         .stack_size(8 << 20)
         .spawn_scoped(scope, move || {
+            // A forecast's age is checked when it arrives; a relaunch on it
+            // seconds later must not refuse it for having aged.
+            let cfg = LookaheadConfig {
+                max_forecast_age: f64::INFINITY,
+                ..cfg
+            };
             for job in inbox {
                 engine.restore(&job.snapshot);
                 let outlook = look_ahead(
@@ -161,6 +167,9 @@ impl Predictive {
         });
         match checked {
             Ok(()) => {
+                // An outlook still running on the previous forecast is not
+                // about this one: its result is dropped.
+                self.pending = None;
                 log::info!(
                     "forecast at t = {now:.2} s: PGA {:.2} m/s2 (sigma_ln {}), S waves at {:.2} s",
                     f.pga.median,
@@ -275,10 +284,14 @@ impl Predictive {
                 self.stats.outlooks += 1;
                 let level = level_of(o.recommended);
                 let until = o.horizon_end;
-                // A milder outlook neither lowers nor prolongs a level held.
+                // A milder outlook neither lowers nor prolongs a level held;
+                // the same level prolongs it; a stronger one replaces it.
                 self.held = Some(match self.held {
-                    Some((held, held_until)) if held >= level && held_until > now => {
+                    Some((held, held_until)) if held_until > now && held > level => {
                         (held, held_until)
+                    }
+                    Some((held, held_until)) if held_until > now && held == level => {
+                        (held, held_until.max(until))
                     }
                     _ => (level, until),
                 });
@@ -417,7 +430,7 @@ mod tests {
     /// A stale or non-finite forecast degrades the reactive advisory (never
     /// below Caution) for the hold, and a good forecast clears that.
     #[test]
-    fn a_refused_forecast_degrades_and_never_clears() {
+    fn a_refused_forecast_degrades_to_at_least_caution_until_it_expires() {
         let mut p = Predictive::new(LookaheadConfig::default(), Some(brakes()));
         let clear = Advisory::default();
         p.on_forecast(forecast(0.0), 100.0);
@@ -483,5 +496,27 @@ mod tests {
         assert!(!p.due(25.0));
         p.expire(100.0);
         assert_eq!(p.advisory(Advisory::default()).level, Level::EmergencyBrake);
+    }
+
+    /// An outlook of the same level prolongs the hold (a stop every draw
+    /// agrees on does not lapse between outlooks); a new forecast drops the
+    /// result of a look-ahead still running on the previous one.
+    #[test]
+    fn the_same_level_prolongs_and_a_new_forecast_drops_the_old_outlook() {
+        let mut p = Predictive::new(LookaheadConfig::default(), Some(brakes()));
+        p.on_forecast(forecast(0.0), 0.5);
+        deliver(&mut p, Ok(outlook(TrainAction::ServiceBrake, 18.0)), 1.0);
+        deliver(&mut p, Ok(outlook(TrainAction::ServiceBrake, 25.0)), 2.0);
+        p.expire(20.0);
+        assert_eq!(p.advisory(Advisory::default()).level, Level::ServiceBrake);
+        let (tx, rx) = mpsc::channel();
+        p.pending = Some(rx);
+        p.on_forecast(forecast(21.0), 21.0);
+        assert!(p.pending.is_none());
+        // The old look-ahead's answer goes nowhere.
+        assert!(tx
+            .send(Ok(outlook(TrainAction::EmergencyBrake, 40.0)))
+            .is_err());
+        assert!(!p.poll(21.5));
     }
 }

@@ -62,7 +62,7 @@ pub struct LookaheadConfig {
     /// yield the CPU to the per-packet path at once, not by a weighted
     /// share.
     pub idle_policy: bool,
-    /// Oldest forecast accepted \[s\].
+    /// Oldest forecast accepted \[s\] (infinite: any).
     pub max_forecast_age: f64,
     /// How members are drawn.
     pub shape: MemberShape,
@@ -199,7 +199,8 @@ impl LookaheadConfig {
         if !(0..=19).contains(&self.nice) {
             return Err(bad("nice"));
         }
-        if !(self.max_forecast_age.is_finite() && self.max_forecast_age >= 0.0) {
+        // Not NaN, not negative; infinite accepts any age.
+        if self.max_forecast_age.is_nan() || self.max_forecast_age < 0.0 {
             return Err(bad("max_forecast_age"));
         }
         if !self.shape.is_valid() {
@@ -288,7 +289,7 @@ pub fn look_ahead(
         }
         Continuation::Record(_) => Vec::new(),
     };
-    let starts = action_starts(engine, brakes, &prefix, cfg)?;
+    let starts = action_starts(engine, brakes, &prefix, cfg, started)?;
     let shared = Shared {
         engine,
         starts,
@@ -371,12 +372,14 @@ fn into_background(cfg: &LookaheadConfig) {
 
 /// Per action, the engine forked at now with the action's brake command,
 /// its peaks restarted, fed `prefix`, in [`ACTIONS`] order (the actions
-/// spread over `threads`).
+/// spread over the configured threads); abandoned, like a member, when the
+/// budget from `started` runs out.
 fn action_starts(
     engine: &Engine<'_>,
     brakes: &Brakes,
     prefix: &[(f64, [f64; 3])],
     cfg: &LookaheadConfig,
+    started: Instant,
 ) -> Result<Vec<Snapshot>, LookaheadError> {
     let threads = cfg.threads;
     let now = engine.time();
@@ -393,7 +396,17 @@ fn action_starts(
         if let Some(command) = brakes.command(action, now) {
             e.apply_brakes(command).map_err(refused(now))?;
         }
-        for &(t, a) in prefix {
+        let full_scale = e.config().max_ground_acceleration;
+        for (j, &(t, a)) in prefix.iter().enumerate() {
+            let over = |b: Duration| started.elapsed() > b;
+            if j % BUDGET_CHECK_EVERY == 0 && cfg.budget.is_some_and(over) {
+                return Err(LookaheadError::TooFewMembers {
+                    done: 0,
+                    needed: cfg.min_members,
+                    budget_s: cfg.budget.map_or(f64::INFINITY, |b| b.as_secs_f64()),
+                });
+            }
+            let a = a.map(|v| v.clamp(-full_scale, full_scale));
             e.push_ground(t, a).map_err(refused(t))?;
         }
         Ok(e.snapshot())
@@ -503,6 +516,7 @@ fn run_member(
         }
         Continuation::Record(samples) => samples,
     };
+    let full_scale = shared.engine.config().max_ground_acceleration;
     let mut rows = [[0.0; 6]; 4];
     for (row, start) in rows.iter_mut().zip(&shared.starts) {
         engine.restore(start);
@@ -514,6 +528,9 @@ fn run_member(
             if j % BUDGET_CHECK_EVERY == 0 && shared.cfg.budget.is_some_and(over) {
                 return Ok(None);
             }
+            // A member drawn beyond the sensor's full scale reads as the
+            // sensor would: saturated (the engine refuses anything beyond).
+            let a = a.map(|v| v.clamp(-full_scale, full_scale));
             engine
                 .push_ground(t, a)
                 .map_err(|error| LookaheadError::Refused {
