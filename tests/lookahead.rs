@@ -165,7 +165,7 @@ fn forecast_ensembles_converge_as_they_grow() {
         &f,
         (0.0, [0.0; 3]),
         8.0,
-        e.triggers().pga(),
+        (e.triggers().pga(), e.config().max_ground_acceleration),
         (cfg.seed, 3),
     );
     let alone = look_ahead(

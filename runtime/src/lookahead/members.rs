@@ -13,7 +13,7 @@
 //! - the horizontals are scaled so that their vector peak over the whole
 //!   envelope is the drawn PGA, the vertical so that its peak is
 //!   `vertical_ratio` times it (the envelope drawn at most 60 s past the
-//!   horizon);
+//!   horizon), each component saturated at the sensor's full scale;
 //! - it is spliced onto the record measured so far: the difference between
 //!   the last measured sample and the member's value at that instant is
 //!   added back with a cos² taper over `splice` seconds, so that the
@@ -114,13 +114,15 @@ pub fn strong_motion_end(f: &Forecast) -> f64 {
 
 /// Member `k` of the ensemble of `seed`: samples at `now + j·dt` (j ≥ 1) up
 /// to `end`, spliced onto the last measured sample `last` (its value at
-/// `now`). `measured_pga` is the horizontal PGA recorded so far \[m/s²\].
+/// `now`). `measured_pga` is the horizontal PGA recorded so far \[m/s²\];
+/// each component is saturated at `full_scale` \[m/s²\], as the sensor
+/// would read a stronger draw (the engine refuses anything beyond it).
 pub fn forecast_member(
     shape: &MemberShape,
     f: &Forecast,
     (now, last): (f64, [f64; 3]),
     end: f64,
-    measured_pga: f64,
+    (measured_pga, full_scale): (f64, f64),
     (seed, k): (u64, u64),
 ) -> Vec<(f64, [f64; 3])> {
     let mut draw = SplitMix64::stream(seed, 4 * k + 3);
@@ -172,7 +174,10 @@ pub fn forecast_member(
             let t = now + j as f64 * shape.dt;
             let w = splice_weight(t - now, shape.splice);
             let a = at(t);
-            (t, core::array::from_fn(|c| a[c] + w * offset[c]))
+            (
+                t,
+                core::array::from_fn(|c| (a[c] + w * offset[c]).clamp(-full_scale, full_scale)),
+            )
         })
         .collect()
 }
@@ -221,7 +226,7 @@ mod tests {
         let f = forecast(0.0);
         let last = [0.3, -0.2, 0.1];
         for k in 0..4 {
-            let m = forecast_member(&shape, &f, (0.0, last), 30.0, 0.0, (7, k));
+            let m = forecast_member(&shape, &f, (0.0, last), 30.0, (0.0, f64::INFINITY), (7, k));
             let h = m
                 .iter()
                 .map(|(_, a)| (a[0] * a[0] + a[1] * a[1]).sqrt())
@@ -254,7 +259,14 @@ mod tests {
         let f = forecast(0.5);
         let ln: Vec<f64> = (0..400)
             .map(|k| {
-                let m = forecast_member(&shape, &f, (0.0, [0.0; 3]), 24.0, 0.0, (11, k));
+                let m = forecast_member(
+                    &shape,
+                    &f,
+                    (0.0, [0.0; 3]),
+                    24.0,
+                    (0.0, f64::INFINITY),
+                    (11, k),
+                );
                 let h = m
                     .iter()
                     .map(|(_, a)| (a[0] * a[0] + a[1] * a[1]).sqrt())
@@ -275,8 +287,22 @@ mod tests {
         let shape = MemberShape::default();
         let f = forecast(0.3);
         let until = shared_until(&shape, &f);
-        let a = forecast_member(&shape, &f, (0.0, [0.2, 0.1, 0.0]), 20.0, 0.0, (5, 0));
-        let b = forecast_member(&shape, &f, (0.0, [0.2, 0.1, 0.0]), 20.0, 0.0, (5, 1));
+        let a = forecast_member(
+            &shape,
+            &f,
+            (0.0, [0.2, 0.1, 0.0]),
+            20.0,
+            (0.0, f64::INFINITY),
+            (5, 0),
+        );
+        let b = forecast_member(
+            &shape,
+            &f,
+            (0.0, [0.2, 0.1, 0.0]),
+            20.0,
+            (0.0, f64::INFINITY),
+            (5, 1),
+        );
         let before = a.iter().take_while(|s| s.0 < until).count();
         assert!(before > 300, "{before} shared samples");
         assert_eq!(a[..before], b[..before]);
@@ -287,7 +313,14 @@ mod tests {
     #[test]
     fn measured_pga_floors_the_draw() {
         let shape = MemberShape::default();
-        let m = forecast_member(&shape, &forecast(0.0), (0.0, [0.0; 3]), 30.0, 3.0, (1, 0));
+        let m = forecast_member(
+            &shape,
+            &forecast(0.0),
+            (0.0, [0.0; 3]),
+            30.0,
+            (3.0, f64::INFINITY),
+            (1, 0),
+        );
         let h = m
             .iter()
             .map(|(_, a)| (a[0] * a[0] + a[1] * a[1]).sqrt())

@@ -281,7 +281,10 @@ pub fn look_ahead(
                 f,
                 (now, last.1),
                 until,
-                engine.triggers().pga(),
+                (
+                    engine.triggers().pga(),
+                    engine.config().max_ground_acceleration,
+                ),
                 (cfg.seed, 0),
             );
             p.retain(|s| s.0 < until);
@@ -396,7 +399,6 @@ fn action_starts(
         if let Some(command) = brakes.command(action, now) {
             e.apply_brakes(command).map_err(refused(now))?;
         }
-        let full_scale = e.config().max_ground_acceleration;
         for (j, &(t, a)) in prefix.iter().enumerate() {
             let over = |b: Duration| started.elapsed() > b;
             if j % BUDGET_CHECK_EVERY == 0 && cfg.budget.is_some_and(over) {
@@ -406,7 +408,6 @@ fn action_starts(
                     budget_s: cfg.budget.map_or(f64::INFINITY, |b| b.as_secs_f64()),
                 });
             }
-            let a = a.map(|v| v.clamp(-full_scale, full_scale));
             e.push_ground(t, a).map_err(refused(t))?;
         }
         Ok(e.snapshot())
@@ -509,14 +510,16 @@ fn run_member(
                 f,
                 (now, shared.last.1),
                 shared.end,
-                shared.engine.triggers().pga(),
+                (
+                    shared.engine.triggers().pga(),
+                    shared.engine.config().max_ground_acceleration,
+                ),
                 (shared.cfg.seed, k as u64),
             );
             &drawn
         }
         Continuation::Record(samples) => samples,
     };
-    let full_scale = shared.engine.config().max_ground_acceleration;
     let mut rows = [[0.0; 6]; 4];
     for (row, start) in rows.iter_mut().zip(&shared.starts) {
         engine.restore(start);
@@ -528,9 +531,6 @@ fn run_member(
             if j % BUDGET_CHECK_EVERY == 0 && shared.cfg.budget.is_some_and(over) {
                 return Ok(None);
             }
-            // A member drawn beyond the sensor's full scale reads as the
-            // sensor would: saturated (the engine refuses anything beyond).
-            let a = a.map(|v| v.clamp(-full_scale, full_scale));
             engine
                 .push_ground(t, a)
                 .map_err(|error| LookaheadError::Refused {

@@ -21,6 +21,12 @@ pub const ACTIONS: [TrainAction; 4] = [
 /// The wheel–rail safety indicators among the six (D, O, U, H).
 pub const SAFETY: usize = 4;
 
+/// Whether peaks (D, O, U, H/H_lim, car-body a_z, a_y) reach any of the
+/// four safety limits (D, O, U, H): a dangerous outcome.
+pub fn is_dangerous(peaks: &[f64; 6], limits: &[f64; 6]) -> bool {
+    peaks.iter().zip(limits).take(SAFETY).any(|(p, l)| p >= l)
+}
+
 /// How the recommended action is chosen.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum DecisionRule {
@@ -102,10 +108,7 @@ impl ActionOutlook {
         let exceeds = |p: &[f64; 6], i: usize| p[i] >= limits[i];
         let p_exceed =
             core::array::from_fn(|i| peaks.iter().filter(|p| exceeds(p, i)).count() as f64 / n);
-        let danger = peaks
-            .iter()
-            .filter(|p| (0..SAFETY).any(|i| exceeds(p, i)))
-            .count();
+        let danger = peaks.iter().filter(|p| is_dangerous(p, limits)).count();
         let mut column = vec![0.0; peaks.len()];
         let mut quantile = |i: usize, q: f64| {
             for (c, p) in column.iter_mut().zip(peaks) {

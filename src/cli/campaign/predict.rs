@@ -30,18 +30,21 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{bail, Context};
+use railquake_core::advisory::Level;
 use railquake_core::engine::{Brakes, Engine, EngineConfig, TrainAction};
 use railquake_core::forecast::{Forecast, LogNormal};
 use railquake_core::package::ModelPackage;
 use railquake_core::records::Sample;
 use railquake_core::stochastic::SplitMix64;
-use railquake_runtime::lookahead::outlook::SAFETY;
+use railquake_runtime::lookahead::outlook::{is_dangerous, SAFETY};
 use railquake_runtime::lookahead::{
     look_ahead, Continuation, DecisionRule, LookaheadConfig, ACTIONS,
 };
+use railquake_runtime::predictive::level_of;
 use serde_json::{json, Value};
 
 use super::fragility::{self, Fragility};
+use super::rows::optional;
 use super::summary::median;
 use super::{case_ground, engine_config, load_records, matrix, orientations, RunArgs, ACROSS};
 use crate::cli::matrix::{run_parallel, PEAK_NAMES};
@@ -311,7 +314,6 @@ impl Shared<'_> {
         )?;
         let (psa1, pgv, d595) = record_measures(&ground)?;
         let limits = self.cfg.limits.values();
-        let danger = |v: &[f64; 6]| (0..SAFETY).any(|i| v[i] >= limits[i]);
         let mut plain = self.engine(&sc)?;
         let o = scenario::run(&mut plain, &sc, &self.cfg, |_| ())?;
         let peaks = o.peaks.values();
@@ -334,7 +336,7 @@ impl Shared<'_> {
             position: c.position,
             psa1_g: psa1 / G,
             peaks,
-            danger_continue: danger(&peaks),
+            danger_continue: is_dangerous(&peaks, &limits),
             t40_s: t40,
             reactive_s: o.first_level[2],
             legacy_si_s: o.first_legacy[1],
@@ -353,7 +355,6 @@ impl Shared<'_> {
     ) -> anyhow::Result<AtLead> {
         let p = self.predict;
         let limits = self.cfg.limits.values();
-        let danger = |v: &[f64; 6]| (0..SAFETY).any(|i| v[i] >= limits[i]);
         let first = sc.feed.first().map_or(0.0, |s| s.0);
         let t_d = (t40 - lead).max(first);
         let split = sc.feed.partition_point(|(t, _)| *t <= t_d).max(1);
@@ -379,7 +380,7 @@ impl Shared<'_> {
         )?;
         let truth_danger: [bool; 4] = core::array::from_fn(|k| {
             let after = truth.actions[k].median;
-            danger(&core::array::from_fn(|i| pre[i].max(after[i])))
+            is_dangerous(&core::array::from_fn(|i| pre[i].max(after[i])), &limits)
         });
         let mut forecasts = Vec::new();
         for (si, &sigma_ln) in p.sigmas.iter().enumerate() {
@@ -455,12 +456,9 @@ fn action_name(a: TrainAction) -> &'static str {
     }
 }
 
+/// Whether an action stops the train (its level is ServiceBrake or above).
 fn is_stop(a: TrainAction) -> bool {
-    matches!(a, TrainAction::ServiceBrake | TrainAction::EmergencyBrake)
-}
-
-fn optional(v: Option<f64>) -> String {
-    v.map_or(String::new(), |v| format!("{v}"))
+    level_of(a) >= Level::ServiceBrake
 }
 
 /// predict.csv: one row per case, lead and σ.

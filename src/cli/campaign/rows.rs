@@ -41,7 +41,8 @@ pub struct CaseRow {
 /// The CSV header.
 pub const HEADER: &str = "case,record,across,speed_kmh,pga_g,peak_D,peak_O,peak_U,peak_H_ratio,peak_carbody_acc_z_mps2,peak_carbody_acc_y_mps2,contact_loss_events,max_advisory,first_caution_s,first_service_brake_s,first_emergency_brake_s,legacy_pga_trigger_s,legacy_si_trigger_s,legacy_pga_mps2,legacy_si_cmps,entry_time_s,wall_s,lead_vs_pga_trigger_s,lead_vs_si_trigger_s";
 
-fn optional(v: Option<f64>) -> String {
+/// An optional value as a CSV field (empty when absent).
+pub(super) fn optional(v: Option<f64>) -> String {
     v.map_or_else(String::new, |t| format!("{t}"))
 }
 
