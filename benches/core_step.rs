@@ -342,14 +342,7 @@ fn lookahead_bench(c: &mut Criterion) {
         };
         group.bench_function(BenchmarkId::new("decision", n), |b| {
             b.iter(|| {
-                let o = look_ahead(
-                    &e,
-                    &brakes,
-                    (0.0, [0.0; 3]),
-                    Continuation::Forecast(&forecast),
-                    &cfg,
-                )
-                .unwrap();
+                let o = look_ahead(&e, &brakes, Continuation::Forecast(&forecast), &cfg).unwrap();
                 black_box(o.recommended)
             })
         });

@@ -62,14 +62,7 @@ fn a_fork_fed_the_coming_record_predicts_a_plain_run() {
         budget: None,
         ..LookaheadConfig::default()
     };
-    let outlook = look_ahead(
-        &forked,
-        &brakes,
-        *before.last().unwrap(),
-        Continuation::Record(&after),
-        &cfg,
-    )
-    .unwrap();
+    let outlook = look_ahead(&forked, &brakes, Continuation::Record(&after), &cfg).unwrap();
     assert_eq!(outlook.members, 1);
     for action in ACTIONS {
         let mut plain = engine(pkg, &consist, s_head);
@@ -132,14 +125,7 @@ fn forecast_ensembles_converge_as_they_grow() {
         horizon: Some(8.0),
         ..LookaheadConfig::default()
     };
-    let o = look_ahead(
-        &e,
-        &train.brakes.unwrap(),
-        (0.0, [0.0; 3]),
-        Continuation::Forecast(&f),
-        &cfg,
-    )
-    .unwrap();
+    let o = look_ahead(&e, &train.brakes.unwrap(), Continuation::Forecast(&f), &cfg).unwrap();
     assert_eq!(o.members, 64);
     let d: Vec<f64> = o.peaks[0].iter().map(|p| p[0]).collect();
     let mean = |n: usize| d[..n].iter().sum::<f64>() / n as f64;
@@ -171,7 +157,6 @@ fn forecast_ensembles_converge_as_they_grow() {
     let alone = look_ahead(
         &e,
         &train.brakes.unwrap(),
-        (0.0, [0.0; 3]),
         Continuation::Record(&member),
         &cfg,
     )
@@ -183,7 +168,6 @@ fn forecast_ensembles_converge_as_they_grow() {
     let one = look_ahead(
         &e,
         &train.brakes.unwrap(),
-        (0.0, [0.0; 3]),
         Continuation::Forecast(&f),
         &LookaheadConfig {
             members: 8,
@@ -209,14 +193,7 @@ fn bad_forecasts_and_budgets_are_refused_by_name() {
     let cfg = LookaheadConfig::default();
     let stale = forecast(0.0, 0.3);
     assert_eq!(
-        look_ahead(
-            &e,
-            &brakes,
-            (40.0, [0.0; 3]),
-            Continuation::Forecast(&stale),
-            &cfg
-        )
-        .err(),
+        look_ahead(&e, &brakes, Continuation::Forecast(&stale), &cfg).err(),
         Some(LookaheadError::Forecast(ForecastError::Stale {
             age: 40.0,
             max_age: 30.0
@@ -225,14 +202,7 @@ fn bad_forecasts_and_budgets_are_refused_by_name() {
     let mut nan = forecast(40.0, 0.3);
     nan.pga.median = f64::NAN;
     assert_eq!(
-        look_ahead(
-            &e,
-            &brakes,
-            (40.0, [0.0; 3]),
-            Continuation::Forecast(&nan),
-            &cfg
-        )
-        .err(),
+        look_ahead(&e, &brakes, Continuation::Forecast(&nan), &cfg).err(),
         Some(LookaheadError::Forecast(ForecastError::NonFinite {
             field: "pga.median"
         }))
@@ -244,7 +214,6 @@ fn bad_forecasts_and_budgets_are_refused_by_name() {
     let err = look_ahead(
         &e,
         &brakes,
-        (40.0, [0.0; 3]),
         Continuation::Forecast(&forecast(40.0, 0.3)),
         &tight,
     )

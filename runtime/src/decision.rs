@@ -93,8 +93,6 @@ struct Running<'a> {
     next_sequence: Option<u64>,
     published: u64,
     predictive: Option<Predictive>,
-    /// The last sample the engine was fed (a look-ahead's splice point).
-    last_sample: Option<(f64, [f64; 3])>,
 }
 
 impl Running<'_> {
@@ -187,9 +185,7 @@ impl Running<'_> {
         for (i, a) in p.samples.iter().take(p.n as usize).enumerate() {
             let before = self.advisory();
             // Refused samples degrade the advisory inside the engine.
-            if self.bridge.engine.push_ground(p.time_of(i), *a).is_ok() {
-                self.last_sample = Some((self.bridge.engine.time(), *a));
-            }
+            let _ = self.bridge.engine.push_ground(p.time_of(i), *a);
             let after = self.advisory();
             let last = i + 1 == p.n as usize;
             if !last && (after.level != before.level || after.health != before.health) {
@@ -249,8 +245,9 @@ impl Running<'_> {
         };
         let changed = pred.poll(now);
         pred.expire(now);
-        if let Some(last) = self.last_sample.filter(|_| pred.due(now)) {
-            pred.launch(scope, &self.bridge.engine, last);
+        // A look-ahead forks from a state that has taken a sample.
+        if self.bridge.engine.last_sample().is_some() && pred.due(now) {
+            pred.launch(scope, &self.bridge.engine);
         }
         if changed {
             self.publish(out, stats)?;
@@ -291,7 +288,6 @@ pub fn serve(
             next_sequence: None,
             published: 0,
             predictive,
-            last_sample: None,
         });
     }
     let waitset = WaitSetBuilder::new()

@@ -55,7 +55,6 @@ struct Job {
     snapshot: Snapshot,
     forecast: Forecast,
     brakes: Brakes,
-    last: (f64, [f64; 3]),
     reply: mpsc::Sender<Result<Outlook, LookaheadError>>,
 }
 
@@ -83,7 +82,6 @@ fn spawn_worker<'scope, 'env: 'scope, 'a: 'env>(
                 let outlook = look_ahead(
                     &engine,
                     &job.brakes,
-                    job.last,
                     Continuation::Forecast(&job.forecast),
                     &cfg,
                 );
@@ -203,14 +201,12 @@ impl Predictive {
 
     /// Starts a look-ahead from `engine`'s present state on the bridge's
     /// look-ahead thread (started on `scope` at the first launch with its
-    /// own copy of the engine); `last` is the last sample the engine was
-    /// fed. The per-packet path pays a copy of the engine's state (a quarter
+    /// own copy of the engine). The per-packet path pays a copy of the engine's state (a quarter
     /// of a megabyte) and a channel send, nothing more.
     pub fn launch<'scope, 'env: 'scope, 'a: 'env>(
         &mut self,
         scope: &'scope Scope<'scope, 'env>,
         engine: &Engine<'a>,
-        last: (f64, [f64; 3]),
     ) {
         let (Some(forecast), Some(brakes)) = (self.forecast, self.brakes) else {
             return;
@@ -232,7 +228,6 @@ impl Predictive {
             snapshot: engine.snapshot(),
             forecast,
             brakes,
-            last,
             reply: tx,
         };
         // A refused send hands the job back; it is not needed.

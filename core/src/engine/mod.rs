@@ -158,6 +158,11 @@ impl<'a> Engine<'a> {
         &self.model.pkg
     }
 
+    /// The last ground sample taken (t, a), if any.
+    pub fn last_sample(&self) -> Option<(f64, [f64; 3])> {
+        self.state.last_sample
+    }
+
     /// Time of the state \[s\].
     pub fn time(&self) -> f64 {
         self.state.t

@@ -225,7 +225,9 @@ struct Shared<'s, 'a> {
     /// Time of the last shared sample (the fork itself without a prefix).
     after: f64,
     continuation: Continuation<'s>,
-    last: (f64, [f64; 3]),
+    /// The ground acceleration the engine last took (a forecast member's
+    /// splice point).
+    last: [f64; 3],
     end: f64,
     cfg: &'s LookaheadConfig,
     next: AtomicUsize,
@@ -235,13 +237,12 @@ struct Shared<'s, 'a> {
     rows: Mutex<Vec<(usize, Result<MemberRow, LookaheadError>)>>,
 }
 
-/// Runs the look-ahead from the engine's present state. `last` is the last
-/// ground sample the engine was fed (time = the engine's time), onto which
-/// forecast members are spliced.
+/// Runs the look-ahead from the engine's present state; forecast members
+/// are spliced onto the last ground sample it took (still ground before
+/// any).
 pub fn look_ahead(
     engine: &Engine<'_>,
     brakes: &Brakes,
-    last: (f64, [f64; 3]),
     continuation: Continuation<'_>,
     cfg: &LookaheadConfig,
 ) -> Result<Outlook, LookaheadError> {
@@ -250,6 +251,7 @@ pub fn look_ahead(
         return Err(LookaheadError::Brakes);
     }
     let now = engine.time();
+    let last = engine.last_sample().map_or([0.0; 3], |s| s.1);
     let (end, requested) = match continuation {
         Continuation::Forecast(f) => {
             f.validate(now, cfg.max_forecast_age)
@@ -279,7 +281,7 @@ pub fn look_ahead(
             let mut p = members::forecast_member(
                 &cfg.shape,
                 f,
-                (now, last.1),
+                (now, last),
                 until,
                 (
                     engine.triggers().pga(),
@@ -508,7 +510,7 @@ fn run_member(
             drawn = members::forecast_member(
                 &shared.cfg.shape,
                 f,
-                (now, shared.last.1),
+                (now, shared.last),
                 shared.end,
                 (
                     shared.engine.triggers().pga(),

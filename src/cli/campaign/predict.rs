@@ -363,7 +363,6 @@ impl Shared<'_> {
             fork.push_ground(t, a)
                 .map_err(|e| anyhow::anyhow!("sample at t = {t} s refused: {e}"))?;
         }
-        let last = sc.feed[split - 1];
         let pre = fork.peaks().values();
         let single = LookaheadConfig {
             budget: None,
@@ -374,7 +373,6 @@ impl Shared<'_> {
         let truth = look_ahead(
             &fork,
             &self.brakes,
-            last,
             Continuation::Record(&sc.feed[split..]),
             &single,
         )?;
@@ -426,7 +424,6 @@ impl Shared<'_> {
             let out = look_ahead(
                 &fork,
                 &self.brakes,
-                last,
                 Continuation::Forecast(&forecast),
                 &ensemble,
             )?;
