@@ -15,6 +15,9 @@
 //! - [`climb`]: Nadal's limit and a one-wheel flange-climb rig that checks it.
 //! - [`creep`]: Kalker's linear creep coefficients and the Shen–Hedrick–Elkins
 //!   saturation of the creep forces.
+//! - [`spec`]: the contact's parameters as a validated TOML file.
+//! - [`table`]: one wheel's contact candidates tabulated against its shift,
+//!   for the full-order model's time integration.
 
 pub mod climb;
 pub mod creep;
@@ -22,6 +25,8 @@ pub mod geometry;
 pub mod hertz;
 pub mod normal;
 pub mod profile;
+pub mod spec;
+pub mod table;
 pub mod wheelset;
 
 /// One classical Runge–Kutta step of ṡ = f(t, s) from (t, s) over h.
