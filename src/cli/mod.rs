@@ -4,6 +4,7 @@ mod basis;
 mod build;
 mod campaign;
 mod contact_geometry;
+mod contact_summary;
 mod demo;
 mod forecast;
 mod inspect;

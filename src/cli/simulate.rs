@@ -15,6 +15,7 @@ use railquake_rom::motion::Accelerogram;
 use railquake_rom::vehicle::Train;
 use serde_json::{json, Value};
 
+use super::contact_summary::{self, contact_spec, ContactMode};
 use super::progress::progress_bar;
 use super::record::{ground_motion, parse_components, read_samples, GroundMotion};
 use super::scenario::{self, Scenario};
@@ -64,6 +65,15 @@ pub struct SimulateArgs {
     /// Use the full-order solver instead of the reduced model.
     #[arg(long)]
     pub full: bool,
+    /// The full model's wheel–rail contact: `linked` (the wheelsets follow
+    /// the rails, as in the reduced model) or `nonlinear` (free wheelsets on
+    /// Hertz and creep contact, with lift, flange contact and derailment).
+    #[arg(long, value_enum, default_value_t = ContactMode::Linked)]
+    pub contact: ContactMode,
+    /// The contact file for `--contact nonlinear` (default: the bundled
+    /// `reduced-models/models/contact/default.toml`).
+    #[arg(long)]
+    pub contact_model: Option<PathBuf>,
     /// The reduced model's bridge basis (with --bridge).
     #[command(flatten)]
     pub basis: super::basis::BasisArgs,
@@ -206,16 +216,24 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     };
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
+    if args.contact == ContactMode::Nonlinear && !args.full {
+        bail!("--contact nonlinear needs --full (the reduced model's wheelsets follow the rails)")
+    }
     let mut state_hash = None;
+    let mut contact = None;
     let (outcome, model) = if args.full {
         let Some(text) = bridge_toml else {
             bail!("--full needs --bridge (the full model is the FE model of the bridge TOML)")
         };
         let bridge = BridgeModel::from_toml(&text)?;
         let mut full = FullModel::new(&bridge, pkg, &consist, cfg, sc.start())?;
+        if args.contact == ContactMode::Nonlinear {
+            full = full.with_nonlinear_contact(&contact_spec(args.contact_model.as_deref())?)?;
+        }
         let bar = progress_bar(sc.feed.last().map_or(0.0, |s| s.0));
         let outcome = scenario::run(&mut full, &sc, &cfg, |f| bar.update(f))?;
         bar.finish();
+        contact = full.contact_report().cloned();
         (outcome, "full")
     } else {
         let mut engine =
@@ -229,6 +247,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         super::basis::add_fields(&mut summary, &pkg);
         summary["state_sha256"] = json!(state_hash);
     }
+    contact_summary::add_fields(&mut summary, contact.as_ref());
     summary["record"] = json!(args.record.as_ref().map(|p| p.display().to_string()));
     let write = |name: &str, text: &str| -> anyhow::Result<()> {
         let path: PathBuf = args.out.join(name);

@@ -43,6 +43,15 @@ impl ModelPackage<'_> {
         self.n_irregularity > 0
     }
 
+    /// The hunting amplitude A_h \[m\] (0: no hunting).
+    pub fn hunting_amplitude(&self) -> f64 {
+        if self.has_track_input() {
+            self.irregularity_header(2)
+        } else {
+            0.0
+        }
+    }
+
     /// The track input at s for contact half-spacing b (zero where the
     /// section does not reach, or without the section).
     pub fn track_input(&self, s: f64, b: f64) -> TrackInput {

@@ -293,18 +293,45 @@ mod tests {
     #[test]
     fn bad_values_are_named() {
         let cases = [
-            ("flange_angle_deg = 70.0", "flange_angle_deg = 90.0", "[wheel] flange_angle_deg = 90"),
-            ("flange_angle_deg = 70.0", "flange_angle_deg = 0.0", "[wheel] flange_angle_deg = 0"),
-            ("friction = 0.3", "friction = 1.2", "[material] friction = 1.2"),
-            ("friction = 0.3", "friction = -0.1", "[material] friction = -0.1"),
-            ("corner_radius = 0.013", "corner_radius = 0.5", "[rail] corner_radius = 0.5"),
-            ("substep = 1e-4", "substep = 0.01", "[integration] substep = 0.01"),
+            (
+                "flange_angle_deg = 70.0",
+                "flange_angle_deg = 90.0",
+                "[wheel] flange_angle_deg = 90",
+            ),
+            (
+                "flange_angle_deg = 70.0",
+                "flange_angle_deg = 0.0",
+                "[wheel] flange_angle_deg = 0",
+            ),
+            (
+                "friction = 0.3",
+                "friction = 1.2",
+                "[material] friction = 1.2",
+            ),
+            (
+                "friction = 0.3",
+                "friction = -0.1",
+                "[material] friction = -0.1",
+            ),
+            (
+                "corner_radius = 0.013",
+                "corner_radius = 0.5",
+                "[rail] corner_radius = 0.5",
+            ),
+            (
+                "substep = 1e-4",
+                "substep = 0.01",
+                "[integration] substep = 0.01",
+            ),
         ];
         for (from, to, said) in cases {
             assert!(BUNDLED.contains(from), "{from}");
             let e = ContactSpec::from_toml(&BUNDLED.replace(from, to), "x.toml").unwrap_err();
             let text = e.to_string();
-            assert!(text.starts_with("x.toml: ") && text.contains(said), "{text}");
+            assert!(
+                text.starts_with("x.toml: ") && text.contains(said),
+                "{text}"
+            );
         }
         let e = ContactSpec::from_toml("[wheel]\nconicity = 0.05\n", "y.toml").unwrap_err();
         assert!(e.to_string().starts_with("y.toml: "), "{e}");

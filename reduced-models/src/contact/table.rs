@@ -182,10 +182,7 @@ impl WheelTable {
 
     /// The shifts the table covers \[m\].
     pub fn reach(&self) -> (f64, f64) {
-        (
-            self.rows[0].shift,
-            self.rows[self.rows.len() - 1].shift,
-        )
+        (self.rows[0].shift, self.rows[self.rows.len() - 1].shift)
     }
 }
 
@@ -226,9 +223,17 @@ mod tests {
         let t = WheelTable::new(&wheel(), &rail, E_STAR, 0.03, 1e-4).unwrap();
         let touch = (0..300)
             .map(|k| k as f64 * 1e-4)
-            .find(|s| t.at(*s).flange.is_some_and(|f| f.height >= t.at(*s).tread.height))
+            .find(|s| {
+                t.at(*s)
+                    .flange
+                    .is_some_and(|f| f.height >= t.at(*s).tread.height)
+            })
             .unwrap();
-        assert!(touch > 0.005 && t.climb_shift > touch, "{touch} {}", t.climb_shift);
+        assert!(
+            touch > 0.005 && t.climb_shift > touch,
+            "{touch} {}",
+            t.climb_shift
+        );
         let row = t.at(t.climb_shift);
         let rise = row.flange.unwrap().height - t.centre.height;
         assert!(rise > 0.5 * 0.028 && rise <= 0.028 + 1e-6, "{rise}");

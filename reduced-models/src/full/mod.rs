@@ -5,14 +5,20 @@
 //!   and the linked wheel–rail kinematics from the FE shape functions.
 //! - [`modal_deck`]: the same bridge in modal coordinates, with or without
 //!   the mode-acceleration correction, in the same coupled step.
-//! - [`vehicles`]: the package's vehicles integrated directly.
+//! - [`vehicles`]: the package's vehicles integrated directly, their
+//!   wheelsets linked to the rails.
+//! - [`contact_vehicles`]: the same vehicles on free wheelsets and nonlinear
+//!   wheel–rail contact ([`wheel_rail`]), reported by [`contact_report`].
 //! - [`FullModel`]: the coupled step, with the core's indicators, peaks and
 //!   advisory machine.
 
 mod anderson;
+pub mod contact_report;
+pub mod contact_vehicles;
 pub mod deck;
 pub mod modal_deck;
 mod model;
 pub mod vehicles;
+pub mod wheel_rail;
 
 pub use model::{FullError, FullModel};

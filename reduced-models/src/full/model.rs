@@ -27,9 +27,12 @@ use railquake_core::package::{ModelPackage, TrackInput};
 use railquake_core::triggers::GroundTriggers;
 
 use super::anderson::Anderson;
+use super::contact_report::ContactReport;
+use super::contact_vehicles::{ContactCar, ContactVehicle, ContactVehicleError, RailMotion};
 use super::deck::{Deck, DeckPoint, FeDeck, StepPredictors};
 use super::vehicles::{CarState, VehicleType};
 use crate::bridge::BridgeModel;
+use crate::contact::spec::ContactSpec;
 
 /// Residual differences the coupled step mixes (see [`Anderson`]).
 const ANDERSON_DEPTH: usize = 8;
@@ -62,6 +65,21 @@ pub enum FullError {
     /// K̂ of the bridge is not positive definite.
     #[error("the bridge's Newmark matrix is not positive definite (column {0})")]
     Bridge(usize),
+    /// A vehicle cannot run on nonlinear contact.
+    #[error("{0}")]
+    Contact(#[from] ContactVehicleError),
+    /// The package prescribes the wheelsets' hunting, which the nonlinear
+    /// contact produces itself.
+    #[error("the package prescribes wheel hunting (A_h = {0} m): the nonlinear contact produces the wheelsets' hunting itself; build the package without it")]
+    PrescribedHunting(f64),
+}
+
+/// The wheelsets on nonlinear contact: each type's equations, each car's
+/// wheelset state, the run's report.
+struct NonlinearContact {
+    types: Vec<ContactVehicle>,
+    cars: Vec<ContactCar>,
+    report: ContactReport,
 }
 
 /// A wheelset's place in the step.
@@ -97,6 +115,7 @@ pub struct FullModel<'a, D: Deck = FeDeck> {
     peaks: Peaks,
     step: StepIndicators,
     faults: FaultHold,
+    contact: Option<NonlinearContact>,
 }
 
 impl<'a> FullModel<'a, FeDeck> {
@@ -179,7 +198,31 @@ impl<'a, D: Deck> FullModel<'a, D> {
             peaks: Peaks::default(),
             step: StepIndicators::default(),
             faults: FaultHold::default(),
+            contact: None,
         })
+    }
+
+    /// The model with its wheelsets free on nonlinear wheel–rail contact
+    /// described by `spec` (docs/contact-references.md), instead of linked
+    /// to the rails; at rest, as built.
+    pub fn with_nonlinear_contact(mut self, spec: &ContactSpec) -> Result<Self, FullError> {
+        let hunting = self.pkg.hunting_amplitude();
+        if hunting > 0.0 {
+            return Err(FullError::PrescribedHunting(hunting));
+        }
+        let types = self
+            .types
+            .iter()
+            .map(|t| ContactVehicle::new(t, spec))
+            .collect::<Result<Vec<_>, _>>()?;
+        let cars = self.cars.iter().map(|c| types[c.ty].car()).collect();
+        let wheels: Vec<usize> = self.cars.iter().map(|c| 2 * self.types[c.ty].nt).collect();
+        self.contact = Some(NonlinearContact {
+            types,
+            cars,
+            report: ContactReport::new(&wheels, spec.wheel.flange_angle, spec.friction),
+        });
+        Ok(self)
     }
 
     /// Feeds a ground sample (track axes, m/s²) at time t and advances to it
@@ -318,10 +361,32 @@ impl<'a, D: Deck> FullModel<'a, D> {
                         }
                     }
                 }
-                ty.step(car, &u, car_acc[c]);
+                let load = match &mut self.contact {
+                    None => {
+                        ty.step(car, &u, car_acc[c]);
+                        &car.r
+                    }
+                    Some(nl) => {
+                        let rails: Vec<RailMotion> = (0..ty.nt)
+                            .map(|j| {
+                                let at = |k: usize| core::array::from_fn(|m| u[k][3 * j + m]);
+                                [at(0), at(1)]
+                            })
+                            .collect();
+                        let ccar = &mut nl.cars[c];
+                        nl.types[car.ty].step(
+                            ccar,
+                            car,
+                            (&rails, car_acc[c]),
+                            speed,
+                            (self.t, t1 - self.t),
+                        );
+                        &ccar.mean_force
+                    }
+                };
                 for (j, w) in linked[c].iter().enumerate() {
                     if let Some(w) = w {
-                        let r = [car.r[3 * j], car.r[3 * j + 1], car.r[3 * j + 2]];
+                        let r = [load[3 * j], load[3 * j + 1], load[3 * j + 2]];
                         w.point.scatter(r, &mut force);
                     }
                 }
@@ -351,10 +416,21 @@ impl<'a, D: Deck> FullModel<'a, D> {
         if finite {
             self.deck.commit(&p, &force, &d1);
             self.cars.iter_mut().for_each(VehicleType::commit);
+            if let Some(nl) = &mut self.contact {
+                for (c, car) in nl.cars.iter_mut().enumerate() {
+                    ContactVehicle::commit(car);
+                    nl.report.absorb(c, &car.findings);
+                }
+            }
         } else {
             self.deck.reset();
             for car in &mut self.cars {
                 *car = self.types[car.ty].car(car.ty, car.front);
+            }
+            if let Some(nl) = &mut self.contact {
+                for (ccar, car) in nl.cars.iter_mut().zip(&self.cars) {
+                    *ccar = nl.types[car.ty].car();
+                }
             }
             force.iter_mut().for_each(|f| *f = 0.0);
         }
@@ -382,6 +458,12 @@ impl<'a, D: Deck> FullModel<'a, D> {
                     let az = rows[2 * point + 1] + self.a_now[2];
                     gather.carbody(ay, az, t, c, point);
                 }
+            }
+        }
+        if let Some(nl) = &mut self.contact {
+            for (c, car) in nl.cars.iter().enumerate() {
+                nl.report
+                    .assess_wheels(t, c, ContactVehicle::wheel_forces(car));
             }
         }
         let step = gather.finish();
@@ -466,6 +548,17 @@ impl<'a, D: Deck> FullModel<'a, D> {
     /// Steps taken.
     pub fn steps(&self) -> u64 {
         self.clock.steps
+    }
+
+    /// The nonlinear contact's report (`None` with linked wheelsets).
+    pub fn contact_report(&self) -> Option<&ContactReport> {
+        self.contact.as_ref().map(|nl| &nl.report)
+    }
+
+    /// The nonlinear contact's wheelset state of car i: \[x, q, ψ\] and
+    /// their rates (`None` with linked wheelsets).
+    pub fn contact_car(&self, i: usize) -> Option<&ContactCar> {
+        self.contact.as_ref()?.cars.get(i)
     }
 
     /// The package the vehicles and track input come from.

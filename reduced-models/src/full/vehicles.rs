@@ -29,19 +29,22 @@ pub struct VehicleType {
     pub length: f64,
     /// Contact half-spacing b \[m\].
     pub b: f64,
+    /// Wheel radius \[m\].
+    pub wheel_radius: f64,
     /// Track body offsets behind the car front \[m\].
     pub offsets: Vec<f64>,
     /// Per-wheelset statics for the indicators.
     pub statics_w: Vec<WheelsetStatics>,
-    mvv: DMatrix<f64>,
-    cvv: DMatrix<f64>,
-    kvw: DMatrix<f64>,
-    cvw: DMatrix<f64>,
-    mww: DMatrix<f64>,
-    kww: DMatrix<f64>,
-    cww: DMatrix<f64>,
-    ground: DMatrix<f64>,
-    statics: DVector<f64>,
+    pub(super) mvv: DMatrix<f64>,
+    pub(super) cvv: DMatrix<f64>,
+    pub(super) kvv: DMatrix<f64>,
+    pub(super) kvw: DMatrix<f64>,
+    pub(super) cvw: DMatrix<f64>,
+    pub(super) mww: DMatrix<f64>,
+    pub(super) kww: DMatrix<f64>,
+    pub(super) cww: DMatrix<f64>,
+    pub(super) ground: DMatrix<f64>,
+    pub(super) statics: DVector<f64>,
     /// Car-body output rows (lateral, vertical per point) over ẍ.
     pub carbody_rows: DMatrix<f64>,
     k_hat: nalgebra::Cholesky<f64, nalgebra::Dyn>,
@@ -94,6 +97,7 @@ impl VehicleType {
             nt,
             length: view.length(),
             b,
+            wheel_radius: view.wheel_radius(),
             offsets: (0..nt)
                 .map(|t| view.value(VehicleBlock::TrackOffsets, t).unwrap_or(0.0))
                 .collect(),
@@ -102,6 +106,7 @@ impl VehicleType {
                 .collect(),
             mvv,
             cvv,
+            kvv,
             kvw: block(VehicleBlock::Kvw, nf, nw),
             cvw: block(VehicleBlock::Cvw, nf, nw),
             mww: block(VehicleBlock::Mww, nw, nw),

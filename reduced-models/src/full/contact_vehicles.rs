@@ -1,0 +1,575 @@
+//! The package's vehicles on free wheelsets and nonlinear contact: the
+//! wheelsets' lateral, vertical and roll DOFs (the package's u = \[Y, Z, Θ\]
+//! at rail level) and a yaw ψ each are free, and the rails act on them
+//! through [`ContactLaw`] instead of prescribing their motion.
+//!
+//! With x the free DOFs and q the wheelsets' (docs/engine.md's equations,
+//! the rail reaction R now the contact's force R_c on the wheelset):
+//!   M_v ẍ = −M_v r_v ã − C_vv ẋ − K_vv x − C_vw q̇ − K_vw q,
+//!   M_ww (q̈ + r_w ã) = R_c − K_vwᵀ x − C_vwᵀ ẋ − K_ww q − C_ww q̇ − W,
+//!   I_z ψ̈ = M_z − k_ψ ψ − c_ψ ψ̇,
+//! with M_z the creep forces' yaw moment and k_ψ the primary springs' yaw
+//! stiffness to the track's direction (the package carries no wheelset yaw,
+//! so the bogie frame's yaw is not fed back into it).
+//!
+//! Stepping: over each step of the coupled deck–vehicle iteration the rails'
+//! motion is the cubic Hermite of their (u, u̇) at the step's ends and the
+//! ground acceleration is linear; the car and its wheelsets are integrated
+//! by classical Runge–Kutta in sub-steps h ≤ the contact file's `substep`
+//! (the Hertz contact's vertical period is about 5 ms: 50 sub-steps per
+//! period at 0.1 ms). Detachment and recontact are found at sub-step ends
+//! and timed by linear interpolation of the interference. The deck takes
+//! the trapezoidal mean of the contact force over the step (the impulse the
+//! rails received, so no impact is lost between the deck's steps).
+
+use nalgebra::{DMatrix, DVector};
+
+use super::vehicles::{CarState, VehicleType};
+use super::wheel_rail::{ContactLaw, WheelForce, WheelMotion};
+use crate::contact::spec::ContactSpec;
+use crate::contact::table::{TableError, WheelTable};
+
+/// Row spacing of the wheel's contact table \[m\].
+const TABLE_STEP: f64 = 5e-5;
+/// Outward shifts the table covers, either way \[m\] (past the flange's
+/// climb on the default profiles, at about 20 mm).
+const TABLE_REACH: f64 = 0.035;
+/// The speed at which the static interference balances the spin creep's
+/// vertical part \[m/s\] (that part does not depend on the speed above
+/// the smallest creep speed).
+const STATIC_SPEED: f64 = 50.0;
+
+/// Why a vehicle cannot run on nonlinear contact.
+#[derive(Debug, thiserror::Error)]
+pub enum ContactVehicleError {
+    /// A wheelset without mass or roll inertia cannot leave its rail.
+    #[error("vehicle {vehicle}: its wheelsets' mass matrix is singular (a moving force or massless wheelset cannot run on nonlinear contact)")]
+    MasslessWheelset {
+        /// The vehicle type.
+        vehicle: String,
+    },
+    /// The free DOFs' mass matrix is singular.
+    #[error("vehicle {vehicle}: the free DOFs' mass matrix is singular")]
+    MasslessBody {
+        /// The vehicle type.
+        vehicle: String,
+    },
+    /// The wheel's profile or its contact table.
+    #[error("vehicle {vehicle}: {message}")]
+    Profile {
+        /// The vehicle type.
+        vehicle: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Side of a wheel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    /// At +y.
+    Left,
+    /// At −y.
+    Right,
+}
+
+impl Side {
+    /// "left" or "right".
+    pub fn name(self) -> &'static str {
+        match self {
+            Side::Left => "left",
+            Side::Right => "right",
+        }
+    }
+
+    fn of(wheel: usize) -> Self {
+        if wheel.is_multiple_of(2) {
+            Side::Left
+        } else {
+            Side::Right
+        }
+    }
+}
+
+/// What a wheel did at an event.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EventKind {
+    /// Its last contact opened.
+    Detach,
+    /// It touched again.
+    Recontact,
+}
+
+/// A detachment or recontact of one wheel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactEvent {
+    /// Time \[s\].
+    pub t: f64,
+    /// Car index in the consist.
+    pub car: usize,
+    /// Wheelset index in the car.
+    pub wheelset: usize,
+    /// Which wheel.
+    pub side: Side,
+    /// Detach or recontact.
+    pub kind: EventKind,
+    /// Time until the wheel's next event (in the air after a detachment,
+    /// on the rail after a recontact); `None` if none followed \[s\].
+    pub duration: Option<f64>,
+}
+
+/// How a wheel left the track.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DerailmentMode {
+    /// Its flange's contact reached the flange's tip.
+    FlangeClimb,
+    /// It lifted higher than its flange.
+    WheelLift,
+}
+
+impl DerailmentMode {
+    /// "flange_climb" or "wheel_lift".
+    pub fn name(self) -> &'static str {
+        match self {
+            DerailmentMode::FlangeClimb => "flange_climb",
+            DerailmentMode::WheelLift => "wheel_lift",
+        }
+    }
+}
+
+/// The first wheel to leave the track.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Derailment {
+    /// Time \[s\].
+    pub t: f64,
+    /// Car index.
+    pub car: usize,
+    /// Wheelset index in the car.
+    pub wheelset: usize,
+    /// Which wheel.
+    pub side: Side,
+    /// How.
+    pub mode: DerailmentMode,
+}
+
+/// The rails' motion under one wheelset: (u, u̇) for Y, Z, Θ.
+pub type RailMotion = [[f64; 3]; 2];
+
+/// One vehicle type's explicit equations.
+#[derive(Clone, Debug)]
+pub struct ContactVehicle {
+    nf: usize,
+    nt: usize,
+    /// M_v⁻¹ and the blocks it multiplies.
+    mv_inv: DMatrix<f64>,
+    mv_ground: DMatrix<f64>,
+    kvv: DMatrix<f64>,
+    cvv: DMatrix<f64>,
+    kvw: DMatrix<f64>,
+    cvw: DMatrix<f64>,
+    /// M_ww⁻¹ and the wheelsets' own blocks.
+    mw_inv: DMatrix<f64>,
+    kww: DMatrix<f64>,
+    cww: DMatrix<f64>,
+    statics: DVector<f64>,
+    law: ContactLaw,
+    table: WheelTable,
+    /// Δ₀ per wheel (left, right of each wheelset).
+    static_interference: Vec<f64>,
+    yaw: (f64, f64, f64),
+    flange_height: f64,
+    substep: f64,
+}
+
+/// What a step of one car found, kept until the step is committed.
+#[derive(Clone, Debug, Default)]
+pub struct StepFindings {
+    /// Events (wheelset, side, kind, time).
+    pub events: Vec<(usize, Side, EventKind, f64)>,
+    /// The first derailment within the step.
+    pub derailment: Option<(usize, Side, DerailmentMode, f64)>,
+    /// Largest wheel lift over the sub-steps \[m\].
+    pub peak_lift: f64,
+    /// Largest normal force of a wheel over the sub-steps \[N\].
+    pub peak_normal: f64,
+    /// Largest outward shift of a wheel over the sub-steps \[m\].
+    pub peak_shift: f64,
+}
+
+/// A car's free-wheelset state.
+#[derive(Clone, Debug)]
+pub struct ContactCar {
+    /// \[x, q, ψ, ẋ, q̇, ψ̇\] at t_n, and its candidate.
+    state: Vec<f64>,
+    next: Vec<f64>,
+    /// Rails and ground at t_n, and their candidates.
+    rails: Vec<RailMotion>,
+    rails_next: Vec<RailMotion>,
+    ground: [f64; 3],
+    ground_next: [f64; 3],
+    /// Contact force R_c per wheelset at t_n (3nt), and at the candidate's end.
+    force: Vec<f64>,
+    force_next: Vec<f64>,
+    /// Each wheel's interference at t_n and at the candidate's end.
+    interference: Vec<f64>,
+    interference_next: Vec<f64>,
+    /// Each wheel's forces at the candidate's end.
+    pub wheels: Vec<WheelForce>,
+    /// The trapezoidal mean of R_c over the candidate step (3nt).
+    pub mean_force: DVector<f64>,
+    /// What the candidate step found.
+    pub findings: StepFindings,
+    /// Whether a step has been committed (before it, the wheelsets are put
+    /// onto the rails' first position).
+    started: bool,
+}
+
+impl ContactVehicle {
+    /// The explicit form of `ty`'s equations on `spec`'s contact.
+    pub fn new(ty: &VehicleType, spec: &ContactSpec) -> Result<Self, ContactVehicleError> {
+        let vehicle = ty.name.clone();
+        let m = ty;
+        let mv_inv =
+            m.mvv
+                .clone()
+                .try_inverse()
+                .ok_or_else(|| ContactVehicleError::MasslessBody {
+                    vehicle: vehicle.clone(),
+                })?;
+        let mw_inv = match m.mww.clone().cholesky() {
+            Some(c) => c.inverse(),
+            None => return Err(ContactVehicleError::MasslessWheelset { vehicle }),
+        };
+        let profile = |message: String| ContactVehicleError::Profile {
+            vehicle: vehicle.clone(),
+            message,
+        };
+        let wheel = spec
+            .wheel
+            .with_radius(ty.wheel_radius)
+            .map_err(|e| profile(e.to_string()))?;
+        let table = WheelTable::new(
+            &wheel,
+            &spec.rail,
+            spec.contact_modulus,
+            TABLE_REACH,
+            TABLE_STEP,
+        )
+        .map_err(|e: TableError| profile(e.to_string()))?;
+        let law = ContactLaw {
+            shear: spec.shear_modulus,
+            friction: spec.friction,
+            r0: table.centre.radius,
+            b: ty.b,
+            min_speed: spec.min_creep_speed,
+        };
+        let static_interference = (0..ty.nt)
+            .flat_map(|j| {
+                let (n, moment) = (ty.statics[3 * j + 1], ty.statics[3 * j + 2]);
+                let half = moment / (2.0 * ty.b);
+                [0.5 * n + half, 0.5 * n - half]
+            })
+            .map(|p0| law.static_interference(&table, p0, STATIC_SPEED))
+            .collect();
+        Ok(Self {
+            nf: ty.nf,
+            nt: ty.nt,
+            mv_ground: &m.mvv * &m.ground,
+            mv_inv,
+            kvv: m.kvv.clone(),
+            cvv: m.cvv.clone(),
+            kvw: m.kvw.clone(),
+            cvw: m.cvw.clone(),
+            mw_inv,
+            kww: m.kww.clone(),
+            cww: m.cww.clone(),
+            statics: m.statics.clone(),
+            law,
+            table,
+            static_interference,
+            yaw: (spec.yaw_inertia, spec.yaw_stiffness, spec.yaw_damping),
+            flange_height: spec.wheel.flange_height,
+            substep: spec.substep,
+        })
+    }
+
+    /// The wheel's contact table.
+    pub fn table(&self) -> &WheelTable {
+        &self.table
+    }
+
+    fn len(&self) -> usize {
+        2 * (self.nf + 4 * self.nt)
+    }
+
+    /// A car at rest on undisturbed rails.
+    pub fn car(&self) -> ContactCar {
+        let (n, nw) = (self.len(), 3 * self.nt);
+        let mut car = ContactCar {
+            state: vec![0.0; n],
+            next: vec![0.0; n],
+            rails: vec![[[0.0; 3]; 2]; self.nt],
+            rails_next: vec![[[0.0; 3]; 2]; self.nt],
+            ground: [0.0; 3],
+            ground_next: [0.0; 3],
+            force: vec![0.0; nw],
+            force_next: vec![0.0; nw],
+            interference: vec![0.0; 2 * self.nt],
+            interference_next: vec![0.0; 2 * self.nt],
+            wheels: vec![WheelForce::default(); 2 * self.nt],
+            mean_force: DVector::zeros(nw),
+            findings: StepFindings::default(),
+            started: false,
+        };
+        self.settle(&mut car, 0.0);
+        car
+    }
+
+    /// The contact force and interference of the car's state at t_n on its
+    /// rails at speed `speed`.
+    fn settle(&self, car: &mut ContactCar, speed: f64) {
+        let (_, force, wheels) = self.rate(&car.state, &car.rails, car.ground, speed);
+        car.force = force;
+        car.interference = wheels.iter().map(|w| w.interference).collect();
+        car.interference_next = car.interference.clone();
+        car.wheels = wheels;
+    }
+
+    /// Before the first step: the wheelsets at rest on the rails where they
+    /// stand (the rails' own irregularity, as the linked wheelsets start).
+    fn place_on_rails(&self, car: &mut ContactCar, rails: &[RailMotion], speed: f64) {
+        let (nf, m) = (self.nf, self.nf + 4 * self.nt);
+        for (j, [u, ud]) in rails.iter().enumerate() {
+            for c in 0..3 {
+                car.state[nf + 3 * j + c] = u[c];
+                car.state[m + nf + 3 * j + c] = ud[c];
+            }
+        }
+        car.rails.copy_from_slice(rails);
+        self.settle(car, speed);
+        car.started = true;
+    }
+
+    /// The state's rate, the contact force per wheelset (3nt) and each
+    /// wheel's forces, for rails `rails`, ground `g` and speed `speed`.
+    fn rate(
+        &self,
+        s: &[f64],
+        rails: &[RailMotion],
+        g: [f64; 3],
+        speed: f64,
+    ) -> (Vec<f64>, Vec<f64>, Vec<WheelForce>) {
+        let (nf, nt) = (self.nf, self.nt);
+        let m = nf + 4 * nt;
+        let x = DVector::from_column_slice(&s[..nf]);
+        let q = DVector::from_column_slice(&s[nf..nf + 3 * nt]);
+        let xd = DVector::from_column_slice(&s[m..m + nf]);
+        let qd = DVector::from_column_slice(&s[m + nf..m + nf + 3 * nt]);
+        let (psi, psid) = (&s[nf + 3 * nt..m], &s[m + nf + 3 * nt..]);
+        let gv = DVector::from_column_slice(&g);
+        let fv = -(&self.mv_ground * &gv)
+            - &self.cvv * &xd
+            - &self.kvv * &x
+            - &self.cvw * &qd
+            - &self.kvw * &q;
+        let xdd = &self.mv_inv * fv;
+        let mut force = vec![0.0; 3 * nt];
+        let mut wheels = Vec::with_capacity(2 * nt);
+        let mut yaw_acc = vec![0.0; nt];
+        let (inertia, k_yaw, c_yaw) = self.yaw;
+        for j in 0..nt {
+            let [u, ud] = rails[j];
+            let rel = |c: usize| [q[3 * j + c] - u[c], qd[3 * j + c] - ud[c]];
+            let (y, z, th) = (rel(0), rel(1), rel(2));
+            let mut moment = 0.0;
+            for (k, side) in [1.0, -1.0].into_iter().enumerate() {
+                let f = self.law.wheel_force(
+                    &self.table,
+                    &WheelMotion {
+                        side,
+                        y,
+                        w: [
+                            z[0] + side * self.law.b * th[0],
+                            z[1] + side * self.law.b * th[1],
+                        ],
+                        yaw: [psi[j], psid[j]],
+                        speed,
+                        static_interference: self.static_interference[2 * j + k],
+                    },
+                );
+                force[3 * j] += f.lateral;
+                force[3 * j + 1] += f.vertical;
+                force[3 * j + 2] += side * self.law.b * f.vertical;
+                moment -= side * self.law.b * f.longitudinal;
+                wheels.push(f);
+            }
+            yaw_acc[j] = (moment - k_yaw * psi[j] - c_yaw * psid[j]) / inertia;
+        }
+        let fw = DVector::from_column_slice(&force)
+            - self.kvw.tr_mul(&x)
+            - self.cvw.tr_mul(&xd)
+            - &self.kww * &q
+            - &self.cww * &qd
+            - &self.statics;
+        let mut qdd = &self.mw_inv * fw;
+        for j in 0..nt {
+            qdd[3 * j] -= g[1];
+            qdd[3 * j + 1] -= g[2];
+        }
+        let mut rate = Vec::with_capacity(2 * m);
+        rate.extend_from_slice(&s[m..]);
+        rate.extend(xdd.iter());
+        rate.extend(qdd.iter());
+        rate.extend(yaw_acc);
+        (rate, force, wheels)
+    }
+
+    /// The car's candidate over a step of `dt` to rails `rails_end` and
+    /// ground `g_end` at its end, at speed `speed`; fills `state`'s
+    /// candidate free-DOF state and end force for the indicators.
+    pub fn step(
+        &self,
+        car: &mut ContactCar,
+        state: &mut CarState,
+        (rails_end, g_end): (&[RailMotion], [f64; 3]),
+        speed: f64,
+        (t0, dt): (f64, f64),
+    ) {
+        if !car.started {
+            self.place_on_rails(car, rails_end, speed);
+        }
+        let n_sub = (dt / self.substep).ceil().max(1.0) as usize;
+        let h = dt / n_sub as f64;
+        car.rails_next.copy_from_slice(rails_end);
+        car.ground_next = g_end;
+        let rails_at = |tau: f64| -> Vec<RailMotion> {
+            let (t2, t3) = (tau * tau, tau * tau * tau);
+            let (h00, h10, h01, h11) = (
+                2.0 * t3 - 3.0 * t2 + 1.0,
+                t3 - 2.0 * t2 + tau,
+                -2.0 * t3 + 3.0 * t2,
+                t3 - t2,
+            );
+            let (d00, d10, d01, d11) = (
+                (6.0 * t2 - 6.0 * tau) / dt,
+                3.0 * t2 - 4.0 * tau + 1.0,
+                (6.0 * tau - 6.0 * t2) / dt,
+                3.0 * t2 - 2.0 * tau,
+            );
+            car.rails
+                .iter()
+                .zip(rails_end)
+                .map(|([u0, v0], [u1, v1])| {
+                    [
+                        core::array::from_fn(|c| {
+                            h00 * u0[c] + h10 * dt * v0[c] + h01 * u1[c] + h11 * dt * v1[c]
+                        }),
+                        core::array::from_fn(|c| {
+                            d00 * u0[c] + d10 * v0[c] + d01 * u1[c] + d11 * v1[c]
+                        }),
+                    ]
+                })
+                .collect()
+        };
+        let ground_at = |tau: f64| -> [f64; 3] {
+            core::array::from_fn(|c| car.ground[c] + tau * (g_end[c] - car.ground[c]))
+        };
+        let eval = |tau: f64, s: &[f64]| self.rate(s, &rails_at(tau), ground_at(tau), speed);
+        let axpy = |s: &[f64], k: &[f64], c: f64| -> Vec<f64> {
+            s.iter().zip(k).map(|(a, b)| a + c * b).collect()
+        };
+        let mut s = car.state.clone();
+        let mut findings = StepFindings::default();
+        let mut mean = DVector::from_column_slice(&car.force) * 0.5;
+        let mut before = car.interference.clone();
+        let (mut rate, _, _) = eval(0.0, &s);
+        let mut end = (Vec::new(), Vec::new());
+        for k in 0..n_sub {
+            let (ta, tb) = (k as f64 / n_sub as f64, (k + 1) as f64 / n_sub as f64);
+            let tm = 0.5 * (ta + tb);
+            let k1 = rate;
+            let k2 = eval(tm, &axpy(&s, &k1, 0.5 * h)).0;
+            let k3 = eval(tm, &axpy(&s, &k2, 0.5 * h)).0;
+            let k4 = eval(tb, &axpy(&s, &k3, h)).0;
+            for (i, v) in s.iter_mut().enumerate() {
+                *v += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+            let (r, force, wheels) = eval(tb, &s);
+            rate = r;
+            let weight = if k + 1 == n_sub { 0.5 } else { 1.0 };
+            mean += DVector::from_column_slice(&force) * weight;
+            self.observe(&wheels, &mut before, (t0 + ta * dt, h), &mut findings);
+            end = (force, wheels.iter().map(|w| w.interference).collect());
+            car.wheels = wheels;
+        }
+        car.mean_force = mean / n_sub as f64;
+        car.force_next = end.0;
+        car.interference_next = end.1;
+        car.findings = findings;
+        let (nf, m) = (self.nf, self.nf + 4 * self.nt);
+        state.next = [
+            DVector::from_column_slice(&s[..nf]),
+            DVector::from_column_slice(&s[m..m + nf]),
+            DVector::from_column_slice(&rate[m..m + nf]),
+        ];
+        state.r = DVector::from_column_slice(&car.force_next);
+        car.next = s;
+    }
+
+    /// Events, lift, shift and derailment at a sub-step's end (the sub-step
+    /// from `t` over `h`), against each wheel's interference `before`.
+    fn observe(
+        &self,
+        wheels: &[WheelForce],
+        before: &mut [f64],
+        (t, h): (f64, f64),
+        out: &mut StepFindings,
+    ) {
+        for (i, (w, was)) in wheels.iter().zip(before.iter_mut()).enumerate() {
+            let (j, side) = (i / 2, Side::of(i));
+            let (touching, touched) = (w.interference > 0.0, *was > 0.0);
+            if touching != touched {
+                let f = *was / (*was - w.interference);
+                let kind = if touched {
+                    EventKind::Detach
+                } else {
+                    EventKind::Recontact
+                };
+                out.events.push((j, side, kind, t + f * h));
+            }
+            *was = w.interference;
+            let lift = (-w.interference).max(0.0);
+            out.peak_lift = out.peak_lift.max(lift);
+            out.peak_normal = out.peak_normal.max(w.normal);
+            out.peak_shift = out.peak_shift.max(w.shift);
+            let mode = if w.shift >= self.table.climb_shift {
+                Some(DerailmentMode::FlangeClimb)
+            } else if lift > self.flange_height {
+                Some(DerailmentMode::WheelLift)
+            } else {
+                None
+            };
+            if let (Some(mode), None) = (mode, out.derailment) {
+                out.derailment = Some((j, side, mode, t + h));
+            }
+        }
+    }
+
+    /// Makes the candidate the state at t_n+1.
+    pub fn commit(car: &mut ContactCar) {
+        std::mem::swap(&mut car.state, &mut car.next);
+        std::mem::swap(&mut car.rails, &mut car.rails_next);
+        car.ground = car.ground_next;
+        std::mem::swap(&mut car.force, &mut car.force_next);
+        std::mem::swap(&mut car.interference, &mut car.interference_next);
+    }
+
+    /// Each wheel's lateral and vertical force at the last step's end
+    /// (left then right per wheelset) \[N\].
+    pub fn wheel_forces(car: &ContactCar) -> impl Iterator<Item = (usize, Side, &WheelForce)> {
+        car.wheels
+            .iter()
+            .enumerate()
+            .map(|(i, w)| (i / 2, Side::of(i), w))
+    }
+}
