@@ -81,12 +81,35 @@ struct IntegrationToml {
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
+struct TrackToml {
+    rail_mass: f64,
+    lateral_stiffness: f64,
+    lateral_damping: f64,
+    vertical_stiffness: f64,
+    vertical_damping: f64,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
 struct SpecToml {
     wheel: WheelToml,
     rail: RailToml,
     material: MaterialToml,
     wheelset: WheelsetToml,
+    track: Option<TrackToml>,
     integration: IntegrationToml,
+}
+
+/// The rail under each wheel on its pads: a lumped mass on a lateral and a
+/// vertical spring and damper to the deck's rail position.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackSupport {
+    /// Rail mass taking part under one wheel \[kg\].
+    pub rail_mass: f64,
+    /// Lateral stiffness \[N/m\] and damping \[N s/m\].
+    pub lateral: (f64, f64),
+    /// Vertical stiffness \[N/m\] and damping \[N s/m\].
+    pub vertical: (f64, f64),
 }
 
 /// The wheel's profile without its radius (each vehicle brings its own).
@@ -134,6 +157,8 @@ pub struct ContactSpec {
     pub yaw_stiffness: f64,
     /// Yaw damping \[N m s/rad\].
     pub yaw_damping: f64,
+    /// The rails on their pads; `None`: the rails follow the deck rigidly.
+    pub track: Option<TrackSupport>,
     /// Largest sub-step of the contact's integration \[s\].
     pub substep: f64,
     /// Speed below which the creepages are formed at this speed \[m/s\]
@@ -246,6 +271,35 @@ impl ContactSpec {
             ws.yaw_damping >= 0.0,
             ">= 0 N m s/rad",
         )?;
+        let track = match &raw.track {
+            None => None,
+            Some(t) => {
+                range(
+                    "track",
+                    "rail_mass",
+                    t.rail_mass,
+                    t.rail_mass > 0.0,
+                    "> 0 kg",
+                )?;
+                for (field, value) in [
+                    ("lateral_stiffness", t.lateral_stiffness),
+                    ("vertical_stiffness", t.vertical_stiffness),
+                ] {
+                    range("track", field, value, value > 0.0, "> 0 N/m")?;
+                }
+                for (field, value) in [
+                    ("lateral_damping", t.lateral_damping),
+                    ("vertical_damping", t.vertical_damping),
+                ] {
+                    range("track", field, value, value >= 0.0, ">= 0 N s/m")?;
+                }
+                Some(TrackSupport {
+                    rail_mass: t.rail_mass,
+                    lateral: (t.lateral_stiffness, t.lateral_damping),
+                    vertical: (t.vertical_stiffness, t.vertical_damping),
+                })
+            }
+        };
         let i = &raw.integration;
         range(
             "integration",
@@ -270,6 +324,7 @@ impl ContactSpec {
             yaw_inertia: ws.yaw_inertia,
             yaw_stiffness: ws.yaw_stiffness,
             yaw_damping: ws.yaw_damping,
+            track,
             substep: i.substep,
             min_creep_speed: i.min_creep_speed,
         })
@@ -287,6 +342,7 @@ mod tests {
         let spec = ContactSpec::bundled();
         assert_eq!(spec.friction, 0.3);
         assert!((spec.wheel.flange_angle.to_degrees() - 70.0).abs() < 1e-12);
+        assert!(spec.track.is_some());
     }
 
     /// Each bad value is named with its file, section and field.

@@ -26,7 +26,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::vehicles::{CarState, VehicleType};
 use super::wheel_rail::{ContactLaw, WheelForce, WheelMotion};
-use crate::contact::spec::ContactSpec;
+use crate::contact::spec::{ContactSpec, TrackSupport};
 use crate::contact::table::{TableError, WheelTable};
 
 /// Row spacing of the wheel's contact table \[m\].
@@ -155,6 +155,14 @@ pub struct Derailment {
 /// The rails' motion under one wheelset: (u, u̇) for Y, Z, Θ.
 pub type RailMotion = [[f64; 3]; 2];
 
+/// A state's rate and the forces that go with it.
+struct Rate {
+    rate: Vec<f64>,
+    force: Vec<f64>,
+    deck: Vec<f64>,
+    wheels: Vec<WheelForce>,
+}
+
 /// One vehicle type's explicit equations.
 #[derive(Clone, Debug)]
 pub struct ContactVehicle {
@@ -176,6 +184,9 @@ pub struct ContactVehicle {
     table: WheelTable,
     /// Δ₀ per wheel (left, right of each wheelset).
     static_interference: Vec<f64>,
+    /// Static vertical load per wheel \[N\].
+    static_loads: Vec<f64>,
+    track: Option<TrackSupport>,
     yaw: (f64, f64, f64),
     flange_height: f64,
     substep: f64,
@@ -207,16 +218,16 @@ pub struct ContactCar {
     rails_next: Vec<RailMotion>,
     ground: [f64; 3],
     ground_next: [f64; 3],
-    /// Contact force R_c per wheelset at t_n (3nt), and at the candidate's end.
-    force: Vec<f64>,
-    force_next: Vec<f64>,
+    /// The deck's load per wheelset at t_n (3nt), and at the candidate's end.
+    deck_load: Vec<f64>,
+    deck_load_next: Vec<f64>,
     /// Each wheel's interference at t_n and at the candidate's end.
     interference: Vec<f64>,
     interference_next: Vec<f64>,
     /// Each wheel's forces at the candidate's end.
     pub wheels: Vec<WheelForce>,
-    /// The trapezoidal mean of R_c over the candidate step (3nt).
-    pub mean_force: DVector<f64>,
+    /// The trapezoidal mean of the deck's load over the candidate step (3nt).
+    pub mean_deck_load: DVector<f64>,
     /// What the candidate step found.
     pub findings: StepFindings,
     /// Whether a step has been committed (before it, the wheelsets are put
@@ -263,13 +274,16 @@ impl ContactVehicle {
             b: ty.b,
             min_speed: spec.min_creep_speed,
         };
-        let static_interference = (0..ty.nt)
+        let static_loads: Vec<f64> = (0..ty.nt)
             .flat_map(|j| {
                 let (n, moment) = (ty.statics[3 * j + 1], ty.statics[3 * j + 2]);
                 let half = moment / (2.0 * ty.b);
                 [0.5 * n + half, 0.5 * n - half]
             })
-            .map(|p0| law.static_interference(&table, p0, STATIC_SPEED))
+            .collect();
+        let static_interference = static_loads
+            .iter()
+            .map(|p0| law.static_interference(&table, *p0, STATIC_SPEED))
             .collect();
         Ok(Self {
             nf: ty.nf,
@@ -287,6 +301,8 @@ impl ContactVehicle {
             law,
             table,
             static_interference,
+            static_loads,
+            track: spec.track,
             yaw: (spec.yaw_inertia, spec.yaw_stiffness, spec.yaw_damping),
             flange_height: spec.wheel.flange_height,
             substep: spec.substep,
@@ -298,8 +314,11 @@ impl ContactVehicle {
         &self.table
     }
 
+    /// State length: \[x, q, ψ, ρ\] and their rates, ρ the supported
+    /// rails' (y, z) under each wheel.
     fn len(&self) -> usize {
-        2 * (self.nf + 4 * self.nt)
+        let rails = if self.track.is_some() { 4 * self.nt } else { 0 };
+        2 * (self.nf + 4 * self.nt + rails)
     }
 
     /// A car at rest on undisturbed rails.
@@ -312,12 +331,12 @@ impl ContactVehicle {
             rails_next: vec![[[0.0; 3]; 2]; self.nt],
             ground: [0.0; 3],
             ground_next: [0.0; 3],
-            force: vec![0.0; nw],
-            force_next: vec![0.0; nw],
+            deck_load: vec![0.0; nw],
+            deck_load_next: vec![0.0; nw],
             interference: vec![0.0; 2 * self.nt],
             interference_next: vec![0.0; 2 * self.nt],
             wheels: vec![WheelForce::default(); 2 * self.nt],
-            mean_force: DVector::zeros(nw),
+            mean_deck_load: DVector::zeros(nw),
             findings: StepFindings::default(),
             started: false,
         };
@@ -328,21 +347,31 @@ impl ContactVehicle {
     /// The contact force and interference of the car's state at t_n on its
     /// rails at speed `speed`.
     fn settle(&self, car: &mut ContactCar, speed: f64) {
-        let (_, force, wheels) = self.rate(&car.state, &car.rails, car.ground, speed);
-        car.force = force;
-        car.interference = wheels.iter().map(|w| w.interference).collect();
+        let r = self.rate(&car.state, &car.rails, car.ground, speed);
+        car.deck_load = r.deck;
+        car.interference = r.wheels.iter().map(|w| w.interference).collect();
         car.interference_next = car.interference.clone();
-        car.wheels = wheels;
+        car.wheels = r.wheels;
     }
 
     /// Before the first step: the wheelsets at rest on the rails where they
     /// stand (the rails' own irregularity, as the linked wheelsets start).
     fn place_on_rails(&self, car: &mut ContactCar, rails: &[RailMotion], speed: f64) {
-        let (nf, m) = (self.nf, self.nf + 4 * self.nt);
+        let (nf, nt, m) = (self.nf, self.nt, self.len() / 2);
+        let b = self.law.b;
         for (j, [u, ud]) in rails.iter().enumerate() {
             for c in 0..3 {
                 car.state[nf + 3 * j + c] = u[c];
                 car.state[m + nf + 3 * j + c] = ud[c];
+            }
+            if self.track.is_some() {
+                for (k, side) in [1.0, -1.0].into_iter().enumerate() {
+                    let at = nf + 4 * nt + 4 * j + 2 * k;
+                    car.state[at] = u[0];
+                    car.state[at + 1] = u[1] + side * b * u[2];
+                    car.state[m + at] = ud[0];
+                    car.state[m + at + 1] = ud[1] + side * b * ud[2];
+                }
             }
         }
         car.rails.copy_from_slice(rails);
@@ -350,22 +379,23 @@ impl ContactVehicle {
         car.started = true;
     }
 
-    /// The state's rate, the contact force per wheelset (3nt) and each
-    /// wheel's forces, for rails `rails`, ground `g` and speed `speed`.
-    fn rate(
-        &self,
-        s: &[f64],
-        rails: &[RailMotion],
-        g: [f64; 3],
-        speed: f64,
-    ) -> (Vec<f64>, Vec<f64>, Vec<WheelForce>) {
+    /// The state's rate, the contact force on each wheelset (3nt), the load
+    /// the deck takes under it (3nt: the contact force itself on rigid rails,
+    /// the pads' forces on a supported track) and each wheel's forces, for
+    /// the deck's rails `rails`, ground `g` and speed `speed`.
+    fn rate(&self, s: &[f64], rails: &[RailMotion], g: [f64; 3], speed: f64) -> Rate {
         let (nf, nt) = (self.nf, self.nt);
-        let m = nf + 4 * nt;
+        let m = self.len() / 2;
         let x = DVector::from_column_slice(&s[..nf]);
         let q = DVector::from_column_slice(&s[nf..nf + 3 * nt]);
         let xd = DVector::from_column_slice(&s[m..m + nf]);
         let qd = DVector::from_column_slice(&s[m + nf..m + nf + 3 * nt]);
-        let (psi, psid) = (&s[nf + 3 * nt..m], &s[m + nf + 3 * nt..]);
+        let (psi, psid) = (
+            &s[nf + 3 * nt..nf + 4 * nt],
+            &s[m + nf + 3 * nt..m + nf + 4 * nt],
+        );
+        // The supported rails' (y, z) under each wheel and their rates.
+        let (rho, rhod) = (&s[nf + 4 * nt..m], &s[m + nf + 4 * nt..]);
         let gv = DVector::from_column_slice(&g);
         let fv = -(&self.mv_ground * &gv)
             - &self.cvv * &xd
@@ -374,33 +404,61 @@ impl ContactVehicle {
             - &self.kvw * &q;
         let xdd = &self.mv_inv * fv;
         let mut force = vec![0.0; 3 * nt];
+        let mut deck = vec![0.0; 3 * nt];
         let mut wheels = Vec::with_capacity(2 * nt);
         let mut yaw_acc = vec![0.0; nt];
+        let mut rail_acc = vec![0.0; rho.len()];
         let (inertia, k_yaw, c_yaw) = self.yaw;
+        let b = self.law.b;
         for j in 0..nt {
             let [u, ud] = rails[j];
-            let rel = |c: usize| [q[3 * j + c] - u[c], qd[3 * j + c] - ud[c]];
-            let (y, z, th) = (rel(0), rel(1), rel(2));
             let mut moment = 0.0;
             for (k, side) in [1.0, -1.0].into_iter().enumerate() {
+                let i = 2 * j + k;
+                // The deck's rail under the wheel, and the rail itself.
+                let deck_rail = [
+                    [u[0], ud[0]],
+                    [u[1] + side * b * u[2], ud[1] + side * b * ud[2]],
+                ];
+                let rail = match self.track {
+                    Some(_) => [[rho[2 * i], rhod[2 * i]], [rho[2 * i + 1], rhod[2 * i + 1]]],
+                    None => deck_rail,
+                };
+                let wheel_z = q[3 * j + 1] + side * b * q[3 * j + 2];
+                let wheel_zd = qd[3 * j + 1] + side * b * qd[3 * j + 2];
                 let f = self.law.wheel_force(
                     &self.table,
                     &WheelMotion {
                         side,
-                        y,
-                        w: [
-                            z[0] + side * self.law.b * th[0],
-                            z[1] + side * self.law.b * th[1],
-                        ],
+                        y: [q[3 * j] - rail[0][0], qd[3 * j] - rail[0][1]],
+                        w: [wheel_z - rail[1][0], wheel_zd - rail[1][1]],
                         yaw: [psi[j], psid[j]],
                         speed,
-                        static_interference: self.static_interference[2 * j + k],
+                        static_interference: self.static_interference[i],
                     },
                 );
                 force[3 * j] += f.lateral;
                 force[3 * j + 1] += f.vertical;
-                force[3 * j + 2] += side * self.law.b * f.vertical;
-                moment -= side * self.law.b * f.longitudinal;
+                force[3 * j + 2] += side * b * f.vertical;
+                moment -= side * b * f.longitudinal;
+                // What the deck carries under this wheel: the contact force,
+                // or the pads' (with the static wheel load they preload).
+                let carried = match self.track {
+                    None => [f.lateral, f.vertical],
+                    Some(t) => {
+                        let pad_y = -t.lateral.0 * (rail[0][0] - deck_rail[0][0])
+                            - t.lateral.1 * (rail[0][1] - deck_rail[0][1]);
+                        let pad_z = self.static_loads[i]
+                            - t.vertical.0 * (rail[1][0] - deck_rail[1][0])
+                            - t.vertical.1 * (rail[1][1] - deck_rail[1][1]);
+                        rail_acc[2 * i] = (pad_y - f.lateral) / t.rail_mass - g[1];
+                        rail_acc[2 * i + 1] = (pad_z - f.vertical) / t.rail_mass - g[2];
+                        [pad_y, pad_z]
+                    }
+                };
+                deck[3 * j] += carried[0];
+                deck[3 * j + 1] += carried[1];
+                deck[3 * j + 2] += side * b * carried[1];
                 wheels.push(f);
             }
             yaw_acc[j] = (moment - k_yaw * psi[j] - c_yaw * psid[j]) / inertia;
@@ -421,7 +479,13 @@ impl ContactVehicle {
         rate.extend(xdd.iter());
         rate.extend(qdd.iter());
         rate.extend(yaw_acc);
-        (rate, force, wheels)
+        rate.extend(rail_acc);
+        Rate {
+            rate,
+            force,
+            deck,
+            wheels,
+        }
     }
 
     /// The car's candidate over a step of `dt` to rails `rails_end` and
@@ -480,39 +544,44 @@ impl ContactVehicle {
         };
         let mut s = car.state.clone();
         let mut findings = StepFindings::default();
-        let mut mean = DVector::from_column_slice(&car.force) * 0.5;
+        let mut mean = DVector::from_column_slice(&car.deck_load) * 0.5;
         let mut before = car.interference.clone();
-        let (mut rate, _, _) = eval(0.0, &s);
-        let mut end = (Vec::new(), Vec::new());
+        let mut rate = eval(0.0, &s).rate;
+        let mut force = Vec::new();
         for k in 0..n_sub {
             let (ta, tb) = (k as f64 / n_sub as f64, (k + 1) as f64 / n_sub as f64);
             let tm = 0.5 * (ta + tb);
             let k1 = rate;
-            let k2 = eval(tm, &axpy(&s, &k1, 0.5 * h)).0;
-            let k3 = eval(tm, &axpy(&s, &k2, 0.5 * h)).0;
-            let k4 = eval(tb, &axpy(&s, &k3, h)).0;
+            let k2 = eval(tm, &axpy(&s, &k1, 0.5 * h)).rate;
+            let k3 = eval(tm, &axpy(&s, &k2, 0.5 * h)).rate;
+            let k4 = eval(tb, &axpy(&s, &k3, h)).rate;
             for (i, v) in s.iter_mut().enumerate() {
                 *v += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
             }
-            let (r, force, wheels) = eval(tb, &s);
-            rate = r;
+            let at_end = eval(tb, &s);
+            rate = at_end.rate;
             let weight = if k + 1 == n_sub { 0.5 } else { 1.0 };
-            mean += DVector::from_column_slice(&force) * weight;
-            self.observe(&wheels, &mut before, (t0 + ta * dt, h), &mut findings);
-            end = (force, wheels.iter().map(|w| w.interference).collect());
-            car.wheels = wheels;
+            mean += DVector::from_column_slice(&at_end.deck) * weight;
+            self.observe(
+                &at_end.wheels,
+                &mut before,
+                (t0 + ta * dt, h),
+                &mut findings,
+            );
+            car.interference_next = at_end.wheels.iter().map(|w| w.interference).collect();
+            car.deck_load_next = at_end.deck;
+            car.wheels = at_end.wheels;
+            force = at_end.force;
         }
-        car.mean_force = mean / n_sub as f64;
-        car.force_next = end.0;
-        car.interference_next = end.1;
+        car.mean_deck_load = mean / n_sub as f64;
         car.findings = findings;
-        let (nf, m) = (self.nf, self.nf + 4 * self.nt);
+        let (nf, m) = (self.nf, self.len() / 2);
         state.next = [
             DVector::from_column_slice(&s[..nf]),
             DVector::from_column_slice(&s[m..m + nf]),
             DVector::from_column_slice(&rate[m..m + nf]),
         ];
-        state.r = DVector::from_column_slice(&car.force_next);
+        state.r = DVector::from_column_slice(&force);
         car.next = s;
     }
 
@@ -560,7 +629,7 @@ impl ContactVehicle {
         std::mem::swap(&mut car.state, &mut car.next);
         std::mem::swap(&mut car.rails, &mut car.rails_next);
         car.ground = car.ground_next;
-        std::mem::swap(&mut car.force, &mut car.force_next);
+        std::mem::swap(&mut car.deck_load, &mut car.deck_load_next);
         std::mem::swap(&mut car.interference, &mut car.interference_next);
     }
 

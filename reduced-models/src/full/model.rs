@@ -381,7 +381,7 @@ impl<'a, D: Deck> FullModel<'a, D> {
                             speed,
                             (self.t, t1 - self.t),
                         );
-                        &ccar.mean_force
+                        &ccar.mean_deck_load
                     }
                 };
                 for (j, w) in linked[c].iter().enumerate() {
