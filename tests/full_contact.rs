@@ -60,7 +60,7 @@ fn run(
         let t = k as f64 * dt;
         full.push_ground(t, ground(t)).unwrap();
     }
-    (full.peaks().clone(), full.contact_report().cloned())
+    (*full.peaks(), full.contact_report().cloned())
 }
 
 fn sine(amplitude: [f64; 3], hz: f64) -> impl Fn(f64) -> [f64; 3] {
@@ -96,8 +96,8 @@ fn at_small_amplitude_the_nonlinear_contact_reproduces_the_linked_wheelsets() {
         [0.0, l[1], v[2]]
     };
     let place = (28.5, 0.0);
-    let (linked, _) = run(None, place, 1e-3, 1.2, &shake);
-    let (free, report) = run(Some(&rigid()), place, 1e-3, 1.2, &shake);
+    let (linked, _) = run(None, place, 1e-3, 1.2, shake);
+    let (free, report) = run(Some(&rigid()), place, 1e-3, 1.2, shake);
     let (l, f) = (values(&linked), values(&free));
     eprintln!("linked {l:?}\nfree   {f:?}\nreport {report:?}");
     let report = report.unwrap();
