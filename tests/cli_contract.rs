@@ -790,3 +790,81 @@ fn contact_geometry_writes_its_table() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("flange_angle"));
 }
+
+/// `simulate --full --contact nonlinear` adds the contact's summary keys:
+/// the contact, its event list (each event with its time, car, wheelset,
+/// side, kind and duration), whether and how the train derailed, the
+/// largest wheel lift; linked runs say `"contact": "linked"`. Asking the
+/// reduced model for it, or giving a bad contact file, is refused by name.
+#[test]
+fn simulate_on_nonlinear_contact_reports_its_events() {
+    let dir = tempdir("simulate-contact");
+    let base = [
+        "--record",
+        "data/ground-motions/fema-p695/farfield-06-RSN174.csv",
+        "--pga",
+        "0.8",
+        "--duration",
+        "3",
+        "--entry-time",
+        "0",
+        "--full",
+    ];
+    let summary = |name: &str, extra: &[&str]| -> Value {
+        let out = dir.join(name);
+        let mut args = base.to_vec();
+        args.extend_from_slice(extra);
+        assert_ok(&simulate_ss32(&out, &args));
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+    };
+    let linked = summary("linked", &[]);
+    assert_eq!(linked["contact"], "linked");
+    assert_eq!(linked["contact_events"], Value::Array(vec![]));
+    let s = summary("nonlinear", &["--contact", "nonlinear"]);
+    assert_eq!(s["contact"], "nonlinear");
+    assert!(s["derailed"].is_boolean(), "{}", s["derailed"]);
+    assert!(
+        s["peak_wheel_lift_m"].as_f64().is_some_and(|v| v > 0.0),
+        "{}",
+        s["peak_wheel_lift_m"]
+    );
+    let events = s["contact_events"].as_array().unwrap();
+    assert!(!events.is_empty(), "0.8 g lifts a wheel");
+    for e in events {
+        for key in ["t_s", "car", "wheelset", "side", "kind", "duration_s"] {
+            assert!(e.get(key).is_some(), "{key} missing in {e}");
+        }
+        assert!(["detach", "recontact"].contains(&e["kind"].as_str().unwrap()));
+        assert!(["left", "right"].contains(&e["side"].as_str().unwrap()));
+    }
+    if s["derailed"] == Value::Bool(true) {
+        for key in ["t_s", "car", "wheelset", "side", "mode"] {
+            assert!(
+                s["derailment"].get(key).is_some(),
+                "{key}: {}",
+                s["derailment"]
+            );
+        }
+    }
+    let refused = simulate_ss32(&dir.join("reduced"), &["--contact", "nonlinear"]);
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--contact nonlinear needs --full"));
+    let bad = dir.join("bad.toml");
+    let text = std::fs::read_to_string(root().join("reduced-models/models/contact/default.toml"))
+        .unwrap()
+        .replace("friction = 0.3", "friction = 1.5");
+    std::fs::write(&bad, text).unwrap();
+    let mut args = base.to_vec();
+    args.extend_from_slice(&[
+        "--contact",
+        "nonlinear",
+        "--contact-model",
+        bad.to_str().unwrap(),
+    ]);
+    let refused = simulate_ss32(&dir.join("bad"), &args);
+    let err = String::from_utf8_lossy(&refused.stderr).into_owned();
+    assert!(
+        !refused.status.success() && err.contains("bad.toml: [material] friction = 1.5"),
+        "{err}"
+    );
+}

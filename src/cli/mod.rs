@@ -21,6 +21,7 @@ mod synth;
 mod track;
 mod vehicle_modes;
 mod verify;
+mod verify_contact;
 
 use std::path::PathBuf;
 

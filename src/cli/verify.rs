@@ -18,6 +18,7 @@ use railquake_rom::full::modal_deck::ModalDeck;
 use railquake_rom::full::FullModel;
 use serde_json::{json, Value};
 
+use super::contact_summary::ContactMode;
 use super::matrix::{
     peak_values, record_files, run_parallel, MatrixArgs, ReducedModel, PEAK_NAMES,
 };
@@ -45,19 +46,113 @@ pub struct VerifyArgs {
     /// step (rom), instead of the core engine.
     #[arg(long)]
     pub mode_acceleration: bool,
+    /// The full model's wheel–rail contact: `linked` measures the modal
+    /// truncation; `nonlinear` measures where the linear reduced model's
+    /// indicators part from free wheelsets on Hertz and creep contact.
+    #[arg(long, value_enum, default_value_t = ContactMode::Linked)]
+    pub contact: ContactMode,
+    /// The contact file for `--contact nonlinear` (default: the bundled one).
+    #[arg(long)]
+    pub contact_model: Option<PathBuf>,
 }
 
 /// The stated tolerances.
-const INDICATOR_REL: f64 = 0.05;
-const INDICATOR_ABS: f64 = 0.02;
-const INDICATOR_ABS_BELOW: f64 = 0.4;
+pub const INDICATOR_REL: f64 = 0.05;
+pub const INDICATOR_ABS: f64 = 0.02;
+pub const INDICATOR_ABS_BELOW: f64 = 0.4;
 const DECK_REL: f64 = 0.02;
 
 /// One case's inputs.
-struct Case {
-    record: usize,
-    speed_kmh: f64,
-    pga_g: f64,
+pub struct Case {
+    /// Index of its record.
+    pub record: usize,
+    /// Train speed \[km/h\].
+    pub speed_kmh: f64,
+    /// PGA \[g\].
+    pub pga_g: f64,
+}
+
+/// The records (name, samples) named on the command line.
+pub type Records = Vec<(String, Vec<railquake_core::records::Sample>)>;
+
+/// What every case of a verification shares.
+pub struct Matrix {
+    /// The records.
+    pub records: Records,
+    /// The package's observe points (name, s).
+    pub observe: Vec<(String, f64)>,
+    /// Every record × speed × PGA.
+    pub cases: Vec<Case>,
+    /// The engine configuration both models run at.
+    pub cfg: EngineConfig,
+}
+
+impl Matrix {
+    /// The records, observe points, cases and configuration of `args` on
+    /// the package `pkg`.
+    pub fn new(args: &VerifyArgs, pkg: &ModelPackage<'_>) -> anyhow::Result<Self> {
+        let m = &args.matrix;
+        let files = record_files(&m.records)?;
+        let records: Records = files
+            .iter()
+            .map(|f| Ok((f.display().to_string(), read_samples(f)?)))
+            .collect::<anyhow::Result<_>>()?;
+        let observe = (0..pkg.observe_count())
+            .filter_map(|i| pkg.observe_point(i))
+            .map(|(n, s)| (n.to_string(), s))
+            .collect();
+        let mut cases = Vec::new();
+        for record in 0..records.len() {
+            for &speed_kmh in &m.speeds {
+                for &pga_g in &m.pga {
+                    cases.push(Case {
+                        record,
+                        speed_kmh,
+                        pga_g,
+                    });
+                }
+            }
+        }
+        let cfg = EngineConfig {
+            dt: m.dt,
+            ..EngineConfig::with_limits(pkg.limits())
+        };
+        Ok(Self {
+            records,
+            observe,
+            cases,
+            cfg,
+        })
+    }
+}
+
+impl Case {
+    /// The case's scenario: its record scaled to its PGA, the train at its
+    /// speed, its middle at mid-bridge at the record's peak.
+    pub fn scenario(
+        &self,
+        args: &VerifyArgs,
+        records: &Records,
+        pkg: &ModelPackage<'_>,
+        train: &railquake_rom::vehicle::Train,
+        observe: &[(String, f64)],
+    ) -> anyhow::Result<Scenario> {
+        let map = parse_components(&args.components)?;
+        let ground: GroundMotion = ground_motion(
+            &records[self.record].1,
+            map,
+            Some(self.pga_g),
+            Some(args.matrix.vertical_ratio),
+        )?;
+        Scenario::new(
+            &ground,
+            (pkg.track_length(), train.length()),
+            self.speed_kmh / 3.6,
+            None,
+            None,
+            observe.to_vec(),
+        )
+    }
 }
 
 /// One case's results.
@@ -66,7 +161,20 @@ struct CaseResult {
     full: Outcome,
 }
 
-fn relative(r: f64, f: f64) -> f64 {
+/// Whether a reduced peak `r` agrees with the full model's `f` within the
+/// stated tolerances, and the error over its tolerance.
+pub fn indicator_agrees(r: f64, f: f64) -> (bool, f64) {
+    let abs = (r - f).abs();
+    if f < INDICATOR_ABS_BELOW {
+        (abs <= INDICATOR_ABS, abs / INDICATOR_ABS)
+    } else {
+        let rel = abs / f;
+        (rel <= INDICATOR_REL, rel / INDICATOR_REL)
+    }
+}
+
+/// (r − f)/f, 0 when both are 0, ∞ when only f is.
+pub fn relative(r: f64, f: f64) -> f64 {
     if f == 0.0 {
         if r == 0.0 {
             0.0
@@ -114,13 +222,7 @@ fn compare(
             json!({"relative": relative(r[k], f[k]), "absolute": r[k] - f[k]}),
         );
         if k < 3 {
-            let abs = (r[k] - f[k]).abs();
-            let (ok, m) = if f[k] < INDICATOR_ABS_BELOW {
-                (abs <= INDICATOR_ABS, abs / INDICATOR_ABS)
-            } else {
-                let rel = abs / f[k];
-                (rel <= INDICATOR_REL, rel / INDICATOR_REL)
-            };
+            let (ok, m) = indicator_agrees(r[k], f[k]);
             margin = margin.max(m);
             if !ok {
                 failures.push(format!(
@@ -213,6 +315,13 @@ fn compare(
 
 /// Runs the command.
 pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
+    if args.contact == ContactMode::Nonlinear {
+        anyhow::ensure!(
+            !args.mode_acceleration,
+            "--contact nonlinear compares the core engine with the nonlinear full model: drop --mode-acceleration"
+        );
+        return super::verify_contact::run(args);
+    }
     let m = &args.matrix;
     let (bridge_path, train_path) = m.checked()?;
     let model = m.reduced_model()?;
@@ -241,47 +350,14 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
     };
     let pkg =
         ModelPackage::parse(bytes).map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
-    let files = record_files(&m.records)?;
-    let map = parse_components(&args.components)?;
-    let records: Vec<(String, Vec<railquake_core::records::Sample>)> = files
-        .iter()
-        .map(|f| Ok((f.display().to_string(), read_samples(f)?)))
-        .collect::<anyhow::Result<_>>()?;
-    let observe: Vec<(String, f64)> = (0..pkg.observe_count())
-        .filter_map(|i| pkg.observe_point(i))
-        .map(|(n, s)| (n.to_string(), s))
-        .collect();
-    let mut cases = Vec::new();
-    for record in 0..records.len() {
-        for &speed_kmh in &m.speeds {
-            for &pga_g in &m.pga {
-                cases.push(Case {
-                    record,
-                    speed_kmh,
-                    pga_g,
-                });
-            }
-        }
-    }
-    let cfg = EngineConfig {
-        dt: m.dt,
-        ..EngineConfig::with_limits(pkg.limits())
-    };
+    let Matrix {
+        records,
+        observe,
+        cases,
+        cfg,
+    } = Matrix::new(args, &pkg)?;
     let run_case = |case: &Case| -> anyhow::Result<CaseResult> {
-        let ground: GroundMotion = ground_motion(
-            &records[case.record].1,
-            map,
-            Some(case.pga_g),
-            Some(m.vertical_ratio),
-        )?;
-        let sc = Scenario::new(
-            &ground,
-            (pkg.track_length(), train.length()),
-            case.speed_kmh / 3.6,
-            None,
-            None,
-            observe.clone(),
-        )?;
+        let sc = case.scenario(args, &records, &pkg, train, &observe)?;
         let reduced = match &modal_deck {
             Some(deck) => {
                 let mut m =

@@ -1,0 +1,353 @@
+//! `railquake verify --contact nonlinear`: the linear reduced model (the
+//! core engine, its wheelsets linked to the rails) against the full-order
+//! model on free wheelsets and nonlinear contact, over records × speeds ×
+//! PGA. Per indicator: where the two agree within `verify`'s tolerances and
+//! where they part; per record and speed: the linear model's U at the
+//! lowest PGA where the nonlinear model lifts a wheel, and the margin that
+//! leaves under the package's U limit. Plot: `contact_divergence.png`.
+
+use std::path::Path;
+
+use anyhow::{bail, Context};
+use railquake_core::engine::Engine;
+use railquake_core::package::ModelPackage;
+use railquake_rom::full::contact_report::ContactReport;
+use railquake_rom::full::FullModel;
+use serde_json::{json, Value};
+
+use super::contact_summary::{self, contact_spec};
+use super::matrix::{peak_values, run_parallel, ReducedModel, PEAK_NAMES};
+use super::scenario::{self, Outcome};
+use super::verify::{indicator_agrees, relative, Case, Matrix, VerifyArgs};
+use crate::plot::{Figure, Mark, Panel, Series, PALETTE};
+
+/// One case's results.
+struct CaseResult {
+    linear: Outcome,
+    nonlinear: Outcome,
+    contact: ContactReport,
+}
+
+/// Runs the command.
+pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
+    let m = &args.matrix;
+    let (bridge_path, train_path) = m.checked()?;
+    let spec = contact_spec(args.contact_model.as_deref())?;
+    let model = m.reduced_model()?;
+    let ReducedModel {
+        train,
+        bridge,
+        bytes,
+        ..
+    } = &model;
+    let consist = train.consist();
+    let pkg =
+        ModelPackage::parse(bytes).map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
+    let Matrix {
+        records,
+        observe,
+        cases,
+        cfg,
+    } = Matrix::new(args, &pkg)?;
+    let run_case = |case: &Case| -> anyhow::Result<CaseResult> {
+        let sc = case.scenario(args, &records, &pkg, train, &observe)?;
+        let mut engine =
+            Engine::new(pkg, &consist, cfg, sc.start()).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let linear = scenario::run(&mut engine, &sc, &cfg, |_| ())?;
+        let mut full = FullModel::new(bridge, pkg, &consist, cfg, sc.start())?
+            .with_nonlinear_contact(&spec)?;
+        let nonlinear = scenario::run(&mut full, &sc, &cfg, |_| ())?;
+        let contact = full
+            .contact_report()
+            .cloned()
+            .context("the nonlinear model keeps a contact report")?;
+        Ok(CaseResult {
+            linear,
+            nonlinear,
+            contact,
+        })
+    };
+    let mut done = Vec::new();
+    for (case, r) in cases.iter().zip(run_parallel(&cases, m.jobs, run_case)) {
+        match r {
+            Ok(res) => done.push((case, res)),
+            Err(e) => bail!(
+                "case {} at {} km/h, {} g: {e:#}",
+                records[case.record].0,
+                case.speed_kmh,
+                case.pga_g
+            ),
+        }
+    }
+    let u_limit = pkg.limits().unloading_rate;
+    let reports: Vec<Value> = done
+        .iter()
+        .map(|(case, res)| case_report(case, &records[case.record].0, res))
+        .collect();
+    let onsets = lift_onsets(&done, &records, u_limit);
+    let linear_u_at_lift = onsets
+        .iter()
+        .filter_map(|o| o["linear_u_at_first_lift"].as_f64())
+        .fold(f64::INFINITY, f64::min);
+    let report = json!({
+        "bridge": bridge_path.display().to_string(),
+        "train": train_path.display().to_string(),
+        "linear_model": "core engine (wheelsets linked to the rails)",
+        "nonlinear_model": "full-order FE model, free wheelsets on Hertz and creep contact",
+        "contact_friction": spec.friction,
+        "contact_track": spec.track.is_some(),
+        "dt": m.dt,
+        "track": m.track.label(),
+        "agreement_by_indicator": agreement(&done),
+        "first_wheel_lift": onsets,
+        "advisory_margin": {
+            "unloading_limit": u_limit,
+            "lowest_linear_u_at_first_lift": linear_u_at_lift.is_finite().then_some(linear_u_at_lift),
+            "limit_over_it": (linear_u_at_lift.is_finite()).then(|| u_limit / linear_u_at_lift),
+        },
+        "cases": reports,
+    });
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let path = args.out.join("report.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&report)?)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    plot_divergence(&done, &records, &args.out.join("contact_divergence.png"))?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print_table(&report);
+    }
+    eprintln!(
+        "wrote {}/report.json, contact_divergence.png",
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// One case's comparison.
+fn case_report(case: &Case, record: &str, res: &CaseResult) -> Value {
+    let (l, n) = (peak_values(&res.linear), peak_values(&res.nonlinear));
+    let mut peaks = serde_json::Map::new();
+    for (k, name) in PEAK_NAMES.iter().enumerate() {
+        peaks.insert(
+            (*name).into(),
+            json!({"linear": l[k], "nonlinear": n[k], "relative": relative(l[k], n[k]),
+                   "agree": indicator_agrees(l[k], n[k]).0}),
+        );
+    }
+    let mut contact = json!({});
+    contact_summary::add_fields(&mut contact, Some(&res.contact));
+    let first_detach = res
+        .contact
+        .events
+        .iter()
+        .map(|e| e.t)
+        .fold(f64::INFINITY, f64::min);
+    json!({
+        "record": record,
+        "speed_kmh": case.speed_kmh,
+        "pga_g": case.pga_g,
+        "peaks": peaks,
+        "max_advisory": {"linear": res.linear.max_level().name(), "nonlinear": res.nonlinear.max_level().name()},
+        "wheel_lift": res.contact.peak_wheel_lift > 0.0,
+        "first_detach_s": first_detach.is_finite().then_some(first_detach),
+        "contact": {
+            "derailed": contact["derailed"], "derailment": contact["derailment"],
+            "peak_wheel_lift_m": contact["peak_wheel_lift_m"],
+            "peak_lateral_shift_m": contact["peak_lateral_shift_m"],
+            "peak_normal_force_n": contact["peak_normal_force_n"],
+            "contact_events_total": contact["contact_events_total"],
+            "nadal": contact["nadal"], "jnr": contact["jnr"],
+        },
+        "wall_time_s": {"linear": res.linear.wall, "nonlinear": res.nonlinear.wall},
+    })
+}
+
+/// Per indicator: the PGA levels at which every case agrees, and the lowest
+/// at which one parts.
+fn agreement(done: &[(&Case, CaseResult)]) -> Value {
+    let mut out = serde_json::Map::new();
+    for (k, name) in PEAK_NAMES.iter().enumerate() {
+        let parts = done
+            .iter()
+            .filter(|(_, r)| {
+                let (l, n) = (peak_values(&r.linear)[k], peak_values(&r.nonlinear)[k]);
+                !indicator_agrees(l, n).0
+            })
+            .map(|(c, _)| c.pga_g)
+            .fold(f64::INFINITY, f64::min);
+        let agreeing = done
+            .iter()
+            .filter(|(c, _)| c.pga_g < parts)
+            .map(|(c, _)| c.pga_g)
+            .fold(f64::NEG_INFINITY, f64::max);
+        out.insert(
+            (*name).into(),
+            json!({
+                "all_agree_up_to_pga_g": agreeing.is_finite().then_some(agreeing),
+                "first_parts_at_pga_g": parts.is_finite().then_some(parts),
+            }),
+        );
+    }
+    Value::Object(out)
+}
+
+/// Per record and speed: the lowest PGA at which the nonlinear model lifts
+/// a wheel, the linear model's U there and at the PGA below it.
+fn lift_onsets(
+    done: &[(&Case, CaseResult)],
+    records: &super::verify::Records,
+    u_limit: f64,
+) -> Vec<Value> {
+    let mut groups: Vec<(usize, f64)> = Vec::new();
+    for (c, _) in done {
+        if !groups.contains(&(c.record, c.speed_kmh)) {
+            groups.push((c.record, c.speed_kmh));
+        }
+    }
+    groups
+        .into_iter()
+        .map(|(record, speed)| {
+            let mut rows: Vec<&(&Case, CaseResult)> = done
+                .iter()
+                .filter(|(c, _)| c.record == record && c.speed_kmh == speed)
+                .collect();
+            rows.sort_by(|a, b| a.0.pga_g.total_cmp(&b.0.pga_g));
+            let u = |r: &CaseResult| r.linear.peaks.unloading.value;
+            let first = rows
+                .iter()
+                .position(|(_, r)| r.contact.peak_wheel_lift > 0.0);
+            let at = first.map(|i| (rows[i].0.pga_g, u(&rows[i].1)));
+            let below = first.and_then(|i| i.checked_sub(1)).map(|i| u(&rows[i].1));
+            json!({
+                "record": records[record].0,
+                "speed_kmh": speed,
+                "first_lift_pga_g": at.map(|a| a.0),
+                "linear_u_at_first_lift": at.map(|a| a.1),
+                "linear_u_at_pga_below": below,
+                "linear_u_over_limit_at_first_lift": at.map(|a| a.1 / u_limit),
+            })
+        })
+        .collect()
+}
+
+fn print_table(report: &Value) {
+    println!(
+        "{:<30} {:>5} {:>4}  {:>13} {:>13} {:>13} {:>9} {:>7}",
+        "record", "km/h", "g", "D lin/nonlin", "U lin/nonlin", "H lin/nonlin", "lift mm", "derail"
+    );
+    for c in report["cases"].as_array().into_iter().flatten() {
+        let name = c["record"].as_str().unwrap_or("");
+        let short = Path::new(name)
+            .file_name()
+            .map_or(name.into(), |f| f.to_string_lossy().into_owned());
+        let pair = |k: &str| {
+            let p = &c["peaks"][k];
+            format!(
+                "{:.3}/{:.3}",
+                p["linear"].as_f64().unwrap_or(f64::NAN),
+                p["nonlinear"].as_f64().unwrap_or(f64::NAN)
+            )
+        };
+        println!(
+            "{:<30} {:>5} {:>4}  {:>13} {:>13} {:>13} {:>9.3} {:>7}",
+            short,
+            c["speed_kmh"],
+            c["pga_g"],
+            pair("derailment_factor"),
+            pair("unloading_rate"),
+            pair("lateral_axle_force_ratio"),
+            1e3 * c["contact"]["peak_wheel_lift_m"]
+                .as_f64()
+                .unwrap_or(f64::NAN),
+            c["contact"]["derailed"]
+        );
+    }
+    println!(
+        "lowest linear U at a first wheel lift: {}; U limit {}",
+        report["advisory_margin"]["lowest_linear_u_at_first_lift"],
+        report["advisory_margin"]["unloading_limit"]
+    );
+}
+
+/// Nonlinear over linear peak of D, O, U and H/H_lim against PGA, one
+/// series per record and speed, and the nonlinear model's wheel lift.
+fn plot_divergence(
+    done: &[(&Case, CaseResult)],
+    records: &super::verify::Records,
+    path: &Path,
+) -> anyhow::Result<()> {
+    let mut groups: Vec<(usize, f64)> = Vec::new();
+    for (c, _) in done {
+        if !groups.contains(&(c.record, c.speed_kmh)) {
+            groups.push((c.record, c.speed_kmh));
+        }
+    }
+    let label = |(record, speed): (usize, f64)| {
+        let name = Path::new(&records[record].0)
+            .file_stem()
+            .map_or_else(String::new, |f| f.to_string_lossy().into_owned());
+        format!("{name}, {speed} km/h")
+    };
+    let series_of = |f: &dyn Fn(&CaseResult) -> f64| -> Vec<Series> {
+        groups
+            .iter()
+            .enumerate()
+            .map(|(g, &(record, speed))| {
+                let mut pts: Vec<(f64, f64)> = done
+                    .iter()
+                    .filter(|(c, _)| c.record == record && c.speed_kmh == speed)
+                    .map(|(c, r)| (c.pga_g, f(r)))
+                    .filter(|p| p.1.is_finite())
+                    .collect();
+                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                Series::new(
+                    &label((record, speed)),
+                    pts,
+                    PALETTE[g % PALETTE.len()],
+                    Mark::Line,
+                )
+            })
+            .collect()
+    };
+    let mut panels = Vec::new();
+    for (k, name) in [
+        (0, "derailment factor D"),
+        (1, "offload factor O"),
+        (2, "wheel unloading U"),
+        (3, "lateral axle force H/H_lim"),
+    ] {
+        let ratio = move |r: &CaseResult| {
+            let (l, n) = (peak_values(&r.linear)[k], peak_values(&r.nonlinear)[k]);
+            n / l
+        };
+        let mut series = series_of(&ratio);
+        let (lo, hi) = done
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (c, _)| {
+                (a.min(c.pga_g), b.max(c.pga_g))
+            });
+        series.push(Series::new(
+            "equal peaks",
+            vec![(lo, 1.0), (hi, 1.0)],
+            PALETTE[5],
+            Mark::Dashed,
+        ));
+        panels.push(Panel {
+            title: format!("{name}: nonlinear contact over linked (linear) peak"),
+            x_label: "PGA [g]".into(),
+            y_label: "peak ratio, nonlinear / linear [–]".into(),
+            series,
+            ..Panel::default()
+        });
+    }
+    panels.push(Panel {
+        title: "largest wheel lift of the nonlinear model".into(),
+        x_label: "PGA [g]".into(),
+        y_label: "wheel lift [mm]".into(),
+        series: series_of(&|r: &CaseResult| 1e3 * r.contact.peak_wheel_lift),
+        ..Panel::default()
+    });
+    Figure::new(panels).save(path)
+}
