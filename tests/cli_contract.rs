@@ -799,13 +799,18 @@ fn contact_geometry_writes_its_table() {
 #[test]
 fn simulate_on_nonlinear_contact_reports_its_events() {
     let dir = tempdir("simulate-contact");
+    // Lateral rocking of 1.2 g at 1 Hz for 2 s: a wheel lifts within it.
+    let record = dir.join("rocking.csv");
+    let mut text = String::from("# units: g\n# columns: time_s,h1_g,h2_g\n");
+    for k in 0..=400 {
+        let t = k as f64 * 0.005;
+        let a = 1.2 * (2.0 * std::f64::consts::PI * t).sin();
+        text.push_str(&format!("{t:.4},{a:.6e},0.0\n"));
+    }
+    std::fs::write(&record, text).unwrap();
     let base = [
         "--record",
-        "data/ground-motions/fema-p695/farfield-06-RSN174.csv",
-        "--pga",
-        "0.8",
-        "--duration",
-        "3",
+        record.to_str().unwrap(),
         "--entry-time",
         "0",
         "--full",
@@ -829,7 +834,7 @@ fn simulate_on_nonlinear_contact_reports_its_events() {
         s["peak_wheel_lift_m"]
     );
     let events = s["contact_events"].as_array().unwrap();
-    assert!(!events.is_empty(), "0.8 g lifts a wheel");
+    assert!(!events.is_empty(), "the rocking lifts a wheel");
     for e in events {
         for key in ["t_s", "car", "wheelset", "side", "kind", "duration_s"] {
             assert!(e.get(key).is_some(), "{key} missing in {e}");

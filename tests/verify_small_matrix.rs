@@ -83,3 +83,80 @@ fn reduced_model_is_within_the_stated_tolerances_of_the_full_model() {
     }
     std::fs::remove_dir_all(&out_dir).unwrap();
 }
+
+/// `verify --contact nonlinear` on a small matrix: a 2 s record of lateral
+/// rocking at 1.5 Hz × 200 km/h × 0.3 and 1.2 g, ss32 with manchester-8.
+/// The report has its keys; its figures are re-derived from its cases
+/// (the lowest PGA with a lift, the linear U there, and whether each
+/// indicator's agreement flags match verify's tolerances); the plot exists.
+#[test]
+fn the_linear_model_is_compared_with_the_nonlinear_contact() {
+    let out_dir =
+        std::env::temp_dir().join(format!("railquake-verify-contact-{}", std::process::id()));
+    std::fs::create_dir_all(&out_dir).unwrap();
+    let record = out_dir.join("rocking.csv");
+    let mut text = String::from("# units: g\n# columns: time_s,h1_g,h2_g\n");
+    for k in 0..=400 {
+        let t = k as f64 * 0.005;
+        let a = (2.0 * std::f64::consts::PI * 1.5 * t).sin();
+        text.push_str(&format!("{t:.4},{a:.6e},0.0\n"));
+    }
+    std::fs::write(&record, text).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_railquake"))
+        .current_dir(root())
+        .args([
+            "verify",
+            "--bridge",
+            "reduced-models/models/bridges/ss32.toml",
+            "--train",
+            "reduced-models/models/trains/manchester-8.toml",
+            "--speeds",
+            "200",
+            "--pga",
+            "0.3,1.2",
+            "--modes",
+            "12",
+            "--contact",
+            "nonlinear",
+            "--json",
+            "--records",
+        ])
+        .arg(&record)
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let cases = report["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    for c in cases {
+        for (name, p) in c["peaks"].as_object().unwrap() {
+            let (l, n) = (
+                p["linear"].as_f64().unwrap(),
+                p["nonlinear"].as_f64().unwrap(),
+            );
+            let agree = if n < 0.4 {
+                (l - n).abs() <= 0.02
+            } else {
+                (l / n - 1.0).abs() <= 0.05
+            };
+            assert_eq!(p["agree"], Value::Bool(agree), "{name}: {p}");
+        }
+        assert!(c["contact"]["derailed"].is_boolean());
+    }
+    // 0.3 g keeps the wheels down, 1.2 g rocks one off its rail.
+    let lifted: Vec<&Value> = cases.iter().filter(|c| c["wheel_lift"] == true).collect();
+    assert_eq!(lifted.len(), 1, "{cases:?}");
+    let onset = &report["first_wheel_lift"][0];
+    assert_eq!(onset["first_lift_pga_g"], lifted[0]["pga_g"]);
+    assert_eq!(
+        onset["linear_u_at_first_lift"],
+        lifted[0]["peaks"]["unloading_rate"]["linear"]
+    );
+    assert!(out_dir.join("contact_divergence.png").exists());
+}
