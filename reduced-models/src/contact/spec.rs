@@ -87,6 +87,8 @@ struct TrackToml {
     lateral_damping: f64,
     vertical_stiffness: f64,
     vertical_damping: f64,
+    lateral_bending_length: f64,
+    vertical_bending_length: f64,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -110,6 +112,9 @@ pub struct TrackSupport {
     pub lateral: (f64, f64),
     /// Vertical stiffness \[N/m\] and damping \[N s/m\].
     pub vertical: (f64, f64),
+    /// The rail's characteristic lengths 1/β, lateral and vertical \[m\]
+    /// (`full::rail_bending`).
+    pub bending_lengths: (f64, f64),
 }
 
 /// The wheel's profile without its radius (each vehicle brings its own).
@@ -288,6 +293,18 @@ impl ContactSpec {
                     range("track", field, value, value > 0.0, "> 0 N/m")?;
                 }
                 for (field, value) in [
+                    ("lateral_bending_length", t.lateral_bending_length),
+                    ("vertical_bending_length", t.vertical_bending_length),
+                ] {
+                    range(
+                        "track",
+                        field,
+                        value,
+                        value > 0.0 && value < 10.0,
+                        "0 to 10 m",
+                    )?;
+                }
+                for (field, value) in [
                     ("lateral_damping", t.lateral_damping),
                     ("vertical_damping", t.vertical_damping),
                 ] {
@@ -297,6 +314,7 @@ impl ContactSpec {
                     rail_mass: t.rail_mass,
                     lateral: (t.lateral_stiffness, t.lateral_damping),
                     vertical: (t.vertical_stiffness, t.vertical_damping),
+                    bending_lengths: (t.lateral_bending_length, t.vertical_bending_length),
                 })
             }
         };

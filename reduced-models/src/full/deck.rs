@@ -40,6 +40,20 @@ impl DeckPoint {
         out
     }
 
+    /// The coefficient row of equation `eq`, added (zero) if the point does
+    /// not involve it yet.
+    pub fn row_mut(&mut self, eq: usize) -> &mut [f64; 9] {
+        let slot = match self.eqs.iter().position(|e| *e == eq) {
+            Some(i) => i,
+            None => {
+                self.eqs.push(eq);
+                self.rows.push([0.0; 9]);
+                self.eqs.len() - 1
+            }
+        };
+        &mut self.rows[slot]
+    }
+
     /// f += Nᵀ r: a rail force r = (lateral, vertical, roll moment) acting at
     /// the point, as generalized forces on the equations.
     pub fn scatter(&self, r: [f64; 3], f: &mut [f64]) {
@@ -151,16 +165,9 @@ impl FeDeck {
             for comp in 0..6 {
                 let col = 6 * k + comp;
                 for (eq, c) in &bridge.assembled.dofs.of_node[*node][comp] {
-                    let slot = match point.eqs.iter().position(|e| e == eq) {
-                        Some(i) => i,
-                        None => {
-                            point.eqs.push(*eq);
-                            point.rows.push([0.0; 9]);
-                            point.eqs.len() - 1
-                        }
-                    };
+                    let target = point.row_mut(*eq);
                     for (r, row) in rows.iter().enumerate() {
-                        point.rows[slot][r] += c * row[col];
+                        target[r] += c * row[col];
                     }
                 }
             }

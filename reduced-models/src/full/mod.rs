@@ -18,6 +18,7 @@ pub mod contact_vehicles;
 pub mod deck;
 pub mod modal_deck;
 mod model;
+pub mod rail_bending;
 pub mod vehicles;
 pub mod wheel_rail;
 

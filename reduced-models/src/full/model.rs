@@ -30,6 +30,7 @@ use super::anderson::Anderson;
 use super::contact_report::ContactReport;
 use super::contact_vehicles::{ContactCar, ContactVehicle, ContactVehicleError, RailMotion};
 use super::deck::{Deck, DeckPoint, FeDeck, StepPredictors};
+use super::rail_bending::{RailBending, RailLine};
 use super::vehicles::{CarState, VehicleType};
 use crate::bridge::BridgeModel;
 use crate::contact::spec::ContactSpec;
@@ -80,6 +81,8 @@ struct NonlinearContact {
     types: Vec<ContactVehicle>,
     cars: Vec<ContactCar>,
     report: ContactReport,
+    /// The rail's line, bent between deck and wheel (on a supported track).
+    rail_line: Option<RailLine>,
 }
 
 /// A wheelset's place in the step.
@@ -221,6 +224,19 @@ impl<'a, D: Deck> FullModel<'a, D> {
             types,
             cars,
             report: ContactReport::new(&wheels, spec.wheel.flange_angle, spec.friction),
+            rail_line: spec.track.map(|t| {
+                let bending = RailBending {
+                    lateral: t.bending_lengths.0,
+                    vertical: t.bending_lengths.1,
+                };
+                let bridge = self.bridge;
+                RailLine::new(
+                    bending,
+                    (0.0, bridge.spec.length()),
+                    bridge.assembled.dofs.count,
+                    |s| FeDeck::point(bridge, s),
+                )
+            }),
         });
         Ok(self)
     }
@@ -263,6 +279,16 @@ impl<'a, D: Deck> FullModel<'a, D> {
         Ok(self.advisory())
     }
 
+    /// The deck's rail line under a wheelset at s: the FE shape functions
+    /// there, or on a supported track their blend by the rail's bending
+    /// (`None` off the bridge).
+    fn rail_point(&self, s: f64) -> Option<DeckPoint> {
+        match self.contact.as_ref().and_then(|c| c.rail_line.as_ref()) {
+            Some(line) => line.at(s),
+            None => FeDeck::point(self.bridge, s),
+        }
+    }
+
     /// Records a fault: it holds for the configuration's fault hold.
     fn fault(&mut self, bits: u32) {
         self.faults.raise(bits, self.t, self.cfg.fault_hold);
@@ -293,7 +319,7 @@ impl<'a, D: Deck> FullModel<'a, D> {
             let mut tr = Vec::with_capacity(ty.nt);
             for off in &ty.offsets {
                 let s = s_head - car.front - off;
-                l.push(FeDeck::point(self.bridge, s).map(|point| {
+                l.push(self.rail_point(s).map(|point| {
                     let (v1, v0) = (point.values(&p.b1), point.values(&p.b0));
                     Linked {
                         b1: [[v1[0], v1[1]], [v1[3], v1[4]], [v1[6], v1[7]]],
