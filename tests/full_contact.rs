@@ -209,22 +209,23 @@ fn a_derailing_wheel_is_reported_and_nothing_is_nan() {
 fn vehicles_and_packages_the_contact_cannot_take_are_refused() {
     let text = common::bridge_text("ss32");
     let bridge = BridgeModel::from_toml(&text).unwrap();
-    let cfg = |pkg: &ModelPackage| EngineConfig::with_limits(pkg.limits());
+    // The error of putting `consist` of `pkg` onto the bundled contact.
+    let refusal = |pkg: ModelPackage, consist: &[&str]| -> FullError {
+        let cfg = EngineConfig::with_limits(pkg.limits());
+        let full = FullModel::new(&bridge, pkg, consist, cfg, common::cruising(0.0, 10.0));
+        match full
+            .unwrap()
+            .with_nonlinear_contact(&ContactSpec::bundled())
+        {
+            Ok(_) => panic!("{consist:?} was taken"),
+            Err(e) => e,
+        }
+    };
     let forces = common::train("moving-force");
     let bytes = common::package(&text, &forces, 4);
     let pkg = ModelPackage::parse(&bytes).unwrap();
     let names = common::consist(&forces);
-    let e = FullModel::new(
-        &bridge,
-        pkg,
-        &names[..1],
-        cfg(&pkg),
-        common::cruising(0.0, 10.0),
-    )
-    .unwrap()
-    .with_nonlinear_contact(&ContactSpec::bundled())
-    .err()
-    .unwrap();
+    let e = refusal(pkg, &names[..1]);
     assert!(
         matches!(e, FullError::Contact(_)) && e.to_string().contains("singular"),
         "{e}"
@@ -252,16 +253,6 @@ fn vehicles_and_packages_the_contact_cannot_take_are_refused() {
     .unwrap()
     .0;
     let pkg = ModelPackage::parse(&bytes).unwrap();
-    let e = FullModel::new(
-        &bridge,
-        pkg,
-        &["crh380a"],
-        cfg(&pkg),
-        common::cruising(0.0, 10.0),
-    )
-    .unwrap()
-    .with_nonlinear_contact(&ContactSpec::bundled())
-    .err()
-    .unwrap();
+    let e = refusal(pkg, &["crh380a"]);
     assert!(matches!(e, FullError::PrescribedHunting(_)), "{e}");
 }

@@ -12,13 +12,30 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// `railquake verify ARGS --json --out OUT`: its JSON report.
+fn verify(args: &[&str], out: &std::path::Path) -> Value {
+    let run = Command::new(env!("CARGO_BIN_EXE_railquake"))
+        .current_dir(root())
+        .arg("verify")
+        .args(args)
+        .arg("--json")
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    serde_json::from_slice(&run.stdout).unwrap()
+}
+
 #[test]
 fn reduced_model_is_within_the_stated_tolerances_of_the_full_model() {
     let out_dir = std::env::temp_dir().join(format!("railquake-verify-{}", std::process::id()));
-    let out = Command::new(env!("CARGO_BIN_EXE_railquake"))
-        .current_dir(root())
-        .args([
-            "verify",
+    let report = verify(
+        &[
             "--bridge",
             "reduced-models/models/bridges/viaduct-10x32.toml",
             "--train",
@@ -30,18 +47,9 @@ fn reduced_model_is_within_the_stated_tolerances_of_the_full_model() {
             "300",
             "--pga",
             "0.2",
-            "--json",
-            "--out",
-        ])
-        .arg(&out_dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        ],
+        &out_dir,
     );
-    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
     let cases = report["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 2);
     for c in cases {
@@ -102,10 +110,9 @@ fn the_linear_model_is_compared_with_the_nonlinear_contact() {
         text.push_str(&format!("{t:.4},{a:.6e},0.0\n"));
     }
     std::fs::write(&record, text).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_railquake"))
-        .current_dir(root())
-        .args([
-            "verify",
+    let record = record.to_str().unwrap();
+    let report = verify(
+        &[
             "--bridge",
             "reduced-models/models/bridges/ss32.toml",
             "--train",
@@ -118,20 +125,11 @@ fn the_linear_model_is_compared_with_the_nonlinear_contact() {
             "12",
             "--contact",
             "nonlinear",
-            "--json",
             "--records",
-        ])
-        .arg(&record)
-        .arg("--out")
-        .arg(&out_dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+            record,
+        ],
+        &out_dir,
     );
-    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
     let cases = report["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 2);
     for c in cases {

@@ -117,6 +117,12 @@ pub struct ReducedModel {
 }
 
 impl ReducedModel {
+    /// The package, read back with the core's reader.
+    pub fn package(&self) -> anyhow::Result<railquake_core::package::ModelPackage<'_>> {
+        railquake_core::package::ModelPackage::parse(&self.bytes)
+            .map_err(|e| anyhow::anyhow!("model package rejected: {e}"))
+    }
+
     /// Builds the package of `bridge_path` for `train_path` with `basis`
     /// at step `dt`, with the track input of `track`.
     pub fn build(

@@ -329,7 +329,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
         train,
         bridge,
         modes,
-        bytes,
+        ..
     } = &model;
     let consist = train.consist();
     let modal_deck = if args.mode_acceleration {
@@ -348,8 +348,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
     } else {
         None
     };
-    let pkg =
-        ModelPackage::parse(bytes).map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
+    let pkg = model.package()?;
     let Matrix {
         records,
         observe,

@@ -10,13 +10,12 @@ use std::path::Path;
 
 use anyhow::{bail, Context};
 use railquake_core::engine::Engine;
-use railquake_core::package::ModelPackage;
 use railquake_rom::full::contact_report::ContactReport;
 use railquake_rom::full::FullModel;
 use serde_json::{json, Value};
 
 use super::contact_summary::{self, contact_spec};
-use super::matrix::{peak_values, run_parallel, ReducedModel, PEAK_NAMES};
+use super::matrix::{peak_values, run_parallel, PEAK_NAMES};
 use super::scenario::{self, Outcome};
 use super::verify::{indicator_agrees, relative, Case, Matrix, VerifyArgs};
 use crate::plot::{Figure, Mark, Panel, Series, PALETTE};
@@ -34,23 +33,13 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
     let (bridge_path, train_path) = m.checked()?;
     let spec = contact_spec(args.contact_model.as_deref())?;
     let model = m.reduced_model()?;
-    let ReducedModel {
-        train,
-        bridge,
-        bytes,
-        ..
-    } = &model;
+    let (train, bridge) = (&model.train, &model.bridge);
     let consist = train.consist();
-    let pkg =
-        ModelPackage::parse(bytes).map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
-    let Matrix {
-        records,
-        observe,
-        cases,
-        cfg,
-    } = Matrix::new(args, &pkg)?;
+    let pkg = model.package()?;
+    let matrix = Matrix::new(args, &pkg)?;
+    let (records, cases, cfg) = (&matrix.records, &matrix.cases, matrix.cfg);
     let run_case = |case: &Case| -> anyhow::Result<CaseResult> {
-        let sc = case.scenario(args, &records, &pkg, train, &observe)?;
+        let sc = case.scenario(args, records, &pkg, train, &matrix.observe)?;
         let mut engine =
             Engine::new(pkg, &consist, cfg, sc.start()).map_err(|e| anyhow::anyhow!("{e}"))?;
         let linear = scenario::run(&mut engine, &sc, &cfg, |_| ())?;
@@ -68,7 +57,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
         })
     };
     let mut done = Vec::new();
-    for (case, r) in cases.iter().zip(run_parallel(&cases, m.jobs, run_case)) {
+    for (case, r) in cases.iter().zip(run_parallel(cases, m.jobs, run_case)) {
         match r {
             Ok(res) => done.push((case, res)),
             Err(e) => bail!(
@@ -84,7 +73,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
         .iter()
         .map(|(case, res)| case_report(case, &records[case.record].0, res))
         .collect();
-    let onsets = lift_onsets(&done, &records, u_limit);
+    let onsets = lift_onsets(&done, records, u_limit);
     let linear_u_at_lift = onsets
         .iter()
         .filter_map(|o| o["linear_u_at_first_lift"].as_f64())
@@ -112,7 +101,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
     let path = args.out.join("report.json");
     std::fs::write(&path, serde_json::to_string_pretty(&report)?)
         .with_context(|| format!("cannot write {}", path.display()))?;
-    plot_divergence(&done, &records, &args.out.join("contact_divergence.png"))?;
+    plot_divergence(&done, records, &args.out.join("contact_divergence.png"))?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
