@@ -18,6 +18,14 @@ pub enum ContactMode {
     Nonlinear,
 }
 
+/// The name of the contact file in messages.
+pub fn contact_file(path: Option<&Path>) -> String {
+    path.map_or_else(
+        || "reduced-models/models/contact/default.toml".to_string(),
+        |p| p.display().to_string(),
+    )
+}
+
 /// The contact file: `path`'s, or the bundled one.
 pub fn contact_spec(path: Option<&Path>) -> anyhow::Result<ContactSpec> {
     match path {

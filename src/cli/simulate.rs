@@ -228,7 +228,12 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         let bridge = BridgeModel::from_toml(&text)?;
         let mut full = FullModel::new(&bridge, pkg, &consist, cfg, sc.start())?;
         if args.contact == ContactMode::Nonlinear {
-            full = full.with_nonlinear_contact(&contact_spec(args.contact_model.as_deref())?)?;
+            let file = args.contact_model.as_deref();
+            full = full
+                .with_nonlinear_contact(&contact_spec(file)?)
+                .with_context(|| {
+                    format!("on the contact of {}", contact_summary::contact_file(file))
+                })?;
         }
         let bar = progress_bar(sc.feed.last().map_or(0.0, |s| s.0));
         let outcome = scenario::run(&mut full, &sc, &cfg, |f| bar.update(f))?;

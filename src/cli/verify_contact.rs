@@ -44,7 +44,13 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
             Engine::new(pkg, &consist, cfg, sc.start()).map_err(|e| anyhow::anyhow!("{e}"))?;
         let linear = scenario::run(&mut engine, &sc, &cfg, |_| ())?;
         let mut full = FullModel::new(bridge, pkg, &consist, cfg, sc.start())?
-            .with_nonlinear_contact(&spec)?;
+            .with_nonlinear_contact(&spec)
+            .with_context(|| {
+                format!(
+                    "on the contact of {}",
+                    contact_summary::contact_file(args.contact_model.as_deref())
+                )
+            })?;
         let nonlinear = scenario::run(&mut full, &sc, &cfg, |_| ())?;
         let contact = full
             .contact_report()

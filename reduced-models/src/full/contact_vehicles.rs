@@ -12,6 +12,13 @@
 //! stiffness to the track's direction (the package carries no wheelset yaw,
 //! so the bogie frame's yaw is not fed back into it).
 //!
+//! On a supported track (the contact file's `[track]`) the rail under each
+//! wheel is a mass m_r with lateral and vertical position ρ = (ρ_y, ρ_z)
+//! relative to the deck's rail line u (bent by the rail, `rail_bending`):
+//!   m_r (ρ̈ + ã) = P₀ e_z − k (ρ − u) − c (ρ̇ − u̇) − F_c,
+//! F_c the rail's force on the wheel, P₀ the static wheel load the pads
+//! carry at rest; the deck then carries the pads' forces.
+//!
 //! Stepping: over each step of the coupled deck–vehicle iteration the rails'
 //! motion is the cubic Hermite of their (u, u̇) at the step's ends and the
 //! ground acceleration is linear; the car and its wheelsets are integrated
@@ -611,10 +618,12 @@ impl ContactVehicle {
             out.peak_lift = out.peak_lift.max(lift);
             out.peak_normal = out.peak_normal.max(w.normal);
             out.peak_shift = out.peak_shift.max(w.shift);
-            let mode = if w.shift >= self.table.climb_shift {
-                Some(DerailmentMode::FlangeClimb)
-            } else if lift > self.flange_height {
+            // A wheel higher than its flange is off the rail whatever its
+            // shift; one on its rail past the climb shift has climbed.
+            let mode = if lift > self.flange_height {
                 Some(DerailmentMode::WheelLift)
+            } else if w.shift >= self.table.climb_shift {
+                Some(DerailmentMode::FlangeClimb)
             } else {
                 None
             };
