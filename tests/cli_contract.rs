@@ -873,3 +873,32 @@ fn simulate_on_nonlinear_contact_reports_its_events() {
         "{err}"
     );
 }
+
+/// A K-NET file carries its recorder's offset: read as-is its PGA is 8.4
+/// gal, about twice the 4.383 gal of the file's own header (NIED's maximum
+/// after removing the mean). `spectrum` removes the mean by default and
+/// gets the header's value to its three decimals; the online filter
+/// (0.05 Hz, causal) gets it within the filter's stated effect; `--offset
+/// keep` reads it as recorded.
+#[test]
+fn a_knet_record_loses_its_offset() {
+    let dir = tempdir("knet-offset");
+    let out = dir.to_str().unwrap();
+    let knet = "data/ground-motions/k-net/AKT0139608110312.EW";
+    let pga_gal = |extra: &[&str]| -> f64 {
+        let mut args = vec!["spectrum", knet, "--json", "--out", out];
+        args.extend_from_slice(extra);
+        100.0 * json(&railquake(&args))["pga_mps2"].as_f64().unwrap()
+    };
+    let (mean, online, kept) = (
+        pga_gal(&[]),
+        pga_gal(&["--offset", "online"]),
+        pga_gal(&["--offset", "keep"]),
+    );
+    eprintln!("PGA mean {mean} online {online} kept {kept} gal");
+    assert!((mean - 4.383).abs() < 0.0005, "{mean}");
+    assert!(kept > 8.0, "{kept}");
+    // The online filter's stated effect on a record with a quiet start:
+    // within 1 % of PGA (docs/ground-motion-input.md; +0.17 % here).
+    assert!((online / 4.383 - 1.0).abs() < 0.01, "{online}");
+}

@@ -30,6 +30,7 @@ pub mod indicators;
 pub mod input;
 pub mod linalg;
 pub mod newmark;
+pub mod offset;
 pub mod package;
 pub mod records;
 pub mod stochastic;

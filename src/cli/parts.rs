@@ -20,7 +20,7 @@ use railquake_runtime::services::{node, quiet_logs, Names, Sender};
 use railquake_runtime::shutdown;
 use serde::Deserialize;
 
-use super::record::{ground_motion, parse_components, read_samples};
+use super::record::{ground_motion, parse_components, read_samples_with, Offset};
 
 /// Standard gravity \[m/s²\].
 const G: f64 = railquake_core::records::G;
@@ -298,6 +298,10 @@ pub struct ReplayArgs {
     /// Component map.
     #[arg(long, default_value = "h1=y,h2=x")]
     pub components: String,
+    /// The record's offset: `online` (the causal filter; the default for
+    /// K-NET), `mean`, `keep` (the default for processed records).
+    #[arg(long, value_enum)]
+    pub offset: Option<Offset>,
     /// Scale to this horizontal PGA \[g\].
     #[arg(long)]
     pub pga: Option<f64>,
@@ -326,7 +330,7 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
             })
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
-    let samples = read_samples(&args.record)?;
+    let samples = read_samples_with(&args.record, args.offset, Offset::Online)?;
     let g = ground_motion(
         &samples,
         parse_components(&args.components)?,

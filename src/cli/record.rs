@@ -5,6 +5,7 @@
 use std::path::Path;
 
 use anyhow::{bail, Context};
+use railquake_core::offset::{OffsetConfig, OffsetFilter};
 use railquake_core::records::{Format, RecordReader, Sample, Units, G};
 
 /// A ground-motion history in track axes \[s, m/s²\].
@@ -45,13 +46,45 @@ pub fn parse_components(spec: &str) -> anyhow::Result<[Option<usize>; 3]> {
     Ok(map)
 }
 
-/// Reads a record (format detected from its first line; CSV without units
-/// taken as g) and returns its samples in m/s².
+/// What is done with a record's offset (docs/ground-motion-input.md).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Offset {
+    /// The causal online filter a live stream gets (`railquake_core::offset`,
+    /// corner 0.05 Hz): what the decision service would see.
+    Online,
+    /// The whole record's mean, per component (offline).
+    Mean,
+    /// As recorded.
+    Keep,
+}
+
+/// Whether a format's samples carry the recorder's offset: K-NET's are
+/// counts as recorded; AT2, COSMOS V2 and the CSVs are processed records.
+pub fn carries_offset(format: Format) -> bool {
+    format == Format::Knet
+}
+
+/// Reads a record for a simulation or a stream: its samples in m/s², a
+/// format that carries an offset through the online filter (as a live
+/// stream would be), others as recorded.
 pub fn read_samples(path: &Path) -> anyhow::Result<Vec<Sample>> {
+    read_samples_with(path, None, Offset::Online)
+}
+
+/// Reads a record (format detected from its first line; CSV without units
+/// taken as g) and returns its samples in m/s², its offset treated as
+/// `offset` asks (`None`: `carried` for formats that carry one,
+/// [`Offset::Keep`] for others).
+pub fn read_samples_with(
+    path: &Path,
+    offset: Option<Offset>,
+    carried: Offset,
+) -> anyhow::Result<Vec<Sample>> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read record {}", path.display()))?;
     let first = text.lines().next().unwrap_or("");
-    let mut reader = RecordReader::new(Format::detect(first), Units::G);
+    let format = Format::detect(first);
+    let mut reader = RecordReader::new(format, Units::G);
     let mut out = Vec::new();
     for line in text.lines() {
         let samples = reader
@@ -62,7 +95,43 @@ pub fn read_samples(path: &Path) -> anyhow::Result<Vec<Sample>> {
     if out.len() < 2 {
         bail!("{}: fewer than two samples", path.display());
     }
+    let offset = offset.unwrap_or(if carries_offset(format) {
+        carried
+    } else {
+        Offset::Keep
+    });
+    remove_offset(&mut out, offset).with_context(|| format!("in {}", path.display()))?;
     Ok(out)
+}
+
+/// Removes the samples' offset as `offset` asks.
+pub fn remove_offset(samples: &mut [Sample], offset: Offset) -> anyhow::Result<()> {
+    match offset {
+        Offset::Keep => {}
+        Offset::Mean => {
+            let n = samples.len().max(1) as f64;
+            let mean: [f64; 3] =
+                std::array::from_fn(|c| samples.iter().map(|s| s.a[c]).sum::<f64>() / n);
+            for s in samples.iter_mut() {
+                s.a = std::array::from_fn(|c| s.a[c] - mean[c]);
+            }
+        }
+        Offset::Online => {
+            let interval_s = match samples {
+                [a, b, ..] => b.t - a.t,
+                _ => 0.0,
+            };
+            let mut filter = OffsetFilter::new(OffsetConfig {
+                corner_hz: OffsetConfig::DEFAULT_CORNER_HZ,
+                interval_s,
+            })
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+            for s in samples.iter_mut() {
+                s.a = filter.apply(s.a);
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Peak of the horizontal vector √(a_x² + a_y²) and its time.

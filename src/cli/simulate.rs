@@ -17,7 +17,7 @@ use serde_json::{json, Value};
 
 use super::contact_summary::{self, contact_spec, ContactMode};
 use super::progress::progress_bar;
-use super::record::{ground_motion, parse_components, read_samples, GroundMotion};
+use super::record::{ground_motion, parse_components, read_samples_with, GroundMotion, Offset};
 use super::scenario::{self, Scenario};
 use super::track::TrackArgs;
 
@@ -51,6 +51,11 @@ pub struct SimulateArgs {
     /// clockwise from north\]; y is to its left.
     #[arg(long, requires = "azimuths", conflicts_with = "components")]
     pub track_azimuth: Option<f64>,
+    /// The record's offset: `online` (the causal filter a live stream gets;
+    /// the default for formats recorded with one, K-NET), `mean` (the whole
+    /// record's), `keep` (the default for processed records).
+    #[arg(long, value_enum)]
+    pub offset: Option<Offset>,
     /// Vertical = this ratio × the first component, when the record has none.
     #[arg(long)]
     pub vertical_ratio: Option<f64>,
@@ -156,7 +161,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let consist = train.consist();
     let ground = match &args.record {
         Some(path) => {
-            let samples = read_samples(path)?;
+            let samples = read_samples_with(path, args.offset, Offset::Online)?;
             let default = if samples[0].components >= 2 {
                 "h1=y,h2=x"
             } else {

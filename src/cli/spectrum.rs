@@ -15,7 +15,7 @@ use railquake_rom::motion::spectrum::{
 use railquake_rom::motion::Accelerogram;
 use serde_json::json;
 
-use super::record::read_samples;
+use super::record::{read_samples_with, Offset};
 use crate::plot::{Figure, Mark, Panel, Series, PALETTE};
 
 /// Arguments of `railquake spectrum`.
@@ -29,6 +29,11 @@ pub struct SpectrumArgs {
     /// Periods \[s\], comma-separated (default: 60 log-spaced from 0.02 to 5 s).
     #[arg(long, value_delimiter = ',')]
     pub periods: Vec<f64>,
+    /// The record's offset, removed before the baseline: `mean` (the
+    /// default for formats recorded with one, K-NET), `online` (the causal
+    /// filter a live stream gets), `keep` (the default for processed ones).
+    #[arg(long, value_enum)]
+    pub offset: Option<Offset>,
     /// Baseline polynomial removed first: none, mean, linear, quadratic.
     #[arg(long, default_value = "none")]
     pub baseline: String,
@@ -68,11 +73,12 @@ fn component(samples: &[Sample], c: usize) -> anyhow::Result<Accelerogram> {
 /// The record's components after the requested baseline correction.
 pub fn corrected_components(
     path: &Path,
+    offset: Option<Offset>,
     baseline: Detrend,
     highpass: Option<HighPass>,
 ) -> anyhow::Result<Vec<(&'static str, Accelerogram)>> {
     const NAMES: [&str; 3] = ["h1", "h2", "v"];
-    let samples = read_samples(path)?;
+    let samples = read_samples_with(path, offset, Offset::Mean)?;
     let count = samples.first().map_or(0, |s| usize::from(s.components));
     (0..count)
         .map(|c| {
@@ -104,7 +110,7 @@ pub fn run(args: &SpectrumArgs) -> anyhow::Result<()> {
     } else {
         args.periods.clone()
     };
-    let components = corrected_components(&args.record, baseline, highpass)?
+    let components = corrected_components(&args.record, args.offset, baseline, highpass)?
         .into_iter()
         .map(|(name, record)| {
             Ok(Component {
