@@ -902,3 +902,109 @@ fn a_knet_record_loses_its_offset() {
     // within 1 % of PGA (docs/ground-motion-input.md; +0.17 % here).
     assert!((online / 4.383 - 1.0).abs() < 0.01, "{online}");
 }
+
+/// A record as a station streams it: FEMA far-field 06 in counts (41 943
+/// per m/s²) with each channel's digitiser offset (−1800, +950 and +400
+/// counts: −4.3, +2.3 and +1.0 cm/s²), Steim-2 in miniSEED, read through
+/// its station file. `simulate` takes off the offset with the online
+/// filter, which is linear and removes a constant exactly: the peaks are
+/// the processed record's through the same filter (`--offset online`) to
+/// the counts' quantisation (2.4e-5 m/s², 1e-4 of these peaks' inputs), with
+/// the same advisory; the filter's own effect against the processed record
+/// as it is is reported (docs/ground-motion-input.md). Without the station
+/// file the record is refused by name.
+#[test]
+fn a_miniseed_record_in_counts_simulates_like_the_processed_one() {
+    use miniseed_rs::{encode, EncodingFormat, MseedRecord, NanoTime, Samples};
+    let dir = tempdir("miniseed");
+    let csv = root().join("data/ground-motions/fema-p695/farfield-06-RSN174.csv");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<[f64; 2]> = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| {
+            let f: Vec<f64> = l.split(',').map(|v| v.trim().parse().unwrap()).collect();
+            [f[1], f[2]]
+        })
+        .collect();
+    let sensitivity = 41943.04;
+    let g = 9.80665;
+    let mut bytes = Vec::new();
+    for (c, (code, offset)) in [("HNN", -1800.0), ("HNE", 950.0), ("HNZ", 400.0)]
+        .into_iter()
+        .enumerate()
+    {
+        let counts: Vec<i32> = rows
+            .iter()
+            .map(|r| {
+                let a = if c < 2 { r[c] * g } else { 0.0 };
+                (a * sensitivity + offset).round() as i32
+            })
+            .collect();
+        for (k, chunk) in counts.chunks(1000).enumerate() {
+            let ns = (k as u64) * 5_000_000_000;
+            let record = MseedRecord::new()
+                .with_nslc("XX", "BRG1", "00", code)
+                .with_start_time(NanoTime {
+                    year: 2024,
+                    day: 200,
+                    hour: 12,
+                    minute: (ns / 60_000_000_000) as u8,
+                    second: ((ns / 1_000_000_000) % 60) as u8,
+                    nanosecond: (ns % 1_000_000_000) as u32,
+                })
+                .with_sample_rate(200.0)
+                .with_encoding(EncodingFormat::Steim2)
+                .with_record_length(8192)
+                .with_samples(Samples::Int(chunk.to_vec()));
+            bytes.extend(encode(&record).unwrap());
+        }
+    }
+    let mseed = dir.join("brg1.mseed");
+    std::fs::write(&mseed, bytes).unwrap();
+    let station = dir.join("brg1.toml");
+    let mut toml = String::from("network = \"XX\"\nstation = \"BRG1\"\n");
+    for (code, az, dip) in [("HNN", 0.0, 0.0), ("HNE", 90.0, 0.0), ("HNZ", 0.0, -90.0)] {
+        toml.push_str(&format!(
+            "[[channels]]\ncode = \"{code}\"\nlocation = \"00\"\nsensitivity = {sensitivity}\nunits = \"m/s**2\"\nazimuth_deg = {az}\ndip_deg = {dip}\n"
+        ));
+    }
+    std::fs::write(&station, toml).unwrap();
+    let summary = |name: &str, record: &Path, extra: &[&str]| -> Value {
+        let out = dir.join(name);
+        let mut args = vec![
+            "--record",
+            record.to_str().unwrap(),
+            "--components",
+            "h1=y,h2=x",
+        ];
+        args.extend_from_slice(extra);
+        assert_ok(&simulate_ss32(&out, &args));
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+    };
+    let processed = summary("csv", &csv, &["--offset", "online"]);
+    let as_is = summary("csv-kept", &csv, &[]);
+    let streamed = summary("mseed", &mseed, &["--station", station.to_str().unwrap()]);
+    for key in [
+        "peak_derailment_factor",
+        "peak_unloading_rate",
+        "peak_offload_factor",
+    ] {
+        let (a, b) = (
+            processed[key].as_f64().unwrap(),
+            streamed[key].as_f64().unwrap(),
+        );
+        eprintln!(
+            "{key}: processed {a} streamed {b}; the filter's effect {:+.2} %",
+            100.0 * (a / as_is[key].as_f64().unwrap() - 1.0)
+        );
+        assert!((b / a - 1.0).abs() < 1e-3, "{key}: {b} against {a}");
+    }
+    assert_eq!(processed["max_advisory"], streamed["max_advisory"]);
+    let refused = simulate_ss32(&dir.join("none"), &["--record", mseed.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&refused.stderr).into_owned();
+    assert!(
+        !refused.status.success() && err.contains("is miniSEED: give --station"),
+        "{err}"
+    );
+}

@@ -112,6 +112,7 @@ impl OffsetFilter {
 
 #[cfg(test)]
 mod tests {
+    #![allow(clippy::unwrap_used)]
     use super::*;
 
     fn filter(corner: f64, dt: f64) -> OffsetFilter {
@@ -164,7 +165,10 @@ mod tests {
         let alpha = 1.0 - (-dt * 2.0 * core::f64::consts::PI * fc).exp();
         let w = 2.0 * core::f64::consts::PI * f_hz * dt;
         let (re, im) = (1.0 - (1.0 - alpha) * w.cos(), (1.0 - alpha) * w.sin());
-        let (qr, qi) = (alpha * re / (re * re + im * im), -alpha * im / (re * re + im * im));
+        let (qr, qi) = (
+            alpha * re / (re * re + im * im),
+            -alpha * im / (re * re + im * im),
+        );
         let gain = ((1.0 - qr).powi(2) + qi * qi).sqrt();
         let n = (20.0 / (2.0 * core::f64::consts::PI * fc) / dt) as usize;
         let mut peak: f64 = 0.0;

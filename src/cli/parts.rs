@@ -299,9 +299,12 @@ pub struct ReplayArgs {
     #[arg(long, default_value = "h1=y,h2=x")]
     pub components: String,
     /// The record's offset: `online` (the causal filter; the default for
-    /// K-NET), `mean`, `keep` (the default for processed records).
+    /// K-NET and miniSEED), `mean`, `keep` (the default for processed records).
     #[arg(long, value_enum)]
     pub offset: Option<Offset>,
+    /// Station file (TOML) of a miniSEED record.
+    #[arg(long = "station-file")]
+    pub station_file: Option<PathBuf>,
     /// Scale to this horizontal PGA \[g\].
     #[arg(long)]
     pub pga: Option<f64>,
@@ -330,7 +333,12 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
             })
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
-    let samples = read_samples_with(&args.record, args.offset, Offset::Online)?;
+    let samples = read_samples_with(
+        &args.record,
+        args.offset,
+        Offset::Online,
+        args.station_file.as_deref(),
+    )?;
     let g = ground_motion(
         &samples,
         parse_components(&args.components)?,

@@ -7,6 +7,8 @@ use std::path::Path;
 use anyhow::{bail, Context};
 use railquake_core::offset::{OffsetConfig, OffsetFilter};
 use railquake_core::records::{Format, RecordReader, Sample, Units, G};
+use railquake_rom::motion::miniseed;
+use railquake_rom::motion::station::Station;
 
 /// A ground-motion history in track axes \[s, m/s²\].
 #[derive(Clone, Debug, Default)]
@@ -58,8 +60,9 @@ pub enum Offset {
     Keep,
 }
 
-/// Whether a format's samples carry the recorder's offset: K-NET's are
-/// counts as recorded; AT2, COSMOS V2 and the CSVs are processed records.
+/// Whether a text format's samples carry the recorder's offset: K-NET's are
+/// counts as recorded; AT2, COSMOS V2 and the CSVs are processed records
+/// (miniSEED, counts as recorded, carries one too).
 pub fn carries_offset(format: Format) -> bool {
     format == Format::Knet
 }
@@ -68,38 +71,81 @@ pub fn carries_offset(format: Format) -> bool {
 /// format that carries an offset through the online filter (as a live
 /// stream would be), others as recorded.
 pub fn read_samples(path: &Path) -> anyhow::Result<Vec<Sample>> {
-    read_samples_with(path, None, Offset::Online)
+    read_samples_with(path, None, Offset::Online, None)
 }
 
-/// Reads a record (format detected from its first line; CSV without units
-/// taken as g) and returns its samples in m/s², its offset treated as
-/// `offset` asks (`None`: `carried` for formats that carry one,
-/// [`Offset::Keep`] for others).
+/// Whether `bytes` begin like a miniSEED record: v3's "MS3" or v2's six
+/// sequence digits (or spaces) and a quality letter.
+fn is_miniseed(bytes: &[u8]) -> bool {
+    match bytes {
+        [b'M', b'S', 3, ..] => true,
+        [seq @ .., _] if bytes.len() >= 48 => {
+            seq[..6].iter().all(|b| b.is_ascii_digit() || *b == b' ')
+                && matches!(bytes[6], b'D' | b'R' | b'Q' | b'M')
+        }
+        _ => false,
+    }
+}
+
+/// A station file, read and validated.
+pub fn read_station(path: &Path) -> anyhow::Result<Station> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read station {}", path.display()))?;
+    Ok(Station::from_toml(&text, &path.display().to_string())?)
+}
+
+/// Reads a record (format detected from its first bytes; CSV without units
+/// taken as g; miniSEED through `station`'s channels, as first horizontal,
+/// second horizontal and up) and returns its samples in m/s², its offset
+/// treated as `offset` asks (`None`: `carried` for formats that carry one —
+/// K-NET and miniSEED — and [`Offset::Keep`] for others).
 pub fn read_samples_with(
     path: &Path,
     offset: Option<Offset>,
     carried: Offset,
+    station: Option<&Path>,
 ) -> anyhow::Result<Vec<Sample>> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read record {}", path.display()))?;
-    let first = text.lines().next().unwrap_or("");
-    let format = Format::detect(first);
-    let mut reader = RecordReader::new(format, Units::G);
-    let mut out = Vec::new();
-    for line in text.lines() {
-        let samples = reader
-            .feed_line(line)
+    let bytes =
+        std::fs::read(path).with_context(|| format!("cannot read record {}", path.display()))?;
+    let (mut out, raw) = if is_miniseed(&bytes) {
+        let Some(station) = station else {
+            bail!(
+                "{} is miniSEED: give --station STATION.toml (the channels' sensitivities and orientations)",
+                path.display()
+            )
+        };
+        let station = read_station(station)?;
+        let (_, dt, a) = miniseed::ground(&bytes, &station)
             .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-        out.extend_from_slice(samples.as_slice());
-    }
+        let samples = a
+            .into_iter()
+            .enumerate()
+            .map(|(k, a)| Sample {
+                t: k as f64 * dt,
+                a,
+                components: 3,
+            })
+            .collect();
+        (samples, true)
+    } else {
+        let text = String::from_utf8(bytes)
+            .map_err(|_| anyhow::anyhow!("{}: neither text nor miniSEED", path.display()))?;
+        let first = text.lines().next().unwrap_or("");
+        let format = Format::detect(first);
+        let mut reader = RecordReader::new(format, Units::G);
+        let mut out = Vec::new();
+        for line in text.lines() {
+            let samples = reader
+                .feed_line(line)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+            out.extend_from_slice(samples.as_slice());
+        }
+        (out, carries_offset(format))
+    };
     if out.len() < 2 {
         bail!("{}: fewer than two samples", path.display());
     }
-    let offset = offset.unwrap_or(if carries_offset(format) {
-        carried
-    } else {
-        Offset::Keep
-    });
+    let offset = offset.unwrap_or(if raw { carried } else { Offset::Keep });
     remove_offset(&mut out, offset).with_context(|| format!("in {}", path.display()))?;
     Ok(out)
 }

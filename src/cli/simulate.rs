@@ -17,7 +17,9 @@ use serde_json::{json, Value};
 
 use super::contact_summary::{self, contact_spec, ContactMode};
 use super::progress::progress_bar;
-use super::record::{ground_motion, parse_components, read_samples_with, GroundMotion, Offset};
+use super::record::{
+    ground_motion, parse_components, read_samples_with, read_station, GroundMotion, Offset,
+};
 use super::scenario::{self, Scenario};
 use super::track::TrackArgs;
 
@@ -49,8 +51,13 @@ pub struct SimulateArgs {
     pub azimuths: Vec<f64>,
     /// Azimuth of the track's +x (the direction of travel) \[degrees
     /// clockwise from north\]; y is to its left.
-    #[arg(long, requires = "azimuths", conflicts_with = "components")]
+    #[arg(long, conflicts_with = "components")]
     pub track_azimuth: Option<f64>,
+    /// Station file (TOML) of a miniSEED record: its channels' sensitivity,
+    /// units and orientation (the horizontals' azimuths, unless --azimuths
+    /// gives them).
+    #[arg(long)]
+    pub station: Option<PathBuf>,
     /// The record's offset: `online` (the causal filter a live stream gets;
     /// the default for formats recorded with one, K-NET), `mean` (the whole
     /// record's), `keep` (the default for processed records).
@@ -161,14 +168,23 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let consist = train.consist();
     let ground = match &args.record {
         Some(path) => {
-            let samples = read_samples_with(path, args.offset, Offset::Online)?;
+            let samples =
+                read_samples_with(path, args.offset, Offset::Online, args.station.as_deref())?;
+            // A station's record: (h1, h2, up), its azimuths the station's.
+            let station = args.station.as_deref().map(read_station).transpose()?;
+            let azimuths: Vec<f64> = match (&station, args.azimuths.is_empty()) {
+                (Some(s), true) => s.horizontals.iter().map(|c| c.azimuth_deg).collect(),
+                _ => args.azimuths.clone(),
+            };
+            let vertical = if station.is_some() { ",v=z" } else { "" };
             let default = if samples[0].components >= 2 {
                 "h1=y,h2=x"
             } else {
                 "h1=y"
             };
-            match (args.track_azimuth, args.azimuths.as_slice()) {
+            match (args.track_azimuth, azimuths.as_slice()) {
                 (Some(_), a) if a.len() != 2 => {
+                    // (Without a station, --azimuths is required by clap.)
                     anyhow::bail!("--azimuths takes the two horizontals' azimuths, got {a:?}")
                 }
                 (Some(track), &[a1, a2]) => {
@@ -178,7 +194,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
                     );
                     // Read h1, h2 into x, y as they are, then turn them; the
                     // horizontal PGA the scaling uses does not change.
-                    let map = parse_components("h1=x,h2=y")?;
+                    let map = parse_components(&format!("h1=x,h2=y{vertical}"))?;
                     let mut g = ground_motion(&samples, map, args.pga, args.vertical_ratio)?;
                     let (h1, h2): (Vec<f64>, Vec<f64>) = g.a.iter().map(|a| (a[0], a[1])).unzip();
                     let (x, y) = rotate_to_track([&h1, &h2], [a1, a2], track)?;
@@ -188,7 +204,8 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
                     g
                 }
                 _ => {
-                    let map = parse_components(args.components.as_deref().unwrap_or(default))?;
+                    let default = format!("{default}{vertical}");
+                    let map = parse_components(args.components.as_deref().unwrap_or(&default))?;
                     ground_motion(&samples, map, args.pga, args.vertical_ratio)?
                 }
             }

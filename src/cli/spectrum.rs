@@ -34,6 +34,10 @@ pub struct SpectrumArgs {
     /// filter a live stream gets), `keep` (the default for processed ones).
     #[arg(long, value_enum)]
     pub offset: Option<Offset>,
+    /// Station file (TOML) of a miniSEED record: its channels' sensitivity,
+    /// units and orientation.
+    #[arg(long)]
+    pub station: Option<PathBuf>,
     /// Baseline polynomial removed first: none, mean, linear, quadratic.
     #[arg(long, default_value = "none")]
     pub baseline: String,
@@ -73,12 +77,13 @@ fn component(samples: &[Sample], c: usize) -> anyhow::Result<Accelerogram> {
 /// The record's components after the requested baseline correction.
 pub fn corrected_components(
     path: &Path,
+    station: Option<&Path>,
     offset: Option<Offset>,
     baseline: Detrend,
     highpass: Option<HighPass>,
 ) -> anyhow::Result<Vec<(&'static str, Accelerogram)>> {
     const NAMES: [&str; 3] = ["h1", "h2", "v"];
-    let samples = read_samples_with(path, offset, Offset::Mean)?;
+    let samples = read_samples_with(path, offset, Offset::Mean, station)?;
     let count = samples.first().map_or(0, |s| usize::from(s.components));
     (0..count)
         .map(|c| {
@@ -110,17 +115,23 @@ pub fn run(args: &SpectrumArgs) -> anyhow::Result<()> {
     } else {
         args.periods.clone()
     };
-    let components = corrected_components(&args.record, args.offset, baseline, highpass)?
-        .into_iter()
-        .map(|(name, record)| {
-            Ok(Component {
-                name,
-                spectra: response_spectrum(&record, &periods, &args.damping)?,
-                intensities: intensities(&record)?,
-                record,
-            })
+    let components = corrected_components(
+        &args.record,
+        args.station.as_deref(),
+        args.offset,
+        baseline,
+        highpass,
+    )?
+    .into_iter()
+    .map(|(name, record)| {
+        Ok(Component {
+            name,
+            spectra: response_spectrum(&record, &periods, &args.damping)?,
+            intensities: intensities(&record)?,
+            record,
         })
-        .collect::<anyhow::Result<Vec<_>>>()?;
+    })
+    .collect::<anyhow::Result<Vec<_>>>()?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let stem = args

@@ -1,0 +1,264 @@
+//! A strong-motion station's metadata as a TOML file (docs/ground-motion-input.md):
+//! per channel its sensitivity (counts per unit of ground motion), its units,
+//! its orientation (azimuth clockwise from north, dip down from the
+//! horizontal, SEED's convention: an upward vertical has dip −90°) and
+//! location code. Validated as read; every inconsistency is named with the
+//! file and the channel.
+
+use serde::Deserialize;
+
+/// Why a station file was refused.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum StationError {
+    /// Not TOML, or a field of the wrong type or unknown.
+    #[error("{file}: {message}")]
+    Toml {
+        /// The file.
+        file: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// A channel without a positive, finite sensitivity.
+    #[error("{file}: channel {channel} has no usable sensitivity ({value} counts per unit)")]
+    Sensitivity {
+        /// The file.
+        file: String,
+        /// The channel code.
+        channel: String,
+        /// What was given.
+        value: f64,
+    },
+    /// Units that are not an acceleration the project knows.
+    #[error(
+        "{file}: channel {channel} is in {units:?}, not an acceleration (m/s**2, cm/s**2 or g)"
+    )]
+    Units {
+        /// The file.
+        file: String,
+        /// The channel code.
+        channel: String,
+        /// What was given.
+        units: String,
+    },
+    /// An orientation that is neither horizontal nor vertical.
+    #[error("{file}: channel {channel} has dip {dip}°: the ingest takes horizontal (0°) and vertical (±90°) channels")]
+    Dip {
+        /// The file.
+        file: String,
+        /// The channel code.
+        channel: String,
+        /// Its dip.
+        dip: f64,
+    },
+    /// Not two horizontals and one vertical.
+    #[error("{file}: station {station} needs two horizontal channels and one vertical; it has {horizontal} horizontal and {vertical} vertical")]
+    Channels {
+        /// The file.
+        file: String,
+        /// The station code.
+        station: String,
+        /// Horizontal channels found.
+        horizontal: usize,
+        /// Vertical channels found.
+        vertical: usize,
+    },
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ChannelToml {
+    code: String,
+    #[serde(default)]
+    location: String,
+    sensitivity: f64,
+    units: String,
+    azimuth_deg: f64,
+    dip_deg: f64,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StationToml {
+    network: String,
+    station: String,
+    channels: Vec<ChannelToml>,
+}
+
+/// One channel, validated.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Channel {
+    /// SEED channel code (e.g. HNE).
+    pub code: String,
+    /// Location code.
+    pub location: String,
+    /// m/s² per count: the units' size in m/s² over the sensitivity.
+    pub mps2_per_count: f64,
+    /// Azimuth \[degrees clockwise from north\].
+    pub azimuth_deg: f64,
+    /// Dip \[degrees down from the horizontal\].
+    pub dip_deg: f64,
+}
+
+impl Channel {
+    /// Whether it is the vertical (dip ±90°).
+    pub fn is_vertical(&self) -> bool {
+        (self.dip_deg.abs() - 90.0).abs() < 1e-9
+    }
+
+    /// Upward ground acceleration \[m/s²\] of a sample of `counts` (a vertical
+    /// of dip −90° points up, one of +90° down; a horizontal along its
+    /// azimuth).
+    pub fn acceleration(&self, counts: f64) -> f64 {
+        let sign = if self.dip_deg > 45.0 { -1.0 } else { 1.0 };
+        sign * counts * self.mps2_per_count
+    }
+}
+
+/// A station: its two horizontals (in the file's order) and its vertical.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Station {
+    /// Network code.
+    pub network: String,
+    /// Station code.
+    pub station: String,
+    /// The horizontals.
+    pub horizontals: [Channel; 2],
+    /// The vertical.
+    pub vertical: Channel,
+}
+
+impl Station {
+    /// Reads and validates a station file's text; `file` names it in errors.
+    pub fn from_toml(text: &str, file: &str) -> Result<Self, StationError> {
+        let raw: StationToml = toml::from_str(text).map_err(|e| StationError::Toml {
+            file: file.to_string(),
+            message: e.to_string(),
+        })?;
+        let mut channels = Vec::new();
+        for c in &raw.channels {
+            let named = |c: &ChannelToml| (file.to_string(), c.code.clone());
+            let size = match c.units.trim().to_ascii_lowercase().as_str() {
+                "m/s**2" | "m/s^2" | "m/s/s" => 1.0,
+                "cm/s**2" | "cm/s^2" | "gal" => 0.01,
+                "g" => railquake_core::records::G,
+                _ => {
+                    let (file, channel) = named(c);
+                    return Err(StationError::Units {
+                        file,
+                        channel,
+                        units: c.units.clone(),
+                    });
+                }
+            };
+            if !(c.sensitivity.is_finite() && c.sensitivity > 0.0) {
+                let (file, channel) = named(c);
+                return Err(StationError::Sensitivity {
+                    file,
+                    channel,
+                    value: c.sensitivity,
+                });
+            }
+            let horizontal = c.dip_deg.abs() < 1e-9;
+            let vertical = (c.dip_deg.abs() - 90.0).abs() < 1e-9;
+            if !(horizontal || vertical) || !c.azimuth_deg.is_finite() {
+                let (file, channel) = named(c);
+                return Err(StationError::Dip {
+                    file,
+                    channel,
+                    dip: c.dip_deg,
+                });
+            }
+            channels.push(Channel {
+                code: c.code.clone(),
+                location: c.location.clone(),
+                mps2_per_count: size / c.sensitivity,
+                azimuth_deg: c.azimuth_deg,
+                dip_deg: c.dip_deg,
+            });
+        }
+        let (vertical, horizontal): (Vec<Channel>, Vec<Channel>) =
+            channels.into_iter().partition(Channel::is_vertical);
+        match (
+            <[Channel; 2]>::try_from(horizontal),
+            <[Channel; 1]>::try_from(vertical),
+        ) {
+            (Ok(horizontals), Ok([vertical])) => Ok(Self {
+                network: raw.network,
+                station: raw.station,
+                horizontals,
+                vertical,
+            }),
+            (h, v) => Err(StationError::Channels {
+                file: file.to_string(),
+                station: raw.station,
+                horizontal: h.map_or_else(|v| v.len(), |a| a.len()),
+                vertical: v.map_or_else(|v| v.len(), |a| a.len()),
+            }),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    pub(crate) const STATION: &str = r#"
+network = "XX"
+station = "BRG1"
+[[channels]]
+code = "HNN"
+location = "00"
+sensitivity = 41943.04
+units = "m/s**2"
+azimuth_deg = 0.0
+dip_deg = 0.0
+[[channels]]
+code = "HNE"
+location = "00"
+sensitivity = 41943.04
+units = "m/s**2"
+azimuth_deg = 90.0
+dip_deg = 0.0
+[[channels]]
+code = "HNZ"
+location = "00"
+sensitivity = 419.4304
+units = "cm/s**2"
+azimuth_deg = 0.0
+dip_deg = -90.0
+"#;
+
+    /// Counts become m/s² through sensitivity and units; an upward
+    /// vertical (dip −90°) keeps its sign, a downward one (+90°) flips it.
+    #[test]
+    fn counts_become_accelerations() {
+        let s = Station::from_toml(STATION, "s.toml").unwrap();
+        assert_eq!(s.horizontals[0].code, "HNN");
+        assert!((s.horizontals[1].acceleration(41943.04) - 1.0).abs() < 1e-15);
+        assert!((s.vertical.acceleration(419.4304) - 0.01).abs() < 1e-15);
+        let down =
+            Station::from_toml(&STATION.replace("dip_deg = -90.0", "dip_deg = 90.0"), "s").unwrap();
+        assert!((down.vertical.acceleration(419.4304) + 0.01).abs() < 1e-15);
+    }
+
+    /// Each inconsistency is named with the file and the channel.
+    #[test]
+    fn inconsistencies_are_named() {
+        let cases = [
+            ("sensitivity = 419.4304", "sensitivity = 0.0", "s.toml: channel HNZ has no usable sensitivity"),
+            ("units = \"cm/s**2\"", "units = \"m/s\"", "s.toml: channel HNZ is in \"m/s\""),
+            ("dip_deg = -90.0", "dip_deg = -45.0", "s.toml: channel HNZ has dip -45°"),
+            ("dip_deg = -90.0", "dip_deg = 0.0", "needs two horizontal channels and one vertical; it has 3 horizontal and 0 vertical"),
+        ];
+        for (from, to, said) in cases {
+            let e = Station::from_toml(&STATION.replace(from, to), "s.toml").unwrap_err();
+            assert!(e.to_string().contains(said), "{e}");
+        }
+        let missing = STATION.replace("sensitivity = 41943.04\n", "");
+        let e = Station::from_toml(&missing, "s.toml").unwrap_err();
+        assert!(
+            e.to_string().starts_with("s.toml: ") && e.to_string().contains("sensitivity"),
+            "{e}"
+        );
+    }
+}
