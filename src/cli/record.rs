@@ -91,7 +91,7 @@ fn is_miniseed(bytes: &[u8]) -> bool {
 pub fn read_station(path: &Path) -> anyhow::Result<Station> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read station {}", path.display()))?;
-    Ok(Station::from_toml(&text, &path.display().to_string())?)
+    Ok(Station::from_text(&text, &path.display().to_string())?)
 }
 
 /// Reads a record (format detected from its first bytes; CSV without units

@@ -1,4 +1,5 @@
-//! A strong-motion station's metadata as a TOML file (docs/ground-motion-input.md):
+//! A strong-motion station's metadata as a TOML file, or as the FDSN
+//! StationXML its network publishes (docs/ground-motion-input.md):
 //! per channel its sensitivity (counts per unit of ground motion), its units,
 //! its orientation (azimuth clockwise from north, dip down from the
 //! horizontal, SEED's convention: an upward vertical has dip −90°) and
@@ -39,6 +40,15 @@ pub enum StationError {
         channel: String,
         /// What was given.
         units: String,
+    },
+    /// A StationXML document without the station, or with a channel that
+    /// lacks an element the ingest needs.
+    #[error("{file}: {message}")]
+    Xml {
+        /// The file.
+        file: String,
+        /// What is missing or wrong.
+        message: String,
     },
     /// An orientation that is neither horizontal nor vertical.
     #[error("{file}: channel {channel} has dip {dip}°: the ingest takes horizontal (0°) and vertical (±90°) channels")]
@@ -128,12 +138,89 @@ pub struct Station {
 }
 
 impl Station {
-    /// Reads and validates a station file's text; `file` names it in errors.
+    /// Reads and validates a station file's text, TOML or StationXML (by
+    /// its first element); `file` names it in errors.
+    pub fn from_text(text: &str, file: &str) -> Result<Self, StationError> {
+        if text.trim_start().starts_with('<') {
+            Self::from_station_xml(text, file)
+        } else {
+            Self::from_toml(text, file)
+        }
+    }
+
+    /// Reads and validates a station TOML's text; `file` names it in errors.
     pub fn from_toml(text: &str, file: &str) -> Result<Self, StationError> {
         let raw: StationToml = toml::from_str(text).map_err(|e| StationError::Toml {
             file: file.to_string(),
             message: e.to_string(),
         })?;
+        Self::validated(raw, file)
+    }
+
+    /// The first station of a FDSN StationXML document: per channel its
+    /// `code` and `locationCode`, `Azimuth`, `Dip`, and the response's
+    /// `InstrumentSensitivity` (`Value`, `InputUnits/Name`).
+    pub fn from_station_xml(text: &str, file: &str) -> Result<Self, StationError> {
+        let fail = |message: String| StationError::Xml {
+            file: file.to_string(),
+            message,
+        };
+        let doc = roxmltree::Document::parse(text).map_err(|e| fail(e.to_string()))?;
+        fn named<'a, 'i>(n: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
+            n.children()
+                .find(|c| c.is_element() && c.tag_name().name() == tag)
+        }
+        let network = doc
+            .descendants()
+            .find(|n| n.tag_name().name() == "Network")
+            .ok_or_else(|| fail("no <Network>".into()))?;
+        let station = named(network, "Station").ok_or_else(|| fail("no <Station>".into()))?;
+        let mut channels = Vec::new();
+        for ch in station
+            .children()
+            .filter(|c| c.is_element() && c.tag_name().name() == "Channel")
+        {
+            let code = ch.attribute("code").unwrap_or("").to_string();
+            let number = |tag: &str| -> Result<f64, StationError> {
+                named(ch, tag)
+                    .and_then(|n| n.text())
+                    .and_then(|t| t.trim().parse().ok())
+                    .ok_or_else(|| fail(format!("channel {code} has no numeric <{tag}>")))
+            };
+            let sensitivity = named(ch, "Response").and_then(|r| named(r, "InstrumentSensitivity"));
+            let value = sensitivity
+                .and_then(|s| named(s, "Value"))
+                .and_then(|n| n.text())
+                .and_then(|t| t.trim().parse().ok())
+                .unwrap_or(f64::NAN);
+            let units = sensitivity
+                .and_then(|s| named(s, "InputUnits"))
+                .and_then(|u| named(u, "Name"))
+                .and_then(|n| n.text())
+                .unwrap_or("")
+                .trim()
+                .to_string();
+            channels.push(ChannelToml {
+                location: ch.attribute("locationCode").unwrap_or("").to_string(),
+                sensitivity: value,
+                units,
+                azimuth_deg: number("Azimuth")?,
+                dip_deg: number("Dip")?,
+                code,
+            });
+        }
+        Self::validated(
+            StationToml {
+                network: network.attribute("code").unwrap_or("").to_string(),
+                station: station.attribute("code").unwrap_or("").to_string(),
+                channels,
+            },
+            file,
+        )
+    }
+
+    /// The station of `raw`'s channels, each checked.
+    fn validated(raw: StationToml, file: &str) -> Result<Self, StationError> {
         let mut channels = Vec::new();
         for c in &raw.channels {
             let named = |c: &ChannelToml| (file.to_string(), c.code.clone());
@@ -254,10 +341,51 @@ dip_deg = -90.0
             let e = Station::from_toml(&STATION.replace(from, to), "s.toml").unwrap_err();
             assert!(e.to_string().contains(said), "{e}");
         }
-        let missing = STATION.replace("sensitivity = 41943.04\n", "");
+        let missing = STATION.replacen("sensitivity = 41943.04\n", "", 1);
         let e = Station::from_toml(&missing, "s.toml").unwrap_err();
         assert!(
             e.to_string().starts_with("s.toml: ") && e.to_string().contains("sensitivity"),
+            "{e}"
+        );
+    }
+
+    /// The same station as FDSN StationXML reads to the same channels; a
+    /// channel without its sensitivity is named.
+    #[test]
+    fn station_xml_reads_like_the_toml() {
+        let channel = |code: &str, az: f64, dip: f64, value: &str| {
+            format!(
+                r#"<Channel code="{code}" locationCode="00"><Azimuth>{az}</Azimuth><Dip>{dip}</Dip>
+                <SampleRate>100</SampleRate><Response><InstrumentSensitivity>{value}
+                <InputUnits><Name>M/S**2</Name></InputUnits><OutputUnits><Name>COUNTS</Name></OutputUnits>
+                </InstrumentSensitivity></Response></Channel>"#
+            )
+        };
+        let doc = |z: &str| {
+            format!(
+                r#"<?xml version="1.0" encoding="UTF-8"?>
+<FDSNStationXML xmlns="http://www.fdsn.org/xml/station/1" schemaVersion="1.1">
+<Source>test</Source><Network code="XX"><Station code="BRG1">{}{}{}</Station></Network>
+</FDSNStationXML>"#,
+                channel("HNN", 0.0, 0.0, "<Value>41943.04</Value>"),
+                channel("HNE", 90.0, 0.0, "<Value>41943.04</Value>"),
+                channel("HNZ", 0.0, -90.0, z),
+            )
+        };
+        let xml = Station::from_text(&doc("<Value>4194304</Value>"), "s.xml").unwrap();
+        let toml = Station::from_toml(
+            &STATION.replace(
+                "sensitivity = 419.4304\nunits = \"cm/s**2\"",
+                "sensitivity = 4194304\nunits = \"m/s**2\"",
+            ),
+            "s.toml",
+        )
+        .unwrap();
+        assert_eq!(xml, toml);
+        let e = Station::from_text(&doc(""), "s.xml").unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("s.xml: channel HNZ has no usable sensitivity"),
             "{e}"
         );
     }
