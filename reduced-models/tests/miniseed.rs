@@ -9,31 +9,9 @@ use miniseed_rs::{encode, BTime, EncodingFormat, MseedRecord, NanoTime, Samples}
 use railquake_rom::motion::miniseed::{ground, records, MseedError};
 use railquake_rom::motion::station::Station;
 
-const STATION: &str = r#"
-network = "XX"
-station = "BRG1"
-[[channels]]
-code = "HNN"
-location = "00"
-sensitivity = 41943.04
-units = "m/s**2"
-azimuth_deg = 0.0
-dip_deg = 0.0
-[[channels]]
-code = "HNE"
-location = "00"
-sensitivity = 41943.04
-units = "m/s**2"
-azimuth_deg = 90.0
-dip_deg = 0.0
-[[channels]]
-code = "HNZ"
-location = "00"
-sensitivity = 41943.04
-units = "m/s**2"
-azimuth_deg = 0.0
-dip_deg = -90.0
-"#;
+/// HNN, HNE at 41 943.04 counts per m/s², HNZ at 419.4304 per cm/s² (the
+/// same scale).
+const STATION: &str = include_str!("data/station-brg1.toml");
 
 const CHANNELS: [&str; 3] = ["HNN", "HNE", "HNZ"];
 const PER_RECORD: usize = 100;

@@ -110,7 +110,7 @@ pub fn read_samples_with(
     let (mut out, raw) = if is_miniseed(&bytes) {
         let Some(station) = station else {
             bail!(
-                "{} is miniSEED: give --station STATION.toml (the channels' sensitivities and orientations)",
+                "{} is miniSEED: give --station STATION.toml (replay: --station-file), the channels' sensitivities and orientations",
                 path.display()
             )
         };

@@ -289,31 +289,7 @@ impl Station {
 mod tests {
     use super::*;
 
-    pub(crate) const STATION: &str = r#"
-network = "XX"
-station = "BRG1"
-[[channels]]
-code = "HNN"
-location = "00"
-sensitivity = 41943.04
-units = "m/s**2"
-azimuth_deg = 0.0
-dip_deg = 0.0
-[[channels]]
-code = "HNE"
-location = "00"
-sensitivity = 41943.04
-units = "m/s**2"
-azimuth_deg = 90.0
-dip_deg = 0.0
-[[channels]]
-code = "HNZ"
-location = "00"
-sensitivity = 419.4304
-units = "cm/s**2"
-azimuth_deg = 0.0
-dip_deg = -90.0
-"#;
+    const STATION: &str = include_str!("../../tests/data/station-brg1.toml");
 
     /// Counts become m/s² through sensitivity and units; an upward
     /// vertical (dip −90°) keeps its sign, a downward one (+90°) flips it.
