@@ -93,8 +93,15 @@ impl OffsetFilter {
         };
         let mut out = [0.0; 3];
         for ((o, b), x) in out.iter_mut().zip(self.baseline.iter_mut()).zip(a) {
-            *b += alpha * (x - *b);
-            *o = x - *b;
+            // A non-finite sample passes as it is (the intake refuses it)
+            // and leaves the baseline as it was, so that one bad sample
+            // does not spoil the rest of the stream.
+            if x.is_finite() {
+                *b += alpha * (x - *b);
+                *o = x - *b;
+            } else {
+                *o = x;
+            }
         }
         out
     }
@@ -184,6 +191,20 @@ mod tests {
         // high-pass's f/√(f² + f_c²) = 0.99875: sampling at Δt adds about
         // ω²/2 to the pole's distance from the unit circle.
         assert!(gain < 1.0 && gain > 0.997, "{gain}");
+    }
+
+    /// A NaN sample passes through and leaves the baseline as it was: the
+    /// samples after it are filtered as if it had not come.
+    #[test]
+    fn a_nan_sample_does_not_spoil_the_stream() {
+        let (mut a, mut b) = (filter(0.05, 0.01), filter(0.05, 0.01));
+        for k in 0..1000 {
+            let x = [0.3 + 1e-3 * k as f64, 0.0, 0.0];
+            if k == 500 {
+                assert!(a.apply([f64::NAN, 0.0, 0.0])[0].is_nan());
+            }
+            assert_eq!(a.apply(x), b.apply(x));
+        }
     }
 
     /// Corners and intervals out of range are refused by value.

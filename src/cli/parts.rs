@@ -339,9 +339,16 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
         Offset::Online,
         args.station_file.as_deref(),
     )?;
+    // A station's record carries its vertical as the third component.
+    let components = match &args.station_file {
+        Some(_) if !args.components.contains("v=") => {
+            format!("{},v=z", args.components)
+        }
+        _ => args.components.clone(),
+    };
     let g = ground_motion(
         &samples,
-        parse_components(&args.components)?,
+        parse_components(&components)?,
         args.pga,
         args.vertical_ratio,
     )?;

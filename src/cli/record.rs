@@ -82,6 +82,7 @@ fn is_miniseed(bytes: &[u8]) -> bool {
         [seq @ .., _] if bytes.len() >= 48 => {
             seq[..6].iter().all(|b| b.is_ascii_digit() || *b == b' ')
                 && matches!(bytes[6], b'D' | b'R' | b'Q' | b'M')
+                && matches!(bytes[7], b' ' | 0)
         }
         _ => false,
     }

@@ -184,7 +184,6 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
             };
             match (args.track_azimuth, azimuths.as_slice()) {
                 (Some(_), a) if a.len() != 2 => {
-                    // (Without a station, --azimuths is required by clap.)
                     anyhow::bail!("--azimuths takes the two horizontals' azimuths, got {a:?}")
                 }
                 (Some(track), &[a1, a2]) => {

@@ -8,7 +8,8 @@
 //!   towards the track centre (a flange's), P its vertical force.
 //! - JNR: an episode of Q/P above 0.8 violates the rule once the level
 //!   sustained throughout it, q_min, and its duration t give q_min·t ≥ 0.04 s
-//!   (Q/P may exceed 0.04/t for t below 0.05 s, 0.8 beyond).
+//!   (Q/P may not exceed 0.04/t for episodes shorter than 0.05 s, nor 0.8
+//!   beyond).
 
 use super::contact_vehicles::{ContactEvent, Derailment, EventKind, Side, StepFindings};
 use super::wheel_rail::WheelForce;
@@ -51,11 +52,12 @@ pub struct ContactReport {
     pub events: Vec<ContactEvent>,
     /// All events, those past [`MAX_EVENTS`] included.
     pub events_total: usize,
-    /// The first wheel to leave the track.
+    /// The first wheel to leave the track (the earliest, whichever car).
     pub derailment: Option<Derailment>,
     /// Largest vertical separation of a wheel from its rail \[m\].
     pub peak_wheel_lift: f64,
-    /// Largest outward shift of a wheel on its rail \[m\].
+    /// Largest outward shift of a wheel over its rail, in contact or in the
+    /// air \[m\].
     pub peak_lateral_shift: f64,
     /// Largest normal force of a wheel \[N\].
     pub peak_normal_force: f64,
@@ -122,7 +124,8 @@ impl ContactReport {
                 });
             }
         }
-        if let (None, Some((wheelset, side, mode, t))) = (self.derailment, f.derailment) {
+        let earlier = |t: f64| self.derailment.is_none_or(|d| t < d.t);
+        if let Some((wheelset, side, mode, t)) = f.derailment.filter(|d| earlier(d.3)) {
             self.derailment = Some(Derailment {
                 t,
                 car,

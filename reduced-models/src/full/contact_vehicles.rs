@@ -13,8 +13,9 @@
 //! so the bogie frame's yaw is not fed back into it).
 //!
 //! On a supported track (the contact file's `[track]`) the rail under each
-//! wheel is a mass m_r with lateral and vertical position ρ = (ρ_y, ρ_z)
-//! relative to the deck's rail line u (bent by the rail, `rail_bending`):
+//! wheel is a mass m_r with lateral and vertical position ρ = (ρ_y, ρ_z),
+//! in the frame of the deck's rail line u (bent by the rail,
+//! `rail_bending`), the pads stretched by ρ − u:
 //!   m_r (ρ̈ + ã) = P₀ e_z − k (ρ − u) − c (ρ̇ − u̇) − F_c,
 //! F_c the rail's force on the wheel, P₀ the static wheel load the pads
 //! carry at rest; the deck then carries the pads' forces.
@@ -354,7 +355,7 @@ impl ContactVehicle {
     /// The contact force and interference of the car's state at t_n on its
     /// rails at speed `speed`.
     fn settle(&self, car: &mut ContactCar, speed: f64) {
-        let r = self.rate(&car.state, &car.rails, car.ground, speed);
+        let r = self.rate(&car.state, &car.rails, (car.ground, 0.0), speed);
         car.deck_load = r.deck;
         car.interference = r.wheels.iter().map(|w| w.interference).collect();
         car.interference_next = car.interference.clone();
@@ -390,7 +391,15 @@ impl ContactVehicle {
     /// the deck takes under it (3nt: the contact force itself on rigid rails,
     /// the pads' forces on a supported track) and each wheel's forces, for
     /// the deck's rails `rails`, ground `g` and speed `speed`.
-    fn rate(&self, s: &[f64], rails: &[RailMotion], g: [f64; 3], speed: f64) -> Rate {
+    /// `unbalanced` is the part of g's lateral component that is the car's
+    /// own curving (the rails, fixed to the ground, do not feel it).
+    fn rate(
+        &self,
+        s: &[f64],
+        rails: &[RailMotion],
+        (g, unbalanced): ([f64; 3], f64),
+        speed: f64,
+    ) -> Rate {
         let (nf, nt) = (self.nf, self.nt);
         let m = self.len() / 2;
         let x = DVector::from_column_slice(&s[..nf]);
@@ -458,7 +467,7 @@ impl ContactVehicle {
                         let pad_z = self.static_loads[i]
                             - t.vertical.0 * (rail[1][0] - deck_rail[1][0])
                             - t.vertical.1 * (rail[1][1] - deck_rail[1][1]);
-                        rail_acc[2 * i] = (pad_y - f.lateral) / t.rail_mass - g[1];
+                        rail_acc[2 * i] = (pad_y - f.lateral) / t.rail_mass - (g[1] - unbalanced);
                         rail_acc[2 * i + 1] = (pad_z - f.vertical) / t.rail_mass - g[2];
                         [pad_y, pad_z]
                     }
@@ -496,13 +505,14 @@ impl ContactVehicle {
     }
 
     /// The car's candidate over a step of `dt` to rails `rails_end` and
-    /// ground `g_end` at its end, at speed `speed`; fills `state`'s
+    /// the car's ground acceleration `g_end` at its end (its lateral part
+    /// `unbalanced` the car's curving), at speed `speed`; fills `state`'s
     /// candidate free-DOF state and end force for the indicators.
     pub fn step(
         &self,
         car: &mut ContactCar,
         state: &mut CarState,
-        (rails_end, g_end): (&[RailMotion], [f64; 3]),
+        (rails_end, g_end, unbalanced): (&[RailMotion], [f64; 3], f64),
         speed: f64,
         (t0, dt): (f64, f64),
     ) {
@@ -545,7 +555,8 @@ impl ContactVehicle {
         let ground_at = |tau: f64| -> [f64; 3] {
             core::array::from_fn(|c| car.ground[c] + tau * (g_end[c] - car.ground[c]))
         };
-        let eval = |tau: f64, s: &[f64]| self.rate(s, &rails_at(tau), ground_at(tau), speed);
+        let eval =
+            |tau: f64, s: &[f64]| self.rate(s, &rails_at(tau), (ground_at(tau), unbalanced), speed);
         let axpy = |s: &[f64], k: &[f64], c: f64| -> Vec<f64> {
             s.iter().zip(k).map(|(a, b)| a + c * b).collect()
         };
@@ -631,6 +642,13 @@ impl ContactVehicle {
                 out.derailment = Some((j, side, mode, t + h));
             }
         }
+    }
+
+    /// After a jump in time (a gap in the input): the wheelsets are put
+    /// onto the rails again at the next step, as at the start, instead of
+    /// being swept across the rails' change over one step.
+    pub fn restart(car: &mut ContactCar) {
+        car.started = false;
     }
 
     /// Makes the candidate the state at t_n+1.

@@ -262,6 +262,9 @@ impl<'a, D: Deck> FullModel<'a, D> {
             }
             SampleKind::AfterGap => {
                 self.clock.resume_at(t, self.cfg.dt);
+                if let Some(nl) = &mut self.contact {
+                    nl.cars.iter_mut().for_each(ContactVehicle::restart);
+                }
                 self.t = t;
                 self.fault(Reasons::SEQUENCE_GAP);
                 self.last_sample = Some((t, a));
@@ -403,7 +406,7 @@ impl<'a, D: Deck> FullModel<'a, D> {
                         nl.types[car.ty].step(
                             ccar,
                             car,
-                            (&rails, car_acc[c]),
+                            (&rails, car_acc[c], car_acc[c][1] - g[1]),
                             speed,
                             (self.t, t1 - self.t),
                         );

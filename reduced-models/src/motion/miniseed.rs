@@ -49,6 +49,14 @@ pub enum MseedError {
         /// Its length (negative: an overlap) \[s\].
         seconds: f64,
     },
+    /// A sample that is not a finite number (a float encoding's NaN or inf).
+    #[error("channel {channel} has a non-finite sample at {at}")]
+    NonFinite {
+        /// The channel.
+        channel: String,
+        /// Its sample index.
+        at: usize,
+    },
     /// The channels do not overlap in time.
     #[error("the three channels share no time")]
     NoOverlap,
@@ -100,11 +108,21 @@ pub fn records(bytes: &[u8]) -> Result<Vec<MseedRecord>, MseedError> {
         .collect()
 }
 
-/// The continuous trace of `channel` (and its location) in `records`.
-pub fn trace(records: &[MseedRecord], channel: &Channel) -> Result<Trace, MseedError> {
+/// The continuous trace of `station`'s `channel` (and its location) in
+/// `records`.
+pub fn trace(
+    records: &[MseedRecord],
+    station: &Station,
+    channel: &Channel,
+) -> Result<Trace, MseedError> {
     let mut mine: Vec<&MseedRecord> = records
         .iter()
-        .filter(|r| r.channel.trim() == channel.code && r.location.trim() == channel.location)
+        .filter(|r| {
+            r.network.trim() == station.network
+                && r.station.trim() == station.station
+                && r.channel.trim() == channel.code
+                && r.location.trim() == channel.location
+        })
         .collect();
     if mine.is_empty() {
         return Err(MseedError::MissingChannel(channel.code.clone()));
@@ -138,6 +156,12 @@ pub fn trace(records: &[MseedRecord], channel: &Channel) -> Result<Trace, MseedE
         }
         out.values.extend(values(&r.samples));
     }
+    if let Some(at) = out.values.iter().position(|v| !v.is_finite()) {
+        return Err(MseedError::NonFinite {
+            channel: channel.code.clone(),
+            at,
+        });
+    }
     Ok(out)
 }
 
@@ -153,7 +177,7 @@ pub fn ground(bytes: &[u8], station: &Station) -> Result<(f64, f64, Vec<[f64; 3]
     ];
     let traces = channels
         .iter()
-        .map(|c| trace(&all, c))
+        .map(|c| trace(&all, station, c))
         .collect::<Result<Vec<_>, _>>()?;
     let rate = traces[0].rate;
     if let Some(t) = traces.iter().find(|t| t.rate != rate) {

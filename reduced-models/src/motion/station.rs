@@ -50,6 +50,16 @@ pub enum StationError {
         /// What is missing or wrong.
         message: String,
     },
+    /// An azimuth that is not a number.
+    #[error("{file}: channel {channel} has azimuth {azimuth}°")]
+    Azimuth {
+        /// The file.
+        file: String,
+        /// The channel code.
+        channel: String,
+        /// Its azimuth.
+        azimuth: f64,
+    },
     /// An orientation that is neither horizontal nor vertical.
     #[error("{file}: channel {channel} has dip {dip}°: the ingest takes horizontal (0°) and vertical (±90°) channels")]
     Dip {
@@ -247,7 +257,15 @@ impl Station {
             }
             let horizontal = c.dip_deg.abs() < 1e-9;
             let vertical = (c.dip_deg.abs() - 90.0).abs() < 1e-9;
-            if !(horizontal || vertical) || !c.azimuth_deg.is_finite() {
+            if !c.azimuth_deg.is_finite() {
+                let (file, channel) = named(c);
+                return Err(StationError::Azimuth {
+                    file,
+                    channel,
+                    azimuth: c.azimuth_deg,
+                });
+            }
+            if !(horizontal || vertical) {
                 let (file, channel) = named(c);
                 return Err(StationError::Dip {
                     file,
