@@ -188,13 +188,8 @@ fn agreement(done: &[(&Case, CaseResult)]) -> Value {
     Value::Object(out)
 }
 
-/// Per record and speed: the lowest PGA at which the nonlinear model lifts
-/// a wheel, the linear model's U there and at the PGA below it.
-fn lift_onsets(
-    done: &[(&Case, CaseResult)],
-    records: &super::verify::Records,
-    u_limit: f64,
-) -> Vec<Value> {
+/// The (record, speed) pairs of the cases, in the cases' order.
+fn record_speeds(done: &[(&Case, CaseResult)]) -> Vec<(usize, f64)> {
     let mut groups: Vec<(usize, f64)> = Vec::new();
     for (c, _) in done {
         if !groups.contains(&(c.record, c.speed_kmh)) {
@@ -202,6 +197,16 @@ fn lift_onsets(
         }
     }
     groups
+}
+
+/// Per record and speed: the lowest PGA at which the nonlinear model lifts
+/// a wheel, the linear model's U there and at the PGA below it.
+fn lift_onsets(
+    done: &[(&Case, CaseResult)],
+    records: &super::verify::Records,
+    u_limit: f64,
+) -> Vec<Value> {
+    record_speeds(done)
         .into_iter()
         .map(|(record, speed)| {
             let mut rows: Vec<&(&Case, CaseResult)> = done
@@ -273,12 +278,7 @@ fn plot_divergence(
     records: &super::verify::Records,
     path: &Path,
 ) -> anyhow::Result<()> {
-    let mut groups: Vec<(usize, f64)> = Vec::new();
-    for (c, _) in done {
-        if !groups.contains(&(c.record, c.speed_kmh)) {
-            groups.push((c.record, c.speed_kmh));
-        }
-    }
+    let groups = record_speeds(done);
     let label = |(record, speed): (usize, f64)| {
         let name = Path::new(&records[record].0)
             .file_stem()
