@@ -100,6 +100,10 @@ impl Reasons {
     /// A ground sample beyond the plausible acceleration (the sensor's full
     /// scale) was refused.
     pub const IMPLAUSIBLE_INPUT: u32 = 1 << 17;
+    /// The station's ingest reports its stream unhealthy: a gap in the
+    /// station's data, late data, a channel missing, a corrupt record, over
+    /// range counts or a lost connection.
+    pub const STATION_FAULT: u32 = 1 << 18;
 
     /// Set of the safety indicators.
     pub const INDICATORS: u32 =
@@ -108,6 +112,7 @@ impl Reasons {
     pub const FAULTS: u32 = Self::STALE_STREAM
         | Self::NON_FINITE_INPUT
         | Self::IMPLAUSIBLE_INPUT
+        | Self::STATION_FAULT
         | Self::SEQUENCE_GAP
         | Self::OUT_OF_ORDER
         | Self::NUMERICAL_DIVERGENCE;

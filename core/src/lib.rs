@@ -33,5 +33,6 @@ pub mod newmark;
 pub mod offset;
 pub mod package;
 pub mod records;
+pub mod rotation;
 pub mod stochastic;
 pub mod triggers;

@@ -187,3 +187,40 @@ fn bad_files_are_named() {
     let e = ground(&bad, &station).unwrap_err();
     assert!(matches!(e, MseedError::Record { index: 0, .. }), "{e:?}");
 }
+
+/// A flipped bit in a Steim-2 difference decodes without complaint from
+/// the crate but breaks the record's reverse integration constant, and is
+/// named; so are a truncated record and counts beyond the digitiser's full
+/// scale.
+#[test]
+fn a_corrupt_steim_frame_a_truncated_record_and_clipped_counts_are_named() {
+    let station = Station::from_toml(STATION, "station.toml").unwrap();
+    let file = by_the_crate(false);
+    let data = usize::from(u16::from_be_bytes([file[44], file[45]]));
+    let mut flipped = file.clone();
+    flipped[data + 15] ^= 1;
+    let e = ground(&flipped, &station).unwrap_err();
+    match &e {
+        MseedError::Record { index: 0, message } => {
+            assert!(message.contains("reverse integration constant"), "{message}")
+        }
+        other => panic!("{other:?}"),
+    }
+    let e = ground(&file[..file.len() - 100], &station).unwrap_err();
+    assert!(
+        matches!(&e, MseedError::Record { message, .. } if message.contains("truncated")),
+        "{e:?}"
+    );
+    // HNN's chirp reaches 30 000 − 1800 counts: over a full scale of 20 000.
+    let clipped = STATION.replacen(
+        "azimuth_deg = 0.0\ndip_deg = 0.0",
+        "azimuth_deg = 0.0\ndip_deg = 0.0\nfull_scale_counts = 20000",
+        1,
+    );
+    let station = Station::from_toml(&clipped, "station.toml").unwrap();
+    let e = ground(&file, &station).unwrap_err();
+    assert!(
+        matches!(&e, MseedError::OverRange { channel, full_scale, .. } if channel == "HNN" && *full_scale == 20000.0),
+        "{e:?}"
+    );
+}

@@ -8,7 +8,8 @@
 //! Every packet is validated before the core sees it; sequence numbers catch
 //! gaps, duplicates and reordering (reported to the engine as faults, so the
 //! advisory degrades and fails safe to at least Caution); a stale stream
-//! republishes the last advisory, degraded. Nothing a publisher sends can
+//! republishes the last advisory, degraded, and so does every report of an
+//! unhealthy station stream from its ingest (`health/<station>`). Nothing a publisher sends can
 //! stop the service: bad input is counted and answered, never unwrapped.
 
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -19,7 +20,10 @@ use railquake_core::advisory::{Advisory, Reasons};
 use railquake_core::engine::{Brakes, Engine, TrainState};
 
 use crate::lookahead::LookaheadConfig;
-use crate::payload::{AdvisoryPacket, ForecastPacket, GroundPacket, TrainStatePacket};
+use crate::ingest::health::flag_text;
+use crate::payload::{
+    AdvisoryPacket, ForecastPacket, GroundPacket, StationHealthPacket, TrainStatePacket,
+};
 use crate::predictive::{Predictive, PredictiveStats};
 use crate::services::{Names, Receiver, Sender, TransportError};
 
@@ -77,11 +81,18 @@ pub struct ServiceStats {
     pub prediction: PredictiveStats,
     /// The last refusal of a forecast or a look-ahead (bridge: reason).
     pub last_prediction_refusal: Option<String>,
+    /// Station health reports received.
+    pub station_reports: u64,
+    /// Of them, reports of an unhealthy stream (each degrades the advisory).
+    pub station_fault_reports: u64,
+    /// Every station health flag seen (see `ingest::health`).
+    pub station_flags_seen: u32,
 }
 
 /// A bridge's streams (borrowed by the WaitSet's guards).
 struct Streams {
     ground: Receiver<GroundPacket>,
+    health: Receiver<StationHealthPacket>,
     train: Receiver<TrainStatePacket>,
     forecast: Option<Receiver<ForecastPacket>>,
     out: Sender<AdvisoryPacket>,
@@ -93,6 +104,7 @@ struct Running<'a> {
     next_sequence: Option<u64>,
     published: u64,
     predictive: Option<Predictive>,
+    station_flags: u32,
 }
 
 impl Running<'_> {
@@ -195,6 +207,34 @@ impl Running<'_> {
         self.publish(out, stats)
     }
 
+    /// A health report of the bridge's station: an unhealthy stream is a
+    /// fault (the advisory degrades, published at once); a change is
+    /// logged by name.
+    fn health_packet(
+        &mut self,
+        p: &StationHealthPacket,
+        out: &Sender<AdvisoryPacket>,
+        stats: &mut ServiceStats,
+    ) -> Result<(), TransportError> {
+        stats.station_reports += 1;
+        stats.station_flags_seen |= p.flags;
+        if p.flags != self.station_flags {
+            log::warn!(
+                "{}: station {} {}",
+                self.bridge.name,
+                p.station,
+                flag_text(p.flags)
+            );
+        }
+        self.station_flags = p.flags;
+        if p.flags == 0 {
+            return Ok(());
+        }
+        stats.station_fault_reports += 1;
+        self.bridge.engine.report_fault(Reasons::STATION_FAULT);
+        self.publish(out, stats)
+    }
+
     fn train_packet(&mut self, p: &TrainStatePacket, stats: &mut ServiceStats) {
         let engine = &mut self.bridge.engine;
         if p.validate().is_err() {
@@ -275,6 +315,7 @@ pub fn serve(
         };
         streams.push(Streams {
             ground: Receiver::open(node, &names.ground(bridge.station))?,
+            health: Receiver::open(node, &names.health(bridge.station))?,
             train: Receiver::open(node, &names.train(&bridge.track))?,
             forecast,
             out: Sender::open(node, &names.advisory(&bridge.name))?,
@@ -288,6 +329,7 @@ pub fn serve(
             next_sequence: None,
             published: 0,
             predictive,
+            station_flags: 0,
         });
     }
     let waitset = WaitSetBuilder::new()
@@ -302,6 +344,9 @@ pub fn serve(
         let train = waitset
             .attach_notification(s.train.listener())
             .map_err(|e| transport("attach", e))?;
+        let health = waitset
+            .attach_notification(s.health.listener())
+            .map_err(|e| transport("attach", e))?;
         let forecast = match &s.forecast {
             Some(f) => Some(
                 waitset
@@ -310,7 +355,7 @@ pub fn serve(
             ),
             None => None,
         };
-        guards.push((ground, train, forecast));
+        guards.push((ground, train, health, forecast));
     }
     log::info!(
         "decision service: {} bridge(s) under {}",
@@ -327,13 +372,15 @@ pub fn serve(
             while !stop.load(Ordering::Relaxed) {
                 events.clear();
                 let on_event = |id: WaitSetAttachmentId<ipc::Service>| {
-                    for (k, (ground, train, forecast)) in guards.iter().enumerate() {
+                    for (k, (ground, train, health, forecast)) in guards.iter().enumerate() {
                         if id.has_event_from(ground) {
                             events.push((k, Wake::Ground));
                         } else if id.has_missed_deadline(ground) {
                             events.push((k, Wake::Stale));
                         } else if id.has_event_from(train) {
                             events.push((k, Wake::Train));
+                        } else if id.has_event_from(health) {
+                            events.push((k, Wake::Health));
                         } else if forecast.as_ref().is_some_and(|f| id.has_event_from(f)) {
                             events.push((k, Wake::Forecast));
                         }
@@ -370,6 +417,11 @@ pub fn serve(
                         Wake::Train => {
                             for p in s.train.drain()? {
                                 r.train_packet(&p, &mut stats);
+                            }
+                        }
+                        Wake::Health => {
+                            for p in s.health.drain()? {
+                                r.health_packet(&p, &s.out, &mut stats)?;
                             }
                         }
                         Wake::Forecast => {
@@ -419,6 +471,7 @@ enum Wake {
     Ground,
     Stale,
     Train,
+    Health,
     Forecast,
 }
 

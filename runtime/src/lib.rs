@@ -9,6 +9,8 @@
 //! - [`decision`]: the decision service (one engine per bridge, one WaitSet
 //!   with deadlines, fault handling);
 //! - [`replay`]: the replay publisher with fault injection;
+//! - [`ingest`]: a station's streamed records merged, freed of their offset,
+//!   rotated to track axes and cut into ground packets, with its health;
 //! - [`lookahead`]: the look-ahead ensembles behind predictive advisories;
 //! - [`predictive`]: a bridge's forecast, its background look-ahead and how
 //!   the outlook joins the reactive advisory;
@@ -16,6 +18,7 @@
 
 pub mod decision;
 pub mod forecast;
+pub mod ingest;
 pub mod lookahead;
 pub mod monitor;
 pub mod payload;

@@ -13,7 +13,7 @@ use crate::payload::{AdvisoryPacket, INDICATORS};
 use crate::services::{Names, Receiver, TransportError};
 
 /// The names of the `Reasons` bits, in bit order.
-const REASON_NAMES: [(u32, &str); 18] = [
+const REASON_NAMES: [(u32, &str); 19] = [
     (Reasons::DERAILMENT, "derailment factor"),
     (Reasons::OFFLOAD, "offload factor"),
     (Reasons::UNLOADING, "wheel unloading"),
@@ -32,6 +32,7 @@ const REASON_NAMES: [(u32, &str); 18] = [
     (Reasons::PREDICTED, "predicted by the look-ahead"),
     (Reasons::FORECAST_REFUSED, "forecast refused"),
     (Reasons::IMPLAUSIBLE_INPUT, "implausible input"),
+    (Reasons::STATION_FAULT, "station fault"),
 ];
 
 /// "Ok" or "Degraded" for a packet's health byte.

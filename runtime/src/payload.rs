@@ -28,6 +28,38 @@ pub struct GroundPacket {
     pub samples: [[f64; 3]; MAX_SAMPLES],
 }
 
+/// A station stream's health, from its ingest (`ingest::health` names the
+/// flag bits). Published at every change and at least once a second.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+pub struct StationHealthPacket {
+    /// Sequence number.
+    pub sequence: u64,
+    /// Station id (the ground packets').
+    pub station: u32,
+    /// Health bits in force (0: OK).
+    pub flags: u32,
+    /// Wall-clock time of the report \[ns since 1970\].
+    pub wall_ns: i64,
+    /// The newest record's latency: its arrival after its last sample
+    /// \[s\] (NaN before the first record).
+    pub latency_s: f64,
+    /// Samples missing from the merged stream, since the ingest started.
+    pub gap_samples: u64,
+    /// Records that did not decode.
+    pub corrupt_records: u64,
+    /// Reconnections to the server.
+    pub reconnects: u64,
+    /// Repeated samples dropped.
+    pub duplicate_samples: u64,
+    /// Records with counts beyond full scale.
+    pub over_range_records: u64,
+    /// Channels missing now (bit 0, 1: the horizontals; bit 2: vertical).
+    pub missing_channels: u32,
+    /// Padding (zero).
+    pub reserved: u32,
+}
+
 /// The train on a track.
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
 #[repr(C)]

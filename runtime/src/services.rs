@@ -2,7 +2,7 @@
 //! service paired with an event service of the same name, so that a reader
 //! blocks on a WaitSet (with a deadline) instead of polling.
 //!
-//! Names: `<prefix>/ground/<station>`, `<prefix>/train/<track>`,
+//! Names: `<prefix>/ground/<station>`, `<prefix>/health/<station>`, `<prefix>/train/<track>`,
 //! `<prefix>/forecast/<site>`, `<prefix>/advisory/<bridge>`, where the prefix is `railquake` or, for a
 //! run that must not meet another (the demo, the tests),
 //! `railquake/<run id>`.
@@ -60,6 +60,11 @@ impl Names {
     /// Ground packets of a station.
     pub fn ground(&self, station: u32) -> String {
         format!("{}/ground/{station}", self.prefix)
+    }
+
+    /// Health reports of a station's ingest.
+    pub fn health(&self, station: u32) -> String {
+        format!("{}/health/{station}", self.prefix)
     }
 
     /// Train states of a track.

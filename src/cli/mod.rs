@@ -7,6 +7,7 @@ mod contact_geometry;
 mod contact_summary;
 mod demo;
 mod forecast;
+mod ingest;
 mod inspect;
 mod latency;
 mod matrix;
@@ -15,6 +16,8 @@ mod parts;
 mod progress;
 mod record;
 mod scenario;
+mod seedlink_link;
+mod seedlink_source;
 mod simulate;
 mod spectrum;
 mod synth;
@@ -129,6 +132,12 @@ enum Command {
     Serve(parts::ServeArgs),
     /// Publish a record as ground packets (with optional faults).
     Replay(parts::ReplayArgs),
+    /// A station's SeedLink stream (miniSEED) into the decision service:
+    /// merged, offset removed, rotated to the track, with its health.
+    Ingest(ingest::IngestArgs),
+    /// A SeedLink server streaming a record as a station would (counts,
+    /// offsets, Steim-2 records, real-time pacing), for tests and demos.
+    SeedlinkSource(seedlink_source::SeedLinkSourceArgs),
     /// Follow a bridge's advisories and print their timeline.
     Monitor(parts::MonitorArgs),
     /// End-to-end latency over iceoryx2 (publish of a ground packet →
@@ -174,6 +183,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Latency(args) => latency::run(&args),
         Command::Replay(args) => parts::run_replay(&args),
         Command::Monitor(args) => parts::run_monitor(&args),
+        Command::Ingest(args) => ingest::run(&args),
+        Command::SeedlinkSource(args) => seedlink_source::run(&args),
     }
 }
 

@@ -11,6 +11,7 @@ use railquake_core::engine::{Engine, EngineConfig, TrainState};
 use railquake_core::package::ModelPackage;
 use railquake_rom::vehicle::Train;
 use railquake_runtime::decision::{serve, Bridge, PredictionSetup};
+use railquake_runtime::ingest::health::flag_text;
 use railquake_runtime::lookahead::LookaheadConfig;
 use railquake_runtime::monitor::{timeline_line, to_csv, watch};
 use railquake_runtime::payload::GroundPacket;
@@ -79,6 +80,10 @@ struct BridgeEntry {
     modes: usize,
     /// Station whose ground packets drive it.
     station: u32,
+    /// Azimuth of the track's +x \[degrees clockwise from north\]: how
+    /// `ingest` turns the station's horizontals to track axes.
+    #[serde(default)]
+    track_azimuth_deg: Option<f64>,
     /// Track whose train states it follows.
     track: String,
     /// Train state until the first train packet: head position \[m\] and
@@ -101,11 +106,35 @@ fn default_modes() -> usize {
     60
 }
 
+fn read_config(path: &std::path::Path) -> anyhow::Result<ServiceConfig> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    toml::from_str(&text).with_context(|| format!("in {}", path.display()))
+}
+
+/// The station id and the track azimuth (if given) of bridge `name` in
+/// the service configuration `path`.
+pub fn bridge_station(
+    path: &std::path::Path,
+    name: &str,
+) -> anyhow::Result<(u32, Option<f64>)> {
+    let cfg = read_config(path)?;
+    let b = cfg.bridges.iter().find(|b| b.name == name).with_context(|| {
+        let names: Vec<&str> = cfg.bridges.iter().map(|b| b.name.as_str()).collect();
+        format!(
+            "{}: no bridge {name:?} (it has {})",
+            path.display(),
+            names.join(", ")
+        )
+    })?;
+    Ok((b.station, b.track_azimuth_deg))
+}
+
 /// Sets `stop` after `duration` seconds (never without one) or at Ctrl-C /
 /// SIGTERM once [`stop_on_signals`] ran (the part then ends normally: its
 /// summary printed, its files written); returns as soon as someone else
 /// sets it.
-fn stop_after(duration: Option<f64>, stop: &AtomicBool) {
+pub fn stop_after(duration: Option<f64>, stop: &AtomicBool) {
     let started = std::time::Instant::now();
     while !stop.load(Ordering::Relaxed) {
         if shutdown::requested() {
@@ -122,7 +151,7 @@ fn stop_after(duration: Option<f64>, stop: &AtomicBool) {
 }
 
 /// Routes Ctrl-C and SIGTERM to [`stop_after`].
-fn stop_on_signals() {
+pub fn stop_on_signals() {
     if let Err(e) = shutdown::install() {
         eprintln!("warning: Ctrl-C will not stop cleanly: {e}");
     }
@@ -145,10 +174,7 @@ pub struct ServeArgs {
 pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
     quiet_logs();
     stop_on_signals();
-    let text = std::fs::read_to_string(&args.config)
-        .with_context(|| format!("cannot read {}", args.config.display()))?;
-    let cfg: ServiceConfig =
-        toml::from_str(&text).with_context(|| format!("in {}", args.config.display()))?;
+    let cfg = read_config(&args.config)?;
     anyhow::ensure!(
         !cfg.bridges.is_empty(),
         "{}: no bridges",
@@ -259,6 +285,14 @@ pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
         "served: {} packets, {} advisories; refused {}, gaps {}, out of order {}, stale {}",
         stats.packets, stats.advisories, stats.invalid, stats.gaps, stats.out_of_order, stats.stale
     );
+    if stats.station_reports > 0 {
+        eprintln!(
+            "station health: {} reports, {} unhealthy; seen: {}",
+            stats.station_reports,
+            stats.station_fault_reports,
+            flag_text(stats.station_flags_seen)
+        );
+    }
     let p = &stats.prediction;
     if p.forecasts > 0 {
         eprintln!(

@@ -10,7 +10,7 @@
 //! horizontal, its second and the vertical (up), for the rotation to track
 //! axes by the horizontals' azimuths.
 
-use miniseed_rs::{MseedReader, MseedRecord, NanoTime, Samples};
+use miniseed_rs::{ByteOrder, EncodingFormat, FormatVersion, MseedReader, MseedRecord, NanoTime, Samples};
 
 use super::station::{Channel, Station};
 
@@ -57,6 +57,18 @@ pub enum MseedError {
         /// Its sample index.
         at: usize,
     },
+    /// Counts beyond the channel's full scale (a clipped sensor).
+    #[error("channel {channel} is over range at sample {at}: {counts} counts, full scale {full_scale}")]
+    OverRange {
+        /// The channel.
+        channel: String,
+        /// Its sample index.
+        at: usize,
+        /// The sample.
+        counts: f64,
+        /// The station file's full scale.
+        full_scale: f64,
+    },
     /// The channels do not overlap in time.
     #[error("the three channels share no time")]
     NoOverlap,
@@ -95,17 +107,152 @@ fn values(s: &Samples) -> Vec<f64> {
     }
 }
 
-/// Every record of `bytes`, decoded.
+/// Every record of `bytes`, decoded. Beyond the decoder's own checks
+/// (header, v3 CRC, Steim frame structure), a Steim record's last sample
+/// must equal its reverse integration constant X_n (a corrupt difference
+/// in a frame shows there and nowhere else), and no bytes may trail the
+/// last whole record (a truncated record).
 pub fn records(bytes: &[u8]) -> Result<Vec<MseedRecord>, MseedError> {
-    MseedReader::new(bytes)
-        .enumerate()
-        .map(|(index, r)| {
-            r.map_err(|e| MseedError::Record {
-                index,
-                message: e.to_string(),
-            })
-        })
-        .collect()
+    let mut out = Vec::new();
+    let mut offset = 0;
+    for (index, r) in MseedReader::new(bytes).enumerate() {
+        let fail = |message: String| MseedError::Record { index, message };
+        let r = r.map_err(|e| fail(e.to_string()))?;
+        let here = &bytes[offset..];
+        let length = record_length(here, &r).filter(|n| *n > 0 && *n <= here.len());
+        let length = length.ok_or_else(|| fail("record length beyond the data".into()))?;
+        check_reverse_constant(&here[..length], &r).map_err(fail)?;
+        offset += length;
+        out.push(r);
+    }
+    if offset < bytes.len() {
+        return Err(MseedError::Record {
+            index: out.len(),
+            message: format!(
+                "{} bytes after the last whole record (a truncated record)",
+                bytes.len() - offset
+            ),
+        });
+    }
+    Ok(out)
+}
+
+fn u16_le(b: &[u8], at: usize) -> Option<usize> {
+    Some(usize::from(u16::from_le_bytes(b.get(at..at + 2)?.try_into().ok()?)))
+}
+
+/// Where a record's data begin: v2 from its fixed header's field (big
+/// endian, as the decoder reads it), v3 after the identifier and the extra
+/// headers.
+fn data_offset(b: &[u8], r: &MseedRecord) -> Option<usize> {
+    match r.format_version {
+        FormatVersion::V2 => Some(usize::from(u16::from_be_bytes(
+            b.get(44..46)?.try_into().ok()?,
+        ))),
+        FormatVersion::V3 => Some(40 + usize::from(*b.get(33)?) + u16_le(b, 34)?),
+    }
+}
+
+/// The record's length in bytes.
+fn record_length(b: &[u8], r: &MseedRecord) -> Option<usize> {
+    match r.format_version {
+        FormatVersion::V2 => Some(r.record_length as usize),
+        FormatVersion::V3 => {
+            let data = u32::from_le_bytes(b.get(36..40)?.try_into().ok()?) as usize;
+            Some(data_offset(b, r)? + data)
+        }
+    }
+}
+
+/// A Steim record's last sample against X_n, frame 0's third word.
+fn check_reverse_constant(b: &[u8], r: &MseedRecord) -> Result<(), String> {
+    if !matches!(r.encoding, EncodingFormat::Steim1 | EncodingFormat::Steim2) {
+        return Ok(());
+    }
+    let Samples::Int(samples) = &r.samples else {
+        return Ok(());
+    };
+    let Some(&last) = samples.last() else {
+        return Ok(());
+    };
+    let word = data_offset(b, r)
+        .and_then(|at| b.get(at + 8..at + 12))
+        .and_then(|w| <[u8; 4]>::try_from(w).ok())
+        .ok_or("a Steim record too short for its first frame")?;
+    let xn = match (r.format_version, r.byte_order) {
+        (FormatVersion::V2, ByteOrder::Little) => i32::from_le_bytes(word),
+        _ => i32::from_be_bytes(word),
+    };
+    if xn == last {
+        Ok(())
+    } else {
+        Err(format!(
+            "Steim reverse integration constant {xn} but the samples end at {last}: a corrupt frame"
+        ))
+    }
+}
+
+/// Whether `r` is of `station`'s `channel` (network, station, channel
+/// and location codes).
+fn is_channel(r: &MseedRecord, station: &Station, channel: &Channel) -> bool {
+    r.network.trim() == station.network
+        && r.station.trim() == station.station
+        && r.channel.trim() == channel.code
+        && r.location.trim() == channel.location
+}
+
+/// The first sample beyond the channel's full scale: (index, counts).
+fn over_range(values: &[f64], channel: &Channel) -> Option<(usize, f64)> {
+    let full = channel.full_scale_counts?;
+    values
+        .iter()
+        .position(|v| v.abs() > full)
+        .map(|at| (at, values[at]))
+}
+
+/// One streamed record of a station's, in m/s².
+#[derive(Clone, Debug, PartialEq)]
+pub struct StationRecord {
+    /// 0 and 1: the station's horizontals; 2: its vertical (up).
+    pub channel: usize,
+    /// Start of its first sample \[s since 1970\].
+    pub start_s: f64,
+    /// Sample rate \[Hz\] (as recorded: the stream checks it).
+    pub rate_hz: f64,
+    /// Acceleration \[m/s²\] (up for the vertical).
+    pub values: Vec<f64>,
+    /// Some counts pass the channel's full scale.
+    pub over_range: bool,
+}
+
+/// `record` as one of `station`'s channels (`None`: another station's or
+/// channel's). A sample that is not finite is refused by name.
+pub fn station_record(
+    record: &MseedRecord,
+    station: &Station,
+) -> Result<Option<StationRecord>, MseedError> {
+    let channels = [
+        &station.horizontals[0],
+        &station.horizontals[1],
+        &station.vertical,
+    ];
+    let Some(k) = channels.iter().position(|c| is_channel(record, station, c)) else {
+        return Ok(None);
+    };
+    let counts = values(&record.samples);
+    if let Some(at) = counts.iter().position(|v| !v.is_finite()) {
+        return Err(MseedError::NonFinite {
+            channel: channels[k].code.clone(),
+            at,
+        });
+    }
+    Ok(Some(StationRecord {
+        channel: k,
+        start_s: epoch_seconds(&record.start_time),
+        rate_hz: record.sample_rate,
+        over_range: over_range(&counts, channels[k]).is_some(),
+        values: counts.iter().map(|c| channels[k].acceleration(*c)).collect(),
+    }))
 }
 
 /// The continuous trace of `station`'s `channel` (and its location) in
@@ -117,12 +264,7 @@ pub fn trace(
 ) -> Result<Trace, MseedError> {
     let mut mine: Vec<&MseedRecord> = records
         .iter()
-        .filter(|r| {
-            r.network.trim() == station.network
-                && r.station.trim() == station.station
-                && r.channel.trim() == channel.code
-                && r.location.trim() == channel.location
-        })
+        .filter(|r| is_channel(r, station, channel))
         .collect();
     if mine.is_empty() {
         return Err(MseedError::MissingChannel(channel.code.clone()));
@@ -160,6 +302,14 @@ pub fn trace(
         return Err(MseedError::NonFinite {
             channel: channel.code.clone(),
             at,
+        });
+    }
+    if let Some((at, counts)) = over_range(&out.values, channel) {
+        return Err(MseedError::OverRange {
+            channel: channel.code.clone(),
+            at,
+            counts,
+            full_scale: channel.full_scale_counts.unwrap_or(f64::INFINITY),
         });
     }
     Ok(out)

@@ -2,6 +2,8 @@
 //! the record, and a rotation keeps the horizontal vector's length.
 
 use super::spectrum::ordinate;
+use railquake_core::rotation::TrackRotation;
+
 use super::{Accelerogram, MotionError};
 
 /// The factor that brings the peak |a| of `a` to `target` \[m/s²\].
@@ -45,24 +47,16 @@ pub fn scaled(a: &Accelerogram, k: f64) -> Accelerogram {
 /// Two orthogonal horizontal components, of azimuths `azimuths_deg`
 /// (clockwise from north, as recorded: 0 and 90 for N and E), resolved on a
 /// track whose +x points to azimuth `track_deg`: x along the track, y to its
-/// left (track axes, z up), i.e. towards azimuth track − 90°.
-///
-/// A component of azimuth α is the projection of the ground vector on the
-/// unit vector (sin α, cos α) (east, north); for an orthogonal pair the
-/// vector is h₁ e₁ + h₂ e₂, and its projection on azimuth γ is
-/// h₁ cos(γ − α₁) + h₂ cos(γ − α₂). Non-orthogonal pairs are refused.
+/// left (track axes, z up), i.e. towards azimuth track − 90°, sample by
+/// sample by the core's [`TrackRotation`] (its docs give the projection).
+/// Non-orthogonal pairs are refused.
 pub fn rotate_to_track(
     h: [&[f64]; 2],
     azimuths_deg: [f64; 2],
     track_deg: f64,
 ) -> Result<(Vec<f64>, Vec<f64>), MotionError> {
-    let [a1, a2] = azimuths_deg.map(f64::to_radians);
-    if (a1 - a2).cos().abs() > 1e-9 {
-        return Err(MotionError::BadParameter(format!(
-            "the two horizontal components must be orthogonal (azimuths {}° and {}°)",
-            azimuths_deg[0], azimuths_deg[1]
-        )));
-    }
+    let rotation = TrackRotation::new(azimuths_deg, track_deg)
+        .map_err(|e| MotionError::BadParameter(e.to_string()))?;
     if h[0].len() != h[1].len() {
         return Err(MotionError::BadParameter(format!(
             "the two horizontal components differ in length ({} and {} samples)",
@@ -70,16 +64,14 @@ pub fn rotate_to_track(
             h[1].len()
         )));
     }
-    let gx = track_deg.to_radians();
-    let gy = gx - std::f64::consts::FRAC_PI_2;
-    let project = |g: f64| -> Vec<f64> {
-        let (c1, c2) = ((g - a1).cos(), (g - a2).cos());
-        h[0].iter()
-            .zip(h[1])
-            .map(|(x, y)| c1 * x + c2 * y)
-            .collect()
-    };
-    Ok((project(gx), project(gy)))
+    Ok(h[0]
+        .iter()
+        .zip(h[1])
+        .map(|(a, b)| {
+            let [x, y] = rotation.apply([*a, *b]);
+            (x, y)
+        })
+        .unzip())
 }
 
 #[cfg(test)]

@@ -29,6 +29,16 @@ pub enum StationError {
         /// What was given.
         value: f64,
     },
+    /// A full scale that is not a positive number of counts.
+    #[error("{file}: channel {channel} has full_scale_counts {value}, not a positive number")]
+    FullScale {
+        /// The file.
+        file: String,
+        /// The channel code.
+        channel: String,
+        /// What was given.
+        value: f64,
+    },
     /// Units that are not an acceleration the project knows.
     #[error(
         "{file}: channel {channel} is in {units:?}, not an acceleration (m/s**2, cm/s**2 or g)"
@@ -94,6 +104,9 @@ struct ChannelToml {
     units: String,
     azimuth_deg: f64,
     dip_deg: f64,
+    /// The digitiser's full scale \[counts\] (optional).
+    #[serde(default)]
+    full_scale_counts: Option<f64>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -117,6 +130,9 @@ pub struct Channel {
     pub azimuth_deg: f64,
     /// Dip \[degrees down from the horizontal\].
     pub dip_deg: f64,
+    /// The digitiser's full scale \[counts\]: a sample of larger magnitude
+    /// is over range (a clipped sensor). `None`: not stated.
+    pub full_scale_counts: Option<f64>,
 }
 
 impl Channel {
@@ -216,6 +232,7 @@ impl Station {
                 units,
                 azimuth_deg: number("Azimuth")?,
                 dip_deg: number("Dip")?,
+                full_scale_counts: None,
                 code,
             });
         }
@@ -273,12 +290,21 @@ impl Station {
                     dip: c.dip_deg,
                 });
             }
+            if let Some(value) = c.full_scale_counts.filter(|v| !(v.is_finite() && *v > 0.0)) {
+                let (file, channel) = named(c);
+                return Err(StationError::FullScale {
+                    file,
+                    channel,
+                    value,
+                });
+            }
             channels.push(Channel {
                 code: c.code.clone(),
                 location: c.location.clone(),
                 mps2_per_count: size / c.sensitivity,
                 azimuth_deg: c.azimuth_deg,
                 dip_deg: c.dip_deg,
+                full_scale_counts: c.full_scale_counts,
             });
         }
         let (vertical, horizontal): (Vec<Channel>, Vec<Channel>) =

@@ -1,0 +1,266 @@
+//! `railquake ingest`: a station's SeedLink stream into the decision
+//! service. Frames come from the connection thread (`seedlink_link`); each
+//! is decoded (miniSEED v2, the checks of `motion::miniseed`), turned to
+//! m/s² by the station file, and handed to the runtime's `Ingest`, which
+//! merges the channels, removes the offset, rotates to the track and cuts
+//! ground packets; they go out on `ground/<station>`, and the stream's
+//! health on `health/<station>` at every change and every second.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use anyhow::{bail, Context};
+use indicatif::ProgressBar;
+use railquake_core::offset::OffsetConfig;
+use railquake_core::rotation::TrackRotation;
+use railquake_rom::motion::miniseed::{records, station_record};
+use railquake_rom::motion::station::{Channel, Station};
+use railquake_runtime::ingest::assembler::ChannelRecord;
+use railquake_runtime::ingest::health::flag_text;
+use railquake_runtime::ingest::{Ingest, IngestConfig};
+use railquake_runtime::payload::{GroundPacket, StationHealthPacket};
+use railquake_runtime::services::{node, quiet_logs, Sender};
+
+use super::parts::{bridge_station, stop_after, stop_on_signals, RunArgs};
+use super::record::read_station;
+use super::seedlink_link::{self, LinkConfig, LinkEvent};
+
+/// Options of `ingest`.
+#[derive(Debug, clap::Args)]
+pub struct IngestArgs {
+    /// The SeedLink server, HOST:PORT.
+    #[arg(long)]
+    pub seedlink: String,
+    /// Streams to take, NET.STA.LOC.CHA (default: the station file's
+    /// three channels); each must be one of the station file's.
+    #[arg(long, value_delimiter = ',')]
+    pub select: Vec<String>,
+    /// Station file (TOML or StationXML): sensitivities, orientations.
+    #[arg(long)]
+    pub station: PathBuf,
+    /// The service configuration …
+    #[arg(long)]
+    pub config: PathBuf,
+    /// … and the bridge in it that this station feeds (its `station` id and
+    /// `track_azimuth_deg`).
+    #[arg(long)]
+    pub bridge: String,
+    /// Track azimuth \[degrees clockwise from north\], instead of the
+    /// configuration's.
+    #[arg(long)]
+    pub track_azimuth: Option<f64>,
+    /// Samples per ground packet (1–64).
+    #[arg(long, default_value_t = 10)]
+    pub samples_per_packet: usize,
+    /// A record arriving later than this after its last sample makes the
+    /// stream LATE \[s\].
+    #[arg(long, default_value_t = 2.0)]
+    pub late_after: f64,
+    /// A channel silent this long while the others run on is
+    /// CHANNEL_MISSING \[s\] (longer than a record lasts).
+    #[arg(long, default_value_t = 10.0)]
+    pub max_skew: f64,
+    /// A connection silent this long is dropped and made again \[s\].
+    #[arg(long, default_value_t = 30.0)]
+    pub network_timeout: f64,
+    /// Write, per ground packet, its sequence, the stream time after its
+    /// last sample \[ns\] and the wall time its record arrived \[ns\] (CSV).
+    #[arg(long)]
+    pub arrivals: Option<PathBuf>,
+    /// Stop after this many seconds (default: until Ctrl-C or SIGTERM).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+/// The SeedLink v3 selector `LLCCC.D` of NET.STA.LOC.CHA, checked against
+/// the station.
+fn selector(text: &str, station: &Station) -> anyhow::Result<String> {
+    let parts: Vec<&str> = text.split('.').collect();
+    let [net, sta, loc, cha] = parts.as_slice() else {
+        bail!("--select {text:?}: use NET.STA.LOC.CHA, e.g. XX.BRG1.00.HNE");
+    };
+    if *net != station.network || *sta != station.station {
+        bail!(
+            "--select {text}: the station file is {}.{}",
+            station.network,
+            station.station
+        );
+    }
+    let known = channels(station)
+        .iter()
+        .any(|c| c.code == *cha && c.location == *loc);
+    anyhow::ensure!(
+        known,
+        "--select {text}: channel {loc}.{cha} is not in the station file"
+    );
+    Ok(format!("{loc}{cha}.D"))
+}
+
+fn channels(s: &Station) -> [&Channel; 3] {
+    [&s.horizontals[0], &s.horizontals[1], &s.vertical]
+}
+
+fn seconds(t: SystemTime) -> f64 {
+    t.duration_since(UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64())
+}
+
+/// Runs the ingest.
+pub fn run(args: &IngestArgs) -> anyhow::Result<()> {
+    quiet_logs();
+    stop_on_signals();
+    let station = read_station(&args.station)?;
+    let (id, azimuth) = bridge_station(&args.config, &args.bridge)?;
+    let track = args.track_azimuth.or(azimuth).with_context(|| {
+        format!(
+            "bridge {} has no track_azimuth_deg in {}: give --track-azimuth",
+            args.bridge,
+            args.config.display()
+        )
+    })?;
+    let selectors = if args.select.is_empty() {
+        channels(&station)
+            .iter()
+            .map(|c| format!("{}{}.D", c.location, c.code))
+            .collect()
+    } else {
+        args.select
+            .iter()
+            .map(|s| selector(s, &station))
+            .collect::<anyhow::Result<Vec<_>>>()?
+    };
+    let rotation = TrackRotation::new(
+        [
+            station.horizontals[0].azimuth_deg,
+            station.horizontals[1].azimuth_deg,
+        ],
+        track,
+    )
+    .map_err(|e| anyhow::anyhow!("{}: {e}", args.station.display()))?;
+    let mut ingest = Ingest::new(IngestConfig {
+        station: id,
+        rotation,
+        samples_per_packet: args.samples_per_packet,
+        late_after_s: args.late_after,
+        max_skew_s: args.max_skew,
+        offset_corner_hz: OffsetConfig::DEFAULT_CORNER_HZ,
+    })?;
+    anyhow::ensure!(
+        args.network_timeout.is_finite() && args.network_timeout > 0.0,
+        "--network-timeout must be a positive number of seconds"
+    );
+    let link = LinkConfig {
+        address: args.seedlink.clone(),
+        network: station.network.clone(),
+        station: station.station.clone(),
+        selectors,
+        read_timeout: Duration::from_secs_f64(args.network_timeout),
+        backoff: (Duration::from_millis(200), Duration::from_secs(5)),
+    };
+    let names = args.run.names();
+    let n = node("railquake-ingest")?;
+    let ground: Sender<GroundPacket> = Sender::open(&n, &names.ground(id))?;
+    let health: Sender<StationHealthPacket> = Sender::open(&n, &names.health(id))?;
+    let (tx, rx) = mpsc::channel();
+    // The connection thread ends with the process (it blocks on reads).
+    std::thread::spawn(move || seedlink_link::run(&link, &tx));
+    eprintln!(
+        "ingest: {}.{} from {} → station {id} (bridge {}, track {track}°)",
+        station.network, station.station, args.seedlink, args.bridge
+    );
+    let stop = AtomicBool::new(false);
+    let mut arrivals = String::from("sequence,t_end_ns,arrival_wall_ns\n");
+    let status = ProgressBar::new_spinner();
+    let mut last_flags = u32::MAX;
+    let mut last_report = Instant::now();
+    let mut health_packet = ingest.health(0);
+    std::thread::scope(|s| -> anyhow::Result<()> {
+        s.spawn(|| stop_after(args.duration, &stop));
+        while !stop.load(Ordering::Relaxed) {
+            match rx.recv_timeout(Duration::from_millis(100)) {
+                Ok(LinkEvent::Connected) => {
+                    eprintln!("ingest: streaming from {}", args.seedlink);
+                    ingest.connection(true);
+                }
+                Ok(LinkEvent::Disconnected(why)) => {
+                    eprintln!("ingest: {why}; reconnecting");
+                    ingest.connection(false);
+                }
+                Ok(LinkEvent::Frame {
+                    sequence,
+                    payload,
+                    arrival,
+                }) => {
+                    let at = seconds(arrival);
+                    let decoded = records(&payload).map_err(|e| e.to_string());
+                    for r in decoded.unwrap_or_else(|why| {
+                        ingest.corrupt(&format!("frame {sequence:06X}: {why}"));
+                        Vec::new()
+                    }) {
+                        let mine = match station_record(&r, &station) {
+                            Ok(Some(mine)) => mine,
+                            Ok(None) => continue,
+                            Err(why) => {
+                                ingest.corrupt(&format!("frame {sequence:06X}: {why}"));
+                                continue;
+                            }
+                        };
+                        let record = ChannelRecord {
+                            channel: mine.channel,
+                            start_s: mine.start_s,
+                            rate_hz: mine.rate_hz,
+                            values: &mine.values,
+                        };
+                        for p in ingest.record(&record, at, mine.over_range) {
+                            ground.send(p)?;
+                            let end = p.t0_ns + (p.duration() * 1e9).round() as i64;
+                            let wall = (at * 1e9).round() as i64;
+                            let _ = writeln!(arrivals, "{},{end},{wall}", p.sequence);
+                        }
+                    }
+                }
+                Err(mpsc::RecvTimeoutError::Timeout) => {}
+                Err(mpsc::RecvTimeoutError::Disconnected) => bail!("the connection thread ended"),
+            }
+            let flags = ingest.flags();
+            if flags != last_flags || last_report.elapsed() >= Duration::from_secs(1) {
+                let wall = (seconds(SystemTime::now()) * 1e9).round() as i64;
+                health_packet = ingest.health(wall);
+                health.send(health_packet)?;
+                if flags != last_flags {
+                    eprintln!("ingest: station {id} {}", flag_text(flags));
+                }
+                last_flags = flags;
+                last_report = Instant::now();
+                status.set_message(status_line(&ingest, &health_packet));
+            }
+        }
+        Ok(())
+    })?;
+    status.finish_and_clear();
+    eprintln!("ingest: {}", status_line(&ingest, &health_packet));
+    if let Some(path) = &args.arrivals {
+        std::fs::write(path, arrivals).with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// Packets, latency, gaps, reconnections and the state, on one line.
+fn status_line(ingest: &Ingest, h: &StationHealthPacket) -> String {
+    let c = ingest.counters();
+    format!(
+        "{} records, {} packets; latency {:.3} s; gaps {} samples; corrupt {}; duplicates {}; reconnects {}; {}",
+        c.records,
+        c.packets,
+        h.latency_s,
+        c.gap_samples,
+        c.corrupt_records,
+        c.duplicate_samples,
+        c.reconnects,
+        flag_text(h.flags)
+    )
+}
