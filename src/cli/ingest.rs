@@ -163,8 +163,10 @@ pub fn run(args: &IngestArgs) -> anyhow::Result<()> {
     };
     let names = args.run.names();
     let n = node("railquake-ingest")?;
-    let ground: Sender<GroundPacket> = Sender::open(&n, &names.ground(id))?;
-    let health: Sender<StationHealthPacket> = Sender::open(&n, &names.health(id))?;
+    let out = Outputs {
+        ground: Sender::open(&n, &names.ground(id))?,
+        health: Sender::open(&n, &names.health(id))?,
+    };
     let (tx, rx) = mpsc::channel();
     // The connection thread ends with the process (it blocks on reads).
     std::thread::spawn(move || seedlink_link::run(&link, &tx));
@@ -175,78 +177,124 @@ pub fn run(args: &IngestArgs) -> anyhow::Result<()> {
     let stop = AtomicBool::new(false);
     let mut arrivals = String::from("sequence,t_end_ns,arrival_wall_ns\n");
     let status = ProgressBar::new_spinner();
-    let mut last_flags = u32::MAX;
-    let mut last_report = Instant::now();
-    let mut health_packet = ingest.health(0);
-    std::thread::scope(|s| -> anyhow::Result<()> {
+    let last = std::thread::scope(|s| {
         s.spawn(|| stop_after(args.duration, &stop));
-        while !stop.load(Ordering::Relaxed) {
-            match rx.recv_timeout(Duration::from_millis(100)) {
-                Ok(LinkEvent::Connected) => {
-                    eprintln!("ingest: streaming from {}", args.seedlink);
-                    ingest.connection(true);
-                }
-                Ok(LinkEvent::Disconnected(why)) => {
-                    eprintln!("ingest: {why}; reconnecting");
-                    ingest.connection(false);
-                }
-                Ok(LinkEvent::Frame {
-                    sequence,
-                    payload,
-                    arrival,
-                }) => {
-                    let at = seconds(arrival);
-                    let decoded = records(&payload).map_err(|e| e.to_string());
-                    for r in decoded.unwrap_or_else(|why| {
-                        ingest.corrupt(&format!("frame {sequence:06X}: {why}"));
-                        Vec::new()
-                    }) {
-                        let mine = match station_record(&r, &station) {
-                            Ok(Some(mine)) => mine,
-                            Ok(None) => continue,
-                            Err(why) => {
-                                ingest.corrupt(&format!("frame {sequence:06X}: {why}"));
-                                continue;
-                            }
-                        };
-                        let record = ChannelRecord {
-                            channel: mine.channel,
-                            start_s: mine.start_s,
-                            rate_hz: mine.rate_hz,
-                            values: &mine.values,
-                        };
-                        for p in ingest.record(&record, at, mine.over_range) {
-                            ground.send(p)?;
-                            let end = p.t0_ns + (p.duration() * 1e9).round() as i64;
-                            let wall = (at * 1e9).round() as i64;
-                            let _ = writeln!(arrivals, "{},{end},{wall}", p.sequence);
-                        }
-                    }
-                }
-                Err(mpsc::RecvTimeoutError::Timeout) => {}
-                Err(mpsc::RecvTimeoutError::Disconnected) => bail!("the connection thread ended"),
-            }
-            let flags = ingest.flags();
-            if flags != last_flags || last_report.elapsed() >= Duration::from_secs(1) {
-                let wall = (seconds(SystemTime::now()) * 1e9).round() as i64;
-                health_packet = ingest.health(wall);
-                health.send(health_packet)?;
-                if flags != last_flags {
-                    eprintln!("ingest: station {id} {}", flag_text(flags));
-                }
-                last_flags = flags;
-                last_report = Instant::now();
-                status.set_message(status_line(&ingest, &health_packet));
-            }
-        }
-        Ok(())
+        let each = |p: &GroundPacket, at: SystemTime| {
+            let end = p.t0_ns + (p.duration() * 1e9).round() as i64;
+            let wall = (seconds(at) * 1e9).round() as i64;
+            let _ = writeln!(arrivals, "{},{end},{wall}", p.sequence);
+        };
+        let report = |line: String| status.set_message(line);
+        let result = pump(&mut ingest, &station, &rx, &out, &stop, each, report);
+        stop.store(true, Ordering::Relaxed);
+        result
     })?;
     status.finish_and_clear();
-    eprintln!("ingest: {}", status_line(&ingest, &health_packet));
+    eprintln!("ingest: {}", status_line(&ingest, &last));
     if let Some(path) = &args.arrivals {
-        std::fs::write(path, arrivals).with_context(|| format!("cannot write {}", path.display()))?;
+        std::fs::write(path, arrivals)
+            .with_context(|| format!("cannot write {}", path.display()))?;
     }
     Ok(())
+}
+
+/// The streams an ingest publishes on.
+pub struct Outputs {
+    /// Its station's ground packets.
+    pub ground: Sender<GroundPacket>,
+    /// Its station's health reports.
+    pub health: Sender<StationHealthPacket>,
+}
+
+/// Takes the connection's events until `stop` is set: decodes each frame,
+/// feeds the ingest and publishes its ground packets (`each` sees every one
+/// with its record's arrival), and publishes the health at every change
+/// and every second (`report` gets the status line then; a change is
+/// printed). Returns the last health report.
+pub fn pump(
+    ingest: &mut Ingest,
+    station: &Station,
+    events: &mpsc::Receiver<LinkEvent>,
+    out: &Outputs,
+    stop: &AtomicBool,
+    mut each: impl FnMut(&GroundPacket, SystemTime),
+    mut report: impl FnMut(String),
+) -> anyhow::Result<StationHealthPacket> {
+    let id = ingest.config().station;
+    let mut last_flags = u32::MAX;
+    let mut last_report = Instant::now();
+    let mut health = ingest.health(0);
+    while !stop.load(Ordering::Relaxed) {
+        match events.recv_timeout(Duration::from_millis(100)) {
+            Ok(LinkEvent::Connected) => ingest.connection(true),
+            Ok(LinkEvent::Disconnected(why)) => {
+                eprintln!("ingest: {why}; reconnecting");
+                ingest.connection(false);
+            }
+            Ok(LinkEvent::Frame {
+                sequence,
+                payload,
+                arrival,
+            }) => {
+                for p in frame(ingest, station, sequence, &payload, arrival) {
+                    out.ground.send(p)?;
+                    each(&p, arrival);
+                }
+            }
+            Err(mpsc::RecvTimeoutError::Timeout) => {}
+            Err(mpsc::RecvTimeoutError::Disconnected) => bail!("the connection thread ended"),
+        }
+        let flags = ingest.flags();
+        if flags != last_flags || last_report.elapsed() >= Duration::from_secs(1) {
+            let wall = (seconds(SystemTime::now()) * 1e9).round() as i64;
+            health = ingest.health(wall);
+            out.health.send(health)?;
+            if flags != last_flags {
+                eprintln!("ingest: station {id} {}", flag_text(flags));
+            }
+            last_flags = flags;
+            last_report = Instant::now();
+            report(status_line(ingest, &health));
+        }
+    }
+    Ok(health)
+}
+
+/// One frame's records into the ingest: the ground packets they complete.
+/// A record that does not decode, or that the station file refuses, is a
+/// corrupt record (named in the log).
+fn frame(
+    ingest: &mut Ingest,
+    station: &Station,
+    sequence: u64,
+    payload: &[u8],
+    arrival: SystemTime,
+) -> Vec<GroundPacket> {
+    let at = seconds(arrival);
+    let decoded = match records(payload) {
+        Ok(r) => r,
+        Err(why) => {
+            ingest.corrupt(&format!("frame {sequence:06X}: {why}"));
+            return Vec::new();
+        }
+    };
+    let mut out = Vec::new();
+    for r in decoded {
+        match station_record(&r, station) {
+            Ok(Some(mine)) => {
+                let record = ChannelRecord {
+                    channel: mine.channel,
+                    start_s: mine.start_s,
+                    rate_hz: mine.rate_hz,
+                    values: &mine.values,
+                };
+                out.extend(ingest.record(&record, at, mine.over_range));
+            }
+            Ok(None) => {}
+            Err(why) => ingest.corrupt(&format!("frame {sequence:06X}: {why}")),
+        }
+    }
+    out
 }
 
 /// Packets, latency, gaps, reconnections and the state, on one line.

@@ -13,7 +13,7 @@
 //! rate, so the motion keeps its own time scale).
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use anyhow::Context;
 use iceoryx2::prelude::*;
@@ -28,7 +28,15 @@ use railquake_runtime::placement::{fifo_priority, pin_current_thread};
 use railquake_runtime::services::{node, quiet_logs, Names, Receiver, Sender};
 use serde_json::json;
 
-use super::record::{ground_motion, parse_components, read_samples};
+use railquake_core::offset::OffsetConfig;
+use railquake_core::rotation::TrackRotation;
+use railquake_rom::motion::station::Station;
+use railquake_runtime::ingest::{Ingest, IngestConfig};
+
+use super::ingest::{pump, Outputs};
+use super::record::{ground_motion, parse_components, read_samples, read_station};
+use super::seedlink_link::{self, LinkConfig};
+use super::seedlink_source::encode_records;
 
 /// Options of `latency`.
 #[derive(Debug, clap::Args)]
@@ -54,6 +62,12 @@ pub struct LatencyArgs {
     /// per-packet path.
     #[arg(long)]
     pub lookahead: bool,
+    /// Feed the service through a SeedLink server on 127.0.0.1 and the
+    /// ingest instead of publishing ground packets: each packet's samples
+    /// go out as three Steim-2 records (station XX.BRG1 in counts), and the
+    /// time runs from the push of its last record to the advisory.
+    #[arg(long)]
+    pub seedlink: bool,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
@@ -150,6 +164,125 @@ fn record_at(g: &super::record::GroundMotion, t: f64) -> [f64; 3] {
     std::array::from_fn(|c| g.a[j][c] * (1.0 - w) + g.a[j + 1][c] * w)
 }
 
+/// How the driver hands a packet to the service.
+enum Feed<'a> {
+    /// Published as a ground packet.
+    Direct(Sender<GroundPacket>),
+    /// Pushed into a local SeedLink server as station records; the ingest
+    /// publishes them.
+    SeedLink(&'a SeedLinkFeed),
+}
+
+/// The SeedLink path: the server (on its runtime), the station, and the
+/// wall time the stream starts at \[ns since 1970\].
+struct SeedLinkFeed {
+    runtime: tokio::runtime::Runtime,
+    store: seedlink_rs_server::DataStore,
+    address: String,
+    station: Station,
+    epoch_ns: i64,
+}
+
+impl SeedLinkFeed {
+    fn start() -> anyhow::Result<Self> {
+        let runtime = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(1)
+            .enable_all()
+            .build()?;
+        let server = runtime.block_on(seedlink_rs_server::SeedLinkServer::bind("127.0.0.1:0"))?;
+        let address = server.local_addr()?.to_string();
+        let store = server.store().clone();
+        runtime.spawn(server.run());
+        Ok(Self {
+            runtime,
+            store,
+            address,
+            station: read_station(&bundled("reduced-models/tests/data/station-brg1.toml"))?,
+            epoch_ns: SystemTime::now().duration_since(UNIX_EPOCH)?.as_nanos() as i64,
+        })
+    }
+
+    /// The packet's samples as the station's three channels: on a
+    /// northbound track (azimuth 0) x is N and y is −E.
+    fn push(&self, p: &GroundPacket) -> anyhow::Result<()> {
+        let s = &self.station;
+        let channels = [&s.horizontals[0], &s.horizontals[1], &s.vertical];
+        let n = p.n as usize;
+        for (c, ch) in channels.iter().enumerate() {
+            let per_count = ch.acceleration(1.0);
+            let counts: Vec<i32> = p.samples[..n]
+                .iter()
+                .map(|a| ([a[0], -a[1], a[2]][c] / per_count).round() as i32)
+                .collect();
+            let nslc = (
+                s.network.as_str(),
+                s.station.as_str(),
+                ch.location.as_str(),
+                ch.code.as_str(),
+            );
+            for r in encode_records(nslc, self.epoch_ns + p.t0_ns, p.sample_rate_hz, &counts)? {
+                self.store
+                    .push(&s.network, &s.station, &r)
+                    .map_err(|e| anyhow::anyhow!("push: {e}"))?;
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Feed<'_> {
+    fn send(&self, p: &GroundPacket) -> anyhow::Result<()> {
+        match self {
+            Self::Direct(tx) => Ok(tx.send(*p)?),
+            Self::SeedLink(f) => f.push(p),
+        }
+    }
+}
+
+/// The ingest of the SeedLink path, until `stop`: its connection thread
+/// and its pump publishing on `names`.
+fn run_ingest(
+    feed: &SeedLinkFeed,
+    names: &Names,
+    samples_per_packet: usize,
+    stop: &AtomicBool,
+) -> anyhow::Result<()> {
+    let station = feed.station.clone();
+    let mut ingest = Ingest::new(IngestConfig {
+        station: 1,
+        rotation: TrackRotation::new(
+            [
+                station.horizontals[0].azimuth_deg,
+                station.horizontals[1].azimuth_deg,
+            ],
+            0.0,
+        )
+        .map_err(|e| anyhow::anyhow!("{e}"))?,
+        samples_per_packet,
+        late_after_s: 2.0,
+        max_skew_s: 10.0,
+        offset_corner_hz: OffsetConfig::DEFAULT_CORNER_HZ,
+    })?;
+    let link = LinkConfig {
+        address: feed.address.clone(),
+        network: station.network.clone(),
+        station: station.station.clone(),
+        selectors: Vec::new(),
+        read_timeout: Duration::from_secs(30),
+        backoff: (Duration::from_millis(100), Duration::from_secs(1)),
+    };
+    let (tx, rx) = std::sync::mpsc::channel();
+    // Blocked on its socket, the connection thread ends with the process.
+    std::thread::spawn(move || seedlink_link::run(&link, &tx));
+    let n = node("railquake-latency-ingest")?;
+    let out = Outputs {
+        ground: Sender::open(&n, &names.ground(1))?,
+        health: Sender::open(&n, &names.health(1))?,
+    };
+    pump(&mut ingest, &station, &rx, &out, stop, |_, _| {}, |_| {})?;
+    Ok(())
+}
+
 /// Runs the command.
 pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
     quiet_logs();
@@ -205,6 +338,8 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
     );
     let period = Duration::from_secs_f64(1.0 / args.rate);
     let bar = super::progress::cases_bar(args.packets);
+    let seedlink = args.seedlink.then(SeedLinkFeed::start).transpose()?;
+    let ingest_stop = AtomicBool::new(false);
     let (e2e, stats) = std::thread::scope(|s| -> anyhow::Result<_> {
         if args.load {
             s.spawn(|| {
@@ -250,7 +385,16 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
             pin_current_thread(cpu).context("pinning the publisher")?;
         }
         let n = node("railquake-latency-driver")?;
-        let tx: Sender<GroundPacket> = Sender::open(&n, &names.ground(1))?;
+        let (feed, ingest) = match &seedlink {
+            Some(f) => {
+                let (names, stop) = (&names, &ingest_stop);
+                (
+                    Feed::SeedLink(f),
+                    Some(s.spawn(move || run_ingest(f, names, k, stop))),
+                )
+            }
+            None => (Feed::Direct(Sender::open(&n, &names.ground(1))?), None),
+        };
         // Kept open for the run: a sample lives as long as its publisher.
         let forecasts: Sender<ForecastPacket> = Sender::open(&n, &names.forecast(SITE))?;
         if args.lookahead {
@@ -281,7 +425,7 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
             }
             next += period;
             let sent = Instant::now();
-            tx.send(p)?;
+            feed.send(&p)?;
             // Its advisory: the first whose model time reaches the packet's
             // last sample.
             'wait: loop {
@@ -309,11 +453,20 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
         bar.finish_and_clear();
         stop.store(true, Ordering::Relaxed);
         spin.store(false, Ordering::Relaxed);
+        ingest_stop.store(true, Ordering::Relaxed);
+        if let Some(i) = ingest {
+            i.join()
+                .map_err(|_| anyhow::anyhow!("the ingest panicked"))??;
+        }
+
         let stats = service
             .join()
             .map_err(|_| anyhow::anyhow!("the service panicked"))??;
         Ok((e2e, stats))
     })?;
+    if let Some(f) = seedlink {
+        f.runtime.shutdown_background();
+    }
     let mut e2e = e2e;
     e2e.sort_unstable();
     let mut compute = stats.compute_ns.clone();
@@ -333,6 +486,7 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
         "rate_hz": args.rate,
         "packet_duration_us": 1e6 / args.rate,
         "load": args.load,
+        "seedlink": args.seedlink,
         "lookahead": args.lookahead,
         "lookaheads": stats.prediction.launched,
         "outlooks": stats.prediction.outlooks,
@@ -342,9 +496,14 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         println!(
-            "{} packets of {k} sample(s) at {} Hz{}: end to end p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; compute p50 {:.1} µs, p99 {:.1} µs; bare hop p50 {:.1} µs",
+            "{} packets of {k} sample(s) at {} Hz{}{}: end to end p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; compute p50 {:.1} µs, p99 {:.1} µs; bare hop p50 {:.1} µs",
             e2e.len(),
             args.rate,
+            if args.seedlink {
+                " through SeedLink and the ingest"
+            } else {
+                ""
+            },
             match (args.load, args.lookahead) {
                 (true, true) => " with the other core loaded and look-aheads running",
                 (true, false) => " with the other core loaded",

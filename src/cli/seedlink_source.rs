@@ -117,7 +117,7 @@ fn nano_time(ns: i64) -> NanoTime {
 
 /// Steim-2 records of 512 bytes for `counts` from `start_ns`: as many
 /// samples each as fit, at most `per_record`.
-fn encode_records(
+pub fn encode_records(
     (network, station, location, channel): (&str, &str, &str, &str),
     start_ns: i64,
     rate: f64,

@@ -277,6 +277,11 @@ impl Ingest {
         packet
     }
 
+    /// Its configuration.
+    pub fn config(&self) -> &IngestConfig {
+        &self.cfg
+    }
+
     /// The flags the next report will carry.
     pub fn flags(&self) -> u32 {
         self.flags.peek()

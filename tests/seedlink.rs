@@ -1,0 +1,372 @@
+//! The whole ingest chain over a real SeedLink server (README, "Seismometer
+//! streams"): `seedlink-source` streams FEMA far-field 06 as station
+//! XX.BRG1 would — counts, digitiser offsets, 512-byte Steim-2 records —
+//! and `ingest` → `serve` → `monitor` run as their own processes over
+//! iceoryx2. The advisories must be `simulate`'s on the processed record
+//! through the same offset filter; faults over the real server each give
+//! their named health state and the service keeps running.
+
+use std::io::{Read, Write};
+use std::net::{Shutdown, TcpListener, TcpStream};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn tempdir(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+const RECORD: &str = "data/ground-motions/fema-p695/farfield-06-RSN174.csv";
+const STATION: &str = "reduced-models/tests/data/station-brg1.toml";
+/// Record seconds per wall second: the 39 s record in under 5 s.
+const SPEEDUP: &str = "8";
+
+/// A part of the chain, its stdout and stderr in `dir/<name>.out|err`.
+fn spawn(dir: &Path, name: &str, args: &[&str]) -> Child {
+    let file = |ext: &str| std::fs::File::create(dir.join(format!("{name}.{ext}"))).unwrap();
+    Command::new(env!("CARGO_BIN_EXE_railquake"))
+        .args(args)
+        .current_dir(root())
+        .stdout(Stdio::from(file("out")))
+        .stderr(Stdio::from(file("err")))
+        .spawn()
+        .unwrap()
+}
+
+fn text(dir: &Path, file: &str) -> String {
+    std::fs::read_to_string(dir.join(file)).unwrap_or_default()
+}
+
+/// Waits until `dir/file` contains `what` (or fails after 60 s).
+fn wait_for(dir: &Path, file: &str, what: &str) {
+    let started = Instant::now();
+    while !text(dir, file).contains(what) {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "{file} never said {what:?}: {}",
+            text(dir, file)
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// The service configuration: manchester-8 at 200 km/h entering ss32 5 s
+/// after the first sample, fed by station 1 on an eastbound track (so the
+/// station's N is the track's y and E its x: `--components h1=y,h2=x`).
+fn service(dir: &Path) -> PathBuf {
+    let root = root();
+    let path = dir.join("service.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "deadline_ms = 1000\n[[bridges]]\nname = \"ss32\"\nbridge = \"{}\"\ntrain = \"{}\"\nmodes = 12\nstation = 1\ntrack_azimuth_deg = 90.0\ntrack = \"up\"\ns_head = {}\nspeed_kmh = 200.0\n",
+            root.join("reduced-models/models/bridges/ss32.toml").display(),
+            root.join("reduced-models/models/trains/manchester-8.toml").display(),
+            -200.0 / 3.6 * 5.0
+        ),
+    )
+    .unwrap();
+    path
+}
+
+fn source_args<'a>(port: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec![
+        "seedlink-source",
+        "--listen",
+        port,
+        "--record",
+        RECORD,
+        "--station",
+        STATION,
+        "--offsets=-1800,950,400",
+        "--speedup",
+        SPEEDUP,
+        "--duration",
+        "12",
+    ];
+    args.extend_from_slice(extra);
+    args
+}
+
+/// serve, monitor and ingest (from `seedlink`) under run id `run`; returns
+/// them once the service is ready.
+fn chain(dir: &Path, run: &str, seedlink: &str, ingest_extra: &[&str]) -> Vec<Child> {
+    let config = service(dir);
+    let config = config.to_str().unwrap();
+    let serve = spawn(
+        dir,
+        "serve",
+        &["serve", "--config", config, "--run", run, "--duration", "16"],
+    );
+    wait_for(dir, "serve.err", "serving 1 bridge(s)");
+    let csv = dir.join("monitor.csv");
+    let monitor = spawn(
+        dir,
+        "monitor",
+        &[
+            "monitor",
+            "--bridge",
+            "ss32",
+            "--run",
+            run,
+            "--duration",
+            "15",
+            "--csv",
+            csv.to_str().unwrap(),
+        ],
+    );
+    let mut args = vec![
+        "ingest",
+        "--seedlink",
+        seedlink,
+        "--station",
+        STATION,
+        "--config",
+        config,
+        "--bridge",
+        "ss32",
+        "--run",
+        run,
+        "--duration",
+        "14",
+    ];
+    args.extend_from_slice(ingest_extra);
+    let ingest = spawn(dir, "ingest", &args);
+    vec![serve, monitor, ingest]
+}
+
+fn wait_all(parts: Vec<Child>, dir: &Path) {
+    for (mut p, name) in parts.into_iter().zip(["serve", "monitor", "ingest"]) {
+        let status = p.wait().unwrap();
+        assert!(status.success(), "{name}: {}", text(dir, &format!("{name}.err")));
+    }
+}
+
+/// The last advisory row of the monitor's CSV, by column name.
+fn last_advisory(dir: &Path) -> std::collections::HashMap<String, String> {
+    let csv = text(dir, "monitor.csv");
+    let mut lines = csv.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let last = lines.last().expect("no advisories");
+    header
+        .into_iter()
+        .zip(last.split(',').map(String::from))
+        .collect()
+}
+
+/// The most severe level the monitor saw.
+fn max_level(dir: &Path) -> &'static str {
+    let csv = text(dir, "monitor.csv");
+    ["EmergencyBrake", "ServiceBrake", "Caution", "Clear"]
+        .into_iter()
+        .find(|l| csv.lines().skip(1).any(|r| r.split(',').nth(2) == Some(*l)))
+        .unwrap_or("none")
+}
+
+fn simulate(dir: &Path) -> Value {
+    let out = dir.join("simulate");
+    let status = Command::new(env!("CARGO_BIN_EXE_railquake"))
+        .args([
+            "simulate",
+            "--bridge",
+            "reduced-models/models/bridges/ss32.toml",
+            "--train",
+            "reduced-models/models/trains/manchester-8.toml",
+            "--speed",
+            "200",
+            "--modes",
+            "12",
+            "--entry-time",
+            "5",
+            "--record",
+            RECORD,
+            "--components",
+            "h1=y,h2=x",
+            "--offset",
+            "online",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    serde_json::from_str(&text(&out, "summary.json")).unwrap()
+}
+
+/// A TCP relay to the server at `upstream`: the first connection is cut
+/// after `cut` bytes from the server (in the middle of a 520-byte frame);
+/// later ones relay everything.
+fn cutting_proxy(upstream: u16, cut: usize) -> u16 {
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = listener.local_addr().unwrap().port();
+    std::thread::spawn(move || {
+        for (k, client) in listener.incoming().enumerate() {
+            let Ok(client) = client else { continue };
+            let Ok(server) = TcpStream::connect(("127.0.0.1", upstream)) else {
+                let _ = client.shutdown(Shutdown::Both);
+                continue;
+            };
+            let limit = if k == 0 { cut } else { usize::MAX };
+            let (mut c_in, mut s_out) = (client.try_clone().unwrap(), server.try_clone().unwrap());
+            std::thread::spawn(move || {
+                let _ = std::io::copy(&mut c_in, &mut s_out);
+            });
+            std::thread::spawn(move || relay(server, client, limit));
+        }
+    });
+    port
+}
+
+fn relay(mut from: TcpStream, mut to: TcpStream, limit: usize) {
+    let mut sent = 0;
+    let mut buf = [0u8; 4096];
+    while let Ok(n) = from.read(&mut buf) {
+        if n == 0 {
+            break;
+        }
+        let take = n.min(limit - sent);
+        if to.write_all(&buf[..take]).is_err() {
+            break;
+        }
+        sent += take;
+        if sent >= limit {
+            break;
+        }
+    }
+    let _ = to.shutdown(Shutdown::Both);
+    let _ = from.shutdown(Shutdown::Both);
+}
+
+/// The record streamed in counts with offsets over a real SeedLink server,
+/// through a connection cut in the middle of a frame and a server killed
+/// and restarted on its journal: the ingest reconnects and resumes by
+/// sequence number, the stream reaches the service without a gap or a
+/// repeated packet, and the peaks are `simulate`'s on the processed record
+/// through the same online offset filter to 1e-3 (the counts' quantisation
+/// is 2.4e-5 m/s², 1e-4 of the peaks' inputs: the same bound as the
+/// file-level test of a miniSEED record), with the same most severe level.
+#[test]
+fn a_streamed_record_survives_a_cut_and_a_server_restart_and_advises_like_simulate() {
+    let dir = tempdir("seedlink-resume");
+    let journal = dir.join("journal");
+    let port = free_port();
+    let listen = format!("127.0.0.1:{port}");
+    let journal_arg = journal.to_str().unwrap().to_string();
+    let proxy = format!("127.0.0.1:{}", cutting_proxy(port, 40 * 520 + 200));
+    let parts = chain(&dir, &format!("sl-resume-{}", std::process::id()), &proxy, &[]);
+    let mut source = spawn(
+        &dir,
+        "source",
+        &source_args(&listen, &["--journal", &journal_arg]),
+    );
+    // Killed (a crash, no clean shutdown) two seconds in, restarted on the
+    // same port and journal half a second later.
+    std::thread::sleep(Duration::from_millis(2000));
+    source.kill().unwrap();
+    source.wait().unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+    let mut restarted = spawn(
+        &dir,
+        "source2",
+        &source_args(&listen, &["--journal", &journal_arg]),
+    );
+    wait_all(parts, &dir);
+    restarted.kill().unwrap();
+    let _ = restarted.wait();
+    assert!(
+        text(&dir, "source2.err").contains("resuming at chunk"),
+        "{}",
+        text(&dir, "source2.err")
+    );
+    let ingest = text(&dir, "ingest.err");
+    assert!(ingest.contains("station 1 DISCONNECTED"), "{ingest}");
+    let summary = ingest.lines().last().unwrap();
+    assert!(summary.contains("gaps 0 samples") && summary.contains("corrupt 0"), "{summary}");
+    let reconnects: u64 = summary
+        .split("reconnects ")
+        .nth(1)
+        .and_then(|s| s.split(';').next())
+        .and_then(|s| s.trim().parse().ok())
+        .unwrap();
+    assert!(reconnects >= 2, "{summary}");
+    let serve = text(&dir, "serve.err");
+    assert!(serve.contains("gaps 0, out of order 0"), "{serve}");
+    assert!(serve.contains("seen: DISCONNECTED"), "{serve}");
+    let streamed = last_advisory(&dir);
+    let simulated = simulate(&dir);
+    for (column, key) in [
+        ("peak_D", "peak_derailment_factor"),
+        ("peak_O", "peak_offload_factor"),
+        ("peak_U", "peak_unloading_rate"),
+        ("peak_H/Hlim", "peak_lateral_axle_force_ratio"),
+    ] {
+        let a: f64 = streamed[column].parse().unwrap();
+        let b = simulated[key].as_f64().unwrap();
+        assert!((a / b - 1.0).abs() < 1e-3, "{column}: streamed {a}, simulate {b}");
+    }
+    assert_eq!(max_level(&dir), simulated["max_advisory"].as_str().unwrap());
+}
+
+/// Data faults over the real server — a chunk never sent (a gap), a
+/// record with a flipped bit in a Steim difference (caught by its reverse
+/// integration constant) and a channel never sent — each reach the service
+/// as their named health states; the service degrades (the stream is stale
+/// without its east channel) and keeps running to its end.
+#[test]
+fn gaps_corrupt_frames_and_a_missing_channel_are_named_health_states() {
+    let dir = tempdir("seedlink-faults");
+    let port = free_port();
+    let listen = format!("127.0.0.1:{port}");
+    let parts = chain(
+        &dir,
+        &format!("sl-faults-{}", std::process::id()),
+        &listen,
+        &["--max-skew", "1"],
+    );
+    let mut source = spawn(
+        &dir,
+        "source",
+        &source_args(
+            &listen,
+            &["--faults", "gap@20,corrupt@30", "--missing", "HNE"],
+        ),
+    );
+    wait_all(parts, &dir);
+    source.kill().unwrap();
+    let _ = source.wait();
+    let ingest = text(&dir, "ingest.err");
+    for state in ["GAP", "CORRUPT_RECORD", "CHANNEL_MISSING"] {
+        assert!(ingest.contains(state), "{state}: {ingest}");
+    }
+    assert!(ingest.contains("reverse integration constant"), "{ingest}");
+    let serve = text(&dir, "serve.err");
+    let seen = serve
+        .lines()
+        .find(|l| l.starts_with("station health:"))
+        .unwrap_or_else(|| panic!("{serve}"));
+    for state in ["GAP", "CORRUPT_RECORD", "CHANNEL_MISSING"] {
+        assert!(seen.contains(state), "{state}: {seen}");
+    }
+    assert!(!serve.contains("stale 0"), "{serve}");
+    let last = last_advisory(&dir);
+    assert_eq!(last["health"], "Degraded");
+    assert!(last["reasons"].contains("station fault") || last["reasons"].contains("stale"));
+}
