@@ -70,6 +70,7 @@ fn run_with(test: &str, f: Forecast) -> (ServiceStats, Vec<AdvisoryPacket>) {
                 name: "ss32".into(),
                 model: 7,
                 station: 3,
+                standby: Vec::new(),
                 track: "t".into(),
                 engine,
                 prediction: Some(PredictionSetup {

@@ -70,13 +70,13 @@ fn free_port() -> u16 {
 /// The service configuration: manchester-8 at 200 km/h entering ss32 5 s
 /// after the first sample, fed by station 1 on an eastbound track (so the
 /// station's N is the track's y and E its x: `--components h1=y,h2=x`).
-fn service(dir: &Path) -> PathBuf {
+fn service(dir: &Path, extra: &str) -> PathBuf {
     let root = root();
     let path = dir.join("service.toml");
     std::fs::write(
         &path,
         format!(
-            "deadline_ms = 1000\n[[bridges]]\nname = \"ss32\"\nbridge = \"{}\"\ntrain = \"{}\"\nmodes = 12\nstation = 1\ntrack_azimuth_deg = 90.0\ntrack = \"up\"\ns_head = {}\nspeed_kmh = 200.0\n",
+            "deadline_ms = 1000\n[[bridges]]\nname = \"ss32\"\nbridge = \"{}\"\ntrain = \"{}\"\nmodes = 12\nstation = 1\ntrack_azimuth_deg = 90.0\ntrack = \"up\"\ns_head = {}\nspeed_kmh = 200.0\n{extra}",
             root.join("reduced-models/models/bridges/ss32.toml").display(),
             root.join("reduced-models/models/trains/manchester-8.toml").display(),
             -200.0 / 3.6 * 5.0
@@ -105,10 +105,17 @@ fn source_args<'a>(port: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
     args
 }
 
-/// serve, monitor and ingest (from `seedlink`) under run id `run`; returns
-/// them once the service is ready.
-fn chain(dir: &Path, run: &str, seedlink: &str, ingest_extra: &[&str]) -> Vec<Child> {
-    let config = service(dir);
+/// serve, monitor and one ingest per entry of `ingests` (its name and its
+/// own options: at least `--seedlink`) under run id `run`, the service's
+/// bridge with `extra` in its entry; returns them, named, once the service
+/// is ready.
+fn chain(
+    dir: &Path,
+    run: &str,
+    extra: &str,
+    ingests: &[(&str, &[&str])],
+) -> Vec<(String, Child)> {
+    let config = service(dir, extra);
     let config = config.to_str().unwrap();
     let serve = spawn(
         dir,
@@ -132,28 +139,22 @@ fn chain(dir: &Path, run: &str, seedlink: &str, ingest_extra: &[&str]) -> Vec<Ch
             csv.to_str().unwrap(),
         ],
     );
-    let mut args = vec![
-        "ingest",
-        "--seedlink",
-        seedlink,
-        "--station",
-        STATION,
-        "--config",
-        config,
-        "--bridge",
-        "ss32",
-        "--run",
-        run,
-        "--duration",
-        "14",
-    ];
-    args.extend_from_slice(ingest_extra);
-    let ingest = spawn(dir, "ingest", &args);
-    vec![serve, monitor, ingest]
+    let mut parts = vec![("serve".to_string(), serve), ("monitor".to_string(), monitor)];
+    for (name, own) in ingests {
+        let mut args = vec![
+            "ingest", "--config", config, "--bridge", "ss32", "--run", run, "--duration", "14",
+        ];
+        if !own.contains(&"--station") {
+            args.extend_from_slice(&["--station", STATION]);
+        }
+        args.extend_from_slice(own);
+        parts.push((name.to_string(), spawn(dir, name, &args)));
+    }
+    parts
 }
 
-fn wait_all(parts: Vec<Child>, dir: &Path) {
-    for (mut p, name) in parts.into_iter().zip(["serve", "monitor", "ingest"]) {
+fn wait_all(parts: Vec<(String, Child)>, dir: &Path) {
+    for (name, mut p) in parts {
         let status = p.wait().unwrap();
         assert!(status.success(), "{name}: {}", text(dir, &format!("{name}.err")));
     }
@@ -259,10 +260,7 @@ fn relay(mut from: TcpStream, mut to: TcpStream, limit: usize) {
 /// through a connection cut in the middle of a frame and a server killed
 /// and restarted on its journal: the ingest reconnects and resumes by
 /// sequence number, the stream reaches the service without a gap or a
-/// repeated packet, and the peaks are `simulate`'s on the processed record
-/// through the same online offset filter to 1e-3 (the counts' quantisation
-/// is 2.4e-5 m/s², 1e-4 of the peaks' inputs: the same bound as the
-/// file-level test of a miniSEED record), with the same most severe level.
+/// repeated packet, and the advisories are `simulate`'s.
 #[test]
 fn a_streamed_record_survives_a_cut_and_a_server_restart_and_advises_like_simulate() {
     let dir = tempdir("seedlink-resume");
@@ -271,7 +269,12 @@ fn a_streamed_record_survives_a_cut_and_a_server_restart_and_advises_like_simula
     let listen = format!("127.0.0.1:{port}");
     let journal_arg = journal.to_str().unwrap().to_string();
     let proxy = format!("127.0.0.1:{}", cutting_proxy(port, 40 * 520 + 200));
-    let parts = chain(&dir, &format!("sl-resume-{}", std::process::id()), &proxy, &[]);
+    let parts = chain(
+        &dir,
+        &format!("sl-resume-{}", std::process::id()),
+        "",
+        &[("ingest", &["--seedlink", &proxy])],
+    );
     let mut source = spawn(
         &dir,
         "source",
@@ -310,8 +313,16 @@ fn a_streamed_record_survives_a_cut_and_a_server_restart_and_advises_like_simula
     let serve = text(&dir, "serve.err");
     assert!(serve.contains("gaps 0, out of order 0"), "{serve}");
     assert!(serve.contains("seen: DISCONNECTED"), "{serve}");
-    let streamed = last_advisory(&dir);
-    let simulated = simulate(&dir);
+    advises_like_simulate(&dir);
+}
+
+/// The monitor's last peaks against `simulate`'s on the processed record
+/// through the same filter, to 1e-3 (the counts' quantisation is
+/// 2.4e-5 m/s², 1e-4 of the peaks' inputs: the same bound as the
+/// file-level test of a miniSEED record), and the same most severe level.
+fn advises_like_simulate(dir: &Path) {
+    let streamed = last_advisory(dir);
+    let simulated = simulate(dir);
     for (column, key) in [
         ("peak_D", "peak_derailment_factor"),
         ("peak_O", "peak_offload_factor"),
@@ -322,7 +333,7 @@ fn a_streamed_record_survives_a_cut_and_a_server_restart_and_advises_like_simula
         let b = simulated[key].as_f64().unwrap();
         assert!((a / b - 1.0).abs() < 1e-3, "{column}: streamed {a}, simulate {b}");
     }
-    assert_eq!(max_level(&dir), simulated["max_advisory"].as_str().unwrap());
+    assert_eq!(max_level(dir), simulated["max_advisory"].as_str().unwrap());
 }
 
 /// Data faults over the real server — a chunk never sent (a gap), a
@@ -338,8 +349,8 @@ fn gaps_corrupt_frames_and_a_missing_channel_are_named_health_states() {
     let parts = chain(
         &dir,
         &format!("sl-faults-{}", std::process::id()),
-        &listen,
-        &["--max-skew", "1"],
+        "",
+        &[("ingest", &["--seedlink", &listen, "--max-skew", "1"])],
     );
     let mut source = spawn(
         &dir,
@@ -369,4 +380,65 @@ fn gaps_corrupt_frames_and_a_missing_channel_are_named_health_states() {
     let last = last_advisory(&dir);
     assert_eq!(last["health"], "Degraded");
     assert!(last["reasons"].contains("station fault") || last["reasons"].contains("stale"));
+}
+
+/// Two stations on one bridge, streaming the same record from the same
+/// start over two servers: the first is in use; killed mid-record, its
+/// ingest reports DISCONNECTED, the service hands over to the standby and
+/// replays its kept packets from the engine's last sample, so the
+/// advisories are still `simulate`'s.
+#[test]
+fn a_standby_station_takes_over_when_the_one_in_use_fails() {
+    let dir = tempdir("seedlink-standby");
+    let brg2 = dir.join("station-brg2.toml");
+    let brg1 = std::fs::read_to_string(root().join(STATION)).unwrap();
+    std::fs::write(&brg2, brg1.replace("BRG1", "BRG2")).unwrap();
+    let brg2 = brg2.to_str().unwrap().to_string();
+    let start = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_secs_f64()
+        + 4.0;
+    let start = format!("{start:.3}");
+    let (p1, p2) = (free_port(), free_port());
+    let (l1, l2) = (format!("127.0.0.1:{p1}"), format!("127.0.0.1:{p2}"));
+    let parts = chain(
+        &dir,
+        &format!("sl-standby-{}", std::process::id()),
+        "standby_stations = [2]\n",
+        &[
+            ("ingest1", &["--seedlink", &l1, "--station-id", "1", "--origin", &start]),
+            (
+                "ingest2",
+                &["--seedlink", &l2, "--station", &brg2, "--station-id", "2", "--origin", &start],
+            ),
+        ],
+    );
+    let mut first = spawn(&dir, "source1", &source_args(&l1, &["--start", &start]));
+    let mut second = spawn(
+        &dir,
+        "source2",
+        &{
+            let mut a = source_args(&l2, &["--start", &start]);
+            a[6] = &brg2;
+            a
+        },
+    );
+    // 2.5 s into the stream (20 s of record at 8×): station 1 dies.
+    let wait = start.parse::<f64>().unwrap() + 2.5
+        - std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_secs_f64();
+    std::thread::sleep(Duration::from_secs_f64(wait.max(0.0)));
+    first.kill().unwrap();
+    let _ = first.wait();
+    wait_all(parts, &dir);
+    second.kill().unwrap();
+    let _ = second.wait();
+    let serve = text(&dir, "serve.err");
+    assert!(serve.contains("fail-overs to a standby station: 1"), "{serve}");
+    assert!(serve.contains("station 2 takes over"), "{serve}");
+    assert!(text(&dir, "ingest1.err").contains("station 1 DISCONNECTED"));
+    advises_like_simulate(&dir);
 }

@@ -26,6 +26,7 @@ use crate::payload::{
 };
 use crate::predictive::{Predictive, PredictiveStats};
 use crate::services::{Names, Receiver, Sender, TransportError};
+use crate::stations::StationSet;
 
 /// One monitored bridge: its engine and its streams' names.
 pub struct Bridge<'a> {
@@ -35,6 +36,9 @@ pub struct Bridge<'a> {
     pub model: u32,
     /// Station whose ground packets drive it.
     pub station: u32,
+    /// Stations that take over, in this order, when the one in use fails
+    /// (see `stations`).
+    pub standby: Vec<u32>,
     /// Track whose train states it follows.
     pub track: String,
     /// The engine.
@@ -87,12 +91,15 @@ pub struct ServiceStats {
     pub station_fault_reports: u64,
     /// Every station health flag seen (see `ingest::health`).
     pub station_flags_seen: u32,
+    /// Switches to a standby station.
+    pub failovers: u64,
 }
 
 /// A bridge's streams (borrowed by the WaitSet's guards).
 struct Streams {
-    ground: Receiver<GroundPacket>,
-    health: Receiver<StationHealthPacket>,
+    /// Per station, in the `StationSet`'s order.
+    ground: Vec<Receiver<GroundPacket>>,
+    health: Vec<Receiver<StationHealthPacket>>,
     train: Receiver<TrainStatePacket>,
     forecast: Option<Receiver<ForecastPacket>>,
     out: Sender<AdvisoryPacket>,
@@ -101,10 +108,9 @@ struct Streams {
 /// A bridge's mutable state.
 struct Running<'a> {
     bridge: Bridge<'a>,
-    next_sequence: Option<u64>,
+    stations: StationSet,
     published: u64,
     predictive: Option<Predictive>,
-    station_flags: u32,
 }
 
 impl Running<'_> {
@@ -148,13 +154,15 @@ impl Running<'_> {
         Ok(())
     }
 
-    /// Validates, orders and feeds one ground packet; an advisory goes out
-    /// at once whenever a sample changes the level or the health (with the
-    /// indicators of that very step: what caused it), and one after the
-    /// packet.
+    /// Validates, orders and feeds one ground packet of the station in use
+    /// (its samples up to `after` skipped: a standby's kept packets after a
+    /// switch); an advisory goes out at once whenever a sample changes the
+    /// level or the health (with the indicators of that very step: what
+    /// caused it), and one after the packet.
     fn ground_packet(
         &mut self,
         p: &GroundPacket,
+        after: Option<f64>,
         out: &Sender<AdvisoryPacket>,
         stats: &mut ServiceStats,
     ) -> Result<(), TransportError> {
@@ -169,7 +177,8 @@ impl Running<'_> {
             engine.report_fault(Reasons::NON_FINITE_INPUT);
             return self.publish(out, stats);
         }
-        match self.next_sequence {
+        let next_sequence = self.stations.next_sequence();
+        match *next_sequence {
             Some(next) if p.sequence < next => {
                 log::warn!(
                     "{}: ground packet {} out of order (expected {next})",
@@ -192,9 +201,12 @@ impl Running<'_> {
             }
             _ => {}
         }
-        self.next_sequence = Some(p.sequence + 1);
+        *next_sequence = Some(p.sequence + 1);
         stats.packets += 1;
         for (i, a) in p.samples.iter().take(p.n as usize).enumerate() {
+            if after.is_some_and(|t| p.time_of(i) <= t + 1e-9) {
+                continue;
+            }
             let before = self.advisory();
             // Refused samples degrade the advisory inside the engine.
             let _ = self.bridge.engine.push_ground(p.time_of(i), *a);
@@ -207,18 +219,20 @@ impl Running<'_> {
         self.publish(out, stats)
     }
 
-    /// A health report of the bridge's station: an unhealthy stream is a
-    /// fault (the advisory degrades, published at once); a change is
-    /// logged by name.
+    /// A health report of station `j`: an unhealthy stream in use is a
+    /// fault (the advisory degrades, published at once) and a reason to
+    /// switch to a standby; a change is logged by name.
     fn health_packet(
         &mut self,
+        j: usize,
         p: &StationHealthPacket,
         out: &Sender<AdvisoryPacket>,
         stats: &mut ServiceStats,
     ) -> Result<(), TransportError> {
+        let previous = self.stations.flags(j);
         stats.station_reports += 1;
         stats.station_flags_seen |= p.flags;
-        if p.flags != self.station_flags {
+        if p.flags != previous {
             log::warn!(
                 "{}: station {} {}",
                 self.bridge.name,
@@ -226,13 +240,41 @@ impl Running<'_> {
                 flag_text(p.flags)
             );
         }
-        self.station_flags = p.flags;
+        self.stations.health(j, p.flags);
         if p.flags == 0 {
             return Ok(());
         }
         stats.station_fault_reports += 1;
-        self.bridge.engine.report_fault(Reasons::STATION_FAULT);
-        self.publish(out, stats)
+        if self.stations.is_active(j) {
+            self.bridge.engine.report_fault(Reasons::STATION_FAULT);
+            self.publish(out, stats)?;
+        }
+        self.fail_over(out, stats)
+    }
+
+    /// Switches to a healthy standby if the station in use is not, and
+    /// feeds its kept packets from the engine's last sample on.
+    fn fail_over(
+        &mut self,
+        out: &Sender<AdvisoryPacket>,
+        stats: &mut ServiceStats,
+    ) -> Result<(), TransportError> {
+        let Some(switch) = self.stations.fail_over() else {
+            return Ok(());
+        };
+        log::warn!(
+            "{}: station {} failed: station {} takes over ({} packets kept)",
+            self.bridge.name,
+            switch.from,
+            switch.to,
+            switch.held.len()
+        );
+        stats.failovers += 1;
+        let after = self.bridge.engine.last_sample().map(|(t, _)| t);
+        for p in &switch.held {
+            self.ground_packet(p, after, out, stats)?;
+        }
+        Ok(())
     }
 
     fn train_packet(&mut self, p: &TrainStatePacket, stats: &mut ServiceStats) {
@@ -313,9 +355,17 @@ pub fn serve(
             Some(setup) => Some(Receiver::open(node, &names.forecast(&setup.site))?),
             None => None,
         };
+        let stations = StationSet::new(bridge.station, &bridge.standby);
+        let ids = stations.ids();
         streams.push(Streams {
-            ground: Receiver::open(node, &names.ground(bridge.station))?,
-            health: Receiver::open(node, &names.health(bridge.station))?,
+            ground: ids
+                .iter()
+                .map(|id| Receiver::open(node, &names.ground(*id)))
+                .collect::<Result<_, _>>()?,
+            health: ids
+                .iter()
+                .map(|id| Receiver::open(node, &names.health(*id)))
+                .collect::<Result<_, _>>()?,
             train: Receiver::open(node, &names.train(&bridge.track))?,
             forecast,
             out: Sender::open(node, &names.advisory(&bridge.name))?,
@@ -326,10 +376,9 @@ pub fn serve(
             .map(|setup| Predictive::new(setup.lookahead, setup.brakes));
         running.push(Running {
             bridge,
-            next_sequence: None,
+            stations,
             published: 0,
             predictive,
-            station_flags: 0,
         });
     }
     let waitset = WaitSetBuilder::new()
@@ -338,14 +387,20 @@ pub fn serve(
         .map_err(|e| transport("waitset", e))?;
     let mut guards = Vec::with_capacity(streams.len());
     for s in &streams {
-        let ground = waitset
-            .attach_deadline(s.ground.listener(), deadline)
+        let ground = s
+            .ground
+            .iter()
+            .map(|g| waitset.attach_deadline(g.listener(), deadline))
+            .collect::<Result<Vec<_>, _>>()
             .map_err(|e| transport("attach", e))?;
         let train = waitset
             .attach_notification(s.train.listener())
             .map_err(|e| transport("attach", e))?;
-        let health = waitset
-            .attach_notification(s.health.listener())
+        let health = s
+            .health
+            .iter()
+            .map(|h| waitset.attach_notification(h.listener()))
+            .collect::<Result<Vec<_>, _>>()
             .map_err(|e| transport("attach", e))?;
         let forecast = match &s.forecast {
             Some(f) => Some(
@@ -373,14 +428,20 @@ pub fn serve(
                 events.clear();
                 let on_event = |id: WaitSetAttachmentId<ipc::Service>| {
                     for (k, (ground, train, health, forecast)) in guards.iter().enumerate() {
-                        if id.has_event_from(ground) {
-                            events.push((k, Wake::Ground));
-                        } else if id.has_missed_deadline(ground) {
-                            events.push((k, Wake::Stale));
-                        } else if id.has_event_from(train) {
+                        for (j, g) in ground.iter().enumerate() {
+                            if id.has_event_from(g) {
+                                events.push((k, Wake::Ground(j)));
+                            } else if id.has_missed_deadline(g) {
+                                events.push((k, Wake::Stale(j)));
+                            }
+                        }
+                        for (j, h) in health.iter().enumerate() {
+                            if id.has_event_from(h) {
+                                events.push((k, Wake::Health(j)));
+                            }
+                        }
+                        if id.has_event_from(train) {
                             events.push((k, Wake::Train));
-                        } else if id.has_event_from(health) {
-                            events.push((k, Wake::Health));
                         } else if forecast.as_ref().is_some_and(|f| id.has_event_from(f)) {
                             events.push((k, Wake::Forecast));
                         }
@@ -399,29 +460,37 @@ pub fn serve(
                 for &(k, wake) in &events {
                     let (s, r) = (&streams[k], &mut running[k]);
                     match wake {
-                        Wake::Ground => {
-                            for p in s.ground.drain()? {
+                        Wake::Ground(j) => {
+                            for p in s.ground[j].drain()? {
+                                r.stations.arrived(j, &p);
+                                if !r.stations.is_active(j) {
+                                    continue;
+                                }
                                 let started = std::time::Instant::now();
-                                r.ground_packet(&p, &s.out, &mut stats)?;
+                                r.ground_packet(&p, None, &s.out, &mut stats)?;
                                 if stats.compute_ns.len() < MAX_TIMINGS {
                                     stats.compute_ns.push(started.elapsed().as_nanos() as u64);
                                 }
                             }
                         }
-                        Wake::Stale => {
-                            log::warn!("{}: ground stream stale", r.bridge.name);
-                            stats.stale += 1;
-                            r.bridge.engine.report_fault(Reasons::STALE_STREAM);
-                            r.publish(&s.out, &mut stats)?;
+                        Wake::Stale(j) => {
+                            r.stations.stale(j);
+                            if r.stations.is_active(j) {
+                                log::warn!("{}: ground stream stale", r.bridge.name);
+                                stats.stale += 1;
+                                r.bridge.engine.report_fault(Reasons::STALE_STREAM);
+                                r.publish(&s.out, &mut stats)?;
+                            }
+                            r.fail_over(&s.out, &mut stats)?;
+                        }
+                        Wake::Health(j) => {
+                            for p in s.health[j].drain()? {
+                                r.health_packet(j, &p, &s.out, &mut stats)?;
+                            }
                         }
                         Wake::Train => {
                             for p in s.train.drain()? {
                                 r.train_packet(&p, &mut stats);
-                            }
-                        }
-                        Wake::Health => {
-                            for p in s.health.drain()? {
-                                r.health_packet(&p, &s.out, &mut stats)?;
                             }
                         }
                         Wake::Forecast => {
@@ -468,10 +537,10 @@ pub fn serve(
 /// Why the WaitSet woke for a bridge.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Wake {
-    Ground,
-    Stale,
+    Ground(usize),
+    Stale(usize),
     Train,
-    Health,
+    Health(usize),
     Forecast,
 }
 

@@ -14,6 +14,8 @@
 //! - [`lookahead`]: the look-ahead ensembles behind predictive advisories;
 //! - [`predictive`]: a bridge's forecast, its background look-ahead and how
 //!   the outlook joins the reactive advisory;
+//! - [`stations`]: the stations feeding a bridge, the one in use and its
+//!   standbys;
 //! - [`monitor`]: the advisory subscriber and its timeline.
 
 pub mod decision;
@@ -27,3 +29,4 @@ pub mod predictive;
 pub mod replay;
 pub mod services;
 pub mod shutdown;
+pub mod stations;

@@ -109,6 +109,7 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
                 name: bridge_name.into(),
                 model: 1,
                 station: 1,
+                standby: Vec::new(),
                 track: "up".into(),
                 engine,
                 prediction: Some(PredictionSetup {

@@ -48,6 +48,14 @@ pub struct IngestArgs {
     /// `track_azimuth_deg`).
     #[arg(long)]
     pub bridge: String,
+    /// Which of the bridge's stations this is (its `station` or one of its
+    /// `standby_stations`; default: its `station`).
+    #[arg(long)]
+    pub station_id: Option<u32>,
+    /// Time 0 of the ground packets \[s since 1970\] (default: the
+    /// station's first sample); give standby stations the same.
+    #[arg(long)]
+    pub origin: Option<f64>,
     /// Track azimuth \[degrees clockwise from north\], instead of the
     /// configuration's.
     #[arg(long)]
@@ -114,7 +122,13 @@ pub fn run(args: &IngestArgs) -> anyhow::Result<()> {
     quiet_logs();
     stop_on_signals();
     let station = read_station(&args.station)?;
-    let (id, azimuth) = bridge_station(&args.config, &args.bridge)?;
+    let (ids, azimuth) = bridge_station(&args.config, &args.bridge)?;
+    let id = args.station_id.unwrap_or(ids[0]);
+    anyhow::ensure!(
+        ids.contains(&id),
+        "--station-id {id}: bridge {} is fed by station(s) {ids:?}",
+        args.bridge
+    );
     let track = args.track_azimuth.or(azimuth).with_context(|| {
         format!(
             "bridge {} has no track_azimuth_deg in {}: give --track-azimuth",
@@ -148,6 +162,7 @@ pub fn run(args: &IngestArgs) -> anyhow::Result<()> {
         late_after_s: args.late_after,
         max_skew_s: args.max_skew,
         offset_corner_hz: OffsetConfig::DEFAULT_CORNER_HZ,
+        origin_s: args.origin,
     })?;
     anyhow::ensure!(
         args.network_timeout.is_finite() && args.network_timeout > 0.0,

@@ -262,6 +262,7 @@ fn run_ingest(
         late_after_s: 2.0,
         max_skew_s: 10.0,
         offset_corner_hz: OffsetConfig::DEFAULT_CORNER_HZ,
+        origin_s: None,
     })?;
     let link = LinkConfig {
         address: feed.address.clone(),
@@ -367,6 +368,7 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
                 name: "viaduct-10x32".into(),
                 model: 1,
                 station: 1,
+                standby: Vec::new(),
                 track: "up".into(),
                 engine,
                 prediction: args.lookahead.then(|| PredictionSetup {

@@ -80,6 +80,10 @@ struct BridgeEntry {
     modes: usize,
     /// Station whose ground packets drive it.
     station: u32,
+    /// Stations that take over, in this order, when the one in use fails
+    /// (redundancy: the engine takes one uniform ground motion).
+    #[serde(default)]
+    standby_stations: Vec<u32>,
     /// Azimuth of the track's +x \[degrees clockwise from north\]: how
     /// `ingest` turns the station's horizontals to track axes.
     #[serde(default)]
@@ -112,12 +116,13 @@ fn read_config(path: &std::path::Path) -> anyhow::Result<ServiceConfig> {
     toml::from_str(&text).with_context(|| format!("in {}", path.display()))
 }
 
-/// The station id and the track azimuth (if given) of bridge `name` in
-/// the service configuration `path`.
+/// The station ids (the one in use first, then the standbys) and the
+/// track azimuth (if given) of bridge `name` in the service configuration
+/// `path`.
 pub fn bridge_station(
     path: &std::path::Path,
     name: &str,
-) -> anyhow::Result<(u32, Option<f64>)> {
+) -> anyhow::Result<(Vec<u32>, Option<f64>)> {
     let cfg = read_config(path)?;
     let b = cfg.bridges.iter().find(|b| b.name == name).with_context(|| {
         let names: Vec<&str> = cfg.bridges.iter().map(|b| b.name.as_str()).collect();
@@ -127,7 +132,10 @@ pub fn bridge_station(
             names.join(", ")
         )
     })?;
-    Ok((b.station, b.track_azimuth_deg))
+    let ids = std::iter::once(b.station)
+        .chain(b.standby_stations.iter().copied())
+        .collect();
+    Ok((ids, b.track_azimuth_deg))
 }
 
 /// Sets `stop` after `duration` seconds (never without one) or at Ctrl-C /
@@ -226,6 +234,7 @@ pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
             name: b.name.clone(),
             model: k as u32 + 1,
             station: b.station,
+            standby: b.standby_stations.clone(),
             track: b.track.clone(),
             engine,
             prediction: b.forecast_site.as_ref().map(|site| PredictionSetup {
@@ -285,6 +294,9 @@ pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
         "served: {} packets, {} advisories; refused {}, gaps {}, out of order {}, stale {}",
         stats.packets, stats.advisories, stats.invalid, stats.gaps, stats.out_of_order, stats.stale
     );
+    if stats.failovers > 0 {
+        eprintln!("fail-overs to a standby station: {}", stats.failovers);
+    }
     if stats.station_reports > 0 {
         eprintln!(
             "station health: {} reports, {} unhealthy; seen: {}",

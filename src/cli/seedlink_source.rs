@@ -57,6 +57,10 @@ pub struct SeedLinkSourceArgs {
     /// A channel code never sent.
     #[arg(long)]
     pub missing: Option<String>,
+    /// Time of the record's first sample \[s since 1970\] (default: now;
+    /// a resumed journal keeps its own).
+    #[arg(long)]
+    pub start: Option<f64>,
     /// Stop after this many seconds (default: until Ctrl-C or SIGTERM).
     #[arg(long)]
     pub duration: Option<f64>,
@@ -213,8 +217,10 @@ pub fn run(args: &SeedLinkSourceArgs) -> anyhow::Result<()> {
     let (start_ns, done) = match args.journal.as_deref().and_then(read_progress) {
         Some(p) => p,
         None => {
-            let now = SystemTime::now().duration_since(UNIX_EPOCH)?.as_nanos() as i64;
-            (now, 0)
+            let now = SystemTime::now().duration_since(UNIX_EPOCH)?.as_secs_f64();
+            let start = args.start.unwrap_or(now);
+            anyhow::ensure!(start.is_finite(), "--start must be a time in seconds since 1970");
+            ((start * 1e9).round() as i64, 0)
         }
     };
     if let Some(dir) = &args.journal {

@@ -65,6 +65,7 @@ pub struct Assembler {
     max_skew_s: f64,
     rate_hz: Option<f64>,
     origin_s: f64,
+    origin_fixed: bool,
     /// Per channel: the index its next record should start at.
     next: [Option<i64>; 3],
     /// Per channel: samples not yet merged, (index, value), ascending.
@@ -72,12 +73,15 @@ pub struct Assembler {
 }
 
 impl Assembler {
-    /// A channel silent for `max_skew_s` while another runs on is missing.
-    pub fn new(max_skew_s: f64) -> Self {
+    /// A channel silent for `max_skew_s` while another runs on is missing;
+    /// sample index 0 is at `origin_s` \[s since 1970\] (`None`: the first
+    /// record's start).
+    pub fn new(max_skew_s: f64, origin_s: Option<f64>) -> Self {
         Self {
             max_skew_s,
             rate_hz: None,
-            origin_s: 0.0,
+            origin_s: origin_s.unwrap_or(0.0),
+            origin_fixed: origin_s.is_some(),
             next: [None; 3],
             queues: Default::default(),
         }
@@ -110,7 +114,9 @@ impl Assembler {
             _ if !valid => None,
             None => {
                 self.rate_hz = Some(r.rate_hz);
-                self.origin_s = r.start_s;
+                if !self.origin_fixed {
+                    self.origin_s = r.start_s;
+                }
                 Some(r.rate_hz)
             }
             Some(rate) => ((r.rate_hz / rate - 1.0).abs() < 1e-9).then_some(rate),
@@ -218,7 +224,7 @@ mod tests {
     /// all three hold a sample.
     #[test]
     fn channels_out_of_step_merge_in_order() {
-        let mut a = Assembler::new(3.0);
+        let mut a = Assembler::new(3.0, None);
         let (mut out, mut notes) = (Vec::new(), Vec::new());
         a.push(&rec(0, 10.0, &[1.0, 2.0, 3.0]), &mut out, &mut notes);
         a.push(&rec(2, 10.01, &[20.0, 30.0, 40.0]), &mut out, &mut notes);
@@ -235,7 +241,7 @@ mod tests {
     /// early repeats samples, which are dropped.
     #[test]
     fn gaps_and_repeats_are_named() {
-        let mut a = Assembler::new(3.0);
+        let mut a = Assembler::new(3.0, None);
         let (mut out, mut notes) = (Vec::new(), Vec::new());
         for c in 0..3 {
             a.push(&rec(c, 0.0, &[1.0, 2.0]), &mut out, &mut notes);
@@ -262,7 +268,7 @@ mod tests {
     /// and their older samples are let go; a wrong rate is refused.
     #[test]
     fn a_silent_channel_is_missing_and_a_wrong_rate_refused() {
-        let mut a = Assembler::new(0.5);
+        let mut a = Assembler::new(0.5, None);
         let (mut out, mut notes) = (Vec::new(), Vec::new());
         let ones = [1.0; 40];
         a.push(&rec(0, 0.0, &ones), &mut out, &mut notes);

@@ -36,6 +36,10 @@ pub struct IngestConfig {
     pub max_skew_s: f64,
     /// The offset filter's corner \[Hz\] (see `railquake_core::offset`).
     pub offset_corner_hz: f64,
+    /// Time 0 of the ground packets \[s since 1970\]; `None`: the
+    /// station's first sample. Stations that back each other up on a bridge
+    /// share one.
+    pub origin_s: Option<f64>,
 }
 
 /// A configuration refused.
@@ -50,6 +54,9 @@ pub enum IngestError {
     /// The offset corner is not positive and finite.
     #[error("the offset filter's corner must be a positive frequency")]
     Corner,
+    /// A time origin that is not a finite time.
+    #[error("the time origin must be a finite number of seconds since 1970")]
+    Origin,
 }
 
 impl IngestConfig {
@@ -67,6 +74,9 @@ impl IngestConfig {
         }
         if !positive(self.offset_corner_hz) {
             return Err(IngestError::Corner);
+        }
+        if self.origin_s.is_some_and(|t| !t.is_finite()) {
+            return Err(IngestError::Origin);
         }
         Ok(())
     }
@@ -118,7 +128,7 @@ impl Ingest {
         flags.set_condition(health::DISCONNECTED, true);
         Ok(Self {
             cfg,
-            assembler: Assembler::new(cfg.max_skew_s),
+            assembler: Assembler::new(cfg.max_skew_s, cfg.origin_s),
             filter: None,
             flags,
             counters: IngestCounters::default(),
@@ -310,6 +320,7 @@ mod tests {
             late_after_s: 2.0,
             max_skew_s: 3.0,
             offset_corner_hz: 0.05,
+            origin_s: None,
         }
     }
 
