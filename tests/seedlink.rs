@@ -109,18 +109,21 @@ fn source_args<'a>(port: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
 /// own options: at least `--seedlink`) under run id `run`, the service's
 /// bridge with `extra` in its entry; returns them, named, once the service
 /// is ready.
-fn chain(
-    dir: &Path,
-    run: &str,
-    extra: &str,
-    ingests: &[(&str, &[&str])],
-) -> Vec<(String, Child)> {
+fn chain(dir: &Path, run: &str, extra: &str, ingests: &[(&str, &[&str])]) -> Vec<(String, Child)> {
     let config = service(dir, extra);
     let config = config.to_str().unwrap();
     let serve = spawn(
         dir,
         "serve",
-        &["serve", "--config", config, "--run", run, "--duration", "16"],
+        &[
+            "serve",
+            "--config",
+            config,
+            "--run",
+            run,
+            "--duration",
+            "16",
+        ],
     );
     wait_for(dir, "serve.err", "serving 1 bridge(s)");
     let csv = dir.join("monitor.csv");
@@ -139,10 +142,21 @@ fn chain(
             csv.to_str().unwrap(),
         ],
     );
-    let mut parts = vec![("serve".to_string(), serve), ("monitor".to_string(), monitor)];
+    let mut parts = vec![
+        ("serve".to_string(), serve),
+        ("monitor".to_string(), monitor),
+    ];
     for (name, own) in ingests {
         let mut args = vec![
-            "ingest", "--config", config, "--bridge", "ss32", "--run", run, "--duration", "14",
+            "ingest",
+            "--config",
+            config,
+            "--bridge",
+            "ss32",
+            "--run",
+            run,
+            "--duration",
+            "14",
         ];
         if !own.contains(&"--station") {
             args.extend_from_slice(&["--station", STATION]);
@@ -156,7 +170,11 @@ fn chain(
 fn wait_all(parts: Vec<(String, Child)>, dir: &Path) {
     for (name, mut p) in parts {
         let status = p.wait().unwrap();
-        assert!(status.success(), "{name}: {}", text(dir, &format!("{name}.err")));
+        assert!(
+            status.success(),
+            "{name}: {}",
+            text(dir, &format!("{name}.err"))
+        );
     }
 }
 
@@ -208,7 +226,11 @@ fn simulate(dir: &Path) -> Value {
         .current_dir(root())
         .output()
         .unwrap();
-    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
     serde_json::from_str(&text(&out, "summary.json")).unwrap()
 }
 
@@ -302,7 +324,10 @@ fn a_streamed_record_survives_a_cut_and_a_server_restart_and_advises_like_simula
     let ingest = text(&dir, "ingest.err");
     assert!(ingest.contains("station 1 DISCONNECTED"), "{ingest}");
     let summary = ingest.lines().last().unwrap();
-    assert!(summary.contains("gaps 0 samples") && summary.contains("corrupt 0"), "{summary}");
+    assert!(
+        summary.contains("gaps 0 samples") && summary.contains("corrupt 0"),
+        "{summary}"
+    );
     let reconnects: u64 = summary
         .split("reconnects ")
         .nth(1)
@@ -331,7 +356,10 @@ fn advises_like_simulate(dir: &Path) {
     ] {
         let a: f64 = streamed[column].parse().unwrap();
         let b = simulated[key].as_f64().unwrap();
-        assert!((a / b - 1.0).abs() < 1e-3, "{column}: streamed {a}, simulate {b}");
+        assert!(
+            (a / b - 1.0).abs() < 1e-3,
+            "{column}: streamed {a}, simulate {b}"
+        );
     }
     assert_eq!(max_level(dir), simulated["max_advisory"].as_str().unwrap());
 }
@@ -407,23 +435,31 @@ fn a_standby_station_takes_over_when_the_one_in_use_fails() {
         &format!("sl-standby-{}", std::process::id()),
         "standby_stations = [2]\n",
         &[
-            ("ingest1", &["--seedlink", &l1, "--station-id", "1", "--origin", &start]),
+            (
+                "ingest1",
+                &["--seedlink", &l1, "--station-id", "1", "--origin", &start],
+            ),
             (
                 "ingest2",
-                &["--seedlink", &l2, "--station", &brg2, "--station-id", "2", "--origin", &start],
+                &[
+                    "--seedlink",
+                    &l2,
+                    "--station",
+                    &brg2,
+                    "--station-id",
+                    "2",
+                    "--origin",
+                    &start,
+                ],
             ),
         ],
     );
     let mut first = spawn(&dir, "source1", &source_args(&l1, &["--start", &start]));
-    let mut second = spawn(
-        &dir,
-        "source2",
-        &{
-            let mut a = source_args(&l2, &["--start", &start]);
-            a[6] = &brg2;
-            a
-        },
-    );
+    let mut second = spawn(&dir, "source2", &{
+        let mut a = source_args(&l2, &["--start", &start]);
+        a[6] = &brg2;
+        a
+    });
     // 2.5 s into the stream (20 s of record at 8×): station 1 dies.
     let wait = start.parse::<f64>().unwrap() + 2.5
         - std::time::SystemTime::now()
@@ -437,7 +473,10 @@ fn a_standby_station_takes_over_when_the_one_in_use_fails() {
     second.kill().unwrap();
     let _ = second.wait();
     let serve = text(&dir, "serve.err");
-    assert!(serve.contains("fail-overs to a standby station: 1"), "{serve}");
+    assert!(
+        serve.contains("fail-overs to a standby station: 1"),
+        "{serve}"
+    );
     assert!(serve.contains("station 2 takes over"), "{serve}");
     assert!(text(&dir, "ingest1.err").contains("station 1 DISCONNECTED"));
     advises_like_simulate(&dir);

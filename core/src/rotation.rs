@@ -57,7 +57,10 @@ impl TrackRotation {
         let gx = track_deg.to_radians();
         let gy = gx - core::f64::consts::FRAC_PI_2;
         let on = |g: f64| [libm::cos(g - a1), libm::cos(g - a2)];
-        Ok(Self { x: on(gx), y: on(gy) })
+        Ok(Self {
+            x: on(gx),
+            y: on(gy),
+        })
     }
 
     /// (a_x, a_y) on the track of one sample's horizontals (h₁, h₂).

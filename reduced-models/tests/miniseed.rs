@@ -190,8 +190,8 @@ fn bad_files_are_named() {
 
 /// A flipped bit in a Steim-2 difference decodes without complaint from
 /// the crate but breaks the record's reverse integration constant, and is
-/// named; so are a truncated record and counts beyond the digitiser's full
-/// scale.
+/// named; so are a v3 record whose CRC fails, a truncated record and counts
+/// beyond the digitiser's full scale.
 #[test]
 fn a_corrupt_steim_frame_a_truncated_record_and_clipped_counts_are_named() {
     let station = Station::from_toml(STATION, "station.toml").unwrap();
@@ -202,10 +202,22 @@ fn a_corrupt_steim_frame_a_truncated_record_and_clipped_counts_are_named() {
     let e = ground(&flipped, &station).unwrap_err();
     match &e {
         MseedError::Record { index: 0, message } => {
-            assert!(message.contains("reverse integration constant"), "{message}")
+            assert!(
+                message.contains("reverse integration constant"),
+                "{message}"
+            )
         }
         other => panic!("{other:?}"),
     }
+    // A v3 record with one data byte changed fails its CRC-32C.
+    let mut v3 = by_the_crate(true);
+    let last = v3.len() - 1;
+    v3[last] ^= 0x10;
+    let e = ground(&v3, &station).unwrap_err();
+    assert!(
+        matches!(&e, MseedError::Record { message, .. } if message.to_lowercase().contains("crc")),
+        "{e:?}"
+    );
     let e = ground(&file[..file.len() - 100], &station).unwrap_err();
     assert!(
         matches!(&e, MseedError::Record { message, .. } if message.contains("truncated")),

@@ -19,8 +19,8 @@ use iceoryx2::prelude::*;
 use railquake_core::advisory::{Advisory, Reasons};
 use railquake_core::engine::{Brakes, Engine, TrainState};
 
-use crate::lookahead::LookaheadConfig;
 use crate::ingest::health::flag_text;
+use crate::lookahead::LookaheadConfig;
 use crate::payload::{
     AdvisoryPacket, ForecastPacket, GroundPacket, StationHealthPacket, TrainStatePacket,
 };

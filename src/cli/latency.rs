@@ -167,7 +167,7 @@ fn record_at(g: &super::record::GroundMotion, t: f64) -> [f64; 3] {
 /// How the driver hands a packet to the service.
 enum Feed<'a> {
     /// Published as a ground packet.
-    Direct(Sender<GroundPacket>),
+    Direct(Box<Sender<GroundPacket>>),
     /// Pushed into a local SeedLink server as station records; the ingest
     /// publishes them.
     SeedLink(&'a SeedLinkFeed),
@@ -395,7 +395,10 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
                     Some(s.spawn(move || run_ingest(f, names, k, stop))),
                 )
             }
-            None => (Feed::Direct(Sender::open(&n, &names.ground(1))?), None),
+            None => (
+                Feed::Direct(Box::new(Sender::open(&n, &names.ground(1))?)),
+                None,
+            ),
         };
         // Kept open for the run: a sample lives as long as its publisher.
         let forecasts: Sender<ForecastPacket> = Sender::open(&n, &names.forecast(SITE))?;

@@ -111,8 +111,8 @@ fn default_modes() -> usize {
 }
 
 fn read_config(path: &std::path::Path) -> anyhow::Result<ServiceConfig> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     toml::from_str(&text).with_context(|| format!("in {}", path.display()))
 }
 
@@ -124,14 +124,18 @@ pub fn bridge_station(
     name: &str,
 ) -> anyhow::Result<(Vec<u32>, Option<f64>)> {
     let cfg = read_config(path)?;
-    let b = cfg.bridges.iter().find(|b| b.name == name).with_context(|| {
-        let names: Vec<&str> = cfg.bridges.iter().map(|b| b.name.as_str()).collect();
-        format!(
-            "{}: no bridge {name:?} (it has {})",
-            path.display(),
-            names.join(", ")
-        )
-    })?;
+    let b = cfg
+        .bridges
+        .iter()
+        .find(|b| b.name == name)
+        .with_context(|| {
+            let names: Vec<&str> = cfg.bridges.iter().map(|b| b.name.as_str()).collect();
+            format!(
+                "{}: no bridge {name:?} (it has {})",
+                path.display(),
+                names.join(", ")
+            )
+        })?;
     let ids = std::iter::once(b.station)
         .chain(b.standby_stations.iter().copied())
         .collect();

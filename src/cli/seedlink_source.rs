@@ -208,7 +208,11 @@ pub fn run(args: &SeedLinkSourceArgs) -> anyhow::Result<()> {
             samples
                 .iter()
                 .map(|s| {
-                    let a = if usize::from(s.components) > c { s.a[c] } else { 0.0 };
+                    let a = if usize::from(s.components) > c {
+                        s.a[c]
+                    } else {
+                        0.0
+                    };
                     (a / per_count + f64::from(args.offsets[c])).round() as i32
                 })
                 .collect()
@@ -219,13 +223,15 @@ pub fn run(args: &SeedLinkSourceArgs) -> anyhow::Result<()> {
         None => {
             let now = SystemTime::now().duration_since(UNIX_EPOCH)?.as_secs_f64();
             let start = args.start.unwrap_or(now);
-            anyhow::ensure!(start.is_finite(), "--start must be a time in seconds since 1970");
+            anyhow::ensure!(
+                start.is_finite(),
+                "--start must be a time in seconds since 1970"
+            );
             ((start * 1e9).round() as i64, 0)
         }
     };
     if let Some(dir) = &args.journal {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create {}", dir.display()))?;
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(1)
@@ -321,7 +327,10 @@ mod tests {
     #[test]
     fn wall_times_become_seed_times() {
         let t = nano_time(1_721_304_001_500_000_000);
-        assert_eq!((t.year, t.day, t.hour, t.minute, t.second), (2024, 200, 12, 0, 1));
+        assert_eq!(
+            (t.year, t.day, t.hour, t.minute, t.second),
+            (2024, 200, 12, 0, 1)
+        );
         assert_eq!(t.nanosecond, 500_000_000);
     }
 }

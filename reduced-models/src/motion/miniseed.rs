@@ -10,7 +10,9 @@
 //! horizontal, its second and the vertical (up), for the rotation to track
 //! axes by the horizontals' azimuths.
 
-use miniseed_rs::{ByteOrder, EncodingFormat, FormatVersion, MseedReader, MseedRecord, NanoTime, Samples};
+use miniseed_rs::{
+    ByteOrder, EncodingFormat, FormatVersion, MseedReader, MseedRecord, NanoTime, Samples,
+};
 
 use super::station::{Channel, Station};
 
@@ -58,7 +60,9 @@ pub enum MseedError {
         at: usize,
     },
     /// Counts beyond the channel's full scale (a clipped sensor).
-    #[error("channel {channel} is over range at sample {at}: {counts} counts, full scale {full_scale}")]
+    #[error(
+        "channel {channel} is over range at sample {at}: {counts} counts, full scale {full_scale}"
+    )]
     OverRange {
         /// The channel.
         channel: String,
@@ -138,7 +142,9 @@ pub fn records(bytes: &[u8]) -> Result<Vec<MseedRecord>, MseedError> {
 }
 
 fn u16_le(b: &[u8], at: usize) -> Option<usize> {
-    Some(usize::from(u16::from_le_bytes(b.get(at..at + 2)?.try_into().ok()?)))
+    Some(usize::from(u16::from_le_bytes(
+        b.get(at..at + 2)?.try_into().ok()?,
+    )))
 }
 
 /// Where a record's data begin: v2 from its fixed header's field (big
@@ -251,7 +257,10 @@ pub fn station_record(
         start_s: epoch_seconds(&record.start_time),
         rate_hz: record.sample_rate,
         over_range: over_range(&counts, channels[k]).is_some(),
-        values: counts.iter().map(|c| channels[k].acceleration(*c)).collect(),
+        values: counts
+            .iter()
+            .map(|c| channels[k].acceleration(*c))
+            .collect(),
     }))
 }
 

@@ -278,7 +278,11 @@ mod tests {
         a.push(&rec(2, 0.4, &ones), &mut out, &mut notes);
         assert_eq!(a.missing(), 0b010);
         a.push(&rec(0, 0.8, &ones), &mut out, &mut notes);
-        assert_eq!(a.missing(), 0b010, "channel 2 40 samples behind: within the bound");
+        assert_eq!(
+            a.missing(),
+            0b010,
+            "channel 2 40 samples behind: within the bound"
+        );
         a.push(&rec(0, 1.2, &ones), &mut out, &mut notes);
         assert_eq!(a.missing(), 0b110, "80 samples behind");
         assert!(a.queues[0].len() <= 51, "{}", a.queues[0].len());

@@ -188,10 +188,8 @@ impl Ingest {
         for note in &notes {
             self.note(*note);
         }
-        self.flags.set_condition(
-            health::CHANNEL_MISSING,
-            self.assembler.missing() != 0,
-        );
+        self.flags
+            .set_condition(health::CHANNEL_MISSING, self.assembler.missing() != 0);
         let mut out = Vec::new();
         for &(index, a) in &merged {
             self.sample(index, a, &mut out);
@@ -358,8 +356,9 @@ mod tests {
         assert!((ingest.health(2).latency_s - 0.04).abs() < 1e-9);
     }
 
-    /// A record late by more than the bound, a gap and a reconnection are
-    /// each reported by name; the gap closes the open packet.
+    /// A record late by more than the bound, a gap, a reconnection and
+    /// over-range counts are each reported by name; the gap closes the
+    /// open packet.
     #[test]
     fn late_records_gaps_and_reconnects_are_reported() {
         let mut ingest = Ingest::new(config()).unwrap_or_else(|e| panic!("{e}"));
@@ -390,6 +389,16 @@ mod tests {
         let h = ingest.health(1);
         assert_eq!(health::flag_text(h.flags), "LATE|CORRUPT_RECORD");
         assert_eq!((h.reconnects, h.corrupt_records), (1, 1));
+        let r = ChannelRecord {
+            channel: 0,
+            start_s: 0.07,
+            rate_hz: 100.0,
+            values: &v,
+        };
+        let _ = ingest.record(&r, 0.1, true);
+        let h = ingest.health(2);
+        assert_eq!(health::flag_text(h.flags), "OVER_RANGE");
+        assert_eq!(h.over_range_records, 1);
     }
 
     #[test]
