@@ -46,16 +46,16 @@ fn text(dir: &Path, file: &str) -> String {
     std::fs::read_to_string(dir.join(file)).unwrap_or_default()
 }
 
-/// Waits until `dir/file` contains `what` (or fails after 60 s).
-fn wait_for(dir: &Path, file: &str, what: &str) {
+/// Waits until `dir/file` contains `what` `n` times (or fails after 60 s).
+fn wait_for_count(dir: &Path, file: &str, what: &str, n: usize) {
     let started = Instant::now();
-    while !text(dir, file).contains(what) {
+    while text(dir, file).matches(what).count() < n {
         assert!(
             started.elapsed() < Duration::from_secs(60),
-            "{file} never said {what:?}: {}",
+            "{file} never said {what:?} {n} times: {}",
             text(dir, file)
         );
-        std::thread::sleep(Duration::from_millis(50));
+        std::thread::sleep(Duration::from_millis(20));
     }
 }
 
@@ -125,7 +125,7 @@ fn chain(dir: &Path, run: &str, extra: &str, ingests: &[(&str, &[&str])]) -> Vec
             "16",
         ],
     );
-    wait_for(dir, "serve.err", "serving 1 bridge(s)");
+    wait_for_count(dir, "serve.err", "serving 1 bridge(s)", 1);
     let csv = dir.join("monitor.csv");
     let monitor = spawn(
         dir,
@@ -234,20 +234,22 @@ fn simulate(dir: &Path) -> Value {
     serde_json::from_str(&text(&out, "summary.json")).unwrap()
 }
 
-/// A TCP relay to the server at `upstream`: the first connection is cut
-/// after `cut` bytes from the server (in the middle of a 520-byte frame);
-/// later ones relay everything.
+/// A TCP relay to the server at `upstream`: the first connection that
+/// reaches it is cut after `cut` bytes from the server (in the middle of a
+/// 520-byte frame); later ones relay everything.
 fn cutting_proxy(upstream: u16, cut: usize) -> u16 {
     let listener = TcpListener::bind("127.0.0.1:0").unwrap();
     let port = listener.local_addr().unwrap().port();
     std::thread::spawn(move || {
-        for (k, client) in listener.incoming().enumerate() {
+        let mut relayed = 0;
+        for client in listener.incoming() {
             let Ok(client) = client else { continue };
             let Ok(server) = TcpStream::connect(("127.0.0.1", upstream)) else {
                 let _ = client.shutdown(Shutdown::Both);
                 continue;
             };
-            let limit = if k == 0 { cut } else { usize::MAX };
+            let limit = if relayed == 0 { cut } else { usize::MAX };
+            relayed += 1;
             let (mut c_in, mut s_out) = (client.try_clone().unwrap(), server.try_clone().unwrap());
             std::thread::spawn(move || {
                 let _ = std::io::copy(&mut c_in, &mut s_out);
@@ -302,9 +304,10 @@ fn a_streamed_record_survives_a_cut_and_a_server_restart_and_advises_like_simula
         "source",
         &source_args(&listen, &["--journal", &journal_arg]),
     );
-    // Killed (a crash, no clean shutdown) two seconds in, restarted on the
-    // same port and journal half a second later.
-    std::thread::sleep(Duration::from_millis(2000));
+    // Once the ingest is streaming again after the cut, the server is
+    // killed (a crash, no clean shutdown) and restarted on the same port and
+    // journal half a second later.
+    wait_for_count(&dir, "ingest.err", "station 1 OK", 2);
     source.kill().unwrap();
     source.wait().unwrap();
     std::thread::sleep(Duration::from_millis(500));
