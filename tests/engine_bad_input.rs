@@ -7,7 +7,7 @@ mod common;
 use proptest::prelude::*;
 use railquake_core::advisory::{Health, Level, Reasons};
 use railquake_core::engine::{
-    Engine, EngineConfig, EngineError, InputError, Peak, TrainState, SATURATED,
+    Engine, EngineConfig, EngineError, InputError, Peak, TrainState, REST_BEFORE_FIRST_S, SATURATED,
 };
 use railquake_core::package::ModelPackage;
 use std::sync::OnceLock;
@@ -245,4 +245,47 @@ fn a_consist_beyond_its_capacity_is_refused() {
         Engine::new(pkg, &names, cfg, start),
         Err(EngineError::ConsistTooLarge)
     ));
+}
+
+/// A stream joined an hour in (a service started late): the engine rests
+/// only the last `REST_BEFORE_FIRST_S` before its first sample, not 3.6
+/// million steps, and a standing train's response to the same shaking is
+/// that of a stream that began 10 s after t = 0 (the same rest), to the
+/// rounding of the later clock's step times.
+#[test]
+fn a_stream_joined_an_hour_in_rests_ten_seconds_not_an_hour() {
+    assert_eq!(REST_BEFORE_FIRST_S, 10.0);
+    let pkg = ModelPackage::parse(bytes()).unwrap();
+    let run = |t0: f64| {
+        let standing = TrainState {
+            t: 0.0,
+            s_head: 60.0,
+            speed: 0.0,
+            acceleration: 0.0,
+        };
+        let cfg = EngineConfig::with_limits(pkg.limits());
+        let mut e = Engine::new(pkg, &["manchester"; 3], cfg, standing).unwrap();
+        for k in 0..400 {
+            let t = k as f64 * 0.005;
+            let a = [0.0, 1.5 * (2.0 * std::f64::consts::PI * 2.0 * t).sin(), 0.0];
+            let _ = e.push_ground(t0 + t, a);
+        }
+        (e.time(), *e.peaks())
+    };
+    let (t_early, early) = run(10.0);
+    let (t_late, late) = run(3610.0);
+    assert!(
+        (t_late - t_early - 3600.0).abs() < 1e-6,
+        "{t_early} {t_late}"
+    );
+    for (a, b) in [
+        (early.derailment.value, late.derailment.value),
+        (early.unloading.value, late.unloading.value),
+        (
+            early.lateral_force_ratio.value,
+            late.lateral_force_ratio.value,
+        ),
+    ] {
+        assert!(a > 0.0 && (a / b - 1.0).abs() < 1e-9, "{a} against {b}");
+    }
 }

@@ -52,6 +52,24 @@ struct Run {
 /// `record()` at 20× real time in packets of 5 samples with `faults`, and
 /// collects the advisories until `grace` after the replay ends.
 fn run_with(test: &str, faults: Vec<Fault>, deadline: Duration, grace: Duration) -> Run {
+    run_feeding(test, deadline, grace, |ground| {
+        let opts = ReplayOptions {
+            station: 3,
+            samples_per_packet: 5,
+            speedup: Some(20.0),
+            faults,
+        };
+        replay(ground, &record(), &opts).unwrap();
+    })
+}
+
+/// The service and reader of [`run_with`], the ground stream fed by `feed`.
+fn run_feeding(
+    test: &str,
+    deadline: Duration,
+    grace: Duration,
+    feed: impl FnOnce(&Sender<GroundPacket>),
+) -> Run {
     quiet_logs();
     let bytes = ss32_package();
     let pkg = ModelPackage::parse(&bytes).unwrap();
@@ -91,13 +109,7 @@ fn run_with(test: &str, faults: Vec<Fault>, deadline: Duration, grace: Duration)
         }
         let n = node(&format!("{test}-replay")).unwrap();
         let ground: Sender<GroundPacket> = Sender::open(&n, &names.ground(3)).unwrap();
-        let opts = ReplayOptions {
-            station: 3,
-            samples_per_packet: 5,
-            speedup: Some(20.0),
-            faults,
-        };
-        replay(&ground, &record(), &opts).unwrap();
+        feed(&ground);
         std::thread::sleep(grace);
         reader_stop.store(true, Ordering::Relaxed);
         let advisories = reader.join().unwrap().unwrap();
@@ -322,4 +334,31 @@ fn a_restarted_service_takes_the_stream_over() {
     let (end_first, start_second) = (first.last().unwrap().time(), second[0].time());
     assert!(start_second > end_first, "{start_second} after {end_first}");
     assert!(second.iter().all(|p| p.health == 0));
+}
+
+/// A publisher started again mid-stream numbers its packets from 0 but
+/// carries later times: the service takes it as a new run of the stream
+/// (one restart, a sequence gap fault, no packet dropped as out of order),
+/// not as 100 repeats.
+#[test]
+fn a_publisher_started_again_is_a_new_run_not_a_repeat() {
+    let run = run_feeding(
+        "restarted-publisher",
+        Duration::from_millis(500),
+        Duration::from_millis(100),
+        |ground| {
+            let all = record();
+            let opts = ReplayOptions {
+                station: 3,
+                samples_per_packet: 5,
+                speedup: Some(20.0),
+                faults: vec![],
+            };
+            replay(ground, &all[..500], &opts).unwrap();
+            replay(ground, &all[500..], &opts).unwrap();
+        },
+    );
+    assert_eq!(run.stats.packets, 200);
+    assert_eq!((run.stats.restarts, run.stats.out_of_order), (1, 0));
+    assert!(!with_reason(&run, Reasons::SEQUENCE_GAP).is_empty());
 }

@@ -100,9 +100,9 @@ impl Reasons {
     /// A ground sample beyond the plausible acceleration (the sensor's full
     /// scale) was refused.
     pub const IMPLAUSIBLE_INPUT: u32 = 1 << 17;
-    /// The station's ingest reports its stream unhealthy: a gap in the
-    /// station's data, late data, a channel missing, a corrupt record, over
-    /// range counts or a lost connection.
+    /// The station's ingest reports its stream unhealthy: any of its health
+    /// flags (a lost connection, late data, a channel missing, a gap, a
+    /// corrupt record, over-range counts, a bad rate, repeated samples).
     pub const STATION_FAULT: u32 = 1 << 18;
 
     /// Set of the safety indicators.

@@ -6,7 +6,7 @@
 //! rates are named.
 
 use miniseed_rs::{encode, BTime, EncodingFormat, MseedRecord, NanoTime, Samples};
-use railquake_rom::motion::miniseed::{ground, records, MseedError};
+use railquake_rom::motion::miniseed::{epoch_seconds, ground, nano_time, records, MseedError};
 use railquake_rom::motion::station::Station;
 
 /// HNN, HNE at 41 943.04 counts per m/s², HNZ at 419.4304 per cm/s² (the
@@ -140,6 +140,24 @@ fn both_encoders_decode_to_the_same_ground_motion() {
     assert_eq!(results[0].0, (19_922.0 * 86_400.0) + 12.0 * 3600.0);
 }
 
+/// Wall times become SEED times and back: 2024 day 200 (18 July)
+/// 12:00:01.5 is 19 922 days and 43 201.5 s after 1970, by hand; and a
+/// leap day (2024 day 60, 29 February) and the year's last day.
+#[test]
+fn wall_times_become_seed_times_and_back() {
+    let t = nano_time(1_721_304_001_500_000_000);
+    assert_eq!(
+        (t.year, t.day, t.hour, t.minute, t.second, t.nanosecond),
+        (2024, 200, 12, 0, 1, 500_000_000)
+    );
+    assert_eq!(epoch_seconds(&t), 19_922.0 * 86_400.0 + 43_201.5);
+    // 2024-01-01 is day 19 723 after 1970-01-01.
+    let leap = nano_time(((19_723 + 59) * 86_400) * 1_000_000_000);
+    assert_eq!((leap.year, leap.day), (2024, 60));
+    let last = nano_time(((19_723 + 366) * 86_400 - 1) * 1_000_000_000);
+    assert_eq!((last.year, last.day, last.hour), (2024, 366, 23));
+}
+
 /// Steim-2 keeps every count, from the smallest differences to the
 /// largest its 30-bit nibbles hold.
 #[test]
@@ -190,8 +208,8 @@ fn bad_files_are_named() {
 
 /// A flipped bit in a Steim-2 difference decodes without complaint from
 /// the crate but breaks the record's reverse integration constant, and is
-/// named; so are a v3 record whose CRC fails, a truncated record and counts
-/// beyond the digitiser's full scale.
+/// named; so are a v3 record whose CRC fails, a header pointing outside its
+/// record, a truncated record and counts at the digitiser's full scale.
 #[test]
 fn a_corrupt_steim_frame_a_truncated_record_and_clipped_counts_are_named() {
     let station = Station::from_toml(STATION, "station.toml").unwrap();
@@ -218,6 +236,11 @@ fn a_corrupt_steim_frame_a_truncated_record_and_clipped_counts_are_named() {
         matches!(&e, MseedError::Record { message, .. } if message.to_lowercase().contains("crc")),
         "{e:?}"
     );
+    // A data offset beyond the record (the crate would slice past it).
+    let mut far = file.clone();
+    far[44..46].copy_from_slice(&9999u16.to_be_bytes());
+    let e = ground(&far, &station).unwrap_err();
+    assert!(matches!(&e, MseedError::Record { .. }), "{e:?}");
     let e = ground(&file[..file.len() - 100], &station).unwrap_err();
     assert!(
         matches!(&e, MseedError::Record { message, .. } if message.contains("truncated")),

@@ -93,6 +93,9 @@ pub struct ServiceStats {
     pub station_flags_seen: u32,
     /// Switches to a standby station.
     pub failovers: u64,
+    /// Publishers seen to start again (numbering from below, later in
+    /// time).
+    pub restarts: u64,
 }
 
 /// A bridge's streams (borrowed by the WaitSet's guards).
@@ -177,8 +180,23 @@ impl Running<'_> {
             engine.report_fault(Reasons::NON_FINITE_INPUT);
             return self.publish(out, stats);
         }
+        // A publisher started again numbers from 0, on the same clock: a
+        // packet numbered below the expected one but later than every
+        // sample taken is a new run of the stream, not a repeat.
+        let later = engine
+            .last_sample()
+            .is_none_or(|(t, _)| p.time_of(0) > t + 1e-9);
         let next_sequence = self.stations.next_sequence();
         match *next_sequence {
+            Some(next) if p.sequence < next && later => {
+                log::warn!(
+                    "{}: ground packet {} after {next} but later in time: the publisher started again",
+                    self.bridge.name,
+                    p.sequence
+                );
+                stats.restarts += 1;
+                engine.report_fault(Reasons::SEQUENCE_GAP);
+            }
             Some(next) if p.sequence < next => {
                 log::warn!(
                     "{}: ground packet {} out of order (expected {next})",

@@ -17,7 +17,7 @@ use indicatif::ProgressBar;
 use railquake_core::offset::OffsetConfig;
 use railquake_core::rotation::TrackRotation;
 use railquake_rom::motion::miniseed::{records, station_record};
-use railquake_rom::motion::station::{Channel, Station};
+use railquake_rom::motion::station::Station;
 use railquake_runtime::ingest::assembler::ChannelRecord;
 use railquake_runtime::ingest::health::flag_text;
 use railquake_runtime::ingest::{Ingest, IngestConfig};
@@ -99,7 +99,8 @@ fn selector(text: &str, station: &Station) -> anyhow::Result<String> {
             station.station
         );
     }
-    let known = channels(station)
+    let known = station
+        .channels()
         .iter()
         .any(|c| c.code == *cha && c.location == *loc);
     anyhow::ensure!(
@@ -109,8 +110,45 @@ fn selector(text: &str, station: &Station) -> anyhow::Result<String> {
     Ok(format!("{loc}{cha}.D"))
 }
 
-fn channels(s: &Station) -> [&Channel; 3] {
-    [&s.horizontals[0], &s.horizontals[1], &s.vertical]
+/// The ingest of `station` as station `id` on a track towards `track_deg`
+/// (its packets' size, the late and the skew bounds), the offset filter at
+/// its default corner, times from `origin_s` (or the first record).
+pub fn new_ingest(
+    station: &Station,
+    id: u32,
+    track_deg: f64,
+    (samples_per_packet, late_after_s, max_skew_s): (usize, f64, f64),
+    origin_s: Option<f64>,
+) -> anyhow::Result<Ingest> {
+    let rotation =
+        TrackRotation::new(station.azimuths(), track_deg).map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok(Ingest::new(IngestConfig {
+        station: id,
+        rotation,
+        samples_per_packet,
+        late_after_s,
+        max_skew_s,
+        offset_corner_hz: OffsetConfig::DEFAULT_CORNER_HZ,
+        origin_s,
+    })?)
+}
+
+/// The connection to `address` for `station`'s `selectors` (all its
+/// channels when empty): reconnecting after 0.2 s, doubling to 5 s.
+pub fn link_config(
+    address: &str,
+    station: &Station,
+    selectors: Vec<String>,
+    read_timeout: Duration,
+) -> LinkConfig {
+    LinkConfig {
+        address: address.to_string(),
+        network: station.network.clone(),
+        station: station.station.clone(),
+        selectors,
+        read_timeout,
+        backoff: (Duration::from_millis(200), Duration::from_secs(5)),
+    }
 }
 
 fn seconds(t: SystemTime) -> f64 {
@@ -130,6 +168,11 @@ pub fn run(args: &IngestArgs) -> anyhow::Result<()> {
         "--station-id {id}: bridge {} is fed by station(s) {ids:?}",
         args.bridge
     );
+    anyhow::ensure!(
+        ids.len() == 1 || args.origin.is_some(),
+        "bridge {} has standby stations ({ids:?}): give each of their ingests the same --origin, so that they share the sample clock",
+        args.bridge
+    );
     let track = args.track_azimuth.or(azimuth).with_context(|| {
         format!(
             "bridge {} has no track_azimuth_deg in {}: give --track-azimuth",
@@ -138,7 +181,8 @@ pub fn run(args: &IngestArgs) -> anyhow::Result<()> {
         )
     })?;
     let selectors = if args.select.is_empty() {
-        channels(&station)
+        station
+            .channels()
             .iter()
             .map(|c| format!("{}{}.D", c.location, c.code))
             .collect()
@@ -148,35 +192,24 @@ pub fn run(args: &IngestArgs) -> anyhow::Result<()> {
             .map(|s| selector(s, &station))
             .collect::<anyhow::Result<Vec<_>>>()?
     };
-    let rotation = TrackRotation::new(
-        [
-            station.horizontals[0].azimuth_deg,
-            station.horizontals[1].azimuth_deg,
-        ],
+    let mut ingest = new_ingest(
+        &station,
+        id,
         track,
+        (args.samples_per_packet, args.late_after, args.max_skew),
+        args.origin,
     )
-    .map_err(|e| anyhow::anyhow!("{}: {e}", args.station.display()))?;
-    let mut ingest = Ingest::new(IngestConfig {
-        station: id,
-        rotation,
-        samples_per_packet: args.samples_per_packet,
-        late_after_s: args.late_after,
-        max_skew_s: args.max_skew,
-        offset_corner_hz: OffsetConfig::DEFAULT_CORNER_HZ,
-        origin_s: args.origin,
-    })?;
+    .with_context(|| format!("with {}", args.station.display()))?;
     anyhow::ensure!(
         args.network_timeout.is_finite() && args.network_timeout > 0.0,
         "--network-timeout must be a positive number of seconds"
     );
-    let link = LinkConfig {
-        address: args.seedlink.clone(),
-        network: station.network.clone(),
-        station: station.station.clone(),
+    let link = link_config(
+        &args.seedlink,
+        &station,
         selectors,
-        read_timeout: Duration::from_secs_f64(args.network_timeout),
-        backoff: (Duration::from_millis(200), Duration::from_secs(5)),
-    };
+        Duration::from_secs_f64(args.network_timeout),
+    );
     let names = args.run.names();
     let n = node("railquake-ingest")?;
     let out = Outputs {
@@ -191,14 +224,20 @@ pub fn run(args: &IngestArgs) -> anyhow::Result<()> {
         station.network, station.station, args.seedlink, args.bridge
     );
     let stop = AtomicBool::new(false);
-    let mut arrivals = String::from("sequence,t_end_ns,arrival_wall_ns\n");
+    // Kept only when asked for: a long run would grow it.
+    let mut arrivals = args
+        .arrivals
+        .as_ref()
+        .map(|_| String::from("sequence,t_end_ns,arrival_wall_ns\n"));
     let status = ProgressBar::new_spinner();
     let last = std::thread::scope(|s| {
         s.spawn(|| stop_after(args.duration, &stop));
         let each = |p: &GroundPacket, at: SystemTime| {
-            let end = p.t0_ns + (p.duration() * 1e9).round() as i64;
-            let wall = (seconds(at) * 1e9).round() as i64;
-            let _ = writeln!(arrivals, "{},{end},{wall}", p.sequence);
+            if let Some(text) = arrivals.as_mut() {
+                let end = p.t0_ns + (p.duration() * 1e9).round() as i64;
+                let wall = (seconds(at) * 1e9).round() as i64;
+                let _ = writeln!(text, "{},{end},{wall}", p.sequence);
+            }
         };
         let report = |line: String| status.set_message(line);
         let result = pump(&mut ingest, &station, &rx, &out, &stop, each, report);
@@ -207,7 +246,7 @@ pub fn run(args: &IngestArgs) -> anyhow::Result<()> {
     })?;
     status.finish_and_clear();
     eprintln!("ingest: {}", status_line(&ingest, &last));
-    if let Some(path) = &args.arrivals {
+    if let (Some(path), Some(arrivals)) = (&args.arrivals, arrivals) {
         std::fs::write(path, arrivals)
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
@@ -260,6 +299,7 @@ pub fn pump(
             Err(mpsc::RecvTimeoutError::Timeout) => {}
             Err(mpsc::RecvTimeoutError::Disconnected) => bail!("the connection thread ended"),
         }
+        ingest.tick(seconds(SystemTime::now()));
         let flags = ingest.flags();
         if flags != last_flags || last_report.elapsed() >= Duration::from_secs(1) {
             let wall = (seconds(SystemTime::now()) * 1e9).round() as i64;
@@ -317,12 +357,13 @@ fn frame(
 fn status_line(ingest: &Ingest, h: &StationHealthPacket) -> String {
     let c = ingest.counters();
     format!(
-        "{} records, {} packets; latency {:.3} s; gaps {} samples; corrupt {}; duplicates {}; reconnects {}; {}",
+        "{} records, {} packets; latency {:.3} s; gaps {} samples; corrupt {}; refused {}; duplicates {}; reconnects {}; {}",
         c.records,
         c.packets,
         h.latency_s,
         c.gap_samples,
         c.corrupt_records,
+        c.refused_records,
         c.duplicate_samples,
         c.reconnects,
         flag_text(h.flags)

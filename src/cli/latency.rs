@@ -28,14 +28,11 @@ use railquake_runtime::placement::{fifo_priority, pin_current_thread};
 use railquake_runtime::services::{node, quiet_logs, Names, Receiver, Sender};
 use serde_json::json;
 
-use railquake_core::offset::OffsetConfig;
-use railquake_core::rotation::TrackRotation;
 use railquake_rom::motion::station::Station;
-use railquake_runtime::ingest::{Ingest, IngestConfig};
 
-use super::ingest::{pump, Outputs};
+use super::ingest::{link_config, new_ingest, pump, Outputs};
 use super::record::{ground_motion, parse_components, read_samples, read_station};
-use super::seedlink_link::{self, LinkConfig};
+use super::seedlink_link;
 use super::seedlink_source::encode_records;
 
 /// Options of `latency`.
@@ -206,7 +203,7 @@ impl SeedLinkFeed {
     /// northbound track (azimuth 0) x is N and y is −E.
     fn push(&self, p: &GroundPacket) -> anyhow::Result<()> {
         let s = &self.station;
-        let channels = [&s.horizontals[0], &s.horizontals[1], &s.vertical];
+        let channels = s.channels();
         let n = p.n as usize;
         for (c, ch) in channels.iter().enumerate() {
             let per_count = ch.acceleration(1.0);
@@ -248,30 +245,8 @@ fn run_ingest(
     stop: &AtomicBool,
 ) -> anyhow::Result<()> {
     let station = feed.station.clone();
-    let mut ingest = Ingest::new(IngestConfig {
-        station: 1,
-        rotation: TrackRotation::new(
-            [
-                station.horizontals[0].azimuth_deg,
-                station.horizontals[1].azimuth_deg,
-            ],
-            0.0,
-        )
-        .map_err(|e| anyhow::anyhow!("{e}"))?,
-        samples_per_packet,
-        late_after_s: 2.0,
-        max_skew_s: 10.0,
-        offset_corner_hz: OffsetConfig::DEFAULT_CORNER_HZ,
-        origin_s: None,
-    })?;
-    let link = LinkConfig {
-        address: feed.address.clone(),
-        network: station.network.clone(),
-        station: station.station.clone(),
-        selectors: Vec::new(),
-        read_timeout: Duration::from_secs(30),
-        backoff: (Duration::from_millis(100), Duration::from_secs(1)),
-    };
+    let mut ingest = new_ingest(&station, 1, 0.0, (samples_per_packet, 2.0, 10.0), None)?;
+    let link = link_config(&feed.address, &station, Vec::new(), Duration::from_secs(30));
     let (tx, rx) = std::sync::mpsc::channel();
     // Blocked on its socket, the connection thread ends with the process.
     std::thread::spawn(move || seedlink_link::run(&link, &tx));

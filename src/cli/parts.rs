@@ -298,6 +298,9 @@ pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
         "served: {} packets, {} advisories; refused {}, gaps {}, out of order {}, stale {}",
         stats.packets, stats.advisories, stats.invalid, stats.gaps, stats.out_of_order, stats.stale
     );
+    if stats.restarts > 0 {
+        eprintln!("publishers started again: {}", stats.restarts);
+    }
     if stats.failovers > 0 {
         eprintln!("fail-overs to a standby station: {}", stats.failovers);
     }

@@ -3,7 +3,9 @@
 //! a growing back-off, resuming from the last sequence number it passed on.
 //! Frames go to the ingest thread over a channel with their arrival time;
 //! a frame the stream had already delivered (a server that resends the one
-//! `DATA n` names, or a replay after a restart) is dropped here.
+//! `DATA n` names) is dropped here; a server that numbers afresh after a
+//! restart without its buffer is followed (its repeated samples, if any,
+//! are dropped by time in the ingest).
 //!
 //! Protocol v3 (SeedLink 3.1, which every server speaks): 512-byte
 //! miniSEED v2 records, 24-bit sequence numbers that wrap.
@@ -132,16 +134,32 @@ async fn stream_once(
     if events.send(LinkEvent::Connected).is_err() {
         return Ok(Flow::HungUp);
     }
+    let mut first = true;
     loop {
         let Some(frame) = client.next_frame().await.map_err(|e| fail("read", e))? else {
             return Ok(Flow::Ended);
         };
         let arrival = SystemTime::now();
         let sequence = frame.sequence().value();
-        if last.is_some_and(|l| !is_after(sequence, l)) {
-            log::info!("frame {sequence:06X} already delivered: dropped");
-            continue;
+        match *last {
+            Some(l) if sequence == l && first => {
+                log::info!("frame {sequence:06X} sent again on resumption: dropped");
+                first = false;
+                continue;
+            }
+            // The first frame is neither n nor after it: the server numbers
+            // afresh (restarted without its buffer); the ingest drops any
+            // samples it repeats by their times.
+            Some(l) if first && !is_after(sequence, l) => {
+                log::warn!("the server numbers afresh ({sequence:06X} after {l:06X})");
+            }
+            Some(l) if !is_after(sequence, l) => {
+                log::info!("frame {sequence:06X} already delivered: dropped");
+                continue;
+            }
+            _ => {}
         }
+        first = false;
         *last = Some(sequence);
         let event = LinkEvent::Frame {
             sequence,

@@ -16,7 +16,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use anyhow::{bail, Context};
-use miniseed_rs::{encode, EncodingFormat, MseedRecord, NanoTime, Samples};
+use miniseed_rs::{encode, EncodingFormat, MseedRecord, Samples};
+use railquake_rom::motion::miniseed::nano_time;
 use seedlink_rs_server::{SeedLinkServer, ServerConfig};
 
 use super::parts::{stop_after, stop_on_signals};
@@ -99,26 +100,6 @@ fn write_progress(dir: &Path, start_ns: i64, chunks: usize) -> anyhow::Result<()
     std::fs::rename(&tmp, &path).with_context(|| format!("cannot write {}", path.display()))
 }
 
-/// A miniSEED time of `ns` since 1970.
-fn nano_time(ns: i64) -> NanoTime {
-    let days = ns.div_euclid(86_400_000_000_000);
-    let in_day = ns.rem_euclid(86_400_000_000_000);
-    let leap = |y: i64| (y % 4 == 0 && y % 100 != 0) || y % 400 == 0;
-    let (mut year, mut day) = (1970_i64, days);
-    while day >= if leap(year) { 366 } else { 365 } {
-        day -= if leap(year) { 366 } else { 365 };
-        year += 1;
-    }
-    NanoTime {
-        year: year as u16,
-        day: (day + 1) as u16,
-        hour: (in_day / 3_600_000_000_000) as u8,
-        minute: (in_day / 60_000_000_000 % 60) as u8,
-        second: (in_day / 1_000_000_000 % 60) as u8,
-        nanosecond: (in_day % 1_000_000_000) as u32,
-    }
-}
-
 /// Steim-2 records of 512 bytes for `counts` from `start_ns`: as many
 /// samples each as fit, at most `per_record`.
 pub fn encode_records(
@@ -182,11 +163,7 @@ pub fn run(args: &SeedLinkSourceArgs) -> anyhow::Result<()> {
         "--speedup must be positive"
     );
     anyhow::ensure!(args.record_samples >= 1, "--record-samples must be ≥ 1");
-    let channels = [
-        &station.horizontals[0],
-        &station.horizontals[1],
-        &station.vertical,
-    ];
+    let channels = station.channels();
     if let Some(m) = &args.missing {
         anyhow::ensure!(
             channels.iter().any(|c| &c.code == m),
@@ -317,20 +294,4 @@ pub fn run(args: &SeedLinkSourceArgs) -> anyhow::Result<()> {
     shutdown.shutdown();
     runtime.shutdown_timeout(Duration::from_secs(1));
     result
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// 2024-07-18 (day 200) 12:00:01.5 is 1 721 304 001.5 s after 1970.
-    #[test]
-    fn wall_times_become_seed_times() {
-        let t = nano_time(1_721_304_001_500_000_000);
-        assert_eq!(
-            (t.year, t.day, t.hour, t.minute, t.second),
-            (2024, 200, 12, 0, 1)
-        );
-        assert_eq!(t.nanosecond, 500_000_000);
-    }
 }

@@ -98,6 +98,12 @@ struct Outcome {
     finite: bool,
 }
 
+/// The longest rest before the first sample \[s\]: ten seconds, four
+/// decay times of a 2 %-damped 3 Hz bridge mode (1/(ζω) = 2.7 s), so that a
+/// train already on the bridge when the stream begins has settled under
+/// its weight.
+pub const REST_BEFORE_FIRST_S: f64 = 10.0;
+
 /// The engine: its validated model and its state. A clone is an
 /// independent engine at the same state (what a look-ahead's workers run).
 #[derive(Clone)]
@@ -345,6 +351,9 @@ impl<'a> Engine<'a> {
     }
 
     /// [`Engine::push_ground`] without its log line.
+    ///
+    /// Before its first sample the engine rests (still ground) for at most
+    /// [`REST_BEFORE_FIRST_S`].
     fn take_ground(&mut self, t: f64, a: [f64; 3]) -> Result<Advisory, InputError> {
         let kind = match input::classify(t, a, self.state.last_sample, &self.model.cfg) {
             Ok(kind) => kind,
@@ -359,7 +368,16 @@ impl<'a> Engine<'a> {
                 self.state.last_sample = Some((t, a));
                 self.state.triggers.push(t, [a[0], a[1]]);
                 self.state.a_now = a;
-                // Rest until the first sample: the ground is still.
+                // Rest until the first sample: the ground is still. A
+                // stream joined late (a service started hours into it)
+                // rests only the last REST_BEFORE_FIRST_S of that time: the
+                // train's position comes from its state at any time, and
+                // the steps before would cost t/dt for the same rest.
+                let start = t - REST_BEFORE_FIRST_S;
+                if start > self.state.t {
+                    self.state.clock.resume_at(start, self.model.cfg.dt);
+                    self.state.t = start;
+                }
                 self.advance((t, a), (t, a));
                 Ok(self.advisory())
             }

@@ -78,18 +78,40 @@ pub enum MseedError {
     NoOverlap,
 }
 
+/// Days in year `y` (Gregorian).
+fn days_in(y: i64) -> i64 {
+    if (y % 4 == 0 && y % 100 != 0) || y % 400 == 0 {
+        366
+    } else {
+        365
+    }
+}
+
 /// Seconds since 1970-01-01 of a miniSEED time.
 pub fn epoch_seconds(t: &NanoTime) -> f64 {
-    let leap = |y: i64| (y % 4 == 0 && y % 100 != 0) || y % 400 == 0;
     let year = i64::from(t.year);
-    let days: i64 = (1970..year)
-        .map(|y| if leap(y) { 366 } else { 365 })
-        .sum::<i64>()
-        + i64::from(t.day)
-        - 1;
+    let days: i64 = (1970..year).map(days_in).sum::<i64>() + i64::from(t.day) - 1;
     (days * 86_400 + i64::from(t.hour) * 3600 + i64::from(t.minute) * 60 + i64::from(t.second))
         as f64
         + f64::from(t.nanosecond) * 1e-9
+}
+
+/// The miniSEED time of `ns` nanoseconds since 1970 (from 1970 on).
+pub fn nano_time(ns: i64) -> NanoTime {
+    let in_day = ns.rem_euclid(86_400_000_000_000);
+    let (mut year, mut day) = (1970_i64, ns.div_euclid(86_400_000_000_000));
+    while day >= days_in(year) {
+        day -= days_in(year);
+        year += 1;
+    }
+    NanoTime {
+        year: year as u16,
+        day: (day + 1) as u16,
+        hour: (in_day / 3_600_000_000_000) as u8,
+        minute: (in_day / 60_000_000_000 % 60) as u8,
+        second: (in_day / 1_000_000_000 % 60) as u8,
+        nanosecond: (in_day % 1_000_000_000) as u32,
+    }
 }
 
 /// A channel's continuous trace.
@@ -111,15 +133,25 @@ fn values(s: &Samples) -> Vec<f64> {
     }
 }
 
-/// Every record of `bytes`, decoded. Beyond the decoder's own checks
+/// Every record of `bytes`, decoded (a header that makes the decoder give
+/// up is an error, never a panic). Beyond the decoder's own checks
 /// (header, v3 CRC, Steim frame structure), a Steim record's last sample
 /// must equal its reverse integration constant X_n (a corrupt difference
 /// in a frame shows there and nowhere else), and no bytes may trail the
 /// last whole record (a truncated record).
 pub fn records(bytes: &[u8]) -> Result<Vec<MseedRecord>, MseedError> {
+    // The crate slices by header fields it has not checked (a data offset
+    // beyond the record panics it): its panic is this record's error.
+    let decoded = std::panic::catch_unwind(|| {
+        MseedReader::new(bytes).collect::<Vec<miniseed_rs::Result<MseedRecord>>>()
+    })
+    .map_err(|_| MseedError::Record {
+        index: 0,
+        message: "a header field points outside the record (the decoder gave up)".into(),
+    })?;
     let mut out = Vec::new();
     let mut offset = 0;
-    for (index, r) in MseedReader::new(bytes).enumerate() {
+    for (index, r) in decoded.into_iter().enumerate() {
         let fail = |message: String| MseedError::Record { index, message };
         let r = r.map_err(|e| fail(e.to_string()))?;
         let here = &bytes[offset..];
@@ -207,12 +239,13 @@ fn is_channel(r: &MseedRecord, station: &Station, channel: &Channel) -> bool {
         && r.location.trim() == channel.location
 }
 
-/// The first sample beyond the channel's full scale: (index, counts).
+/// The first sample at or beyond the channel's full scale (a clipped
+/// digitiser holds its extreme): (index, counts).
 fn over_range(values: &[f64], channel: &Channel) -> Option<(usize, f64)> {
     let full = channel.full_scale_counts?;
     values
         .iter()
-        .position(|v| v.abs() > full)
+        .position(|v| v.abs() >= full)
         .map(|at| (at, values[at]))
 }
 
@@ -237,11 +270,7 @@ pub fn station_record(
     record: &MseedRecord,
     station: &Station,
 ) -> Result<Option<StationRecord>, MseedError> {
-    let channels = [
-        &station.horizontals[0],
-        &station.horizontals[1],
-        &station.vertical,
-    ];
+    let channels = station.channels();
     let Some(k) = channels.iter().position(|c| is_channel(record, station, c)) else {
         return Ok(None);
     };
@@ -329,11 +358,7 @@ pub fn trace(
 /// \[s\], and per sample (first horizontal, second horizontal, up) \[m/s²\].
 pub fn ground(bytes: &[u8], station: &Station) -> Result<(f64, f64, Vec<[f64; 3]>), MseedError> {
     let all = records(bytes)?;
-    let channels = [
-        &station.horizontals[0],
-        &station.horizontals[1],
-        &station.vertical,
-    ];
+    let channels = station.channels();
     let traces = channels
         .iter()
         .map(|c| trace(&all, station, c))

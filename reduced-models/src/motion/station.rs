@@ -130,8 +130,9 @@ pub struct Channel {
     pub azimuth_deg: f64,
     /// Dip \[degrees down from the horizontal\].
     pub dip_deg: f64,
-    /// The digitiser's full scale \[counts\]: a sample of larger magnitude
-    /// is over range (a clipped sensor). `None`: not stated.
+    /// The digitiser's full scale \[counts\]: a sample of this magnitude or
+    /// more is over range (a clipped digitiser holds its extreme). `None`:
+    /// not stated.
     pub full_scale_counts: Option<f64>,
 }
 
@@ -164,6 +165,20 @@ pub struct Station {
 }
 
 impl Station {
+    /// Its channels in the order of the ground motion's components: the
+    /// first horizontal, the second, the vertical.
+    pub fn channels(&self) -> [&Channel; 3] {
+        [&self.horizontals[0], &self.horizontals[1], &self.vertical]
+    }
+
+    /// The azimuths of its horizontals \[degrees clockwise from north\].
+    pub fn azimuths(&self) -> [f64; 2] {
+        [
+            self.horizontals[0].azimuth_deg,
+            self.horizontals[1].azimuth_deg,
+        ]
+    }
+
     /// Reads and validates a station file's text, TOML or StationXML (by
     /// its first element); `file` names it in errors.
     pub fn from_text(text: &str, file: &str) -> Result<Self, StationError> {

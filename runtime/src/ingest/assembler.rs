@@ -70,6 +70,8 @@ pub struct Assembler {
     next: [Option<i64>; 3],
     /// Per channel: samples not yet merged, (index, value), ascending.
     queues: [VecDeque<(i64, f64)>; 3],
+    /// The first index any channel delivered.
+    first: Option<i64>,
 }
 
 impl Assembler {
@@ -84,17 +86,13 @@ impl Assembler {
             origin_fixed: origin_s.is_some(),
             next: [None; 3],
             queues: Default::default(),
+            first: None,
         }
     }
 
     /// The station's rate, once a record fixed it \[Hz\].
     pub fn rate_hz(&self) -> Option<f64> {
         self.rate_hz
-    }
-
-    /// Time of sample index 0 \[s since 1970\].
-    pub fn origin_s(&self) -> f64 {
-        self.origin_s
     }
 
     /// Takes a record; appends the merged samples it completes to `out` as
@@ -132,6 +130,7 @@ impl Assembler {
             return;
         }
         let first = ((r.start_s - self.origin_s) * rate).round() as i64;
+        self.first = Some(self.first.map_or(first, |f| f.min(first)));
         let mut skip = 0;
         if let Some(expected) = self.next[r.channel] {
             if first > expected {
@@ -160,15 +159,16 @@ impl Assembler {
 
     /// Channels (bit c for channel c) that have delivered nothing for the
     /// skew bound while another ran on (one that never delivered counts
-    /// from the station's first sample).
+    /// from the first sample any channel delivered).
     pub fn missing(&self) -> u32 {
         let Some(rate) = self.rate_hz else {
             return 0;
         };
         let lead = self.next.iter().flatten().copied().max().unwrap_or(0);
         let bound = (self.max_skew_s * rate).ceil() as i64;
+        let from = self.first.unwrap_or(0);
         (0..3)
-            .filter(|&c| self.next[c].unwrap_or(0) < lead - bound)
+            .filter(|&c| self.next[c].unwrap_or(from) < lead - bound)
             .fold(0, |m, c| m | (1 << c))
     }
 

@@ -111,6 +111,7 @@ pub struct Ingest {
     flags: HealthFlags,
     counters: IngestCounters,
     latency_s: f64,
+    newest_end_s: Option<f64>,
     connected_once: bool,
     last_index: Option<i64>,
     packet: Option<GroundPacket>,
@@ -133,6 +134,7 @@ impl Ingest {
             flags,
             counters: IngestCounters::default(),
             latency_s: f64::NAN,
+            newest_end_s: None,
             connected_once: false,
             last_index: None,
             packet: None,
@@ -174,7 +176,9 @@ impl Ingest {
             self.flags.event(health::OVER_RANGE);
         }
         if r.rate_hz.is_finite() && r.rate_hz > 0.0 {
-            self.latency_s = arrival_s - (r.start_s + r.values.len() as f64 / r.rate_hz);
+            let end = r.start_s + r.values.len() as f64 / r.rate_hz;
+            self.latency_s = arrival_s - end;
+            self.newest_end_s = Some(self.newest_end_s.map_or(end, |e| e.max(end)));
             self.flags
                 .set_condition(health::LATE, self.latency_s > self.cfg.late_after_s);
         }
@@ -264,6 +268,17 @@ impl Ingest {
         p.n += 1;
     }
 
+    /// The wall clock reads `now_s` \[s since 1970\]: a station whose
+    /// newest sample is older than the late bound is late, records or
+    /// not (a connected but silent station).
+    pub fn tick(&mut self, now_s: f64) {
+        if let Some(end) = self.newest_end_s {
+            if now_s - end > self.cfg.late_after_s {
+                self.flags.set_condition(health::LATE, true);
+            }
+        }
+    }
+
     /// The health report to publish now (its events are cleared).
     pub fn health(&mut self, wall_ns: i64) -> StationHealthPacket {
         let c = self.counters;
@@ -298,11 +313,6 @@ impl Ingest {
     /// What was counted.
     pub fn counters(&self) -> IngestCounters {
         self.counters
-    }
-
-    /// Time of the station's first sample \[s since 1970\] (0 before it).
-    pub fn origin_s(&self) -> f64 {
-        self.assembler.origin_s()
     }
 }
 
@@ -399,6 +409,11 @@ mod tests {
         let h = ingest.health(2);
         assert_eq!(health::flag_text(h.flags), "OVER_RANGE");
         assert_eq!(h.over_range_records, 1);
+        // Silent: the newest sample ended at 0.09 s; 2 s later it is late.
+        ingest.tick(1.0);
+        assert_eq!(ingest.flags(), 0);
+        ingest.tick(2.2);
+        assert_eq!(health::flag_text(ingest.flags()), "LATE");
     }
 
     #[test]
