@@ -51,38 +51,24 @@ fn campaign(out: &Path, extra: &[&str]) -> Output {
     railquake(&args)
 }
 
-/// The rows of cases.csv without the wall-time column, which differs from
-/// run to run.
-fn rows_without_wall(path: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(path).unwrap();
-    let wall = text
-        .lines()
-        .next()
+/// The lines of a cases.csv.
+fn rows(path: &Path) -> Vec<String> {
+    std::fs::read_to_string(path)
         .unwrap()
-        .split(',')
-        .position(|h| h == "wall_s")
-        .unwrap();
-    text.lines()
-        .map(|l| {
-            l.split(',')
-                .enumerate()
-                .filter(|(i, _)| *i != wall)
-                .map(|(_, f)| f)
-                .collect::<Vec<_>>()
-                .join(",")
-        })
+        .lines()
+        .map(String::from)
         .collect()
 }
 
-/// Two shards merged give the same rows as the whole matrix at once (the
-/// engine is deterministic, so bit-identical values), and the summary and
+/// Two shards merged give the same cases.csv as the whole matrix at once,
+/// byte for byte (the engine is deterministic), and the summary and
 /// plots are written. Every case at ≥ 0.1 g fires the 40 gal trigger
 /// (0.98 m/s² > 0.4 m/s² of the horizontal vector the record is scaled to).
 #[test]
 fn shards_merge_into_the_whole_matrix() {
     let whole = dir("campaign-whole");
     ok(campaign(&whole, &[]));
-    let rows = rows_without_wall(&whole.join("cases.csv"));
+    let rows = rows(&whole.join("cases.csv"));
     // One record, two orientations, one speed, two PGA levels.
     assert_eq!(rows.len(), 1 + 4);
     let header: Vec<&str> = rows[0].split(',').collect();
@@ -114,7 +100,12 @@ fn shards_merge_into_the_whole_matrix() {
         "--out",
         merged.to_str().unwrap(),
     ]));
-    assert_eq!(rows_without_wall(&merged.join("cases.csv")), rows);
+    // Byte for byte: the rows hold results only (wall times are in
+    // timings.csv).
+    assert_eq!(
+        std::fs::read(merged.join("cases.csv")).unwrap(),
+        std::fs::read(whole.join("cases.csv")).unwrap()
+    );
     // A shard alone is not the whole campaign.
     let err = railquake(&[
         "campaign",

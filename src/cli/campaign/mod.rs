@@ -12,8 +12,10 @@
 //! (`simulate --entry-time auto`).
 
 mod fragility;
+mod plan;
 mod predict;
 mod rows;
+mod shard;
 mod summary;
 
 use std::path::{Path, PathBuf};
@@ -47,13 +49,17 @@ pub struct CampaignArgs {
 pub enum CampaignCommand {
     /// Join the output directories of `--shard` runs into one campaign.
     Merge {
-        /// The shards' output directories.
+        /// The shards' output directories (or a directory holding the
+        /// `shard-*-of-*` directories of `--shard auto`).
         #[arg(required = true)]
         shards: Vec<PathBuf>,
         /// Directory of the merged campaign.
         #[arg(long, default_value = "out/campaign")]
         out: PathBuf,
     },
+    /// Write the cluster jobs of a campaign: a Slurm array with a dependent
+    /// merge, or a Kubernetes Indexed Job and its merge Job.
+    Plan(plan::PlanArgs),
 }
 
 /// The options of a campaign run.
@@ -66,7 +72,10 @@ pub struct RunArgs {
     /// two-component records) or `h1`.
     #[arg(long, default_value = "both")]
     pub across: String,
-    /// Run only shard i of n (1-based): the cases whose index is i − 1 mod n.
+    /// Run only shard i of n (1-based): the cases whose index is i − 1 mod
+    /// n; `auto`: the shard from a Slurm job array's or a Kubernetes
+    /// Indexed Job's variables, written to its own directory under --out.
+    /// A shard's outputs replace an earlier run's at once, never in part.
     #[arg(long)]
     pub shard: Option<String>,
     /// Output directory: cases.csv, summary.json, meta.json, plots.
@@ -153,6 +162,50 @@ fn matrix(
     cases
 }
 
+/// What every case of a matrix run shares.
+struct Bench<'a> {
+    records: &'a [(String, Vec<Sample>)],
+    pkg: ModelPackage<'a>,
+    consist: &'a [&'a str],
+    cfg: EngineConfig,
+    train_length: f64,
+    vertical_ratio: f64,
+}
+
+impl Bench<'_> {
+    /// Runs one case on the reduced model.
+    fn run(&self, case: &Case) -> anyhow::Result<CaseRow> {
+        let (name, samples) = &self.records[case.record];
+        let ground = case_ground(samples, case.across, case.pga_g, self.vertical_ratio)?;
+        let sc = Scenario::new(
+            &ground,
+            (self.pkg.track_length(), self.train_length),
+            case.speed_kmh / 3.6,
+            None,
+            None,
+            Vec::new(),
+        )?;
+        let mut engine = Engine::new(self.pkg, self.consist, self.cfg, sc.start())
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        let o = scenario::run(&mut engine, &sc, &self.cfg, |_| ())?;
+        Ok(CaseRow {
+            case: case.index,
+            record: name.clone(),
+            across: ACROSS[case.across].0.to_string(),
+            speed_kmh: case.speed_kmh,
+            pga_g: case.pga_g,
+            peaks: peak_values(&o),
+            contact_loss_events: o.peaks.contact_loss_events,
+            max_advisory: o.max_level(),
+            first_level_s: [o.first_level[1], o.first_level[2], o.first_level[3]],
+            legacy_trigger_s: o.first_legacy,
+            legacy_values: o.legacy_values,
+            entry_time_s: sc.entry,
+            wall_s: o.wall,
+        })
+    }
+}
+
 /// The engine configuration of a matrix: the package's limits at `dt`.
 fn engine_config(pkg: &ModelPackage<'_>, dt: f64) -> EngineConfig {
     EngineConfig {
@@ -170,24 +223,11 @@ fn orientations(across: &str) -> anyhow::Result<usize> {
     }
 }
 
-/// `i/n` → (i − 1, n).
-fn parse_shard(text: &str) -> anyhow::Result<(usize, usize)> {
-    let parsed = text.split_once('/').and_then(|(i, n)| {
-        Some((
-            i.trim().parse::<usize>().ok()?,
-            n.trim().parse::<usize>().ok()?,
-        ))
-    });
-    match parsed {
-        Some((i, n)) if n >= 1 && (1..=n).contains(&i) => Ok((i - 1, n)),
-        _ => bail!("--shard {text:?} is not i/n with 1 ≤ i ≤ n"),
-    }
-}
-
 /// Runs the command.
 pub fn run(args: &CampaignArgs) -> anyhow::Result<()> {
     match &args.command {
         Some(CampaignCommand::Merge { shards, out }) => merge(shards, out),
+        Some(CampaignCommand::Plan(p)) => plan::run(p),
         None if args.run.predict.predict => predict::run(&args.run),
         None => run_matrix(&args.run),
     }
@@ -198,7 +238,15 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
     let m = &args.matrix;
     let (bridge, train) = m.checked()?;
     let orientations = orientations(&args.across)?;
-    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    let shard = args
+        .shard
+        .as_deref()
+        .map(|s| shard::parse(s, |k| std::env::var(k).ok()))
+        .transpose()?;
+    let out = match (&shard, args.shard.as_deref()) {
+        (Some(s), Some("auto")) => s.dir(&args.out),
+        _ => args.out.clone(),
+    };
     // Read every record before building anything: a bad file fails at once.
     let records = load_records(&m.records)?;
     let model = m.reduced_model()?;
@@ -208,50 +256,31 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
     let cfg = engine_config(&pkg, m.dt);
     let mut cases = matrix(&records, orientations, &m.speeds, &m.pga);
     let total = cases.len();
-    if let Some((i, n)) = shard {
-        cases.retain(|c| c.index % n == i);
+    if let Some(s) = shard {
+        cases.retain(|c| s.takes(c.index));
     }
     eprintln!(
         "{} cases{} ({} records, {} speeds, {} PGA levels)",
         cases.len(),
-        shard.map_or(String::new(), |(i, n)| format!(
-            " of {total} (shard {}/{n})",
-            i + 1
+        shard.map_or(String::new(), |s| format!(
+            " of {total} (shard {}/{}, into {})",
+            s.index + 1,
+            s.count,
+            out.display()
         )),
         records.len(),
         m.speeds.len(),
         m.pga.len()
     );
-    let run_case = |case: &Case| -> anyhow::Result<CaseRow> {
-        let (name, samples) = &records[case.record];
-        let ground = case_ground(samples, case.across, case.pga_g, m.vertical_ratio)?;
-        let sc = Scenario::new(
-            &ground,
-            (pkg.track_length(), model.train.length()),
-            case.speed_kmh / 3.6,
-            None,
-            None,
-            Vec::new(),
-        )?;
-        let mut engine =
-            Engine::new(pkg, &consist, cfg, sc.start()).map_err(|e| anyhow::anyhow!("{e}"))?;
-        let o = scenario::run(&mut engine, &sc, &cfg, |_| ())?;
-        Ok(CaseRow {
-            case: case.index,
-            record: name.clone(),
-            across: ACROSS[case.across].0.to_string(),
-            speed_kmh: case.speed_kmh,
-            pga_g: case.pga_g,
-            peaks: peak_values(&o),
-            contact_loss_events: o.peaks.contact_loss_events,
-            max_advisory: o.max_level(),
-            first_level_s: [o.first_level[1], o.first_level[2], o.first_level[3]],
-            legacy_trigger_s: o.first_legacy,
-            legacy_values: o.legacy_values,
-            entry_time_s: sc.entry,
-            wall_s: o.wall,
-        })
+    let bench = Bench {
+        records: &records,
+        pkg,
+        consist: &consist,
+        cfg,
+        train_length: model.train.length(),
+        vertical_ratio: m.vertical_ratio,
     };
+    let run_case = |case: &Case| bench.run(case);
     let results = run_parallel(&cases, m.jobs, run_case);
     let mut done = Vec::with_capacity(results.len());
     for (case, r) in cases.iter().zip(results) {
@@ -278,15 +307,92 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
         "pga_g": m.pga,
         "total_cases": total,
         "limits": pkg.limits().values(),
-        "shard": shard.map(|(i, n)| json!([i + 1, n])),
+        "shard": shard.map(|s| json!([s.index + 1, s.count])),
     });
     super::basis::add_fields(&mut meta, &pkg);
-    finish(
-        &args.out,
-        meta,
-        &done,
-        Wall::Run(started.elapsed().as_secs_f64()),
-    )
+    let wall = Wall::Run(started.elapsed().as_secs_f64());
+    match shard {
+        // A shard is written aside and put in place whole, so that a run
+        // stopped half-way (pre-emption) leaves the last complete one.
+        Some(_) => {
+            let partial = partial_dir(&out);
+            let _ = std::fs::remove_dir_all(&partial);
+            finish(&partial, meta, &done, wall)?;
+            replace_dir(&partial, &out)
+        }
+        None => finish(&out, meta, &done, wall),
+    }
+}
+
+/// Where a shard's outputs are written before they replace `out`.
+fn partial_dir(out: &Path) -> PathBuf {
+    let name = out
+        .file_name()
+        .map_or_else(|| "campaign".into(), |n| n.to_string_lossy().into_owned());
+    out.with_file_name(format!("{name}{PARTIAL}{}", std::process::id()))
+}
+
+/// The infix of a shard's outputs being written.
+const PARTIAL: &str = ".partial-";
+
+/// Puts `new` in the place of `out` (an earlier run's directory is moved
+/// aside first and then removed: `out` is never half of one run and half of
+/// another).
+fn replace_dir(new: &Path, out: &Path) -> anyhow::Result<()> {
+    let old = out.with_extension(format!("replaced-{}", std::process::id()));
+    if out.exists() {
+        std::fs::rename(out, &old)
+            .with_context(|| format!("cannot move {} aside", out.display()))?;
+    }
+    std::fs::rename(new, out).with_context(|| format!("cannot put {} in place", out.display()))?;
+    if old.exists() {
+        std::fs::remove_dir_all(&old)
+            .with_context(|| format!("cannot remove {}", old.display()))?;
+    }
+    Ok(())
+}
+
+/// The shard directories named: each given directory, or if it holds no
+/// meta.json, its `shard-*-of-*` directories. A shard still being written
+/// (or killed while it was) is refused by name.
+fn shard_dirs(given: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
+    let mut dirs = Vec::new();
+    for dir in given {
+        if dir.join("meta.json").exists() {
+            dirs.push(dir.clone());
+            continue;
+        }
+        let entries =
+            std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))?;
+        let mut found: Vec<PathBuf> = Vec::new();
+        for e in entries {
+            let path = e?.path();
+            let name = path
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            if name.contains(PARTIAL) {
+                bail!(
+                    "{} is a shard still being written, or killed while it was: wait for it, or re-run that shard",
+                    path.display()
+                );
+            }
+            if name.starts_with("shard-") && path.join("meta.json").exists() {
+                found.push(path);
+            } else if name.starts_with("shard-") {
+                bail!("{} is not a finished shard (no meta.json)", path.display());
+            }
+        }
+        if found.is_empty() {
+            bail!(
+                "{} holds neither a campaign (meta.json) nor shard-*-of-* directories",
+                dir.display()
+            );
+        }
+        found.sort();
+        dirs.extend(found);
+    }
+    Ok(dirs)
 }
 
 /// Writes cases.csv, meta.json, summary.json and the plots; prints the table.
@@ -297,6 +403,7 @@ fn finish(out: &Path, meta: Value, rows: &[CaseRow], wall: Wall) -> anyhow::Resu
         serde_json::from_value(meta["limits"].clone()).context("meta.json has no six limits")?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     rows::write(&out.join("cases.csv"), rows)?;
+    rows::write_timings(&out.join("timings.csv"), rows)?;
     let write_json = |name: &str, v: &Value| -> anyhow::Result<()> {
         let path = out.join(name);
         std::fs::write(&path, serde_json::to_string_pretty(v)?)
@@ -338,8 +445,10 @@ enum Wall {
 
 /// `campaign merge`: the shards must come from the same matrix, and
 /// together hold each of its cases once.
-fn merge(shards: &[PathBuf], out: &Path) -> anyhow::Result<()> {
+fn merge(given: &[PathBuf], out: &Path) -> anyhow::Result<()> {
     let started = Instant::now();
+    let shards = shard_dirs(given)?;
+    let shards = shards.as_slice();
     let mut meta: Option<Value> = None;
     let mut all: Vec<CaseRow> = Vec::new();
     let mut wall = 0.0;
@@ -349,7 +458,8 @@ fn merge(shards: &[PathBuf], out: &Path) -> anyhow::Result<()> {
             .with_context(|| format!("cannot read {}", path.display()))?;
         let mut m: Value =
             serde_json::from_str(&text).with_context(|| format!("in {}", path.display()))?;
-        m["shard"] = Value::Null;
+        let own = m["shard"].take();
+        let total = m["total_cases"].as_u64();
         match &meta {
             None => meta = Some(m),
             Some(first) if *first != m => {
@@ -374,7 +484,24 @@ fn merge(shards: &[PathBuf], out: &Path) -> anyhow::Result<()> {
         wall += summary
             .and_then(|s| s["wall_time_s"].as_f64())
             .unwrap_or(0.0);
-        all.extend(rows::read(&dir.join("cases.csv"))?);
+        let mut rows = rows::read(&dir.join("cases.csv"))?;
+        rows::read_timings(&dir.join("timings.csv"), &mut rows)?;
+        if let (Some(i), Some(n), Some(total)) = (own[0].as_u64(), own[1].as_u64(), total) {
+            let s = shard::Shard {
+                index: i.saturating_sub(1) as usize,
+                count: n.max(1) as usize,
+            };
+            let expected = (0..total as usize).filter(|c| s.takes(*c)).count();
+            if rows.len() != expected || rows.iter().any(|r| !s.takes(r.case)) {
+                bail!(
+                    "{} is a partial or foreign shard: shard {i}/{n} takes {expected} cases, it holds {} ({} not its own)",
+                    dir.display(),
+                    rows.len(),
+                    rows.iter().filter(|r| !s.takes(r.case)).count()
+                );
+            }
+        }
+        all.extend(rows);
     }
     let meta = meta.context("no shards given")?;
     let total = meta["total_cases"]

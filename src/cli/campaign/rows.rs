@@ -1,6 +1,8 @@
 //! One CSV row per case: what a case produced, written by a run and read
 //! back by `campaign merge`, so that a merged campaign and a single run are
-//! summarised by the same code.
+//! summarised by the same code. The row holds results only, so that a
+//! merged campaign's cases.csv is byte for byte a single run's; each case's
+//! wall time goes to timings.csv beside it.
 
 use std::path::Path;
 
@@ -34,12 +36,12 @@ pub struct CaseRow {
     pub legacy_values: [f64; 2],
     /// Time the train's head reaches the bridge \[s\].
     pub entry_time_s: f64,
-    /// Wall time of the case \[s\].
+    /// Wall time of the case \[s\] (in timings.csv, not in the row).
     pub wall_s: f64,
 }
 
 /// The CSV header.
-pub const HEADER: &str = "case,record,across,speed_kmh,pga_g,peak_D,peak_O,peak_U,peak_H_ratio,peak_carbody_acc_z_mps2,peak_carbody_acc_y_mps2,contact_loss_events,max_advisory,first_caution_s,first_service_brake_s,first_emergency_brake_s,legacy_pga_trigger_s,legacy_si_trigger_s,legacy_pga_mps2,legacy_si_cmps,entry_time_s,wall_s,lead_vs_pga_trigger_s,lead_vs_si_trigger_s";
+pub const HEADER: &str = "case,record,across,speed_kmh,pga_g,peak_D,peak_O,peak_U,peak_H_ratio,peak_carbody_acc_z_mps2,peak_carbody_acc_y_mps2,contact_loss_events,max_advisory,first_caution_s,first_service_brake_s,first_emergency_brake_s,legacy_pga_trigger_s,legacy_si_trigger_s,legacy_pga_mps2,legacy_si_cmps,entry_time_s,lead_vs_pga_trigger_s,lead_vs_si_trigger_s";
 
 /// An optional value as a CSV field (empty when absent).
 pub(super) fn optional(v: Option<f64>) -> String {
@@ -67,7 +69,6 @@ impl CaseRow {
         f.extend(self.legacy_trigger_s.iter().map(|v| optional(*v)));
         f.extend(self.legacy_values.iter().map(|v| format!("{v}")));
         f.push(format!("{}", self.entry_time_s));
-        f.push(format!("{}", self.wall_s));
         f.extend((0..2).map(|j| optional(self.lead_time_s(j))));
         f.join(",")
     }
@@ -79,7 +80,7 @@ impl CaseRow {
         if f.len() != expected {
             bail!("{} fields where the header has {expected}", f.len());
         }
-        // Fields 23 and 24 (the lead times) are derived from the others:
+        // Fields 22 and 23 (the lead times) are derived from the others:
         // recomputed, not read.
         let num = |i: usize| -> anyhow::Result<f64> {
             f[i].parse::<f64>()
@@ -106,7 +107,7 @@ impl CaseRow {
             legacy_trigger_s: [opt(16)?, opt(17)?],
             legacy_values: [num(18)?, num(19)?],
             entry_time_s: num(20)?,
-            wall_s: num(21)?,
+            wall_s: 0.0,
         })
     }
 
@@ -138,6 +139,37 @@ pub fn write(path: &Path, rows: &[CaseRow]) -> anyhow::Result<()> {
         text.push('\n');
     }
     std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// The header of timings.csv.
+const TIMINGS_HEADER: &str = "case,wall_s";
+
+/// Writes each row's case and wall time.
+pub fn write_timings(path: &Path, rows: &[CaseRow]) -> anyhow::Result<()> {
+    let mut text = format!("{TIMINGS_HEADER}\n");
+    for r in rows {
+        text.push_str(&format!("{},{}\n", r.case, r.wall_s));
+    }
+    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Sets the rows' wall times from a timings.csv (rows it does not name keep
+/// theirs); a missing file leaves them all.
+pub fn read_timings(path: &Path, rows: &mut [CaseRow]) -> anyhow::Result<()> {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Ok(());
+    };
+    for (i, line) in text.lines().enumerate().skip(1) {
+        let parsed = line
+            .split_once(',')
+            .and_then(|(c, w)| Some((c.parse::<usize>().ok()?, w.parse::<f64>().ok()?)));
+        let (case, wall) = parsed
+            .with_context(|| format!("{}: line {} is not case,wall_s", path.display(), i + 1))?;
+        if let Some(r) = rows.iter_mut().find(|r| r.case == case) {
+            r.wall_s = wall;
+        }
+    }
+    Ok(())
 }
 
 /// Reads a cases.csv, naming the file and line of a bad row.
@@ -179,7 +211,7 @@ mod tests {
             legacy_trigger_s: [Some(5.6), None],
             legacy_values: [1.96, 12.5],
             entry_time_s: 3.25,
-            wall_s: 0.41,
+            wall_s: 0.0,
         };
         let back = CaseRow::from_csv(&row.to_csv()).unwrap();
         assert_eq!(back, row);
