@@ -206,3 +206,167 @@ fn predict_summarises_the_four_deciders() {
     let err = String::from_utf8_lossy(&refused.stderr);
     assert!(err.contains("[brakes]"), "{err}");
 }
+
+/// `--shard auto` as two Slurm array tasks: each writes its own directory
+/// under --out; a task run again (a retry) replaces its directory whole;
+/// `merge` of the parent joins them into the whole matrix, and refuses a
+/// shard still being written, a shard missing a case and a shard of
+/// another matrix, each by name.
+#[test]
+fn auto_shards_replace_themselves_and_merge_refuses_partial_or_foreign_ones() {
+    let out = dir("campaign-auto");
+    let task = |id: &str, extra: &[&str]| {
+        let mut args = vec![
+            "campaign",
+            "--bridge",
+            "reduced-models/models/bridges/viaduct-10x32.toml",
+            "--train",
+            "reduced-models/models/trains/crh380a-8.toml",
+            "--records",
+            "data/ground-motions/fema-p695/farfield-06-RSN174.csv",
+            "--speeds",
+            "300",
+            "--shard",
+            "auto",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let o = Command::new(env!("CARGO_BIN_EXE_railquake"))
+            .args(&args)
+            .current_dir(root())
+            .env("SLURM_ARRAY_TASK_ID", id)
+            .env("SLURM_ARRAY_TASK_MIN", "0")
+            .env("SLURM_ARRAY_TASK_MAX", "1")
+            .output()
+            .unwrap();
+        ok(o)
+    };
+    task("0", &["--pga", "0.1,0.3"]);
+    task("1", &["--pga", "0.1,0.3"]);
+    task("1", &["--pga", "0.1,0.3"]);
+    let names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    let mut sorted = names.clone();
+    sorted.sort();
+    assert_eq!(sorted, ["shard-0001-of-0002", "shard-0002-of-0002"]);
+    let merged = dir("campaign-auto-merged");
+    let merge = |from: &Path| {
+        railquake(&[
+            "campaign",
+            "merge",
+            from.to_str().unwrap(),
+            "--out",
+            merged.to_str().unwrap(),
+        ])
+    };
+    ok(merge(&out));
+    assert_eq!(rows(&merged.join("cases.csv")).len(), 1 + 4);
+    let refused = |o: Output, says: &str| {
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(!o.status.success() && err.contains(says), "{says}: {err}");
+    };
+    // A shard being written (or killed while it was).
+    let partial = out.join("shard-0002-of-0002.partial-12345");
+    std::fs::create_dir_all(&partial).unwrap();
+    refused(
+        merge(&out),
+        "shard-0002-of-0002.partial-12345 is a shard still being written",
+    );
+    std::fs::remove_dir_all(&partial).unwrap();
+    // A shard that lost a case.
+    let second = out.join("shard-0002-of-0002/cases.csv");
+    let whole = std::fs::read_to_string(&second).unwrap();
+    let cut: Vec<&str> = whole.lines().take(2).collect();
+    std::fs::write(&second, cut.join("\n") + "\n").unwrap();
+    refused(
+        merge(&out),
+        "a partial or foreign shard: shard 2/2 takes 2 cases, it holds 1",
+    );
+    std::fs::write(&second, whole).unwrap();
+    // A shard of another matrix (another PGA list).
+    task("1", &["--pga", "0.1,0.2"]);
+    refused(merge(&out), "belongs to a different campaign");
+}
+
+/// `campaign plan --scheduler kubernetes` writes an Indexed Job of the
+/// asked completions, with JOB_COMPLETIONS for `--shard auto` and the
+/// campaign's own options, and its merge Job; the Slurm plan writes an
+/// array over the same tasks whose merge waits on it (afterok).
+#[test]
+fn plans_name_the_same_matrix_for_both_schedulers() {
+    let matrix = [
+        "--bridge",
+        "reduced-models/models/bridges/ss32.toml",
+        "--train",
+        "reduced-models/models/trains/manchester-8.toml",
+        "--records",
+        "data/ground-motions/fema-p695",
+        "--speeds",
+        "200",
+        "--pga",
+        "0.1,0.3",
+        "--modes",
+        "12",
+    ];
+    let plan = |scheduler: &str, out: &Path| {
+        let mut args = vec![
+            "campaign",
+            "plan",
+            "--scheduler",
+            scheduler,
+            "--tasks",
+            "4",
+            "--seconds-per-case",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+            "--",
+        ];
+        args.extend_from_slice(&matrix);
+        ok(railquake(&args))
+    };
+    let k8s = dir("plan-kubernetes");
+    let printed = plan("kubernetes", &k8s);
+    assert!(String::from_utf8_lossy(&printed.stdout).contains("8 cases in 4 tasks of at most 2"));
+    let job = std::fs::read_to_string(k8s.join("campaign-job.yaml")).unwrap();
+    for line in [
+        "completionMode: Indexed",
+        "completions: 4",
+        "parallelism: 4",
+        "- name: JOB_COMPLETIONS\n              value: \"4\"",
+        "\"campaign\", \"--shard\", \"auto\", \"--bridge\"",
+        "\"--pga\", \"0.1,0.3\"",
+    ] {
+        assert!(job.contains(line), "{line}: {job}");
+    }
+    let merge = std::fs::read_to_string(k8s.join("merge-job.yaml")).unwrap();
+    assert!(merge.contains("\"merge\", \"/data/shards\"") && !merge.contains("Indexed"));
+    let slurm = dir("plan-slurm");
+    plan("slurm", &slurm);
+    let array = std::fs::read_to_string(slurm.join("campaign.sbatch")).unwrap();
+    assert!(array.contains("#SBATCH --array=0-3") && array.contains("campaign --shard auto"));
+    // 2 cases of 2 s on one CPU, three times over, plus five minutes.
+    assert!(array.contains("#SBATCH --time=0:05:12"), "{array}");
+    let submit = std::fs::read_to_string(slurm.join("submit.sh")).unwrap();
+    assert!(submit.contains("--dependency=afterok:"));
+    // The plan sets --shard and --out itself.
+    let mut args = vec![
+        "campaign",
+        "plan",
+        "--scheduler",
+        "slurm",
+        "--tasks",
+        "2",
+        "--out",
+    ];
+    let again = dir("plan-refused");
+    args.push(again.to_str().unwrap());
+    args.extend_from_slice(&["--", "--shard", "1/2"]);
+    args.extend_from_slice(&matrix);
+    let o = railquake(&args);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("without --shard and --out"));
+}
