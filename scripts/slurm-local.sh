@@ -16,9 +16,20 @@ conf=$dir/slurm.conf
 socket=$dir/munge/munge.socket
 
 stop() {
+    # Jobs first, so that no job step outlives the cluster.
+    if [ -f "$conf" ] && command -v scancel >/dev/null; then
+        SLURM_CONF=$conf scancel --user="$(id -un)" 2>/dev/null || true
+    fi
     for pidfile in "$dir"/run/slurmd.pid "$dir"/run/slurmctld.pid "$dir"/munge/munged.pid; do
         [ -f "$pidfile" ] || continue
         pid=$(cat "$pidfile")
+        rm -f "$pidfile"
+        # Only this cluster's daemons: a stale pid file's number may be
+        # another process's now.
+        case "$(cat /proc/"$pid"/comm 2>/dev/null)" in
+            slurmd | slurmctld | munged) ;;
+            *) continue ;;
+        esac
         kill "$pid" 2>/dev/null || true
         # Wait for it to go (slurmctld saves its state first), then insist.
         for _ in $(seq 1 50); do
@@ -26,14 +37,23 @@ stop() {
             sleep 0.1
         done
         kill -9 "$pid" 2>/dev/null || true
-        rm -f "$pidfile"
     done
 }
 
 start() {
     if ! command -v slurmctld >/dev/null || ! command -v slurmd >/dev/null || ! command -v munged >/dev/null; then
+        if ! command -v apt-get >/dev/null; then
+            echo "slurm-wlm and munge are missing and there is no apt-get: install them (Debian: apt-get install slurm-wlm munge)" >&2
+            exit 1
+        fi
         sudo=""
-        [ "$(id -u)" = 0 ] || sudo=sudo
+        if [ "$(id -u)" != 0 ]; then
+            command -v sudo >/dev/null || {
+                echo "slurm-wlm and munge are missing: installing them needs root or sudo" >&2
+                exit 1
+            }
+            sudo=sudo
+        fi
         echo "installing slurm-wlm and munge (Debian packages)" >&2
         $sudo apt-get update -qq
         DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq slurm-wlm munge >/dev/null
@@ -52,17 +72,25 @@ start() {
     host=$(hostname -s)
     user=$(id -un)
     cpus=$(nproc)
-    memory=$(awk '/MemTotal/ {print int($2 / 1024) - 2048}' /proc/meminfo)
+    memory=$(awk '/MemTotal/ {m = int($2 / 1024) - 2048; if (m < 512) m = 512; print m}' /proc/meminfo)
+    ctld_port=${RAILQUAKE_SLURMCTLD_PORT:-16817}
+    slurmd_port=${RAILQUAKE_SLURMD_PORT:-16818}
+    for port in "$ctld_port" "$slurmd_port"; do
+        if (exec 3<>/dev/tcp/127.0.0.1/"$port") 2>/dev/null; then
+            echo "port $port is in use (another cluster?): set RAILQUAKE_SLURMCTLD_PORT and RAILQUAKE_SLURMD_PORT" >&2
+            exit 1
+        fi
+    done
     cat >"$conf" <<CONF
 ClusterName=railquake-local
-SlurmctldHost=$host
+SlurmctldHost=$host(127.0.0.1)
 SlurmUser=$user
 SlurmdUser=$user
 AuthType=auth/munge
 AuthInfo=socket=$socket
 CredType=cred/munge
-SlurmctldPort=${RAILQUAKE_SLURMCTLD_PORT:-16817}
-SlurmdPort=${RAILQUAKE_SLURMD_PORT:-16818}
+SlurmctldPort=$ctld_port
+SlurmdPort=$slurmd_port
 StateSaveLocation=$dir/state
 SlurmdSpoolDir=$dir/spool
 SlurmctldPidFile=$dir/run/slurmctld.pid
@@ -78,7 +106,7 @@ SelectType=select/cons_tres
 SelectTypeParameters=CR_Core
 ReturnToService=2
 MpiDefault=none
-NodeName=$host CPUs=$cpus RealMemory=$memory State=UNKNOWN
+NodeName=$host NodeAddr=127.0.0.1 CPUs=$cpus RealMemory=$memory State=UNKNOWN
 PartitionName=local Nodes=$host Default=YES MaxTime=INFINITE State=UP
 CONF
     export SLURM_CONF=$conf

@@ -268,13 +268,17 @@ fn auto_shards_replace_themselves_and_merge_refuses_partial_or_foreign_ones() {
         let err = String::from_utf8_lossy(&o.stderr).into_owned();
         assert!(!o.status.success() && err.contains(says), "{says}: {err}");
     };
-    // A shard being written (or killed while it was).
-    let partial = out.join("shard-0002-of-0002.partial-12345");
+    // A shard being written (or killed while it was), its finished
+    // directory not there: refused by name. Beside a finished one it is a
+    // leftover of a killed run, and ignored.
+    let partial = out.join("shard-0002-of-0002.partial-12345-1");
     std::fs::create_dir_all(&partial).unwrap();
-    refused(
-        merge(&out),
-        "shard-0002-of-0002.partial-12345 is a shard still being written",
-    );
+    ok(merge(&out));
+    let finished = out.join("shard-0002-of-0002");
+    let aside = dir("campaign-auto-aside");
+    std::fs::rename(&finished, &aside).unwrap();
+    refused(merge(&out), "shard-0002-of-0002 is missing");
+    std::fs::rename(&aside, &finished).unwrap();
     std::fs::remove_dir_all(&partial).unwrap();
     // A shard that lost a case.
     let second = out.join("shard-0002-of-0002/cases.csv");
@@ -350,6 +354,7 @@ fn plans_name_the_same_matrix_for_both_schedulers() {
     assert!(array.contains("#SBATCH --array=0-3") && array.contains("campaign --shard auto"));
     // 2 cases of 2 s on one CPU, three times over, plus five minutes.
     assert!(array.contains("#SBATCH --time=0:05:12"), "{array}");
+    assert!(array.contains("export RAILQUAKE_SHARDS=4"), "{array}");
     let submit = std::fs::read_to_string(slurm.join("submit.sh")).unwrap();
     assert!(submit.contains("--dependency=afterok:"));
     // The plan sets --shard and --out itself.

@@ -10,8 +10,9 @@
 //!
 //! Resources per task come from a measured cost: the plan runs the
 //! matrix's first case here and times it; a task's time limit is three
-//! times its share of cases at that cost plus five minutes, its memory
-//! twice this process's peak (at least 512 MiB).
+//! times its share of cases at that cost plus five minutes (per pod in
+//! Kubernetes), its memory twice this process's peak (at least 512 MiB)
+//! and 64 MiB for each further thread.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -129,6 +130,21 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<()> {
         bail!("--predict campaigns are not split into shards yet");
     }
     let sizing = size(args, run)?;
+    let shards = args.out.join("shards");
+    if std::fs::read_dir(&shards).is_ok_and(|mut d| d.next().is_some()) {
+        bail!(
+            "{} holds an earlier campaign's shards: remove it, or plan into another directory",
+            shards.display()
+        );
+    }
+    // #SBATCH lines take no quoting: a value with a space, a newline or a
+    // `%` (a Slurm file-name pattern) would break the script.
+    let plain = |v: &str| !v.chars().any(|c| c.is_whitespace() || c == '%');
+    let out_text = std::path::absolute(&args.out)?.display().to_string();
+    anyhow::ensure!(
+        plain(&out_text) && args.partition.as_deref().is_none_or(plain),
+        "--out and --partition must hold no spaces and no %: they go into #SBATCH lines"
+    );
     std::fs::create_dir_all(args.out.join("logs"))
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let out = std::path::absolute(&args.out)?;
@@ -200,7 +216,10 @@ fn size(args: &PlanArgs, run: &RunArgs) -> anyhow::Result<Sizing> {
     };
     let per_task = cases.len().div_ceil(args.tasks);
     let cpus = m.jobs.unwrap_or(1).max(1);
-    let memory_mib = (2.0 * peak_memory_mib().unwrap_or(256.0)).max(512.0).ceil() as u64;
+    // The model is shared by a task's threads; each further one adds an
+    // engine's state and a record's copy, well under 64 MiB.
+    let memory_mib = (2.0 * peak_memory_mib().unwrap_or(256.0)).max(512.0).ceil() as u64
+        + 64 * (m.jobs.unwrap_or(1).max(1) as u64 - 1);
     Ok(Sizing {
         cases: cases.len(),
         per_task,
@@ -252,12 +271,13 @@ fn slurm(args: &PlanArgs, out: &Path, z: &Sizing) -> anyhow::Result<Files> {
     );
     let _ = write!(
         array,
-        "# railquake campaign plan: {} cases in {} tasks of at most {}, {:.2} s per case ({}).\n# Each task is one shard (--shard auto reads SLURM_ARRAY_TASK_ID/_MIN/_MAX)\n# and replaces its own directory under {dir}/shards whole when it ends.\nset -euo pipefail\ncd {}\nexec {exe} campaign --shard auto {} --out {}/shards\n",
+        "# railquake campaign plan: {} cases in {} tasks of at most {}, {:.2} s per case ({}).\n# Each task is one shard (--shard auto reads SLURM_ARRAY_TASK_ID/_MIN/_MAX)\n# and replaces its own directory under {dir}/shards whole when it ends.\nset -euo pipefail\n# The shard count, so that a task resubmitted alone (sbatch --array=K) keeps its shard;\n# after that, submit merge.sbatch again.\nexport RAILQUAKE_SHARDS={}\ncd {}\nexec {exe} campaign --shard auto {} --out {}/shards\n",
         z.cases,
         args.tasks,
         z.per_task,
         z.seconds_per_case,
         if z.measured { "measured" } else { "given" },
+        args.tasks,
         quoted(&cwd),
         campaign_words(args, z.cpus).join(" "),
         quoted(&dir)
@@ -331,7 +351,7 @@ fn kubernetes(args: &PlanArgs, z: &Sizing) -> anyhow::Result<Files> {
         }
         let _ = write!(
             y,
-            "  activeDeadlineSeconds: {}\n  template:\n    spec:\n      restartPolicy: Never\n      containers:\n        - name: railquake\n          image: {}\n          command: [{}]\n",
+            "  template:\n    spec:\n      restartPolicy: Never\n      activeDeadlineSeconds: {}\n      containers:\n        - name: railquake\n          image: {}\n          command: [{}]\n",
             deadline.ceil() as u64,
             args.image,
             yaml_list(command)
@@ -349,7 +369,26 @@ fn kubernetes(args: &PlanArgs, z: &Sizing) -> anyhow::Result<Files> {
         );
         y
     };
-    let apply = "#!/bin/sh\n# Applies the Indexed Job, waits for every index to complete, then the merge.\nset -eu\ncd \"$(dirname \"$0\")\"\nkubectl apply -f campaign-job.yaml\nkubectl wait --for=condition=complete --timeout=-1s job/railquake-campaign\nkubectl apply -f merge-job.yaml\n".to_string();
+    let apply = [
+        "#!/bin/sh",
+        "# Runs the Indexed Job (an earlier one of the same name is deleted first),",
+        "# waits until it is Complete or Failed, and on Complete runs the merge.",
+        "set -eu",
+        "cd \"$(dirname \"$0\")\"",
+        "kubectl delete job railquake-campaign railquake-merge --ignore-not-found",
+        "kubectl apply -f campaign-job.yaml",
+        "while :; do",
+        "    state=$(kubectl get job railquake-campaign -o jsonpath='{.status.conditions[?(@.status==\"True\")].type}')",
+        "    case \"$state\" in",
+        "        *Complete*) break ;;",
+        "        *Failed*) echo \"railquake-campaign failed: kubectl describe job railquake-campaign\" >&2; exit 1 ;;",
+        "    esac",
+        "    sleep 10",
+        "done",
+        "kubectl apply -f merge-job.yaml",
+        "",
+    ]
+    .join("\n");
     Ok(vec![
         (
             "campaign-job.yaml",

@@ -1,7 +1,9 @@
 //! Which part of the matrix a run takes: `--shard i/n`, or `--shard auto`
 //! from the cluster scheduler's environment — a Slurm job array
-//! (`SLURM_ARRAY_TASK_ID` with `SLURM_ARRAY_TASK_MIN`/`_MAX`, or
-//! `_COUNT`), or a Kubernetes Indexed Job (`JOB_COMPLETION_INDEX` with the
+//! (`SLURM_ARRAY_TASK_ID` with the count in `RAILQUAKE_SHARDS`, which the
+//! job script of `campaign plan` exports so that a task resubmitted alone
+//! (`sbatch --array=K`) keeps its shard; without it, with
+//! `SLURM_ARRAY_TASK_MIN`/`_MAX` or `_COUNT`), or a Kubernetes Indexed Job (`JOB_COMPLETION_INDEX` with the
 //! completions count in `JOB_COMPLETIONS`, which the manifest of
 //! `campaign plan` sets). Shard k of n takes the cases whose index is
 //! k mod n.
@@ -72,6 +74,10 @@ fn from_scheduler(env: impl Fn(&str) -> Option<String>) -> anyhow::Result<Shard>
         (None, None) => bail!(
             "--shard auto: neither SLURM_ARRAY_TASK_ID (a Slurm job array) nor JOB_COMPLETION_INDEX (a Kubernetes Indexed Job) is set; give --shard i/n"
         ),
+        (Some(id), None) if env("RAILQUAKE_SHARDS").is_some() => {
+            let count = number("RAILQUAKE_SHARDS")?.unwrap_or(0);
+            (id, count)
+        }
         (Some(id), None) => {
             if let Some(step) = number("SLURM_ARRAY_TASK_STEP")?.filter(|s| *s != 1) {
                 bail!("--shard auto: the array's step is {step}; submit it with step 1 (--array=0-N)");
@@ -164,6 +170,24 @@ mod tests {
             parse("auto", env(&only_count)).unwrap(),
             Shard { index: 1, count: 2 }
         );
+    }
+
+    /// A task resubmitted alone (`sbatch --array=2`: MIN = MAX = 2) keeps
+    /// its shard by the plan's RAILQUAKE_SHARDS.
+    #[test]
+    fn a_task_resubmitted_alone_keeps_its_shard() {
+        let vars = [
+            ("SLURM_ARRAY_TASK_ID", "2"),
+            ("SLURM_ARRAY_TASK_MIN", "2"),
+            ("SLURM_ARRAY_TASK_MAX", "2"),
+            ("RAILQUAKE_SHARDS", "4"),
+        ];
+        assert_eq!(
+            parse("auto", env(&vars)).unwrap(),
+            Shard { index: 2, count: 4 }
+        );
+        let beyond = [("SLURM_ARRAY_TASK_ID", "4"), ("RAILQUAKE_SHARDS", "4")];
+        assert!(parse("auto", env(&beyond)).is_err());
     }
 
     #[test]
