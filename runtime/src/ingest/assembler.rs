@@ -9,7 +9,9 @@
 //! missing indices), one that starts before it repeats samples (dropped).
 //! A channel that has delivered nothing for `max_skew_s` while another ran
 //! on is missing: the others' samples older than that bound are dropped, so
-//! the memory and the wait stay bounded.
+//! the memory and the wait stay bounded. A record that starts more than the
+//! bound before where its channel should continue means the earlier ones
+//! were dated wrongly: the channel starts again from it.
 
 use std::collections::VecDeque;
 
@@ -53,6 +55,16 @@ pub enum Note {
     },
     /// A channel index outside 0..3 (the record is dropped).
     Channel(usize),
+    /// The channel's record starts more than the skew bound before where
+    /// it should continue: its earlier records were dated wrongly (a
+    /// record from the future). Its pending samples are let go and it
+    /// continues from this record.
+    TimeJump {
+        /// The channel.
+        channel: usize,
+        /// How far back \[samples\].
+        samples: i64,
+    },
 }
 
 /// Rates above this are refused as impossible for a strong-motion station
@@ -132,6 +144,15 @@ impl Assembler {
         let first = ((r.start_s - self.origin_s) * rate).round() as i64;
         self.first = Some(self.first.map_or(first, |f| f.min(first)));
         let mut skip = 0;
+        let bound = (self.max_skew_s * rate).ceil() as i64;
+        if let Some(expected) = self.next[r.channel].filter(|e| first < e - bound) {
+            notes.push(Note::TimeJump {
+                channel: r.channel,
+                samples: expected - first,
+            });
+            self.queues[r.channel].clear();
+            self.next[r.channel] = None;
+        }
         if let Some(expected) = self.next[r.channel] {
             if first > expected {
                 notes.push(Note::Gap {
@@ -262,6 +283,36 @@ mod tests {
             ]
         );
         assert_eq!(out.iter().map(|(k, _)| *k).collect::<Vec<_>>(), vec![0, 1]);
+    }
+
+    /// A record dated an hour ahead (a bad clock) makes the other channels
+    /// look behind and lets their pending samples go; the channel's next,
+    /// correct record jumps back, is named, and the stream merges again.
+    #[test]
+    fn a_record_from_the_future_does_not_stall_its_channel() {
+        let mut a = Assembler::new(1.0, None);
+        let (mut out, mut notes) = (Vec::new(), Vec::new());
+        let ones = [1.0; 10];
+        for c in 0..3 {
+            a.push(&rec(c, 0.0, &ones), &mut out, &mut notes);
+        }
+        assert_eq!(out.len(), 10);
+        a.push(&rec(0, 3600.0, &ones), &mut out, &mut notes);
+        for c in 0..3 {
+            a.push(&rec(c, 0.1, &ones), &mut out, &mut notes);
+        }
+        assert!(
+            notes.contains(&Note::TimeJump {
+                channel: 0,
+                samples: 360_000
+            }),
+            "{notes:?}"
+        );
+        a.push(&rec(1, 0.2, &ones), &mut out, &mut notes);
+        a.push(&rec(2, 0.2, &ones), &mut out, &mut notes);
+        a.push(&rec(0, 0.2, &ones), &mut out, &mut notes);
+        assert_eq!(out.last().map(|(k, _)| *k), Some(29), "{out:?}");
+        assert_eq!(a.missing(), 0);
     }
 
     /// A silent channel is named once the others are the skew bound ahead,

@@ -215,6 +215,7 @@ impl Ingest {
                 self.counters.duplicate_samples += samples.unsigned_abs();
                 self.flags.event(health::DUPLICATE);
             }
+            Note::TimeJump { .. } => self.flags.event(health::GAP),
             Note::Rate { .. } | Note::Channel(_) => {
                 self.counters.refused_records += 1;
                 self.flags.event(health::BAD_RATE);
