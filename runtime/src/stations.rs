@@ -84,11 +84,6 @@ impl StationSet {
         j == self.active
     }
 
-    /// The station in use.
-    pub fn active_id(&self) -> u32 {
-        self.feeds[self.active].id
-    }
-
     /// The next sequence number expected from the station in use.
     pub fn next_sequence(&mut self) -> &mut Option<u64> {
         &mut self.feeds[self.active].next_sequence
@@ -176,7 +171,7 @@ mod tests {
         assert_eq!((switch.from, switch.to), (1, 2));
         assert_eq!(switch.held.len(), 3);
         assert_eq!(*s.next_sequence(), Some(0));
-        assert!(s.is_active(1) && s.active_id() == 2);
+        assert!(s.is_active(1) && !s.is_active(0));
         s.arrived(0, &packet(1, 3));
         assert_eq!(s.fail_over(), None, "2 is healthy: it stays");
         s.health(1, crate::ingest::health::GAP);

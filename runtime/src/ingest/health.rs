@@ -53,37 +53,35 @@ pub fn flag_text(flags: u32) -> String {
     }
 }
 
-/// Conditions in force and events not yet reported.
+/// Conditions in force and events not yet reported, as the flags the next
+/// report carries (the two kinds are disjoint bits: [`EVENTS`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct HealthFlags {
-    conditions: u32,
-    events: u32,
-}
+pub struct HealthFlags(u32);
 
 impl HealthFlags {
     /// Sets or clears a condition bit.
     pub fn set_condition(&mut self, bit: u32, on: bool) {
         if on {
-            self.conditions |= bit;
+            self.0 |= bit;
         } else {
-            self.conditions &= !bit;
+            self.0 &= !bit;
         }
     }
 
     /// Records an event bit until the next report.
     pub fn event(&mut self, bit: u32) {
-        self.events |= bit;
+        self.0 |= bit;
     }
 
     /// What the next report says, without clearing it.
     pub fn peek(&self) -> u32 {
-        self.conditions | self.events
+        self.0
     }
 
     /// What the next report says; its events are cleared.
     pub fn report(&mut self) -> u32 {
-        let flags = self.peek();
-        self.events = 0;
+        let flags = self.0;
+        self.0 &= !EVENTS;
         flags
     }
 }
