@@ -1,5 +1,5 @@
-//! The whole ingest chain over a real SeedLink server (README, "Seismometer
-//! streams"): `seedlink-source` streams FEMA far-field 06 as station
+//! The whole ingest chain over a real SeedLink server (docs/ground-motion-input.md,
+//! "Streams"): `seedlink-source` streams FEMA far-field 06 as station
 //! XX.BRG1 would — counts, digitiser offsets, 512-byte Steim-2 records —
 //! and `ingest` → `serve` → `monitor` run as their own processes over
 //! iceoryx2. The advisories must be `simulate`'s on the processed record

@@ -63,8 +63,8 @@ fn reduced_model_is_within_the_stated_tolerances_of_the_full_model() {
             assert!(b > 0.05, "{key}: the full model barely moved ({b})");
             // 2 % relative: the accuracy the reduced model is held to against
             // independent references; 60 modes measured within 0.5 % of the
-            // full model on six far-field records (README, "Reduced against
-            // full"). An absolute band would pass a 40 % error on D = 0.05.
+            // full model on six far-field records (docs/verification.md). An
+            // absolute band would pass a 40 % error on D = 0.05.
             let ok = (a / b - 1.0).abs() <= 0.02;
             assert!(ok, "{}: {key} reduced {a} full {b}", c["record"]);
         }

@@ -1,4 +1,4 @@
-//! The braking-advisory state machine (README, "The core engine").
+//! The braking-advisory state machine (docs/engine.md).
 //!
 //! Each step the engine assesses the indicators as fractions of their limits.
 //! The target level is `EmergencyBrake` at or above `emergency` × limit,

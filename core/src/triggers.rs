@@ -1,5 +1,5 @@
 //! Online ground-motion triggers of today's warning systems, computed beside
-//! the physics for comparison (README, "The core engine"):
+//! the physics for comparison (docs/engine.md):
 //! - PGA of the horizontal vector, max_t √(a_x² + a_y²);
 //! - railway SI = (1/2.4) ∫ PSV(T, ζ = 0.2) dT over 0.1–2.5 s in cm/s (Housner's
 //!   spectrum intensity / 2.4), with PSV = ω · max_t |u(t)| of a bank of

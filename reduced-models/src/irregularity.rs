@@ -1,4 +1,4 @@
-//! Random track irregularities from power spectral densities (README, "Reference data"),
+//! Random track irregularities from power spectral densities (docs/reference-data.md),
 //! synthesised by the spectral representation with seeded random phases.
 //!
 //! Spectra are one-sided in the angular wavenumber Ω \[rad/m\]: the variance
@@ -114,7 +114,7 @@ pub struct Synthesis {
 
 impl Synthesis {
     /// The track of a bridge of `bridge_length` and `approach` metres on each
-    /// side, sampled every 0.25 m over wavelengths 1–120 m (README, "Reference data"), with a
+    /// side, sampled every 0.25 m over wavelengths 1–120 m (docs/reference-data.md), with a
     /// 20 m taper.
     pub fn for_bridge(bridge_length: f64, approach: f64, seed: u64) -> Self {
         Self {

@@ -1,4 +1,4 @@
-//! The model package writer (README, "Model package"). The layout lives in
+//! The model package writer (docs/package-format.md). The layout lives in
 //! `railquake_core::package::format`; this module only fills it, and the
 //! core's reader validates what it writes (tests parse every package built).
 

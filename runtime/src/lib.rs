@@ -1,6 +1,6 @@
 //! # railquake-runtime
 //!
-//! The trackside runtime (README, "Runtime"), over iceoryx2 shared memory; it
+//! The trackside runtime (docs/services.md), over iceoryx2 shared memory; it
 //! depends on the core, never on the rom.
 //! - [`payload`]: the `#[repr(C)]` packets (ground, train state, advisory)
 //!   and their validation;

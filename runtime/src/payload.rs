@@ -1,4 +1,4 @@
-//! The shared-memory payloads (README, "Runtime"): `#[repr(C)]`, self-contained
+//! The shared-memory payloads (docs/services.md): `#[repr(C)]`, self-contained
 //! (no pointers), ZeroCopySend, and validated before anything reaches the
 //! core.
 

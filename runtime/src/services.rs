@@ -1,4 +1,4 @@
-//! The iceoryx2 services (README, "Runtime"): each stream is a publish–subscribe
+//! The iceoryx2 services (docs/services.md): each stream is a publish–subscribe
 //! service paired with an event service of the same name, so that a reader
 //! blocks on a WaitSet (with a deadline) instead of polling.
 //!

@@ -267,8 +267,7 @@ const LEAD_S: f64 = 10.0;
 /// Record seconds per wall second.
 const SPEEDUP: f64 = 2.0;
 /// The look-ahead's wall-time budget \[s\]: with the whole train on the
-/// bridge a member costs about a second of one core (README,
-/// "Predictive advisories"), so the default 1 s allows too few; 4 s at
+/// bridge a member costs about a second of one core (docs/performance.md), so the default 1 s allows too few; 4 s at
 /// twice real time is 8 s of record, within the forecast's 10 s lead.
 const BUDGET_S: f64 = 4.0;
 /// The bridge's forecast site.

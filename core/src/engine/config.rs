@@ -37,7 +37,7 @@ const G: f64 = 9.80665;
 pub const MAX_DT: f64 = 0.25 / crate::standards::lowpass::EN14363_CUTOFF_HZ;
 
 impl EngineConfig {
-    /// Defaults (README, "The core engine") with the package's limits: dt = 1 ms, 40 gal,
+    /// Defaults (docs/engine.md) with the package's limits: dt = 1 ms, 40 gal,
     /// 18 cm/s, gaps over 0.5 s are time jumps, faults hold 2 s, coupling
     /// tolerance 1e-8 in at most 50 iterations, samples beyond 4 g (a
     /// strong-motion sensor's common full scale) implausible.

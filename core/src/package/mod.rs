@@ -1,4 +1,4 @@
-//! The model package reader (README, "Model package"): zero-copy over a `&[u8]`, no
+//! The model package reader (docs/package-format.md): zero-copy over a `&[u8]`, no
 //! alignment assumptions (every value is read with `from_le_bytes`), validated
 //! completely once in [`ModelPackage::parse`]. After a successful parse every
 //! accessor is a bounds-checked read that cannot fail for an index below the

@@ -1,5 +1,5 @@
 //! Zero-copy view of one vehicle type in a package: the partitioned matrices of
-//! (README, "How the full-order model is built") over [free DOFs; track-following DOFs], with three track DOFs
+//! (docs/full-order-model.md) over [free DOFs; track-following DOFs], with three track DOFs
 //! (Y, Z, Θ at the contact reference point) per track-following body.
 
 use core::cmp::Ordering::{Equal, Greater, Less};

@@ -1,4 +1,4 @@
-//! The bridge description read from TOML (README, "How the full-order model is built"). Every quantity is SI.
+//! The bridge description read from TOML (docs/full-order-model.md). Every quantity is SI.
 //! `validate` checks the description before any matrix is built, so a bad
 //! file is reported by field name rather than as a singular matrix.
 

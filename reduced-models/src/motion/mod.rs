@@ -1,4 +1,4 @@
-//! Ground-motion tools (README, "Ground motions"): one uniformly sampled component of
+//! Ground-motion tools (docs/ground-motions.md): one uniformly sampled component of
 //! an accelerogram and what is done to it offline.
 //! - [`baseline`]: polynomial detrend and the zero-phase Butterworth
 //!   high-pass filter, before integrating;

@@ -1,4 +1,4 @@
-//! Assembly of a multibody vehicle into partitioned matrices (README, "How the full-order model is built").
+//! Assembly of a multibody vehicle into partitioned matrices (docs/full-order-model.md).
 //!
 //! Every body gets six coordinates [u; θ] at its reference point (its CG, or
 //! for a track-following body the contact reference point at rail level
