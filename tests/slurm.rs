@@ -1,10 +1,14 @@
-//! A campaign on a real Slurm cluster (README, "Campaigns on a cluster"):
+//! A campaign on a real Slurm cluster (docs/campaigns.md, "Campaigns on a cluster"):
 //! `scripts/slurm-local.sh` installs Debian's slurm-wlm and munge when
 //! missing and starts a one-node cluster on this machine; `campaign plan
 //! --scheduler slurm` writes the array and its merge; `submit.sh` submits
 //! them through `sbatch` (the merge `afterok` on the array); and the merged
 //! cases.csv must be byte for byte that of a single-process `campaign` of
 //! the same matrix.
+//!
+//! It installs Debian packages and runs their daemons, which needs root, so
+//! `cargo test` reports it ignored with that reason; `.ci/run` (as root)
+//! runs it with `cargo test --release --test slurm -- --ignored`.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -80,6 +84,7 @@ impl Drop for Cluster {
 }
 
 #[test]
+#[ignore = "needs root: installs slurm-wlm and munge (apt-get) and runs their daemons; .ci/run runs it"]
 fn a_slurm_array_campaign_merges_into_the_single_process_one() {
     let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join("slurm");
     let _ = std::fs::remove_dir_all(&tmp);

@@ -356,11 +356,17 @@ fn frame(
 /// Packets, latency, gaps, reconnections and the state, on one line.
 fn status_line(ingest: &Ingest, h: &StationHealthPacket) -> String {
     let c = ingest.counters();
+    // The health packet's latency is NaN until a record has arrived.
+    let latency = if h.latency_s.is_finite() {
+        format!("{:.3} s", h.latency_s)
+    } else {
+        "none (no record yet)".to_string()
+    };
     format!(
-        "{} records, {} packets; latency {:.3} s; gaps {} samples; corrupt {}; refused {}; duplicates {}; reconnects {}; {}",
+        "{} records, {} packets; latency {}; gaps {} samples; corrupt {}; refused {}; duplicates {}; reconnects {}; {}",
         c.records,
         c.packets,
-        h.latency_s,
+        latency,
         c.gap_samples,
         c.corrupt_records,
         c.refused_records,

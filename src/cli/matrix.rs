@@ -73,12 +73,15 @@ impl MatrixArgs {
     /// The reduced model of the matrix.
     pub fn reduced_model(&self) -> anyhow::Result<ReducedModel> {
         let (bridge, train) = self.checked()?;
-        ReducedModel::build(bridge, train, (&self.basis, self.dt), &self.track)
+        let model = ReducedModel::build(bridge, train, (&self.basis, self.dt), &self.track)?;
+        super::check_speeds(&model.train, &self.speeds)?;
+        Ok(model)
     }
 }
 
 /// Records named on the command line: files as given, directories expanded
-/// to their .csv / .at2 / .v2 files, sorted.
+/// to their .csv / .at2 / .v2 files, sorted; a directory's `INDEX.csv` (the
+/// record set's index, data/ground-motions/PROVENANCE.md) is not a record.
 pub fn record_files(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     for p in inputs {
@@ -86,6 +89,7 @@ pub fn record_files(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
             let mut found: Vec<PathBuf> = std::fs::read_dir(p)
                 .with_context(|| format!("cannot list {}", p.display()))?
                 .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|f| f.file_name().is_some_and(|n| n != "INDEX.csv"))
                 .filter(|f| {
                     f.extension().and_then(|x| x.to_str()).is_some_and(|x| {
                         ["csv", "at2", "v2", "v2c"]

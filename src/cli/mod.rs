@@ -189,6 +189,22 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
+/// Refuses a speed the train is not stated for (above its `max_speed_kmh`),
+/// or says that the speeds are taken as given when it states none.
+fn check_speeds(train: &railquake_rom::vehicle::Train, speeds_kmh: &[f64]) -> anyhow::Result<()> {
+    let mut stated = true;
+    for &v in speeds_kmh {
+        stated &= train.check_speed(v)?;
+    }
+    if !stated {
+        eprintln!(
+            "note: train {} states no max_speed_kmh; {speeds_kmh:?} km/h taken as given",
+            train.spec.name
+        );
+    }
+    Ok(())
+}
+
 /// Reads a bridge TOML into a model, naming the file on error.
 fn load_bridge(path: &std::path::Path) -> anyhow::Result<railquake_rom::bridge::BridgeModel> {
     use anyhow::Context;

@@ -197,6 +197,7 @@ pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
     let mut trains = Vec::new();
     for b in &cfg.bridges {
         let train = Train::load(&base.join(&b.train))?;
+        super::check_speeds(&train, &[b.speed_kmh])?;
         let bytes = match (&b.bridge, &b.package) {
             (Some(bridge), None) => {
                 let t = std::fs::read_to_string(base.join(bridge))

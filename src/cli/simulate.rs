@@ -162,6 +162,7 @@ const DEFAULT_DT: f64 = 1e-3;
 /// Runs the command.
 pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let train = Train::load(&args.train)?;
+    super::check_speeds(&train, &[args.speed])?;
     let (bridge_toml, bytes) = load_package(args, &train)?;
     let pkg =
         ModelPackage::parse(&bytes).map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;

@@ -63,13 +63,13 @@ fn whole(x: &[f64], n: usize) -> Vec<f64> {
 #[derive(Debug, thiserror::Error)]
 pub enum FullError {
     /// As for the core engine.
-    #[error("{0}")]
+    #[error(transparent)]
     Engine(#[from] EngineError),
     /// K̂ of the bridge is not positive definite.
     #[error("the bridge's Newmark matrix is not positive definite (column {0})")]
     Bridge(usize),
     /// A vehicle cannot run on nonlinear contact.
-    #[error("{0}")]
+    #[error(transparent)]
     Contact(#[from] ContactVehicleError),
     /// The package prescribes the wheelsets' hunting, which the nonlinear
     /// contact produces itself.

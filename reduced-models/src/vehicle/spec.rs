@@ -1,4 +1,4 @@
-//! Vehicle and train descriptions read from TOML (README, "How the full-order model is built").
+//! Vehicle and train descriptions read from TOML (docs/full-order-model.md).
 //!
 //! Vehicle frame: x forward from the vehicle's centre, y to the left, z up
 //! from the top of the rail (or the road surface). Every body is rigid; its
@@ -160,6 +160,10 @@ pub struct TrainSpec {
     /// The train's brakes (needed for any action but running on).
     #[serde(default)]
     pub brakes: Option<BrakesSpec>,
+    /// The highest speed the train is stated for \[km/h\]: a run above it
+    /// is refused ([`crate::vehicle::Train::check_speed`]).
+    #[serde(default)]
+    pub max_speed_kmh: Option<f64>,
 }
 
 /// `[brakes]` of a train TOML.

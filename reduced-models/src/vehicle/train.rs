@@ -10,12 +10,13 @@ use railquake_core::engine::Brakes;
 #[derive(Debug, thiserror::Error)]
 pub enum TrainError {
     /// A file could not be read.
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}: {cause}")]
     Io {
         /// The file.
         path: PathBuf,
-        /// Why.
-        source: std::io::Error,
+        /// Why; in the message, not the error's source, so that a printed
+        /// chain names it once.
+        cause: std::io::Error,
     },
     /// The train TOML is malformed.
     #[error("{path}: {reason}")]
@@ -47,13 +48,24 @@ pub enum TrainError {
         /// Its value.
         value: f64,
     },
+    /// A run is asked above the train's stated maximum speed, or at a
+    /// speed that is not a number not below zero.
+    #[error("train {train}: a speed of {speed_kmh} km/h is outside 0..={max_kmh} km/h (its max_speed_kmh)")]
+    Speed {
+        /// The train's name.
+        train: String,
+        /// The speed asked \[km/h\].
+        speed_kmh: f64,
+        /// The train's stated maximum \[km/h\].
+        max_kmh: f64,
+    },
     /// A vehicle file is invalid.
-    #[error("{path}: {source}")]
+    #[error("{path}: {cause}")]
     Vehicle {
         /// The file.
         path: PathBuf,
-        /// Why.
-        source: VehicleError,
+        /// Why; in the message, not the error's source (as `Io`).
+        cause: VehicleError,
     },
 }
 
@@ -110,22 +122,22 @@ fn brakes_of(b: &BrakesSpec, path: &Path) -> Result<Brakes, TrainError> {
 
 /// Reads and assembles a vehicle TOML file.
 pub fn load_vehicle(path: &Path) -> Result<VehicleModel, TrainError> {
-    let text = std::fs::read_to_string(path).map_err(|source| TrainError::Io {
+    let text = std::fs::read_to_string(path).map_err(|cause| TrainError::Io {
         path: path.into(),
-        source,
+        cause,
     })?;
-    VehicleModel::from_toml(&text).map_err(|source| TrainError::Vehicle {
+    VehicleModel::from_toml(&text).map_err(|cause| TrainError::Vehicle {
         path: path.into(),
-        source,
+        cause,
     })
 }
 
 impl Train {
     /// Reads a train TOML and the vehicle files it names (relative to it).
     pub fn load(path: &Path) -> Result<Self, TrainError> {
-        let text = std::fs::read_to_string(path).map_err(|source| TrainError::Io {
+        let text = std::fs::read_to_string(path).map_err(|cause| TrainError::Io {
             path: path.into(),
-            source,
+            cause,
         })?;
         let spec: TrainSpec = toml::from_str(&text).map_err(|e| TrainError::Toml {
             path: path.into(),
@@ -172,6 +184,22 @@ impl Train {
         })
     }
 
+    /// Whether the train may run at `speed_kmh`: refused (typed) above its
+    /// stated `max_speed_kmh` or when not a number ≥ 0. Returns `false`
+    /// when the train states no maximum, so that the caller says what it
+    /// assumes.
+    pub fn check_speed(&self, speed_kmh: f64) -> Result<bool, TrainError> {
+        let max_kmh = self.spec.max_speed_kmh.unwrap_or(f64::INFINITY);
+        if !(speed_kmh.is_finite() && (0.0..=max_kmh).contains(&speed_kmh)) {
+            return Err(TrainError::Speed {
+                train: self.spec.name.clone(),
+                speed_kmh,
+                max_kmh,
+            });
+        }
+        Ok(self.spec.max_speed_kmh.is_some())
+    }
+
     /// Total mass \[kg\].
     pub fn total_mass(&self) -> f64 {
         self.cars
@@ -206,5 +234,37 @@ impl Train {
     /// Length from the head to the tail \[m\].
     pub fn length(&self) -> f64 {
         self.cars.iter().map(|c| c.length).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Regression: a missing train file printed its cause twice through a
+    /// chain ("…: No such file or directory (os error 2): No such file or
+    /// directory (os error 2)"), once in the message and once as the source.
+    #[test]
+    fn a_missing_train_file_names_its_cause_once() {
+        let err = Train::load(Path::new("no-such-train.toml")).unwrap_err();
+        let message = err.to_string();
+        assert!(
+            message.starts_with("cannot read no-such-train.toml: "),
+            "{message}"
+        );
+        assert!(std::error::Error::source(&err).is_none(), "{message}");
+    }
+
+    /// Regression: `simulate --speed 2000` ran a CRH380A at 2000 km/h
+    /// without a word.
+    #[test]
+    fn a_speed_beyond_the_stated_maximum_is_refused() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/trains/crh380a-8.toml");
+        let train = Train::load(&path).unwrap();
+        assert!(train.check_speed(380.0).unwrap());
+        let err = train.check_speed(2000.0).unwrap_err();
+        assert!(err.to_string().contains("2000 km/h"), "{err}");
+        assert!(train.check_speed(-1.0).is_err());
+        assert!(train.check_speed(f64::NAN).is_err());
     }
 }
