@@ -26,7 +26,7 @@ fn tempdir(name: &str) -> PathBuf {
 }
 
 const RECORD: &str = "data/ground-motions/fema-p695/farfield-06-RSN174.csv";
-const STATION: &str = "reduced-models/tests/data/station-brg1.toml";
+const STATION: &str = "runtime/tests/data/station-brg1.toml";
 /// Record seconds per wall second: the 39 s record in under 5 s.
 const SPEEDUP: &str = "8";
 

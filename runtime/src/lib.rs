@@ -14,6 +14,9 @@
 //! - [`lookahead`]: the look-ahead ensembles behind predictive advisories;
 //! - [`predictive`]: a bridge's forecast, its background look-ahead and how
 //!   the outlook joins the reactive advisory;
+//! - [`seedlink`]: a station's SeedLink connection on its own thread;
+//! - [`seismic`]: miniSEED records and station metadata (StationXML or
+//!   TOML), for the stream and for files;
 //! - [`stations`]: the stations feeding a bridge, the one in use and its
 //!   standbys;
 //! - [`monitor`]: the advisory subscriber and its timeline.
@@ -27,6 +30,8 @@ pub mod payload;
 pub mod placement;
 pub mod predictive;
 pub mod replay;
+pub mod seedlink;
+pub mod seismic;
 pub mod services;
 pub mod shutdown;
 pub mod stations;

@@ -28,12 +28,12 @@ use railquake_runtime::placement::{fifo_priority, pin_current_thread};
 use railquake_runtime::services::{node, quiet_logs, Names, Receiver, Sender};
 use serde_json::json;
 
-use railquake_rom::motion::station::Station;
+use railquake_runtime::seismic::station::Station;
 
-use super::ingest::{link_config, new_ingest, pump, Outputs};
 use super::record::{ground_motion, parse_components, read_samples, read_station};
-use super::seedlink_link;
 use super::seedlink_source::encode_records;
+use railquake_runtime::ingest::pump::{pump, station_ingest, Outputs};
+use railquake_runtime::seedlink::{self, LinkConfig};
 
 /// Options of `latency`.
 #[derive(Debug, clap::Args)]
@@ -194,7 +194,7 @@ impl SeedLinkFeed {
             runtime,
             store,
             address,
-            station: read_station(&bundled("reduced-models/tests/data/station-brg1.toml"))?,
+            station: read_station(&bundled("runtime/tests/data/station-brg1.toml"))?,
             epoch_ns: SystemTime::now().duration_since(UNIX_EPOCH)?.as_nanos() as i64,
         })
     }
@@ -245,17 +245,18 @@ fn run_ingest(
     stop: &AtomicBool,
 ) -> anyhow::Result<()> {
     let station = feed.station.clone();
-    let mut ingest = new_ingest(&station, 1, 0.0, (samples_per_packet, 2.0, 10.0), None)?;
-    let link = link_config(&feed.address, &station, Vec::new(), Duration::from_secs(30));
+    let mut ingest = station_ingest(&station, 1, 0.0, (samples_per_packet, 2.0, 10.0), None)?;
+    let link =
+        LinkConfig::for_station(&feed.address, &station, Vec::new(), Duration::from_secs(30));
     let (tx, rx) = std::sync::mpsc::channel();
     // Blocked on its socket, the connection thread ends with the process.
-    std::thread::spawn(move || seedlink_link::run(&link, &tx));
+    std::thread::spawn(move || seedlink::run(&link, &tx));
     let n = node("railquake-latency-ingest")?;
     let out = Outputs {
         ground: Sender::open(&n, &names.ground(1))?,
         health: Sender::open(&n, &names.health(1))?,
     };
-    pump(&mut ingest, &station, &rx, &out, stop, |_, _| {}, |_| {})?;
+    pump(&mut ingest, &station, &rx, &out, stop, |_| {})?;
     Ok(())
 }
 

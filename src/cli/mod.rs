@@ -17,7 +17,6 @@ mod parts;
 mod progress;
 mod record;
 mod scenario;
-mod seedlink_link;
 mod seedlink_source;
 mod simulate;
 mod spectrum;

@@ -7,8 +7,8 @@ use std::path::Path;
 use anyhow::{bail, Context};
 use railquake_core::offset::{OffsetConfig, OffsetFilter};
 use railquake_core::records::{Format, RecordReader, Sample, Units, G};
-use railquake_rom::motion::miniseed;
-use railquake_rom::motion::station::Station;
+use railquake_runtime::seismic::miniseed;
+use railquake_runtime::seismic::station::Station;
 
 /// A ground-motion history in track axes \[s, m/s²\].
 #[derive(Clone, Debug, Default)]

@@ -17,7 +17,7 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use anyhow::{bail, Context};
 use miniseed_rs::{encode, EncodingFormat, MseedRecord, Samples};
-use railquake_rom::motion::miniseed::nano_time;
+use railquake_runtime::seismic::miniseed::nano_time;
 use seedlink_rs_server::{SeedLinkServer, ServerConfig};
 
 use super::parts::{stop_after, stop_on_signals};

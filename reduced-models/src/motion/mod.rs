@@ -18,10 +18,8 @@
 pub mod baseline;
 pub mod integrate;
 pub mod intensity;
-pub mod miniseed;
 pub mod scale;
 pub mod spectrum;
-pub mod station;
 pub mod stochastic;
 
 /// What is wrong with an accelerogram.

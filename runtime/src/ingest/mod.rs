@@ -7,11 +7,12 @@
 //!
 //! Times in the ground packets are seconds since the station's first sample
 //! (the engine's clock starts there); the health reports carry wall time.
-//! Nothing here touches the network: the SeedLink client feeds it decoded
-//! records and connection events.
+//! [`Ingest`] does not touch the network: [`pump`] feeds it the records and
+//! connection events of a SeedLink connection thread ([`crate::seedlink`]).
 
 pub mod assembler;
 pub mod health;
+pub mod pump;
 
 use railquake_core::offset::{OffsetConfig, OffsetFilter};
 use railquake_core::rotation::TrackRotation;

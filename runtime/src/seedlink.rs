@@ -1,4 +1,5 @@
-//! The SeedLink connection of `ingest`, on its own thread: connects,
+//! A station's SeedLink connection, on its own thread (a current-thread
+//! tokio runtime inside it, so the rest of the runtime stays synchronous): connects,
 //! selects the station's channels, streams, and on any loss reconnects with
 //! a growing back-off, resuming from the last sequence number it passed on.
 //! Frames go to the ingest thread over a channel with their arrival time;
@@ -49,6 +50,27 @@ pub struct LinkConfig {
     pub read_timeout: Duration,
     /// First and longest wait before a reconnection.
     pub backoff: (Duration, Duration),
+}
+
+impl LinkConfig {
+    /// The connection to `address` for `station`'s `selectors` (every
+    /// channel of the station when empty):
+    /// reconnecting after 0.2 s, doubling to 5 s.
+    pub fn for_station(
+        address: &str,
+        station: &crate::seismic::station::Station,
+        selectors: Vec<String>,
+        read_timeout: Duration,
+    ) -> Self {
+        Self {
+            address: address.to_string(),
+            network: station.network.clone(),
+            station: station.station.clone(),
+            selectors,
+            read_timeout,
+            backoff: (Duration::from_millis(200), Duration::from_secs(5)),
+        }
+    }
 }
 
 /// Sequence numbers on the v3 stream's 24-bit circle.

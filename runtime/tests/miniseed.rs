@@ -6,8 +6,8 @@
 //! rates are named.
 
 use miniseed_rs::{encode, BTime, EncodingFormat, MseedRecord, NanoTime, Samples};
-use railquake_rom::motion::miniseed::{epoch_seconds, ground, nano_time, records, MseedError};
-use railquake_rom::motion::station::Station;
+use railquake_runtime::seismic::miniseed::{epoch_seconds, ground, nano_time, records, MseedError};
+use railquake_runtime::seismic::station::Station;
 
 /// HNN, HNE at 41 943.04 counts per m/s², HNZ at 419.4304 per cm/s² (the
 /// same scale).
