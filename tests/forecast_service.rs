@@ -12,7 +12,7 @@ use railquake_core::advisory::{Level, Reasons};
 use railquake_core::engine::{Engine, EngineConfig, TrainAction};
 use railquake_core::forecast::{Forecast, LogNormal};
 use railquake_core::package::ModelPackage;
-use railquake_runtime::decision::{serve, Bridge, PredictionSetup, ServiceStats};
+use railquake_runtime::decision::{Bridge, PredictionSetup, ServiceStats};
 use railquake_runtime::lookahead::LookaheadConfig;
 use railquake_runtime::monitor::watch;
 use railquake_runtime::payload::{
@@ -20,6 +20,7 @@ use railquake_runtime::payload::{
 };
 use railquake_runtime::predictive::level_of;
 use railquake_runtime::replay::{replay, ReplayOptions};
+use railquake_runtime::service_thread::{spawn_service, Placement, ServiceFlags, ServiceSetup};
 use railquake_runtime::services::{node, quiet_logs, Names, Sender};
 
 /// Eight seconds of still ground at 100 Hz.
@@ -57,39 +58,44 @@ fn run_with(test: &str, f: Forecast) -> (ServiceStats, Vec<AdvisoryPacket>) {
     let consist = common::consist(&train);
     let engine = Engine::new(pkg, &consist, cfg, common::cruising(-150.0, 300.0 / 3.6)).unwrap();
     let names = Names::for_run(&format!("test-{test}-{}", std::process::id()));
-    let (ready, stop) = (AtomicBool::new(false), AtomicBool::new(false));
+    let flags = ServiceFlags::default();
     let (reader_ready, reader_stop) = (AtomicBool::new(false), AtomicBool::new(false));
+    let setup = ServiceSetup {
+        node: format!("{test}-service"),
+        names: names.clone(),
+        bridges: vec![Bridge {
+            name: "ss32".into(),
+            model: 7,
+            station: 3,
+            standby: Vec::new(),
+            track: "t".into(),
+            engine,
+            prediction: Some(PredictionSetup {
+                site: "pier-1".into(),
+                brakes: train.brakes,
+                lookahead: LookaheadConfig {
+                    members: 4,
+                    budget: Some(Duration::from_secs(5)),
+                    ..LookaheadConfig::default()
+                },
+            }),
+        }],
+        deadline: Duration::from_secs(2),
+        placement: Placement::default(),
+    };
     std::thread::scope(|s| {
         let reader = s.spawn(|| {
             let n = node(&format!("{test}-reader")).unwrap();
             watch(&n, &names, "ss32", (&reader_ready, &reader_stop), |_, _| {})
         });
-        let service = s.spawn(|| {
-            let n = node(&format!("{test}-service")).unwrap();
-            let bridges = vec![Bridge {
-                name: "ss32".into(),
-                model: 7,
-                station: 3,
-                standby: Vec::new(),
-                track: "t".into(),
-                engine,
-                prediction: Some(PredictionSetup {
-                    site: "pier-1".into(),
-                    brakes: train.brakes,
-                    lookahead: LookaheadConfig {
-                        members: 4,
-                        budget: Some(Duration::from_secs(5)),
-                        ..LookaheadConfig::default()
-                    },
-                }),
-            }];
-            serve(&n, &names, bridges, Duration::from_secs(2), (&ready, &stop))
-        });
+        let service = spawn_service(s, &flags, setup)
+            .wait_ready(Duration::from_secs(10))
+            .unwrap();
         let t0 = Instant::now();
-        while !(ready.load(Ordering::Acquire) && reader_ready.load(Ordering::Acquire)) {
+        while !reader_ready.load(Ordering::Acquire) {
             assert!(
                 t0.elapsed() < Duration::from_secs(10),
-                "service did not start"
+                "reader did not start"
             );
             std::thread::sleep(Duration::from_millis(2));
         }
@@ -110,8 +116,7 @@ fn run_with(test: &str, f: Forecast) -> (ServiceStats, Vec<AdvisoryPacket>) {
         std::thread::sleep(Duration::from_millis(200));
         reader_stop.store(true, Ordering::Relaxed);
         let advisories = reader.join().unwrap().unwrap();
-        stop.store(true, Ordering::Relaxed);
-        (service.join().unwrap().unwrap(), advisories)
+        (service.stop().unwrap(), advisories)
     })
 }
 

@@ -12,10 +12,11 @@ use std::time::{Duration, Instant};
 use railquake_core::advisory::{Level, Reasons};
 use railquake_core::engine::{Engine, EngineConfig, TrainState};
 use railquake_core::package::ModelPackage;
-use railquake_runtime::decision::{serve, Bridge, ServiceStats};
+use railquake_runtime::decision::{Bridge, ServiceStats};
 use railquake_runtime::monitor::watch;
 use railquake_runtime::payload::{AdvisoryPacket, GroundPacket};
 use railquake_runtime::replay::{replay, Fault, ReplayOptions};
+use railquake_runtime::service_thread::{spawn_service, Placement, ServiceFlags, ServiceSetup};
 use railquake_runtime::services::{node, quiet_logs, Names, Sender};
 
 /// Ten seconds of a 100 Hz record: a 1.5 Hz lateral sine of 1 m/s².
@@ -77,8 +78,23 @@ fn run_feeding(
     let start = approaching();
     let engine = Engine::new(pkg, &["moving-force"], cfg, start).unwrap();
     let names = Names::for_run(&format!("test-{test}-{}", std::process::id()));
-    let (ready, stop) = (AtomicBool::new(false), AtomicBool::new(false));
+    let flags = ServiceFlags::default();
     let (reader_ready, reader_stop) = (AtomicBool::new(false), AtomicBool::new(false));
+    let setup = ServiceSetup {
+        node: format!("{test}-service"),
+        names: names.clone(),
+        bridges: vec![Bridge {
+            name: "ss32".into(),
+            model: 7,
+            station: 3,
+            standby: Vec::new(),
+            track: "t".into(),
+            engine,
+            prediction: None,
+        }],
+        deadline,
+        placement: Placement::default(),
+    };
     let (stats, advisories) = std::thread::scope(|s| {
         // Samples die with their publisher: the reader drains while the
         // service still runs, and stops first.
@@ -86,24 +102,14 @@ fn run_feeding(
             let n = node(&format!("{test}-reader")).unwrap();
             watch(&n, &names, "ss32", (&reader_ready, &reader_stop), |_, _| {})
         });
-        let service = s.spawn(|| {
-            let n = node(&format!("{test}-service")).unwrap();
-            let bridges = vec![Bridge {
-                name: "ss32".into(),
-                model: 7,
-                station: 3,
-                standby: Vec::new(),
-                track: "t".into(),
-                engine,
-                prediction: None,
-            }];
-            serve(&n, &names, bridges, deadline, (&ready, &stop))
-        });
+        let service = spawn_service(s, &flags, setup)
+            .wait_ready(Duration::from_secs(10))
+            .unwrap();
         let t0 = Instant::now();
-        while !(ready.load(Ordering::Acquire) && reader_ready.load(Ordering::Acquire)) {
+        while !reader_ready.load(Ordering::Acquire) {
             assert!(
                 t0.elapsed() < Duration::from_secs(10),
-                "service did not start"
+                "reader did not start"
             );
             std::thread::sleep(Duration::from_millis(2));
         }
@@ -113,8 +119,7 @@ fn run_feeding(
         std::thread::sleep(grace);
         reader_stop.store(true, Ordering::Relaxed);
         let advisories = reader.join().unwrap().unwrap();
-        stop.store(true, Ordering::Relaxed);
-        (service.join().unwrap().unwrap(), advisories)
+        (service.stop().unwrap(), advisories)
     });
     Run { stats, advisories }
 }
@@ -286,24 +291,29 @@ fn a_restarted_service_takes_the_stream_over() {
         let n = node("restart-replay").unwrap();
         let ground: Sender<GroundPacket> = Sender::open(&n, &names.ground(3)).unwrap();
         for (model, range) in [(1u32, 0..100usize), (2, 100..200)] {
-            let (ready, stop) = (AtomicBool::new(false), AtomicBool::new(false));
+            let flags = ServiceFlags::default();
             let engine = Engine::new(pkg, &["moving-force"], cfg, start).unwrap();
-            let (names, ground, packets) = (&names, &ground, &packets);
+            let setup = ServiceSetup {
+                node: format!("restart-service-{model}"),
+                names: names.clone(),
+                bridges: vec![Bridge {
+                    name: "ss32".into(),
+                    model,
+                    station: 3,
+                    standby: Vec::new(),
+                    track: "t".into(),
+                    engine,
+                    prediction: None,
+                }],
+                deadline: Duration::from_secs(1),
+                placement: Placement::default(),
+            };
+            let (ground, packets) = (&ground, &packets);
             let stats = std::thread::scope(|inner| {
-                let service = inner.spawn(|| {
-                    let n = node(&format!("restart-service-{model}")).unwrap();
-                    let bridges = vec![Bridge {
-                        name: "ss32".into(),
-                        model,
-                        station: 3,
-                        standby: Vec::new(),
-                        track: "t".into(),
-                        engine,
-                        prediction: None,
-                    }];
-                    serve(&n, names, bridges, Duration::from_secs(1), (&ready, &stop))
-                });
-                while !(ready.load(Ordering::Acquire) && reader_ready.load(Ordering::Acquire)) {
+                let service = spawn_service(inner, &flags, setup)
+                    .wait_ready(Duration::from_secs(10))
+                    .unwrap();
+                while !reader_ready.load(Ordering::Acquire) {
                     std::thread::sleep(Duration::from_millis(2));
                 }
                 for p in &packets[range] {
@@ -311,8 +321,7 @@ fn a_restarted_service_takes_the_stream_over() {
                     std::thread::sleep(Duration::from_micros(500));
                 }
                 std::thread::sleep(Duration::from_millis(200));
-                stop.store(true, Ordering::Relaxed);
-                service.join().unwrap().unwrap()
+                service.stop().unwrap()
             });
             assert_eq!(
                 (stats.packets, stats.gaps, stats.invalid),

@@ -21,6 +21,10 @@
 #[cfg(any(feature = "std", test))]
 extern crate std;
 
+/// Standard gravity \[m/s²\] (CGPM 1901): the g of every "in g" input and
+/// output, and of the train's and the bridge's own weight, in every crate.
+pub const G: f64 = 9.80665;
+
 pub mod advisory;
 mod bounded;
 pub mod crc32;

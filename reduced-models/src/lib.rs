@@ -22,5 +22,5 @@ pub mod random;
 pub mod simulator;
 pub mod vehicle;
 
-/// Standard gravity \[m/s²\].
-pub const GRAVITY: f64 = 9.80665;
+/// Standard gravity \[m/s²\]: the core's, one value for every crate.
+pub use railquake_core::G as GRAVITY;

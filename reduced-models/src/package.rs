@@ -505,6 +505,10 @@ pub enum BuildError {
     Write(#[from] WriteError),
 }
 
+/// The step a package is built for when none is asked \[s\]: the engine's
+/// default (docs/engine.md), 1 ms.
+pub const DEFAULT_DT: f64 = 1e-3;
+
 /// Builds a package from bridge TOML text and vehicle types: modes, tables,
 /// serialisation.
 pub fn build(

@@ -6,8 +6,11 @@
 //!   and their validation;
 //! - [`services`]: service names and the paired publish–subscribe + event
 //!   ports;
+//! - [`config`]: the decision service's configuration, read and checked,
+//!   and its bridges wired onto their packages;
 //! - [`decision`]: the decision service (one engine per bridge, one WaitSet
 //!   with deadlines, fault handling);
+//! - [`service_thread`]: the decision service on a thread of its own;
 //! - [`replay`]: the replay publisher with fault injection;
 //! - [`ingest`]: a station's streamed records merged, freed of their offset,
 //!   rotated to track axes and cut into ground packets, with its health;
@@ -21,6 +24,7 @@
 //!   standbys;
 //! - [`monitor`]: the advisory subscriber and its timeline.
 
+pub mod config;
 pub mod decision;
 pub mod forecast;
 pub mod ingest;
@@ -32,6 +36,7 @@ pub mod predictive;
 pub mod replay;
 pub mod seedlink;
 pub mod seismic;
+pub mod service_thread;
 pub mod services;
 pub mod shutdown;
 pub mod stations;

@@ -15,7 +15,7 @@
 //! names carry a per-run id, so two demos at once do not meet, and dead
 //! nodes of a crashed run are cleaned up when a node is created.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -25,8 +25,8 @@ use railquake_core::advisory::Reasons;
 use railquake_core::engine::{Engine, EngineConfig};
 use railquake_core::forecast::{Forecast, LogNormal};
 use railquake_core::package::{Limits, ModelPackage, LIMIT_COUNT};
-use railquake_rom::vehicle::Train;
-use railquake_runtime::decision::{serve, Bridge, PredictionSetup};
+use railquake_rom::package::Basis;
+use railquake_runtime::decision::{Bridge, PredictionSetup};
 use railquake_runtime::lookahead::LookaheadConfig;
 use railquake_runtime::monitor::{timeline_line, to_csv, watch};
 use railquake_runtime::payload::{
@@ -34,41 +34,26 @@ use railquake_runtime::payload::{
 };
 use railquake_runtime::predictive::level_of;
 use railquake_runtime::replay::{replay, ReplayOptions};
+use railquake_runtime::service_thread::{spawn_service, Placement, ServiceFlags, ServiceSetup};
 use railquake_runtime::services::{node, Names, Sender};
 
-use super::record::{ground_motion, parse_components, read_samples, record_measures, still_before};
+use super::bundled;
+use super::record::{record_measures, still_before};
 use super::scenario::Scenario;
 use crate::plot::{limit_line, Band, Figure, Mark, Panel, Rule, Series, PALETTE};
-
-fn bundled(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
 
 /// Runs the demo; output in `out`.
 pub fn run(out: &Path) -> anyhow::Result<()> {
     let started = Instant::now();
     railquake_runtime::services::quiet_logs();
-    let train = Train::load(&bundled("reduced-models/models/trains/crh380a-8.toml"))?;
-    let bridge_path = bundled("reduced-models/models/bridges/viaduct-10x32.toml");
-    let text = std::fs::read_to_string(&bridge_path)
-        .with_context(|| format!("cannot read {}", bridge_path.display()))?;
     println!(
         "railquake demo: building the reduced model of viaduct-10x32 (60 modes) with crh380a-8 ..."
     );
-    let bytes = railquake_rom::package::build(&text, &train.vehicles, 60, 1e-3)?;
+    let (train, bytes) = bundled::model(Basis::Global { modes: 60 })?;
     let pkg =
         ModelPackage::parse(&bytes).map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
-    let record = bundled("data/ground-motions/fema-p695/farfield-06-RSN174.csv");
-    let samples = read_samples(&record)?;
-    let ground = still_before(
-        ground_motion(
-            &samples,
-            parse_components("h1=y,h2=x")?,
-            Some(0.3),
-            Some(2.0 / 3.0),
-        )?,
-        STILL_S,
-    );
+    let record = bundled::path(bundled::RECORD);
+    let ground = still_before(bundled::ground()?, STILL_S);
     let sc = Scenario::new(
         &ground,
         (pkg.track_length(), train.length()),
@@ -77,7 +62,7 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
         None,
         Vec::new(),
     )?;
-    let cfg = EngineConfig::with_limits(pkg.limits());
+    let cfg = EngineConfig::for_package(&pkg);
     let forecast = demo_forecast(&ground, cfg.pga_trigger)?;
     let consist = train.consist();
     let engine = Engine::new(pkg, &consist, cfg, sc.start()).map_err(|e| anyhow::anyhow!("{e}"))?;
@@ -99,36 +84,33 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
         forecast.issued, forecast.pga.median, forecast.pga.sigma_ln, forecast.s_arrival, forecast.duration
     );
     println!("advisory timeline (each change of level, health, legacy trigger or fault):");
-    let (service_ready, service_stop) = (AtomicBool::new(false), AtomicBool::new(false));
+    let service_flags = ServiceFlags::default();
     let (monitor_ready, monitor_stop) = (AtomicBool::new(false), AtomicBool::new(false));
-    let bridge_name = "viaduct-10x32";
+    let bridge_name = bundled::BRIDGE_NAME;
+    let setup = ServiceSetup {
+        node: "railquake-demo-service".into(),
+        names: names.clone(),
+        bridges: vec![Bridge {
+            name: bridge_name.into(),
+            model: 1,
+            station: 1,
+            standby: Vec::new(),
+            track: "up".into(),
+            engine,
+            prediction: Some(PredictionSetup {
+                site: SITE.into(),
+                brakes: train.brakes,
+                lookahead: LookaheadConfig {
+                    budget: Some(Duration::from_secs_f64(BUDGET_S)),
+                    ..LookaheadConfig::default()
+                },
+            }),
+        }],
+        deadline: Duration::from_millis(500),
+        placement: Placement::default(),
+    };
     let (packets, stats, sent) = std::thread::scope(|s| -> anyhow::Result<_> {
-        let service = s.spawn(|| -> anyhow::Result<_> {
-            let n = node("railquake-demo-service")?;
-            let bridges = vec![Bridge {
-                name: bridge_name.into(),
-                model: 1,
-                station: 1,
-                standby: Vec::new(),
-                track: "up".into(),
-                engine,
-                prediction: Some(PredictionSetup {
-                    site: SITE.into(),
-                    brakes: train.brakes,
-                    lookahead: LookaheadConfig {
-                        budget: Some(Duration::from_secs_f64(BUDGET_S)),
-                        ..LookaheadConfig::default()
-                    },
-                }),
-            }];
-            Ok(serve(
-                &n,
-                &names,
-                bridges,
-                Duration::from_millis(500),
-                (&service_ready, &service_stop),
-            )?)
-        });
+        let service = spawn_service(s, &service_flags, setup);
         let monitor = s.spawn(|| -> anyhow::Result<Vec<AdvisoryPacket>> {
             let n = node("railquake-demo-monitor")?;
             Ok(watch(
@@ -154,65 +136,61 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
             }
             Ok(())
         };
-        let replayed = wait_for(&service_ready, "decision service")
-            .and_then(|()| wait_for(&monitor_ready, "monitor"))
-            .and_then(|()| {
-                let n = node("railquake-demo-replay")?;
-                let trains: Sender<TrainStatePacket> = Sender::open(&n, &names.train("up"))?;
-                let st = sc.start();
-                trains.send(TrainStatePacket {
-                    sequence: 0,
-                    t_ns: 0,
-                    consist: 1,
-                    reserved: 0,
-                    s_head: st.s_head,
-                    speed: st.speed,
-                    acceleration: 0.0,
-                })?;
-                let ground = Sender::open(&n, &names.ground(1))?;
-                let opts = ReplayOptions {
-                    station: 1,
-                    samples_per_packet: 10,
-                    speedup: Some(SPEEDUP),
-                    faults: Vec::new(),
-                };
-                // The forecast goes out when the replay's clock reaches its
-                // issue time.
-                let first = sc.feed.first().map_or(0.0, |s| s.0);
-                let due = Duration::from_secs_f64(((forecast.issued - first) / SPEEDUP).max(0.0));
-                let replay_start = Instant::now();
-                let replay_done = AtomicBool::new(false);
-                std::thread::scope(|inner| -> anyhow::Result<_> {
-                    // Ports stay on the thread that made them.
-                    let warned = inner.spawn(|| -> anyhow::Result<()> {
-                        let n = node("railquake-demo-forecast")?;
-                        let out: Sender<ForecastPacket> = Sender::open(&n, &names.forecast(SITE))?;
-                        if let Some(wait) = due.checked_sub(replay_start.elapsed()) {
-                            std::thread::sleep(wait);
-                        }
-                        out.send(ForecastPacket::from_forecast(0, &forecast))?;
-                        // A sample lives as long as its publisher: hold it
-                        // until the replay is over.
-                        while !replay_done.load(Ordering::Acquire) {
-                            std::thread::sleep(Duration::from_millis(20));
-                        }
-                        Ok(())
-                    });
-                    let sent = replay(&ground, &sc.feed, &opts);
-                    replay_done.store(true, Ordering::Release);
-                    let sent = sent?;
-                    warned
-                        .join()
-                        .map_err(|_| anyhow::anyhow!("the forecast publisher panicked"))??;
-                    Ok(sent)
-                })
-            });
+        let service = service.wait_ready(Duration::from_secs(10))?;
+        let replayed = wait_for(&monitor_ready, "monitor").and_then(|()| {
+            let n = node("railquake-demo-replay")?;
+            let trains: Sender<TrainStatePacket> = Sender::open(&n, &names.train("up"))?;
+            let st = sc.start();
+            trains.send(TrainStatePacket {
+                sequence: 0,
+                t_ns: 0,
+                consist: 1,
+                reserved: 0,
+                s_head: st.s_head,
+                speed: st.speed,
+                acceleration: 0.0,
+            })?;
+            let ground = Sender::open(&n, &names.ground(1))?;
+            let opts = ReplayOptions {
+                station: 1,
+                samples_per_packet: 10,
+                speedup: Some(SPEEDUP),
+                faults: Vec::new(),
+            };
+            // The forecast goes out when the replay's clock reaches its
+            // issue time.
+            let first = sc.feed.first().map_or(0.0, |s| s.0);
+            let due = Duration::from_secs_f64(((forecast.issued - first) / SPEEDUP).max(0.0));
+            let replay_start = Instant::now();
+            let replay_done = AtomicBool::new(false);
+            std::thread::scope(|inner| -> anyhow::Result<_> {
+                // Ports stay on the thread that made them.
+                let warned = inner.spawn(|| -> anyhow::Result<()> {
+                    let n = node("railquake-demo-forecast")?;
+                    let out: Sender<ForecastPacket> = Sender::open(&n, &names.forecast(SITE))?;
+                    if let Some(wait) = due.checked_sub(replay_start.elapsed()) {
+                        std::thread::sleep(wait);
+                    }
+                    out.send(ForecastPacket::from_forecast(0, &forecast))?;
+                    // A sample lives as long as its publisher: hold it
+                    // until the replay is over.
+                    while !replay_done.load(Ordering::Acquire) {
+                        std::thread::sleep(Duration::from_millis(20));
+                    }
+                    Ok(())
+                });
+                let sent = replay(&ground, &sc.feed, &opts);
+                replay_done.store(true, Ordering::Release);
+                let sent = sent?;
+                warned
+                    .join()
+                    .map_err(|_| anyhow::anyhow!("the forecast publisher panicked"))??;
+                Ok(sent)
+            })
+        });
         // Let the service answer the last packets, then stop both.
         std::thread::sleep(Duration::from_millis(300));
-        service_stop.store(true, Ordering::Relaxed);
-        let stats = service
-            .join()
-            .map_err(|_| anyhow::anyhow!("the decision service panicked"))?;
+        let stats = service.stop();
         std::thread::sleep(Duration::from_millis(100));
         monitor_stop.store(true, Ordering::Relaxed);
         let packets = monitor

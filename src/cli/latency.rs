@@ -20,17 +20,18 @@ use iceoryx2::prelude::*;
 use railquake_core::engine::{Engine, EngineConfig, TrainState};
 use railquake_core::forecast::{Forecast, LogNormal};
 use railquake_core::package::ModelPackage;
-use railquake_rom::vehicle::Train;
-use railquake_runtime::decision::{serve, Bridge, PredictionSetup};
+use railquake_runtime::decision::{Bridge, PredictionSetup, ServiceStats};
 use railquake_runtime::lookahead::LookaheadConfig;
 use railquake_runtime::payload::{AdvisoryPacket, ForecastPacket, GroundPacket};
-use railquake_runtime::placement::{fifo_priority, pin_current_thread};
+use railquake_runtime::placement::pin_current_thread;
+use railquake_runtime::service_thread::{spawn_service, Placement, ServiceFlags, ServiceSetup};
 use railquake_runtime::services::{node, quiet_logs, Names, Receiver, Sender};
 use serde_json::json;
 
 use railquake_runtime::seismic::station::Station;
 
-use super::record::{ground_motion, parse_components, read_samples, read_station};
+use super::bundled;
+use super::record::{read_station, GroundMotion};
 use super::seedlink_source::encode_records;
 use railquake_runtime::ingest::pump::{pump, station_ingest, Outputs};
 use railquake_runtime::seedlink::{self, LinkConfig};
@@ -88,10 +89,6 @@ fn percentile(sorted: &[u64], q: f64) -> f64 {
     }
     let i = ((sorted.len() as f64 - 1.0) * q).round() as usize;
     sorted[i.min(sorted.len() - 1)] as f64 / 1e3
-}
-
-fn bundled(rel: &str) -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
 
 /// A bare publish → receive hop, `n` times, between this thread and another
@@ -194,7 +191,7 @@ impl SeedLinkFeed {
             runtime,
             store,
             address,
-            station: read_station(&bundled("runtime/tests/data/station-brg1.toml"))?,
+            station: read_station(&bundled::path("runtime/tests/data/station-brg1.toml"))?,
             epoch_ns: SystemTime::now().duration_since(UNIX_EPOCH)?.as_nanos() as i64,
         })
     }
@@ -273,21 +270,9 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
     );
     anyhow::ensure!(args.packets > 0, "--packets must be positive");
     let k = args.samples_per_packet;
-    let sample_rate = args.rate * k as f64;
-    let train = Train::load(&bundled("reduced-models/models/trains/crh380a-8.toml"))?;
-    let text = std::fs::read_to_string(bundled("reduced-models/models/bridges/viaduct-10x32.toml"))
-        .context("cannot read the bundled viaduct")?;
-    let bridge = railquake_rom::bridge::BridgeModel::from_toml(&text)?;
-    let (bytes, _) = railquake_rom::package::write_with(
-        &bridge,
-        args.basis.basis()?,
-        &text,
-        &train.vehicles,
-        1e-3,
-        None,
-    )?;
+    let (train, bytes) = bundled::model(args.basis.basis()?)?;
     let pkg = ModelPackage::parse(&bytes).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let cfg = EngineConfig::with_limits(pkg.limits());
+    let cfg = EngineConfig::for_package(&pkg);
     // Standing with the head at the far abutment: every wheelset on the bridge.
     let start = TrainState {
         t: 0.0,
@@ -297,68 +282,42 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
     };
     let engine =
         Engine::new(pkg, &train.consist(), cfg, start).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let samples = read_samples(&bundled(
-        "data/ground-motions/fema-p695/farfield-06-RSN174.csv",
-    ))?;
-    let g = ground_motion(
-        &samples,
-        parse_components("h1=y,h2=x")?,
-        Some(0.3),
-        Some(2.0 / 3.0),
-    )?;
+    let g = bundled::ground()?;
     let names = Names::for_run(&format!("latency-{}", std::process::id()));
     let hop = raw_hop(&names, 2000.min(args.packets.max(200)))?;
-    let (ready, stop, spin) = (
-        AtomicBool::new(false),
-        AtomicBool::new(false),
-        AtomicBool::new(args.load),
-    );
-    let period = Duration::from_secs_f64(1.0 / args.rate);
+    let spin = AtomicBool::new(args.load);
     let bar = super::progress::cases_bar(args.packets);
     let seedlink = args.seedlink.then(SeedLinkFeed::start).transpose()?;
     let ingest_stop = AtomicBool::new(false);
+    let flags = ServiceFlags::default();
+    let setup = ServiceSetup {
+        node: "railquake-latency-service".into(),
+        names: names.clone(),
+        bridges: vec![Bridge {
+            name: bundled::BRIDGE_NAME.into(),
+            model: 1,
+            station: 1,
+            standby: Vec::new(),
+            track: "up".into(),
+            engine,
+            prediction: args.lookahead.then(|| PredictionSetup {
+                site: SITE.into(),
+                brakes: train.brakes,
+                lookahead: LookaheadConfig::default(),
+            }),
+        }],
+        deadline: Duration::from_secs(2),
+        placement: Placement {
+            cpu: args.service_cpu,
+            fifo_priority: args.fifo,
+            strict: true,
+        },
+    };
     let (e2e, stats) = std::thread::scope(|s| -> anyhow::Result<_> {
         if args.load {
-            s.spawn(|| {
-                if let Some(cpu) = args.load_cpu {
-                    let _ = pin_current_thread(cpu);
-                }
-                let mut x = 1.0f64;
-                while spin.load(Ordering::Relaxed) {
-                    for _ in 0..10_000 {
-                        x = (x * 1.000_000_1).sin() + 1.0;
-                    }
-                    std::hint::black_box(x);
-                }
-            });
+            s.spawn(|| load_the_other_core(args.load_cpu, &spin));
         }
-        let service = s.spawn(|| {
-            if let Some(cpu) = args.service_cpu {
-                pin_current_thread(cpu).context("pinning the service")?;
-            }
-            if let Some(p) = args.fifo {
-                fifo_priority(p).context("SCHED_FIFO for the service")?;
-            }
-            let n = node("railquake-latency-service")?;
-            let bridges = vec![Bridge {
-                name: "viaduct-10x32".into(),
-                model: 1,
-                station: 1,
-                standby: Vec::new(),
-                track: "up".into(),
-                engine,
-                prediction: args.lookahead.then(|| PredictionSetup {
-                    site: SITE.into(),
-                    brakes: train.brakes,
-                    lookahead: LookaheadConfig::default(),
-                }),
-            }];
-            serve(&n, &names, bridges, Duration::from_secs(2), (&ready, &stop))
-                .map_err(anyhow::Error::from)
-        });
-        while !ready.load(Ordering::Acquire) {
-            std::thread::sleep(Duration::from_millis(1));
-        }
+        let service = spawn_service(s, &flags, setup).wait_ready(Duration::from_secs(10))?;
         if let Some(cpu) = args.publisher_cpu {
             pin_current_thread(cpu).context("pinning the publisher")?;
         }
@@ -376,83 +335,35 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
                 None,
             ),
         };
-        // Kept open for the run: a sample lives as long as its publisher.
-        let forecasts: Sender<ForecastPacket> = Sender::open(&n, &names.forecast(SITE))?;
-        if args.lookahead {
-            forecasts.send(ForecastPacket::from_forecast(0, &standing_forecast()))?;
-        }
-        let rx: Receiver<AdvisoryPacket> = Receiver::open(&n, &names.advisory("viaduct-10x32"))?;
-        let ws = WaitSetBuilder::new()
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .map_err(|e| anyhow::anyhow!("waitset: {e:?}"))?;
-        let _guard = ws
-            .attach_notification(rx.listener())
-            .map_err(|e| anyhow::anyhow!("attach: {e:?}"))?;
-        let mut e2e = Vec::with_capacity(args.packets);
-        let mut next = Instant::now();
-        let mut i = 0usize;
-        for seq in 0..args.packets as u64 {
-            let t0 = seq as f64 * k as f64 / sample_rate;
-            let mut p = GroundPacket::new(1, seq, (t0 * 1e9).round() as i64, sample_rate);
-            p.n = k as u32;
-            for slot in p.samples.iter_mut().take(k) {
-                *slot = record_at(&g, i as f64 / sample_rate);
-                i += 1;
-            }
-            let t_last_ns = (p.time_of(k - 1) * 1e9).round() as i64;
-            if let Some(wait) = next.checked_duration_since(Instant::now()) {
-                std::thread::sleep(wait);
-            }
-            next += period;
-            let sent = Instant::now();
-            feed.send(&p)?;
-            // Its advisory: the first whose model time reaches the packet's
-            // last sample.
-            'wait: loop {
-                ws.wait_and_process_once_with_timeout(
-                    |_| CallbackProgression::Continue,
-                    Duration::from_secs(2),
-                )
-                .map_err(|e| anyhow::anyhow!("wait: {e:?}"))?;
-                for a in rx.drain()? {
-                    // (The engine's clock stops at the last whole step.)
-                    if a.t_ns >= t_last_ns - 500_000 {
-                        e2e.push(sent.elapsed().as_nanos() as u64);
-                        break 'wait;
-                    }
-                }
-                anyhow::ensure!(
-                    sent.elapsed() < Duration::from_secs(2),
-                    "no advisory for packet {seq}"
-                );
-            }
-            if seq % 100 == 0 {
-                bar.set_position(seq);
-            }
-        }
+        let e2e = drive(args, (&n, &names), &feed, &g, &bar);
         bar.finish_and_clear();
-        stop.store(true, Ordering::Relaxed);
+        let stats = service.stop();
         spin.store(false, Ordering::Relaxed);
         ingest_stop.store(true, Ordering::Relaxed);
         if let Some(i) = ingest {
             i.join()
                 .map_err(|_| anyhow::anyhow!("the ingest panicked"))??;
         }
-
-        let stats = service
-            .join()
-            .map_err(|_| anyhow::anyhow!("the service panicked"))??;
-        Ok((e2e, stats))
+        Ok((e2e?, stats?))
     })?;
     if let Some(f) = seedlink {
         f.runtime.shutdown_background();
     }
-    let mut e2e = e2e;
+    report(args, e2e, &stats, hop)
+}
+
+/// Prints the run's percentiles (JSON with `--json`) and the look-aheads'
+/// counts.
+fn report(
+    args: &LatencyArgs,
+    mut e2e: Vec<u64>,
+    stats: &ServiceStats,
+    mut hop: Vec<u64>,
+) -> anyhow::Result<()> {
+    let k = args.samples_per_packet;
     e2e.sort_unstable();
     let mut compute = stats.compute_ns.clone();
     compute.sort_unstable();
-    let mut hop = hop;
     hop.sort_unstable();
     let report = json!({
         "p50_us": percentile(&e2e, 0.5),
@@ -516,6 +427,90 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Spins a core until `spin` clears (the "other core loaded" case).
+fn load_the_other_core(cpu: Option<usize>, spin: &AtomicBool) {
+    if let Some(cpu) = cpu {
+        let _ = pin_current_thread(cpu);
+    }
+    let mut x = 1.0f64;
+    while spin.load(Ordering::Relaxed) {
+        for _ in 0..10_000 {
+            x = (x * 1.000_000_1).sin() + 1.0;
+        }
+        std::hint::black_box(x);
+    }
+}
+
+/// Publishes `args.packets` ground packets of the record `g` at the
+/// packet rate through `feed` and times each to its advisory \[ns\].
+fn drive(
+    args: &LatencyArgs,
+    (n, names): (&Node<ipc::Service>, &Names),
+    feed: &Feed<'_>,
+    g: &GroundMotion,
+    bar: &indicatif::ProgressBar,
+) -> anyhow::Result<Vec<u64>> {
+    let k = args.samples_per_packet;
+    let sample_rate = args.rate * k as f64;
+    let period = Duration::from_secs_f64(1.0 / args.rate);
+    // Kept open for the run: a sample lives as long as its publisher.
+    let forecasts: Sender<ForecastPacket> = Sender::open(n, &names.forecast(SITE))?;
+    if args.lookahead {
+        forecasts.send(ForecastPacket::from_forecast(0, &standing_forecast()))?;
+    }
+    let rx: Receiver<AdvisoryPacket> = Receiver::open(n, &names.advisory(bundled::BRIDGE_NAME))?;
+    let ws = WaitSetBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|e| anyhow::anyhow!("waitset: {e:?}"))?;
+    let _guard = ws
+        .attach_notification(rx.listener())
+        .map_err(|e| anyhow::anyhow!("attach: {e:?}"))?;
+    let mut e2e = Vec::with_capacity(args.packets);
+    let mut next = Instant::now();
+    let mut i = 0usize;
+    for seq in 0..args.packets as u64 {
+        let t0 = seq as f64 * k as f64 / sample_rate;
+        let mut p = GroundPacket::new(1, seq, (t0 * 1e9).round() as i64, sample_rate);
+        p.n = k as u32;
+        for slot in p.samples.iter_mut().take(k) {
+            *slot = record_at(g, i as f64 / sample_rate);
+            i += 1;
+        }
+        let t_last_ns = (p.time_of(k - 1) * 1e9).round() as i64;
+        if let Some(wait) = next.checked_duration_since(Instant::now()) {
+            std::thread::sleep(wait);
+        }
+        next += period;
+        let sent = Instant::now();
+        feed.send(&p)?;
+        // Its advisory: the first whose model time reaches the packet's
+        // last sample.
+        'wait: loop {
+            ws.wait_and_process_once_with_timeout(
+                |_| CallbackProgression::Continue,
+                Duration::from_secs(2),
+            )
+            .map_err(|e| anyhow::anyhow!("wait: {e:?}"))?;
+            for a in rx.drain()? {
+                // (The engine's clock stops at the last whole step.)
+                if a.t_ns >= t_last_ns - 500_000 {
+                    e2e.push(sent.elapsed().as_nanos() as u64);
+                    break 'wait;
+                }
+            }
+            anyhow::ensure!(
+                sent.elapsed() < Duration::from_secs(2),
+                "no advisory for packet {seq}"
+            );
+        }
+        if seq % 100 == 0 {
+            bar.set_position(seq);
+        }
+    }
+    Ok(e2e)
+}
+
 /// The forecast site of the latency run.
 const SITE: &str = "latency-site";
 
@@ -527,7 +522,7 @@ fn standing_forecast() -> Forecast {
         origin_time: -5.0,
         s_arrival: 2.0,
         pga: LogNormal {
-            median: 0.3 * 9.80665,
+            median: 0.3 * railquake_core::G,
             sigma_ln: 0.6,
         },
         pgv: LogNormal {

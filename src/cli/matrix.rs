@@ -42,7 +42,7 @@ pub struct MatrixArgs {
     #[arg(long, default_value_t = 2.0 / 3.0)]
     pub vertical_ratio: f64,
     /// Time step \[s\].
-    #[arg(long, default_value_t = 1e-3)]
+    #[arg(long, default_value_t = railquake_rom::package::DEFAULT_DT)]
     pub dt: f64,
     /// Parallel cases (default: the machine's cores).
     #[arg(long)]

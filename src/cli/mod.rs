@@ -2,6 +2,7 @@
 
 mod basis;
 mod build;
+mod bundled;
 mod campaign;
 mod contact_geometry;
 mod contact_summary;
@@ -85,7 +86,7 @@ enum Command {
         basis: basis::BasisArgs,
         /// Time step the package is built for \[s\] (a local basis stores
         /// its Newmark matrix factored for it).
-        #[arg(long, default_value_t = 1e-3)]
+        #[arg(long, default_value_t = railquake_rom::package::DEFAULT_DT)]
         dt: f64,
         /// Output package.
         #[arg(short = 'o', long = "output")]

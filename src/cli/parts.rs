@@ -6,25 +6,20 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use anyhow::{bail, Context};
-use railquake_core::engine::{Engine, EngineConfig, TrainState};
+use anyhow::Context;
 use railquake_core::package::ModelPackage;
 use railquake_rom::vehicle::Train;
-use railquake_runtime::decision::{serve, Bridge, PredictionSetup};
+use railquake_runtime::config::{BridgeEntry, ModelSource, ServiceConfig};
 use railquake_runtime::ingest::health::flag_text;
-use railquake_runtime::lookahead::LookaheadConfig;
 use railquake_runtime::monitor::{timeline_line, to_csv, watch};
 use railquake_runtime::payload::GroundPacket;
-use railquake_runtime::placement::{fifo_priority, pin_current_thread};
 use railquake_runtime::replay::{replay, Fault, ReplayOptions};
+use railquake_runtime::service_thread::{spawn_service, Placement, ServiceFlags, ServiceSetup};
 use railquake_runtime::services::{node, quiet_logs, Names, Sender};
 use railquake_runtime::shutdown;
-use serde::Deserialize;
+use std::path::Path;
 
 use super::record::{ground_motion, parse_components, read_samples_with, Offset};
-
-/// Standard gravity \[m/s²\].
-const G: f64 = railquake_core::records::G;
 
 /// Which service names to use.
 #[derive(Debug, Clone, clap::Args)]
@@ -42,80 +37,6 @@ impl RunArgs {
     }
 }
 
-/// The service configuration (TOML).
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ServiceConfig {
-    /// A ground stream silent this long is stale \[ms\].
-    deadline_ms: u64,
-    /// Pin the service's thread to this CPU (its tables stay in that core's
-    /// cache).
-    #[serde(default)]
-    cpu: Option<usize>,
-    /// Run the service's thread under SCHED_FIFO at this priority (1–99;
-    /// needs the privilege).
-    #[serde(default)]
-    fifo_priority: Option<i32>,
-    /// The stations' full scale \[g\]: a sample beyond it is refused as
-    /// implausible (default 4 g).
-    #[serde(default)]
-    full_scale_g: Option<f64>,
-    bridges: Vec<BridgeEntry>,
-}
-
-/// One monitored bridge.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct BridgeEntry {
-    /// Name of its advisory service.
-    name: String,
-    /// Bridge TOML (a package is built) …
-    bridge: Option<PathBuf>,
-    /// … or a model package.
-    package: Option<PathBuf>,
-    /// Train TOML (vehicle types and consist).
-    train: PathBuf,
-    /// Modes when building from the bridge TOML.
-    #[serde(default = "default_modes")]
-    modes: usize,
-    /// Station whose ground packets drive it.
-    station: u32,
-    /// Stations that take over, in this order, when the one in use fails
-    /// (redundancy: the engine takes one uniform ground motion).
-    #[serde(default)]
-    standby_stations: Vec<u32>,
-    /// Azimuth of the track's +x \[degrees clockwise from north\]: how
-    /// `ingest` turns the station's horizontals to track axes.
-    #[serde(default)]
-    track_azimuth_deg: Option<f64>,
-    /// Track whose train states it follows.
-    track: String,
-    /// Train state until the first train packet: head position \[m\] and
-    /// speed \[km/h\].
-    s_head: f64,
-    speed_kmh: f64,
-    /// Site whose forecasts (`forecast/<site>`) drive predictive
-    /// advisories (the train TOML's `[brakes]` give the actions).
-    #[serde(default)]
-    forecast_site: Option<String>,
-    /// Look-ahead members per forecast.
-    #[serde(default)]
-    lookahead_members: Option<usize>,
-    /// The look-ahead's wall-time budget \[s\] (default 1 s).
-    #[serde(default)]
-    lookahead_budget_s: Option<f64>,
-}
-
-fn default_modes() -> usize {
-    60
-}
-
-fn read_config(path: &std::path::Path) -> anyhow::Result<ServiceConfig> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    toml::from_str(&text).with_context(|| format!("in {}", path.display()))
-}
-
 /// The station ids (the one in use first, then the standbys) and the
 /// track azimuth (if given) of bridge `name` in the service configuration
 /// `path`.
@@ -123,23 +44,9 @@ pub fn bridge_station(
     path: &std::path::Path,
     name: &str,
 ) -> anyhow::Result<(Vec<u32>, Option<f64>)> {
-    let cfg = read_config(path)?;
-    let b = cfg
-        .bridges
-        .iter()
-        .find(|b| b.name == name)
-        .with_context(|| {
-            let names: Vec<&str> = cfg.bridges.iter().map(|b| b.name.as_str()).collect();
-            format!(
-                "{}: no bridge {name:?} (it has {})",
-                path.display(),
-                names.join(", ")
-            )
-        })?;
-    let ids = std::iter::once(b.station)
-        .chain(b.standby_stations.iter().copied())
-        .collect();
-    Ok((ids, b.track_azimuth_deg))
+    let cfg = ServiceConfig::read(path)?;
+    let b = cfg.bridge_named(path, name)?;
+    Ok((b.stations(), b.track_azimuth_deg))
 }
 
 /// Sets `stop` after `duration` seconds (never without one) or at Ctrl-C /
@@ -182,118 +89,69 @@ pub struct ServeArgs {
     pub run: RunArgs,
 }
 
+/// The package bytes of `b`: read, or built from its bridge TOML for
+/// `train` (a convenience of the CLI: the rom builds it, at 1 ms).
+fn package_bytes(b: &BridgeEntry, base: &Path, train: &Train) -> anyhow::Result<Vec<u8>> {
+    Ok(match b.model_source()? {
+        ModelSource::Bridge(bridge) => {
+            let t = std::fs::read_to_string(base.join(bridge))
+                .with_context(|| format!("cannot read {}", bridge.display()))?;
+            railquake_rom::package::build(
+                &t,
+                &train.vehicles,
+                b.modes,
+                railquake_rom::package::DEFAULT_DT,
+            )?
+        }
+        ModelSource::Package(p) => {
+            std::fs::read(base.join(p)).with_context(|| format!("cannot read {}", p.display()))?
+        }
+    })
+}
+
 /// Runs the decision service.
 pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
     quiet_logs();
     stop_on_signals();
-    let cfg = read_config(&args.config)?;
-    anyhow::ensure!(
-        !cfg.bridges.is_empty(),
-        "{}: no bridges",
-        args.config.display()
-    );
+    let cfg = ServiceConfig::read(&args.config)?;
     let base = args.config.parent().map(PathBuf::from).unwrap_or_default();
     let mut packages = Vec::new();
     let mut trains = Vec::new();
     for b in &cfg.bridges {
         let train = Train::load(&base.join(&b.train))?;
         super::check_speeds(&train, &[b.speed_kmh])?;
-        let bytes = match (&b.bridge, &b.package) {
-            (Some(bridge), None) => {
-                let t = std::fs::read_to_string(base.join(bridge))
-                    .with_context(|| format!("cannot read {}", bridge.display()))?;
-                railquake_rom::package::build(&t, &train.vehicles, b.modes, 1e-3)?
-            }
-            (None, Some(p)) => std::fs::read(base.join(p))
-                .with_context(|| format!("cannot read {}", p.display()))?,
-            _ => bail!(
-                "bridge {}: give exactly one of `bridge` and `package`",
-                b.name
-            ),
-        };
-        packages.push(bytes);
+        packages.push(package_bytes(b, &base, &train)?);
         trains.push(train);
     }
     let mut bridges = Vec::new();
     for (k, b) in cfg.bridges.iter().enumerate() {
         let pkg = ModelPackage::parse(&packages[k])
             .map_err(|e| anyhow::anyhow!("bridge {}: {e}", b.name))?;
-        let start = TrainState {
-            t: 0.0,
-            s_head: b.s_head,
-            speed: b.speed_kmh / 3.6,
-            acceleration: 0.0,
-        };
-        // The engine runs at the step its package was built for.
-        let defaults = EngineConfig::with_limits(pkg.limits());
-        let engine_cfg = EngineConfig {
-            dt: pkg.provenance().dt,
-            max_ground_acceleration: cfg
-                .full_scale_g
-                .map_or(defaults.max_ground_acceleration, |g| g * G),
-            ..defaults
-        };
-        let engine = Engine::new(pkg, &trains[k].consist(), engine_cfg, start)
-            .map_err(|e| anyhow::anyhow!("bridge {}: {e}", b.name))?;
-        bridges.push(Bridge {
-            name: b.name.clone(),
-            model: k as u32 + 1,
-            station: b.station,
-            standby: b.standby_stations.clone(),
-            track: b.track.clone(),
-            engine,
-            prediction: b.forecast_site.as_ref().map(|site| PredictionSetup {
-                site: site.clone(),
-                brakes: trains[k].brakes,
-                lookahead: LookaheadConfig {
-                    members: b
-                        .lookahead_members
-                        .unwrap_or(LookaheadConfig::default().members),
-                    budget: b
-                        .lookahead_budget_s
-                        .map(Duration::from_secs_f64)
-                        .or(LookaheadConfig::default().budget),
-                    ..LookaheadConfig::default()
-                },
-            }),
-        });
+        let consist = trains[k].consist();
+        let train = (consist.as_slice(), trains[k].brakes);
+        bridges.push(b.bridge(k as u32 + 1, pkg, train, cfg.full_scale_g)?);
     }
-    let names = args.run.names();
-    let (ready, stop) = (AtomicBool::new(false), AtomicBool::new(false));
-    let n = node("railquake-serve")?;
-    let stats = std::thread::scope(|s| {
-        s.spawn(|| stop_after(args.duration, &stop));
-        s.spawn(|| {
-            while !ready.load(Ordering::Acquire) {
-                std::thread::sleep(Duration::from_millis(5));
-            }
-            eprintln!(
-                "serving {} bridge(s); stale after {} ms",
-                cfg.bridges.len(),
-                cfg.deadline_ms
-            );
-        });
-        // Placement is an optimisation: refused, the service still runs.
-        if let Some(cpu) = cfg.cpu {
-            if let Err(e) = pin_current_thread(cpu) {
-                eprintln!("warning: cannot pin the service to CPU {cpu}: {e}");
-            }
-        }
-        if let Some(p) = cfg.fifo_priority {
-            if let Err(e) = fifo_priority(p) {
-                eprintln!("warning: cannot run the service under SCHED_FIFO {p}: {e}");
-            }
-        }
-        let result = serve(
-            &n,
-            &names,
-            bridges,
-            Duration::from_millis(cfg.deadline_ms),
-            (&ready, &stop),
+    let flags = ServiceFlags::default();
+    let setup = ServiceSetup {
+        node: "railquake-serve".into(),
+        names: args.run.names(),
+        bridges,
+        deadline: cfg.deadline(),
+        placement: Placement {
+            cpu: cfg.cpu,
+            fifo_priority: cfg.fifo_priority,
+            strict: false,
+        },
+    };
+    let stats = std::thread::scope(|s| -> anyhow::Result<_> {
+        let service = spawn_service(s, &flags, setup).wait_ready(Duration::from_secs(10))?;
+        eprintln!(
+            "serving {} bridge(s); stale after {} ms",
+            cfg.bridges.len(),
+            cfg.deadline_ms
         );
-        ready.store(true, Ordering::Release);
-        stop.store(true, Ordering::Relaxed);
-        result
+        stop_after(args.duration, flags.stop_flag());
+        Ok(service.join()?)
     })?;
     eprintln!(
         "served: {} packets, {} advisories; refused {}, gaps {}, out of order {}, stale {}",

@@ -6,7 +6,8 @@ use std::path::Path;
 
 use anyhow::{bail, Context};
 use railquake_core::offset::{OffsetConfig, OffsetFilter};
-use railquake_core::records::{Format, RecordReader, Sample, Units, G};
+use railquake_core::records::{Format, RecordReader, Sample, Units};
+use railquake_core::G;
 use railquake_runtime::seismic::miniseed;
 use railquake_runtime::seismic::station::Station;
 

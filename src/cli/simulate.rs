@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use railquake_core::engine::{Engine, EngineConfig};
 use railquake_core::package::ModelPackage;
-use railquake_core::records::G;
+use railquake_core::G;
 use railquake_rom::bridge::BridgeModel;
 use railquake_rom::full::FullModel;
 use railquake_rom::motion::scale::{factor_to_psa, rotate_to_track};
@@ -133,7 +133,7 @@ fn load_package(args: &SimulateArgs, train: &Train) -> anyhow::Result<(Option<St
         args.basis.basis()?,
         &text,
         &train.vehicles,
-        args.dt.unwrap_or(DEFAULT_DT),
+        args.dt.unwrap_or(railquake_rom::package::DEFAULT_DT),
         section.as_ref(),
     )
     .with_context(|| format!("building the reduced model of {}", bridge.display()))?;
@@ -155,9 +155,6 @@ fn scaled_to_psa(
         .for_each(|a| a.iter_mut().for_each(|v| *v *= k));
     Ok(g)
 }
-
-/// The time step of a package built from `--bridge` without `--dt` \[s\].
-const DEFAULT_DT: f64 = 1e-3;
 
 /// Runs the command.
 pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
@@ -231,10 +228,9 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     )?;
     // A package is built for a time step (a local basis's matrix is
     // factored for it): by default the engine runs at it.
-    let dt = args.dt.unwrap_or(pkg.provenance().dt);
     let cfg = EngineConfig {
-        dt,
-        ..EngineConfig::with_limits(pkg.limits())
+        dt: args.dt.unwrap_or(pkg.provenance().dt),
+        ..EngineConfig::for_package(&pkg)
     };
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
@@ -269,7 +265,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         state_hash = Some(state_sha256(&engine));
         (outcome, "reduced")
     };
-    let mut summary = outcome.summary(&sc, &cfg, model, pkg.mode_count(), dt);
+    let mut summary = outcome.summary(&sc, &cfg, model, pkg.mode_count(), cfg.dt);
     if !args.full {
         super::basis::add_fields(&mut summary, &pkg);
         summary["state_sha256"] = json!(state_hash);

@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::Args;
-use railquake_core::records::{Sample, G};
+use railquake_core::records::Sample;
+use railquake_core::G;
 use railquake_rom::motion::baseline::{detrend, Detrend, HighPass};
 use railquake_rom::motion::intensity::{intensities, Intensities};
 use railquake_rom::motion::spectrum::{

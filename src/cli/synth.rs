@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
-use railquake_core::records::G;
+use railquake_core::G;
 use railquake_rom::motion::spectrum::{log_periods, response_spectrum};
 use railquake_rom::motion::stochastic::{Envelope, GroundFilter, StochasticMotion};
 use railquake_rom::motion::Accelerogram;

@@ -113,10 +113,7 @@ impl Matrix {
                 }
             }
         }
-        let cfg = EngineConfig {
-            dt: m.dt,
-            ..EngineConfig::with_limits(pkg.limits())
-        };
+        let cfg = EngineConfig::for_package(pkg);
         Ok(Self {
             records,
             observe,

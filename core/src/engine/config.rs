@@ -2,7 +2,7 @@
 //! of construction and of input.
 
 use crate::advisory::AdvisoryConfig;
-use crate::package::{Limits, PackageError};
+use crate::package::{Limits, ModelPackage, PackageError};
 
 /// How the engine is run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -30,8 +30,7 @@ pub struct EngineConfig {
     pub max_ground_acceleration: f64,
 }
 
-/// Standard gravity \[m/s²\].
-const G: f64 = 9.80665;
+use crate::G;
 
 /// The longest engine step \[s\]: 1/(4 · 20 Hz).
 pub const MAX_DT: f64 = 0.25 / crate::standards::lowpass::EN14363_CUTOFF_HZ;
@@ -53,6 +52,16 @@ impl EngineConfig {
             coupling_tolerance: 1e-8,
             max_coupling_iterations: 50,
             max_ground_acceleration: 4.0 * G,
+        }
+    }
+
+    /// The defaults of [`Self::with_limits`] for `pkg`: its limits, at the
+    /// step it was built for (a span-local package's Newmark factor holds
+    /// only there; a global one's shapes were checked there).
+    pub fn for_package(pkg: &ModelPackage<'_>) -> Self {
+        Self {
+            dt: pkg.provenance().dt,
+            ..Self::with_limits(pkg.limits())
         }
     }
 

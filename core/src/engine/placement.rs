@@ -7,8 +7,7 @@ use super::state::{EngineState, WheelsetStep};
 use crate::bounded::nth;
 use crate::package::ModelPackage;
 
-/// Standard gravity \[m/s²\].
-const G: f64 = 9.80665;
+use crate::G;
 /// Half the distance between rail centres B₀ \[m\] (2B₀ = 1.5 m).
 const HALF_RAIL_CENTRES: f64 = 0.75;
 

@@ -17,8 +17,7 @@ pub use cosmos::CosmosReader;
 pub use csv::{CsvReader, Units};
 pub use knet::KnetReader;
 
-/// Standard gravity \[m/s²\].
-pub const G: f64 = 9.80665;
+use crate::G;
 
 /// Most samples one line can complete (K-NET: 8 per line; COSMOS files
 /// written as (10F8.5): 10).

@@ -269,7 +269,7 @@ impl Station {
             let size = match c.units.trim().to_ascii_lowercase().as_str() {
                 "m/s**2" | "m/s^2" | "m/s/s" => 1.0,
                 "cm/s**2" | "cm/s^2" | "gal" => 0.01,
-                "g" => railquake_core::records::G,
+                "g" => railquake_core::G,
                 _ => {
                     let (file, channel) = named(c);
                     return Err(StationError::Units {

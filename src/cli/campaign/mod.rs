@@ -206,14 +206,6 @@ impl Bench<'_> {
     }
 }
 
-/// The engine configuration of a matrix: the package's limits at `dt`.
-fn engine_config(pkg: &ModelPackage<'_>, dt: f64) -> EngineConfig {
-    EngineConfig {
-        dt,
-        ..EngineConfig::with_limits(pkg.limits())
-    }
-}
-
 /// How many orientations `--across` asks for.
 fn orientations(across: &str) -> anyhow::Result<usize> {
     match across {
@@ -257,7 +249,7 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
     let pkg = ModelPackage::parse(&model.bytes)
         .map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
     let consist = model.train.consist();
-    let cfg = engine_config(&pkg, m.dt);
+    let cfg = EngineConfig::for_package(&pkg);
     let mut cases = matrix(&records, orientations, &m.speeds, &m.pga);
     let total = cases.len();
     if let Some(s) = shard {

@@ -22,7 +22,7 @@ use anyhow::{bail, Context};
 use clap::Parser;
 use railquake_core::package::ModelPackage;
 
-use super::{engine_config, load_records, matrix, orientations, Bench, RunArgs};
+use super::{load_records, matrix, orientations, Bench, RunArgs};
 
 /// Which scheduler.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -205,7 +205,7 @@ fn size(args: &PlanArgs, run: &RunArgs) -> anyhow::Result<Sizing> {
                 records: &records,
                 pkg,
                 consist: &consist,
-                cfg: engine_config(&pkg, m.dt),
+                cfg: railquake_core::engine::EngineConfig::for_package(&pkg),
                 train_length: model.train.length(),
                 vertical_ratio: m.vertical_ratio,
             };

@@ -45,15 +45,13 @@ use serde_json::{json, Value};
 use super::fragility::{self, Fragility};
 use super::rows::optional;
 use super::summary::median;
-use super::{case_ground, engine_config, load_records, matrix, orientations, RunArgs, ACROSS};
+use super::{case_ground, load_records, matrix, orientations, RunArgs, ACROSS};
 use crate::cli::matrix::run_parallel;
 use crate::cli::record::{horizontal_peak, record_measures, still_before};
 use crate::cli::scenario::{self, Scenario};
 use crate::plot::{Figure, Mark, Panel, Series, PALETTE};
 use railquake_core::package::{Limits, LIMIT_COUNT, LIMIT_NAMES};
-
-/// Standard gravity \[m/s²\].
-const G: f64 = 9.80665;
+use railquake_core::G;
 
 /// The options of `campaign --predict`.
 #[derive(Debug, clap::Args)]
@@ -205,7 +203,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let pkg = ModelPackage::parse(&model.bytes)
         .map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
     let consist = model.train.consist();
-    let cfg = engine_config(&pkg, m.dt);
+    let cfg = EngineConfig::for_package(&pkg);
     let cases: Vec<Case> = matrix(&records, orientations, &m.speeds, &m.pga)
         .into_iter()
         .flat_map(|base| positions.iter().map(move |&position| (base, position)))

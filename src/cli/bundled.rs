@@ -1,0 +1,46 @@
+//! The bundled default case of `demo` and `latency`, from the repository's
+//! own files: crh380a-8 over viaduct-10x32, its package built at start-up,
+//! and FEMA P695 far-field 06 (h1 across the track, h2 along, the vertical
+//! 2/3 of h1) at PGA 0.3 g.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use railquake_rom::package::{write_with, Basis, DEFAULT_DT};
+use railquake_rom::vehicle::Train;
+
+use super::record::{ground_motion, parse_components, read_samples, GroundMotion};
+
+/// The bundled case's record, relative to the repository.
+pub const RECORD: &str = "data/ground-motions/fema-p695/farfield-06-RSN174.csv";
+
+/// The bundled bridge's name (its advisory service's).
+pub const BRIDGE_NAME: &str = "viaduct-10x32";
+
+/// A file of the repository.
+pub fn path(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+/// The bundled train and its package on `basis` at the default step.
+pub fn model(basis: Basis) -> anyhow::Result<(Train, Vec<u8>)> {
+    let train = Train::load(&path("reduced-models/models/trains/crh380a-8.toml"))?;
+    let bridge_path = path("reduced-models/models/bridges/viaduct-10x32.toml");
+    let text = std::fs::read_to_string(&bridge_path)
+        .with_context(|| format!("cannot read {}", bridge_path.display()))?;
+    let bridge = railquake_rom::bridge::BridgeModel::from_toml(&text)
+        .with_context(|| format!("in {}", bridge_path.display()))?;
+    let (bytes, _) = write_with(&bridge, basis, &text, &train.vehicles, DEFAULT_DT, None)?;
+    Ok((train, bytes))
+}
+
+/// The bundled record, scaled and resolved on the track.
+pub fn ground() -> anyhow::Result<GroundMotion> {
+    let samples = read_samples(&path(RECORD))?;
+    ground_motion(
+        &samples,
+        parse_components("h1=y,h2=x")?,
+        Some(0.3),
+        Some(2.0 / 3.0),
+    )
+}
