@@ -75,8 +75,11 @@ fn each_fault_is_typed_and_degrades_the_advisory() {
         ..e.train_state()
     };
     assert_eq!(e.set_train_state(bad), Err(InputError::BadTrainState));
+    // Regression: a negative speed faulted as a non-finite input.
+    let reasons = e.push_ground(3602.02, [0.0; 3]).unwrap().reasons;
+    assert!(reasons.any(Reasons::BAD_TRAIN_STATE) && !reasons.any(Reasons::NON_FINITE_INPUT));
     // Faults clear after the hold, the advisory steps down after its own.
-    let mut t = 3602.01;
+    let mut t = 3602.02;
     while t < 3620.0 {
         t += 0.01;
         e.push_ground(t, [0.0; 3]).unwrap();

@@ -125,10 +125,10 @@ fn run_feeding(
 }
 
 /// The advisories that carry a reason bit.
-fn with_reason(run: &Run, bit: u32) -> Vec<&AdvisoryPacket> {
+fn with_reason(run: &Run, flag: Reasons) -> Vec<&AdvisoryPacket> {
     run.advisories
         .iter()
-        .filter(|p| p.reasons().any(bit))
+        .filter(|p| p.reasons().any(flag))
         .collect()
 }
 

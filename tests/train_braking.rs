@@ -3,6 +3,7 @@
 
 mod common;
 
+use railquake_core::advisory::Reasons;
 use railquake_core::engine::{Engine, EngineConfig, InputError, TrainAction};
 use railquake_core::package::ModelPackage;
 
@@ -73,10 +74,14 @@ fn a_braked_train_stops_where_the_kinematics_say() {
         deceleration: f64::NAN,
         ..command
     };
-    assert_eq!(e.apply_brakes(bad), Err(InputError::BadTrainState));
+    assert_eq!(e.apply_brakes(bad), Err(InputError::BadBrakeCommand));
     e.apply_brakes(command).unwrap();
+    // Regression: a bad brake command faulted as a bad train state.
+    e.push_ground(0.0, [0.0; 3]).unwrap();
+    let stepped = e.push_ground(0.01, [0.0; 3]).unwrap();
+    assert!(stepped.reasons.any(Reasons::BAD_BRAKE_COMMAND));
     let t_stop = 1.0 + 1.3 + v0 / 0.8;
-    for k in 0..=((t_stop + 5.0) / 0.01) as usize {
+    for k in 2..=((t_stop + 5.0) / 0.01) as usize {
         e.push_ground(k as f64 * 0.01, [0.0; 3]).unwrap();
     }
     let s_stop = -4400.0 + v0 * 2.3 + v0 * v0 / (2.0 * 0.8);

@@ -56,76 +56,162 @@ pub enum Health {
     Degraded = 1,
 }
 
-/// Why the advisory is what it is: a bit set.
+/// Why the advisory is what it is: a set of named flags. On the wire (the
+/// advisory packet) it is its [`bits`](Reasons::bits); every flag below is
+/// one bit, and [`Reasons::NAMED`] names each.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Reasons(pub u32);
+pub struct Reasons(u32);
 
 impl Reasons {
+    /// No reason.
+    pub const NONE: Self = Self(0);
     /// Derailment factor over a threshold.
-    pub const DERAILMENT: u32 = 1 << 0;
+    pub const DERAILMENT: Self = Self(1 << 0);
     /// Offload factor over a threshold.
-    pub const OFFLOAD: u32 = 1 << 1;
+    pub const OFFLOAD: Self = Self(1 << 1);
     /// Wheel unloading over a threshold.
-    pub const UNLOADING: u32 = 1 << 2;
+    pub const UNLOADING: Self = Self(1 << 2);
     /// Lateral axle force over a threshold.
-    pub const LATERAL_FORCE: u32 = 1 << 3;
+    pub const LATERAL_FORCE: Self = Self(1 << 3);
     /// Car-body vertical acceleration over its limit.
-    pub const CARBODY_Z: u32 = 1 << 4;
+    pub const CARBODY_Z: Self = Self(1 << 4);
     /// Car-body lateral acceleration over its limit.
-    pub const CARBODY_Y: u32 = 1 << 5;
+    pub const CARBODY_Y: Self = Self(1 << 5);
     /// Legacy PGA trigger (40 gal).
-    pub const LEGACY_PGA: u32 = 1 << 6;
+    pub const LEGACY_PGA: Self = Self(1 << 6);
     /// Legacy SI trigger.
-    pub const LEGACY_SI: u32 = 1 << 7;
+    pub const LEGACY_SI: Self = Self(1 << 7);
     /// Contact loss at a wheelset.
-    pub const CONTACT_LOSS: u32 = 1 << 8;
+    pub const CONTACT_LOSS: Self = Self(1 << 8);
     /// Stream stale (no data within the deadline).
-    pub const STALE_STREAM: u32 = 1 << 9;
-    /// A non-finite input sample.
-    pub const NON_FINITE_INPUT: u32 = 1 << 10;
+    pub const STALE_STREAM: Self = Self(1 << 9);
+    /// A ground sample with a NaN or infinite time or component.
+    pub const NON_FINITE_INPUT: Self = Self(1 << 10);
     /// A sequence gap or a time jump in the input.
-    pub const SEQUENCE_GAP: u32 = 1 << 11;
+    pub const SEQUENCE_GAP: Self = Self(1 << 11);
     /// A sample out of order or duplicated.
-    pub const OUT_OF_ORDER: u32 = 1 << 12;
+    pub const OUT_OF_ORDER: Self = Self(1 << 12);
     /// The coupled iteration did not converge or the state is not finite.
-    pub const NUMERICAL_DIVERGENCE: u32 = 1 << 13;
+    pub const NUMERICAL_DIVERGENCE: Self = Self(1 << 13);
     /// Limit reached (the level is `EmergencyBrake` because of an indicator).
-    pub const LIMIT_EXCEEDED: u32 = 1 << 14;
+    pub const LIMIT_EXCEEDED: Self = Self(1 << 14);
     /// The level was raised by a look-ahead on a forecast (a predicted
     /// exceedance), not by the present response.
-    pub const PREDICTED: u32 = 1 << 15;
+    pub const PREDICTED: Self = Self(1 << 15);
     /// A forecast, or the look-ahead on it, was refused: the decision is
     /// the reactive one, degraded.
-    pub const FORECAST_REFUSED: u32 = 1 << 16;
+    pub const FORECAST_REFUSED: Self = Self(1 << 16);
     /// A ground sample beyond the plausible acceleration (the sensor's full
     /// scale) was refused.
-    pub const IMPLAUSIBLE_INPUT: u32 = 1 << 17;
+    pub const IMPLAUSIBLE_INPUT: Self = Self(1 << 17);
     /// The station's ingest reports its stream unhealthy: any of its health
     /// flags (a lost connection, late data, a channel missing, a gap, a
     /// corrupt record, over-range counts, a bad rate, repeated samples).
-    pub const STATION_FAULT: u32 = 1 << 18;
+    pub const STATION_FAULT: Self = Self(1 << 18);
     /// The JNR derailment coefficient's duration rule (Q/P against 0.04/t
     /// below 0.05 s, 0.8 beyond) over its threshold.
-    pub const JNR_DURATION: u32 = 1 << 19;
+    pub const JNR_DURATION: Self = Self(1 << 19);
+    /// A train state refused: not finite, or a negative speed.
+    pub const BAD_TRAIN_STATE: Self = Self(1 << 20);
+    /// A brake command refused: not finite, a negative delay or target, or
+    /// a deceleration not above zero.
+    pub const BAD_BRAKE_COMMAND: Self = Self(1 << 21);
+    /// A packet whose header the transport refused (a sample count outside
+    /// 1–64, a sample rate not positive and finite).
+    pub const MALFORMED_PACKET: Self = Self(1 << 22);
 
     /// Set of the safety indicators.
-    pub const INDICATORS: u32 = Self::DERAILMENT
-        | Self::JNR_DURATION
-        | Self::OFFLOAD
-        | Self::UNLOADING
-        | Self::LATERAL_FORCE;
+    pub const INDICATORS: Self = Self::DERAILMENT
+        .union(Self::JNR_DURATION)
+        .union(Self::OFFLOAD)
+        .union(Self::UNLOADING)
+        .union(Self::LATERAL_FORCE);
     /// Set of the health faults.
-    pub const FAULTS: u32 = Self::STALE_STREAM
-        | Self::NON_FINITE_INPUT
-        | Self::IMPLAUSIBLE_INPUT
-        | Self::STATION_FAULT
-        | Self::SEQUENCE_GAP
-        | Self::OUT_OF_ORDER
-        | Self::NUMERICAL_DIVERGENCE;
+    pub const FAULTS: Self = Self::STALE_STREAM
+        .union(Self::NON_FINITE_INPUT)
+        .union(Self::IMPLAUSIBLE_INPUT)
+        .union(Self::STATION_FAULT)
+        .union(Self::SEQUENCE_GAP)
+        .union(Self::OUT_OF_ORDER)
+        .union(Self::NUMERICAL_DIVERGENCE)
+        .union(Self::BAD_TRAIN_STATE)
+        .union(Self::BAD_BRAKE_COMMAND)
+        .union(Self::MALFORMED_PACKET);
 
-    /// Whether any of `bits` is set.
-    pub fn any(self, bits: u32) -> bool {
-        self.0 & bits != 0
+    /// Every flag with its name, in bit order.
+    pub const NAMED: [(Self, &'static str); 23] = [
+        (Self::DERAILMENT, "derailment factor"),
+        (Self::OFFLOAD, "offload factor"),
+        (Self::UNLOADING, "wheel unloading"),
+        (Self::LATERAL_FORCE, "lateral axle force"),
+        (Self::CARBODY_Z, "car-body vertical acceleration"),
+        (Self::CARBODY_Y, "car-body lateral acceleration"),
+        (Self::LEGACY_PGA, "legacy PGA trigger"),
+        (Self::LEGACY_SI, "legacy SI trigger"),
+        (Self::CONTACT_LOSS, "contact loss"),
+        (Self::STALE_STREAM, "stale stream"),
+        (Self::NON_FINITE_INPUT, "non-finite input"),
+        (Self::SEQUENCE_GAP, "sequence gap"),
+        (Self::OUT_OF_ORDER, "out of order"),
+        (Self::NUMERICAL_DIVERGENCE, "numerical divergence"),
+        (Self::LIMIT_EXCEEDED, "limit exceeded"),
+        (Self::PREDICTED, "predicted by the look-ahead"),
+        (Self::FORECAST_REFUSED, "forecast refused"),
+        (Self::IMPLAUSIBLE_INPUT, "implausible input"),
+        (Self::STATION_FAULT, "station fault"),
+        (Self::JNR_DURATION, "JNR duration rule"),
+        (Self::BAD_TRAIN_STATE, "bad train state"),
+        (Self::BAD_BRAKE_COMMAND, "bad brake command"),
+        (Self::MALFORMED_PACKET, "malformed packet"),
+    ];
+
+    /// The set carried as `bits` (an advisory packet's word; bits no flag
+    /// names are kept, so that a newer sender's are not lost).
+    pub const fn from_bits(bits: u32) -> Self {
+        Self(bits)
+    }
+
+    /// The set as a word.
+    pub const fn bits(self) -> u32 {
+        self.0
+    }
+
+    /// The flags of both.
+    pub const fn union(self, other: Self) -> Self {
+        Self(self.0 | other.0)
+    }
+
+    /// Whether any flag of `other` is set.
+    pub const fn any(self, other: Self) -> bool {
+        self.0 & other.0 != 0
+    }
+
+    /// Whether no flag is set.
+    pub const fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+
+    /// The flags of `self` that are also in `other`.
+    pub const fn intersection(self, other: Self) -> Self {
+        Self(self.0 & other.0)
+    }
+
+    /// The flags of `self` that are not in `other`.
+    pub const fn difference(self, other: Self) -> Self {
+        Self(self.0 & !other.0)
+    }
+}
+
+impl core::ops::BitOr for Reasons {
+    type Output = Self;
+    fn bitor(self, other: Self) -> Self {
+        self.union(other)
+    }
+}
+
+impl core::ops::BitOrAssign for Reasons {
+    fn bitor_assign(&mut self, other: Self) {
+        *self = self.union(other);
     }
 }
 
@@ -173,14 +259,14 @@ impl AdvisoryConfig {
 pub struct Assessment {
     /// Largest of the deciding indicators as a fraction of its limit.
     pub worst_ratio: f64,
-    /// Which indicator gives `worst_ratio` (a `Reasons` bit).
-    pub worst_indicator: u32,
-    /// Car-body accelerations over their limits (`Reasons` bits).
-    pub carbody: u32,
-    /// Legacy triggers that have fired (`Reasons` bits).
-    pub legacy: u32,
-    /// Health faults active now (`Reasons` bits).
-    pub faults: u32,
+    /// Which indicator gives `worst_ratio` (its flag).
+    pub worst_indicator: Reasons,
+    /// Car-body accelerations over their limits.
+    pub carbody: Reasons,
+    /// Legacy triggers that have fired.
+    pub legacy: Reasons,
+    /// Health faults active now.
+    pub faults: Reasons,
     /// Contact loss somewhere.
     pub contact_loss: bool,
 }
@@ -215,7 +301,7 @@ impl AdvisoryMachine {
     }
 
     /// The level an assessment asks for, and the reasons.
-    fn target(&self, a: &Assessment) -> (Level, u32) {
+    fn target(&self, a: &Assessment) -> (Level, Reasons) {
         let c = &self.config;
         let mut level = if a.worst_ratio >= c.emergency {
             Level::EmergencyBrake
@@ -229,20 +315,20 @@ impl AdvisoryMachine {
         let mut reasons = if level > Level::Clear {
             a.worst_indicator
         } else {
-            0
+            Reasons::NONE
         };
         if level == Level::EmergencyBrake {
             reasons |= Reasons::LIMIT_EXCEEDED;
         }
-        if a.carbody != 0 {
+        if !a.carbody.is_empty() {
             level = level.max(Level::Caution);
             reasons |= a.carbody;
         }
         reasons |= a.legacy;
-        if a.legacy != 0 && c.legacy_triggers_enabled {
+        if !a.legacy.is_empty() && c.legacy_triggers_enabled {
             level = Level::EmergencyBrake;
         }
-        if a.faults != 0 {
+        if !a.faults.is_empty() {
             level = level.max(Level::Caution);
             reasons |= a.faults;
         }
@@ -272,12 +358,12 @@ impl AdvisoryMachine {
         };
         let next = Advisory {
             level,
-            health: if a.faults != 0 {
+            health: if !a.faults.is_empty() {
                 Health::Degraded
             } else {
                 Health::Ok
             },
-            reasons: Reasons(reasons),
+            reasons,
         };
         if next.level != self.current.level || next.health != self.current.health {
             log::info!(
@@ -285,7 +371,7 @@ impl AdvisoryMachine {
                 self.current.level.name(),
                 level.name(),
                 next.health,
-                reasons
+                reasons.bits()
             );
         }
         self.current = next;

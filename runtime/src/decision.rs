@@ -178,7 +178,7 @@ impl Running<'_> {
                 p.sequence
             );
             stats.invalid += 1;
-            engine.report_fault(Reasons::NON_FINITE_INPUT);
+            engine.report_fault(e.fault());
             return self.publish(out, stats);
         }
         // A publisher started again numbers from 0, on the same clock: a
@@ -298,9 +298,9 @@ impl Running<'_> {
 
     fn train_packet(&mut self, p: &TrainStatePacket, stats: &mut ServiceStats) {
         let engine = &mut self.bridge.engine;
-        if p.validate().is_err() {
+        if let Err(e) = p.validate() {
             stats.invalid += 1;
-            engine.report_fault(Reasons::NON_FINITE_INPUT);
+            engine.report_fault(e.fault());
             return;
         }
         let state = TrainState {

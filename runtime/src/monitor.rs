@@ -13,30 +13,6 @@ use railquake_core::engine::indicator_of;
 use crate::payload::{AdvisoryPacket, INDICATORS};
 use crate::services::{Names, Receiver, TransportError};
 
-/// The names of the `Reasons` bits, in bit order.
-const REASON_NAMES: [(u32, &str); 20] = [
-    (Reasons::DERAILMENT, "derailment factor"),
-    (Reasons::OFFLOAD, "offload factor"),
-    (Reasons::UNLOADING, "wheel unloading"),
-    (Reasons::LATERAL_FORCE, "lateral axle force"),
-    (Reasons::CARBODY_Z, "car-body vertical acceleration"),
-    (Reasons::CARBODY_Y, "car-body lateral acceleration"),
-    (Reasons::LEGACY_PGA, "legacy PGA trigger"),
-    (Reasons::LEGACY_SI, "legacy SI trigger"),
-    (Reasons::CONTACT_LOSS, "contact loss"),
-    (Reasons::STALE_STREAM, "stale stream"),
-    (Reasons::NON_FINITE_INPUT, "non-finite input"),
-    (Reasons::SEQUENCE_GAP, "sequence gap"),
-    (Reasons::OUT_OF_ORDER, "out of order"),
-    (Reasons::NUMERICAL_DIVERGENCE, "numerical divergence"),
-    (Reasons::LIMIT_EXCEEDED, "limit exceeded"),
-    (Reasons::PREDICTED, "predicted by the look-ahead"),
-    (Reasons::FORECAST_REFUSED, "forecast refused"),
-    (Reasons::IMPLAUSIBLE_INPUT, "implausible input"),
-    (Reasons::STATION_FAULT, "station fault"),
-    (Reasons::JNR_DURATION, "JNR duration rule"),
-];
-
 /// "Ok" or "Degraded" for a packet's health byte.
 pub fn health_name(health: u8) -> &'static str {
     if health == Health::Ok as u8 {
@@ -48,9 +24,9 @@ pub fn health_name(health: u8) -> &'static str {
 
 /// The reasons as words.
 pub fn reason_text(r: Reasons) -> String {
-    let words: Vec<&str> = REASON_NAMES
+    let words: Vec<&str> = Reasons::NAMED
         .iter()
-        .filter(|(bit, _)| r.any(*bit))
+        .filter(|(flag, _)| r.any(*flag))
         .map(|(_, w)| *w)
         .collect();
     if words.is_empty() {
@@ -70,7 +46,7 @@ pub fn timeline_line(p: &AdvisoryPacket) -> String {
         health_name(p.health),
         reason_text(p.reasons())
     );
-    if let Some(i) = indicator_of(p.reasons().0, p.decided_on()) {
+    if let Some(i) = indicator_of(p.reasons(), p.decided_on()) {
         let [car, ws] = p.current_at[i];
         let what = if i == 4 || i == 5 {
             "point"
@@ -90,8 +66,10 @@ pub fn timeline_line(p: &AdvisoryPacket) -> String {
 }
 
 /// The reasons whose change makes a timeline line by themselves.
-const TIMELINE_BITS: u32 =
-    Reasons::LEGACY_PGA | Reasons::LEGACY_SI | Reasons::CONTACT_LOSS | Reasons::FAULTS;
+const TIMELINE_FLAGS: Reasons = Reasons::LEGACY_PGA
+    .union(Reasons::LEGACY_SI)
+    .union(Reasons::CONTACT_LOSS)
+    .union(Reasons::FAULTS);
 
 /// Receives advisories of `bridge` until `stop` is set, calling `each` with
 /// every packet and whether it changed the level, the health, a legacy
@@ -120,7 +98,7 @@ pub fn watch(
         })?;
     ready.store(true, Ordering::Release);
     let mut all: Vec<AdvisoryPacket> = Vec::new();
-    let mut last: Option<(Level, bool, u32)> = None;
+    let mut last: Option<(Level, bool, Reasons)> = None;
     loop {
         let stopping = stop.load(Ordering::Relaxed);
         waitset
@@ -136,7 +114,11 @@ pub fn watch(
             // Which indicator is worst changes from packet to packet; a
             // timeline line is for a new level or health, a legacy trigger
             // or a fault.
-            let key = (p.level(), p.health != 0, p.reasons & TIMELINE_BITS);
+            let key = (
+                p.level(),
+                p.health != 0,
+                p.reasons().intersection(TIMELINE_FLAGS),
+            );
             let changed = last != Some(key);
             last = Some(key);
             each(&p, changed);

@@ -239,6 +239,17 @@ pub enum PayloadError {
     TrainState,
 }
 
+impl PayloadError {
+    /// The fault a refused packet records.
+    pub fn fault(self) -> Reasons {
+        match self {
+            Self::SampleCount(_) | Self::SampleRate => Reasons::MALFORMED_PACKET,
+            Self::NonFinite(_) => Reasons::NON_FINITE_INPUT,
+            Self::TrainState => Reasons::BAD_TRAIN_STATE,
+        }
+    }
+}
+
 impl GroundPacket {
     /// An empty packet.
     pub fn new(station: u32, sequence: u64, t0_ns: i64, sample_rate_hz: f64) -> Self {
@@ -316,7 +327,7 @@ impl AdvisoryPacket {
             health: u8::from(advisory.health == Health::Degraded),
             reactive_level: advisory.level as u8,
             decided_on: form as u8,
-            reasons: advisory.reasons.0,
+            reasons: advisory.reasons.bits(),
             model,
             reserved2: 0,
             current: cur.map(|p| p.value),
@@ -337,7 +348,7 @@ impl AdvisoryPacket {
 
     /// The reasons.
     pub fn reasons(&self) -> Reasons {
-        Reasons(self.reasons)
+        Reasons::from_bits(self.reasons)
     }
 
     /// The form the level was decided on.

@@ -339,12 +339,12 @@ impl Predictive {
         if let Some((level, _)) = self.held {
             if level > a.level {
                 a.level = level;
-                a.reasons.0 |= Reasons::PREDICTED;
+                a.reasons |= Reasons::PREDICTED;
             }
         }
         if self.refused_until.is_some() {
             a.health = Health::Degraded;
-            a.reasons.0 |= Reasons::FORECAST_REFUSED;
+            a.reasons |= Reasons::FORECAST_REFUSED;
             a.level = a.level.max(Level::Caution);
         }
         a

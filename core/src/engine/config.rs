@@ -65,6 +65,14 @@ impl EngineConfig {
         }
     }
 
+    /// What its samples are checked against.
+    pub fn sample_bounds(&self) -> crate::input::SampleBounds {
+        crate::input::SampleBounds {
+            max_ground_acceleration: self.max_ground_acceleration,
+            max_sample_gap: self.max_sample_gap,
+        }
+    }
+
     /// Checks every field; the first out of range is named with its value
     /// and the range allowed.
     pub fn validate(&self) -> Result<(), EngineError> {
@@ -204,41 +212,5 @@ impl core::fmt::Display for EngineError {
     }
 }
 
-/// A ground sample or train state the engine refused; the state is unchanged
-/// except for the fault it records (the advisory degrades).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum InputError {
-    /// A NaN or infinite value.
-    NonFinite,
-    /// Time not after the previous sample's.
-    OutOfOrder,
-    /// Same time as the previous sample.
-    Duplicate,
-    /// A gap longer than the configured maximum: the state is held over the
-    /// gap (its ground motion is unknown), the clock resumes at the new
-    /// sample, and the advisory degrades.
-    TimeJump,
-    /// A train state with negative speed.
-    BadTrainState,
-    /// A component beyond the plausible ground acceleration.
-    Implausible,
-}
-
-impl core::fmt::Display for InputError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        let s = match self {
-            Self::NonFinite => "sample not finite",
-            Self::Implausible => "sample beyond the plausible ground acceleration",
-            Self::OutOfOrder => "sample out of order",
-            Self::Duplicate => "duplicate sample",
-            Self::TimeJump => "time jump in the input",
-            Self::BadTrainState => "train state not valid",
-        };
-        f.write_str(s)
-    }
-}
-
 #[cfg(feature = "std")]
 impl std::error::Error for EngineError {}
-#[cfg(feature = "std")]
-impl std::error::Error for InputError {}

@@ -42,7 +42,8 @@ mod train;
 mod vehicle;
 pub mod wheelset;
 
-pub use config::{EngineConfig, EngineError, InputError};
+pub use crate::input::InputError;
+pub use config::{EngineConfig, EngineError};
 pub use peaks::{
     assessment, indicator_of, Gathered, Peak, Peaks, StandardPeaks, StepGather, StepIndicators,
     WheelsetMemory, REASON_OF_INDICATOR, SATURATED,
@@ -53,7 +54,7 @@ pub use train::{BrakeCommand, Brakes, TrainAction, TrainMotion, TrainState};
 use crate::advisory::{Advisory, Assessment, Reasons};
 use crate::bounded::{head, nth};
 use crate::indicators::WheelForces;
-use crate::input::{self, SampleKind};
+use crate::input;
 use crate::package::format::capacity::MAX_TRACK_BODIES;
 use crate::package::ModelPackage;
 use crate::triggers::GroundTriggers;
@@ -123,6 +124,49 @@ pub struct Engine<'a> {
 #[derive(Clone, Debug)]
 pub struct Snapshot(EngineState);
 
+/// The engine on the shared sample intake (docs/engine.md): before its
+/// first sample it rests (still ground) for at most
+/// [`REST_BEFORE_FIRST_S`].
+impl input::SampleModel for Engine<'_> {
+    fn intake(&mut self) -> &mut input::Intake {
+        &mut self.state.intake
+    }
+
+    fn step_and_bounds(&self) -> (f64, input::SampleBounds) {
+        (self.model.cfg.dt, self.model.cfg.sample_bounds())
+    }
+
+    fn raise_fault(&mut self, fault: Reasons) {
+        self.fault(fault);
+    }
+
+    fn first_sample(&mut self, t: f64, a: [f64; 3]) {
+        self.state.a_now = a;
+        // Rest until the first sample: the ground is still. A stream joined
+        // late (a service started hours into it) rests only the last
+        // REST_BEFORE_FIRST_S of that time: the train's position comes from
+        // its state at any time, and the steps before would cost t/dt for
+        // the same rest.
+        let start = t - REST_BEFORE_FIRST_S;
+        if start > self.state.t {
+            self.state.intake.clock.resume_at(start, self.model.cfg.dt);
+            self.state.t = start;
+        }
+    }
+
+    fn step(&mut self, t1: f64, a: [f64; 3]) {
+        self.substep(t1, a);
+    }
+
+    fn hold_at(&mut self, t: f64) {
+        self.state.t = t;
+    }
+
+    fn assess_only(&mut self) {
+        Engine::assess_only(self);
+    }
+}
+
 impl<'a> Engine<'a> {
     /// Builds an engine on a validated package for a consist (vehicle type
     /// names from the front), with the train's head at `train.s_head` at
@@ -171,7 +215,7 @@ impl<'a> Engine<'a> {
 
     /// The last ground sample taken (t, a), if any.
     pub fn last_sample(&self) -> Option<(f64, [f64; 3])> {
-        self.state.last_sample
+        self.state.intake.last_sample
     }
 
     /// Time of the state \[s\].
@@ -249,8 +293,8 @@ impl<'a> Engine<'a> {
     /// deceleration ≤ 0, is refused and degrades the advisory.
     pub fn apply_brakes(&mut self, command: BrakeCommand) -> Result<(), InputError> {
         if !command.is_valid() {
-            self.fault(Reasons::NON_FINITE_INPUT);
-            return Err(InputError::BadTrainState);
+            self.fault(Reasons::BAD_BRAKE_COMMAND);
+            return Err(InputError::BadBrakeCommand);
         }
         self.state.train.brake = Some(command);
         Ok(())
@@ -261,12 +305,8 @@ impl<'a> Engine<'a> {
         let finite = [state.t, state.s_head, state.speed, state.acceleration]
             .iter()
             .all(|v| v.is_finite());
-        if !finite {
-            self.fault(Reasons::NON_FINITE_INPUT);
-            return Err(InputError::NonFinite);
-        }
-        if state.speed < 0.0 {
-            self.fault(Reasons::NON_FINITE_INPUT);
+        if !finite || state.speed < 0.0 {
+            self.fault(Reasons::BAD_TRAIN_STATE);
             return Err(InputError::BadTrainState);
         }
         // A measured state supersedes the motion planned so far.
@@ -274,9 +314,10 @@ impl<'a> Engine<'a> {
         Ok(())
     }
 
-    fn fault(&mut self, bits: u32) {
-        log::warn!("t = {:.3} s: fault {bits:#x}", self.state.t);
+    fn fault(&mut self, bits: Reasons) {
+        log::warn!("t = {:.3} s: fault {:#x}", self.state.t, bits.bits());
         self.state
+            .intake
             .faults
             .raise(bits, self.state.t, self.model.cfg.fault_hold);
     }
@@ -286,8 +327,8 @@ impl<'a> Engine<'a> {
     /// transport — as `Reasons` bits (only the `Reasons::FAULTS` ones are
     /// kept): the advisory degrades at once and stays degraded for
     /// `fault_hold` seconds of model time. Returns the new advisory.
-    pub fn report_fault(&mut self, reasons: u32) -> Advisory {
-        self.fault(reasons & Reasons::FAULTS);
+    pub fn report_fault(&mut self, reasons: Reasons) -> Advisory {
+        self.fault(reasons.intersection(Reasons::FAULTS));
         self.assess_only();
         self.advisory()
     }
@@ -320,12 +361,12 @@ impl<'a> Engine<'a> {
 
     /// The online legacy triggers (PGA, SI).
     pub fn triggers(&self) -> &GroundTriggers {
-        &self.state.triggers
+        &self.state.intake.triggers
     }
 
     /// Steps taken.
     pub fn steps(&self) -> u64 {
-        self.state.clock.steps
+        self.state.intake.clock.steps
     }
 
     /// Deck response at track position s: vertical displacement at the track
@@ -355,65 +396,9 @@ impl<'a> Engine<'a> {
     }
 
     /// [`Engine::push_ground`] without its log line.
-    ///
-    /// Before its first sample the engine rests (still ground) for at most
-    /// [`REST_BEFORE_FIRST_S`].
     fn take_ground(&mut self, t: f64, a: [f64; 3]) -> Result<Advisory, InputError> {
-        let kind = match input::classify(t, a, self.state.last_sample, &self.model.cfg) {
-            Ok(kind) => kind,
-            Err((error, bits)) => {
-                self.fault(bits);
-                self.assess_only();
-                return Err(error);
-            }
-        };
-        match kind {
-            SampleKind::First => {
-                self.state.last_sample = Some((t, a));
-                self.state.triggers.push(t, [a[0], a[1]]);
-                self.state.a_now = a;
-                // Rest until the first sample: the ground is still. A
-                // stream joined late (a service started hours into it)
-                // rests only the last REST_BEFORE_FIRST_S of that time: the
-                // train's position comes from its state at any time, and
-                // the steps before would cost t/dt for the same rest.
-                let start = t - REST_BEFORE_FIRST_S;
-                if start > self.state.t {
-                    self.state.clock.resume_at(start, self.model.cfg.dt);
-                    self.state.t = start;
-                }
-                self.advance((t, a), (t, a));
-                Ok(self.advisory())
-            }
-            SampleKind::AfterGap => {
-                // The ground motion of the gap is unknown: do not invent it
-                // (nor spend the time integrating a long gap). The state is
-                // held, the clock moves to the new sample, and the fault
-                // holds from the new clock (from the old one, a jump longer
-                // than the hold would clear it at once).
-                self.state.clock.resume_at(t, self.model.cfg.dt);
-                self.state.t = t;
-                self.fault(Reasons::SEQUENCE_GAP);
-                self.state.last_sample = Some((t, a));
-                self.state.triggers.resume(t, [a[0], a[1]]);
-                self.assess_only();
-                Err(InputError::TimeJump)
-            }
-            SampleKind::After { from } => {
-                self.state.triggers.push(t, [a[0], a[1]]);
-                self.advance(from, (t, a));
-                self.state.last_sample = Some((t, a));
-                Ok(self.advisory())
-            }
-        }
-    }
-
-    /// Steps from sample `from` to sample `to` on the step clock.
-    fn advance(&mut self, from: (f64, [f64; 3]), to: (f64, [f64; 3])) {
-        let dt = self.model.cfg.dt;
-        while let Some((t1, a)) = self.state.clock.next_step(dt, from, to) {
-            self.substep(t1, a);
-        }
+        input::take_sample(self, t, a)?;
+        Ok(self.advisory())
     }
 
     /// Re-evaluates the advisory without stepping (after a refused input).
@@ -423,12 +408,12 @@ impl<'a> Engine<'a> {
         self.state.advisory.update(self.state.t, &assessment);
     }
 
-    fn active_faults(&mut self) -> u32 {
-        self.state.faults.active(self.state.t)
+    fn active_faults(&mut self) -> Reasons {
+        self.state.intake.faults.active(self.state.t)
     }
 
     fn assessment_of(&self, w: &Peaks) -> Assessment {
-        assessment(w, &self.model.cfg, &self.state.triggers)
+        assessment(w, &self.model.cfg, &self.state.intake.triggers)
     }
 
     /// One Newmark step to t1 with ground acceleration a at t1.
@@ -475,7 +460,7 @@ impl<'a> Engine<'a> {
             self.state.reset_motion();
         }
         self.state.t = t1;
-        self.state.clock.steps += 1;
+        self.state.intake.clock.steps += 1;
         self.evaluate_indicators(t1, s_head, outcome.iterations);
     }
 
@@ -531,7 +516,7 @@ impl<'a> Engine<'a> {
         }
         self.state.step = step.absorb(t, iterations, &mut self.state.peaks);
         let faults = self.active_faults();
-        let a = step.assess(&self.model.cfg, &self.state.triggers, faults);
+        let a = step.assess(&self.model.cfg, &self.state.intake.triggers, faults);
         self.state.advisory.update(t, &a);
     }
 }

@@ -74,7 +74,11 @@ pub(super) fn step(
     } = input;
     let n = mb.n;
     let nm = model.nm;
-    if state.clock.steps.is_multiple_of(PRECONDITIONER_REFRESH)
+    if state
+        .intake
+        .clock
+        .steps
+        .is_multiple_of(PRECONDITIONER_REFRESH)
         || on_count != state.bridge.linked_wheelsets
     {
         refresh_coupling_diagonal(model, n, state);

@@ -232,7 +232,7 @@ pub struct StepIndicators {
 /// The reason bit of each indicator, in the order of `LIMIT_NAMES` (the
 /// standard forms share the bits of the quantities they measure; the JNR
 /// index has its own).
-pub const REASON_OF_INDICATOR: [u32; LIMIT_COUNT] = [
+pub const REASON_OF_INDICATOR: [Reasons; LIMIT_COUNT] = [
     Reasons::DERAILMENT,
     Reasons::OFFLOAD,
     Reasons::UNLOADING,
@@ -248,12 +248,12 @@ pub const REASON_OF_INDICATOR: [u32; LIMIT_COUNT] = [
 
 /// The indicator (index in `LIMIT_NAMES`' order) a reason bit stands for
 /// when `form` decides: one of its safety indicators, or a car body's.
-pub fn indicator_of(reasons: u32, form: DecisionForm) -> Option<usize> {
+pub fn indicator_of(reasons: Reasons, form: DecisionForm) -> Option<usize> {
     form.safety_indices()
         .iter()
         .chain(&[4, 5])
         .copied()
-        .find(|&i| REASON_OF_INDICATOR.get(i).is_some_and(|b| reasons & b != 0))
+        .find(|&i| REASON_OF_INDICATOR.get(i).is_some_and(|b| reasons.any(*b)))
 }
 
 /// What the advisory machine is told about a step's worst indicators `w`:
@@ -271,15 +271,18 @@ pub fn assessment(w: &Peaks, cfg: &EngineConfig, triggers: &GroundTriggers) -> A
             let (v, lim, bit) = (values.get(i)?, limits.get(i)?, REASON_OF_INDICATOR.get(i)?);
             Some((v / lim, *bit))
         })
-        .fold((0.0, 0), |acc, r| if r.0 > acc.0 { r } else { acc });
-    let mut carbody = 0;
+        .fold(
+            (0.0, Reasons::NONE),
+            |acc, r| if r.0 > acc.0 { r } else { acc },
+        );
+    let mut carbody = Reasons::NONE;
     if w.carbody_acc_z.value > l.carbody_acc_z {
         carbody |= Reasons::CARBODY_Z;
     }
     if w.carbody_acc_y.value > l.carbody_acc_y {
         carbody |= Reasons::CARBODY_Y;
     }
-    let mut legacy = 0;
+    let mut legacy = Reasons::NONE;
     if triggers.pga() >= cfg.pga_trigger {
         legacy |= Reasons::LEGACY_PGA;
     }
@@ -291,7 +294,7 @@ pub fn assessment(w: &Peaks, cfg: &EngineConfig, triggers: &GroundTriggers) -> A
         worst_indicator,
         carbody,
         legacy,
-        faults: 0,
+        faults: Reasons::NONE,
         contact_loss: w.contact_loss_events > 0,
     }
 }
@@ -355,7 +358,12 @@ impl Gathered {
     /// against `cfg`'s limits, the ground triggers, the step's contact loss
     /// and the model's active `faults` (the step's own numerical fault
     /// raised first).
-    pub fn assess(&self, cfg: &EngineConfig, triggers: &GroundTriggers, faults: u32) -> Assessment {
+    pub fn assess(
+        &self,
+        cfg: &EngineConfig,
+        triggers: &GroundTriggers,
+        faults: Reasons,
+    ) -> Assessment {
         let mut a = assessment(&self.worst, cfg, triggers);
         a.contact_loss = self.contact_loss;
         a.faults = faults;

@@ -8,9 +8,8 @@ use super::vehicle::CarState;
 use super::wheelset::{StepConstants, TablePosition};
 use super::{EngineConfig, TrainMotion, TrainState, MAX_CARS, MAX_WHEELSETS};
 use crate::advisory::AdvisoryMachine;
-use crate::input::{FaultHold, StepClock};
+use crate::input::Intake;
 use crate::package::format::capacity::{MAX_LOCAL_COORDINATES, MAX_MODES};
-use crate::triggers::GroundTriggers;
 
 /// Bridge coordinates the state holds (the larger of the two bases).
 pub(super) const MAX_COORDINATES: usize = MAX_LOCAL_COORDINATES;
@@ -97,15 +96,12 @@ pub(super) struct EngineState {
     /// in distance) \[m\].
     pub(super) s_head_last: Option<f64>,
     pub(super) train: TrainMotion,
-    /// The step clock (time of step 0, steps taken).
-    pub(super) clock: StepClock,
     /// Time of the state \[s\].
     pub(super) t: f64,
     /// Ground acceleration at t \[m/s²\].
     pub(super) a_now: [f64; 3],
-    pub(super) last_sample: Option<(f64, [f64; 3])>,
-    pub(super) faults: FaultHold,
-    pub(super) triggers: GroundTriggers,
+    /// The last sample, the step clock, the triggers and the faults.
+    pub(super) intake: Intake,
     pub(super) advisory: AdvisoryMachine,
     pub(super) peaks: Peaks,
     pub(super) step: StepIndicators,
@@ -129,12 +125,9 @@ impl EngineState {
                 state: train,
                 brake: None,
             },
-            clock: StepClock::new(train.t),
             t: train.t,
             a_now: [0.0; 3],
-            last_sample: None,
-            faults: FaultHold::default(),
-            triggers: GroundTriggers::default(),
+            intake: Intake::new(train.t),
             advisory: AdvisoryMachine::new(cfg.advisory),
             peaks: Peaks::default(),
             step: StepIndicators::default(),

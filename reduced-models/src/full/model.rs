@@ -22,7 +22,7 @@ use railquake_core::engine::{
     StepIndicators, TrainState, WheelsetMemory,
 };
 use railquake_core::indicators::WheelForces;
-use railquake_core::input::{self, FaultHold, SampleKind, StepClock};
+use railquake_core::input::{self, Intake};
 use railquake_core::newmark::Newmark;
 use railquake_core::package::{ModelPackage, TrackInput};
 use railquake_core::standards::StandardsConfig;
@@ -115,15 +115,13 @@ pub struct FullModel<'a, D: Deck = FeDeck> {
     s_head_last: Option<f64>,
     observe: Vec<(f64, Option<DeckPoint>)>,
     train: TrainState,
-    clock: StepClock,
     t: f64,
     a_now: [f64; 3],
-    last_sample: Option<(f64, [f64; 3])>,
-    triggers: GroundTriggers,
+    /// The last sample, the step clock, the triggers and the faults.
+    intake: Intake,
     advisory: AdvisoryMachine,
     peaks: Peaks,
     step: StepIndicators,
-    faults: FaultHold,
     contact: Option<NonlinearContact>,
 }
 
@@ -140,6 +138,42 @@ impl<'a> FullModel<'a, FeDeck> {
     ) -> Result<Self, FullError> {
         let deck = FeDeck::new(bridge, cfg.dt).map_err(|e| FullError::Bridge(e.column))?;
         Self::with_deck(bridge, pkg, consist, cfg, train, deck)
+    }
+}
+
+/// The full model on the core's sample intake: as the engine, except that
+/// it rests from its start (no rest bound before the first sample) and
+/// restarts its contact sub-steps over a gap.
+impl<D: Deck> input::SampleModel for FullModel<'_, D> {
+    fn intake(&mut self) -> &mut Intake {
+        &mut self.intake
+    }
+
+    fn step_and_bounds(&self) -> (f64, input::SampleBounds) {
+        (self.cfg.dt, self.cfg.sample_bounds())
+    }
+
+    fn raise_fault(&mut self, fault: Reasons) {
+        self.fault(fault);
+    }
+
+    fn first_sample(&mut self, _t: f64, a: [f64; 3]) {
+        self.a_now = a;
+    }
+
+    fn step(&mut self, t1: f64, a: [f64; 3]) {
+        self.substep(t1, a);
+    }
+
+    fn hold_at(&mut self, t: f64) {
+        if let Some(nl) = &mut self.contact {
+            nl.cars.iter_mut().for_each(ContactVehicle::restart);
+        }
+        self.t = t;
+    }
+
+    fn assess_only(&mut self) {
+        FullModel::assess_only(self);
     }
 }
 
@@ -204,15 +238,12 @@ impl<'a, D: Deck> FullModel<'a, D> {
             s_head_last: None,
             observe,
             train,
-            clock: StepClock::new(train.t),
             t: train.t,
             a_now: [0.0; 3],
-            last_sample: None,
-            triggers: GroundTriggers::default(),
+            intake: Intake::new(train.t),
             advisory: AdvisoryMachine::new(cfg.advisory),
             peaks: Peaks::default(),
             step: StepIndicators::default(),
-            faults: FaultHold::default(),
             contact: None,
         })
     }
@@ -259,38 +290,7 @@ impl<'a, D: Deck> FullModel<'a, D> {
     /// refuse, fault, jump gaps and hold faults alike. A refused sample
     /// leaves the state as it was and degrades the advisory.
     pub fn push_ground(&mut self, t: f64, a: [f64; 3]) -> Result<Advisory, InputError> {
-        let kind = match input::classify(t, a, self.last_sample, &self.cfg) {
-            Ok(kind) => kind,
-            Err((error, bits)) => {
-                self.fault(bits);
-                self.assess_only();
-                return Err(error);
-            }
-        };
-        let from = match kind {
-            SampleKind::First => {
-                self.a_now = a;
-                (t, a)
-            }
-            SampleKind::AfterGap => {
-                self.clock.resume_at(t, self.cfg.dt);
-                if let Some(nl) = &mut self.contact {
-                    nl.cars.iter_mut().for_each(ContactVehicle::restart);
-                }
-                self.t = t;
-                self.fault(Reasons::SEQUENCE_GAP);
-                self.last_sample = Some((t, a));
-                self.triggers.resume(t, [a[0], a[1]]);
-                self.assess_only();
-                return Err(InputError::TimeJump);
-            }
-            SampleKind::After { from } => from,
-        };
-        self.triggers.push(t, [a[0], a[1]]);
-        self.last_sample = Some((t, a));
-        while let Some((t1, g)) = self.clock.next_step(self.cfg.dt, from, (t, a)) {
-            self.substep(t1, g);
-        }
+        input::take_sample(self, t, a)?;
         Ok(self.advisory())
     }
 
@@ -305,15 +305,15 @@ impl<'a, D: Deck> FullModel<'a, D> {
     }
 
     /// Records a fault: it holds for the configuration's fault hold.
-    fn fault(&mut self, bits: u32) {
-        self.faults.raise(bits, self.t, self.cfg.fault_hold);
+    fn fault(&mut self, bits: Reasons) {
+        self.intake.faults.raise(bits, self.t, self.cfg.fault_hold);
     }
 
     /// Re-evaluates the advisory without stepping (after a refused input).
     fn assess_only(&mut self) {
-        let mut a = assessment(&self.step.worst, &self.cfg, &self.triggers);
+        let mut a = assessment(&self.step.worst, &self.cfg, &self.intake.triggers);
         a.contact_loss = self.memory.iter().any(|m| m.contact_lost);
-        a.faults = self.faults.active(self.t);
+        a.faults = self.intake.faults.active(self.t);
         self.advisory.update(self.t, &a);
     }
 
@@ -478,7 +478,7 @@ impl<'a, D: Deck> FullModel<'a, D> {
         std::mem::swap(&mut self.f_prev2, &mut self.f_prev);
         self.f_prev = force;
         self.t = t1;
-        self.clock.steps += 1;
+        self.intake.clock.steps += 1;
         self.evaluate_indicators(t1, s_head, iterations);
     }
 
@@ -525,7 +525,11 @@ impl<'a, D: Deck> FullModel<'a, D> {
             self.fault(Reasons::NUMERICAL_DIVERGENCE);
         }
         self.step = step.absorb(t, iterations, &mut self.peaks);
-        let a = step.assess(&self.cfg, &self.triggers, self.faults.active(t));
+        let a = step.assess(
+            &self.cfg,
+            &self.intake.triggers,
+            self.intake.faults.active(t),
+        );
         self.advisory.update(t, &a);
     }
 
@@ -586,7 +590,7 @@ impl<'a, D: Deck> FullModel<'a, D> {
 
     /// Online PGA and SI.
     pub fn triggers(&self) -> &GroundTriggers {
-        &self.triggers
+        &self.intake.triggers
     }
 
     /// The train's state.
@@ -601,7 +605,7 @@ impl<'a, D: Deck> FullModel<'a, D> {
 
     /// Steps taken.
     pub fn steps(&self) -> u64 {
-        self.clock.steps
+        self.intake.clock.steps
     }
 
     /// The nonlinear contact's report (`None` with linked wheelsets).
