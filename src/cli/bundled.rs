@@ -9,7 +9,7 @@ use anyhow::Context;
 use railquake_rom::package::{write_with, Basis, DEFAULT_DT};
 use railquake_rom::vehicle::Train;
 
-use super::record::{ground_motion, parse_components, read_samples, GroundMotion};
+use railquake_eval::record::{ground_motion, parse_components, read_samples, GroundMotion};
 
 /// The bundled case's record, relative to the repository.
 pub const RECORD: &str = "data/ground-motions/fema-p695/farfield-06-RSN174.csv";

@@ -38,9 +38,9 @@ use railquake_runtime::service_thread::{spawn_service, Placement, ServiceFlags, 
 use railquake_runtime::services::{node, Names, Sender};
 
 use super::bundled;
-use super::record::{record_measures, still_before};
-use super::scenario::Scenario;
 use crate::plot::{limit_line, Band, Figure, Mark, Panel, Rule, Series, PALETTE};
+use railquake_eval::record::{record_measures, still_before};
+use railquake_eval::scenario::Scenario;
 
 /// Runs the demo; output in `out`.
 pub fn run(out: &Path) -> anyhow::Result<()> {
@@ -255,8 +255,11 @@ const SITE: &str = "viaduct-10x32-site";
 /// `LEAD_S` before its first 40 gal, the record's own PGA and PGV as
 /// medians with σ_ln 0.3, the S arrival at that first 40 gal and the
 /// record's D5–95 as the duration.
-fn demo_forecast(ground: &super::record::GroundMotion, trigger: f64) -> anyhow::Result<Forecast> {
-    let (pga, _) = super::record::horizontal_peak(ground);
+fn demo_forecast(
+    ground: &railquake_eval::record::GroundMotion,
+    trigger: f64,
+) -> anyhow::Result<Forecast> {
+    let (pga, _) = railquake_eval::record::horizontal_peak(ground);
     let (_, pgv, d595) = record_measures(ground)?;
     let t40 = ground
         .t

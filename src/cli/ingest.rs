@@ -18,7 +18,7 @@ use railquake_runtime::seedlink::{self, LinkConfig};
 use railquake_runtime::services::{node, quiet_logs, Sender};
 
 use super::parts::{bridge_station, stop_after, stop_on_signals, RunArgs};
-use super::record::read_station;
+use railquake_eval::record::read_station;
 
 /// Options of `ingest`.
 #[derive(Debug, clap::Args)]

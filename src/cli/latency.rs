@@ -31,8 +31,8 @@ use serde_json::json;
 use railquake_runtime::seismic::station::Station;
 
 use super::bundled;
-use super::record::{read_station, GroundMotion};
 use super::seedlink_source::encode_records;
+use railquake_eval::record::{read_station, GroundMotion};
 use railquake_runtime::ingest::pump::{pump, station_ingest, Outputs};
 use railquake_runtime::seedlink::{self, LinkConfig};
 
@@ -142,7 +142,7 @@ fn raw_hop(names: &Names, n: usize) -> anyhow::Result<Vec<u64>> {
 
 /// The record at time t (linear between its samples, repeated after its
 /// end), so that any stream rate replays the motion at its own pace.
-fn record_at(g: &super::record::GroundMotion, t: f64) -> [f64; 3] {
+fn record_at(g: &railquake_eval::record::GroundMotion, t: f64) -> [f64; 3] {
     let (Some(&t0), Some(&t1)) = (g.t.first(), g.t.last()) else {
         return [0.0; 3];
     };

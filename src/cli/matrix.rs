@@ -3,8 +3,6 @@
 //! and a pool of threads that runs the cases with a progress bar.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 
 use anyhow::Context;
 use railquake_core::package::LIMIT_NAMES;
@@ -13,8 +11,8 @@ use railquake_rom::bridge::BridgeModel;
 use railquake_rom::vehicle::Train;
 
 use super::progress::cases_bar;
-use super::scenario::Outcome;
 use super::track::TrackArgs;
+use railquake_eval::scenario::Outcome;
 
 /// The options every case matrix takes: the model, the records, the speeds
 /// and PGA levels, and how to run the cases.
@@ -77,35 +75,6 @@ impl MatrixArgs {
         super::check_speeds(&model.train, &self.speeds)?;
         Ok(model)
     }
-}
-
-/// Records named on the command line: files as given, directories expanded
-/// to their .csv / .at2 / .v2 files, sorted; a directory's `INDEX.csv` (the
-/// record set's index, data/ground-motions/PROVENANCE.md) is not a record.
-pub fn record_files(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
-    let mut out = Vec::new();
-    for p in inputs {
-        if p.is_dir() {
-            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
-                .with_context(|| format!("cannot list {}", p.display()))?
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|f| f.file_name().is_some_and(|n| n != "INDEX.csv"))
-                .filter(|f| {
-                    f.extension().and_then(|x| x.to_str()).is_some_and(|x| {
-                        ["csv", "at2", "v2", "v2c"]
-                            .iter()
-                            .any(|e| x.eq_ignore_ascii_case(e))
-                    })
-                })
-                .collect();
-            found.sort();
-            out.extend(found);
-        } else {
-            out.push(p.clone());
-        }
-    }
-    anyhow::ensure!(!out.is_empty(), "no records found in {inputs:?}");
-    Ok(out)
 }
 
 /// The bridge, its modes and the reduced model package for a train, built
@@ -171,34 +140,10 @@ pub fn run_parallel<C: Sync, R: Send>(
     jobs: Option<usize>,
     f: impl Fn(&C) -> R + Sync,
 ) -> Vec<R> {
-    let jobs = jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .clamp(1, cases.len().max(1));
     let bar = cases_bar(cases.len());
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<R>>> = Mutex::new((0..cases.len()).map(|_| None).collect());
-    std::thread::scope(|s| {
-        for _ in 0..jobs {
-            s.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(case) = cases.get(i) else { break };
-                let r = f(case);
-                if let Ok(mut all) = results.lock() {
-                    all[i] = Some(r);
-                }
-                bar.inc(1);
-            });
-        }
-    });
+    let results = railquake_eval::pool::run_parallel(cases, jobs, f, || bar.inc(1));
     bar.finish_and_clear();
-    // A panicking case thread re-raises its panic when the scope ends, so
-    // every slot is filled here.
     results
-        .into_inner()
-        .unwrap_or_else(|e| e.into_inner())
-        .into_iter()
-        .flatten()
-        .collect()
 }
 
 /// The six instantaneous indicators, in the order of [`peak_values`] and

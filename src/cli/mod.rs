@@ -16,8 +16,6 @@ mod matrix;
 mod modes;
 mod parts;
 mod progress;
-mod record;
-mod scenario;
 mod seedlink_source;
 mod simulate;
 mod spectrum;
@@ -174,6 +172,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::VehicleModes { vehicle, json } => vehicle_modes::run(&vehicle, json),
         Command::ContactGeometry(args) => contact_geometry::run(&args),
         Command::Simulate(args) => simulate::run(&args),
+        Command::Verify(args) if args.contact == contact_summary::ContactMode::Nonlinear => {
+            verify_contact::run(&args)
+        }
         Command::Verify(args) => verify::run(&args),
         Command::Spectrum(args) => spectrum::run(&args),
         Command::Forecast(args) => forecast::run(&args),

@@ -19,7 +19,7 @@ use railquake_runtime::services::{node, quiet_logs, Names, Sender};
 use railquake_runtime::shutdown;
 use std::path::Path;
 
-use super::record::{ground_motion, parse_components, read_samples_with, Offset};
+use railquake_eval::record::{ground_motion, parse_components, read_samples_with, Offset};
 
 /// Which service names to use.
 #[derive(Debug, Clone, clap::Args)]

@@ -21,7 +21,7 @@ use railquake_runtime::seismic::miniseed::nano_time;
 use seedlink_rs_server::{SeedLinkServer, ServerConfig};
 
 use super::parts::{stop_after, stop_on_signals};
-use super::record::{read_samples_with, read_station, Offset};
+use railquake_eval::record::{read_samples_with, read_station, Offset};
 
 /// Options of `seedlink-source`.
 #[derive(Debug, clap::Args)]

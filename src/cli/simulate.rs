@@ -17,11 +17,11 @@ use serde_json::{json, Value};
 
 use super::contact_summary::{self, contact_spec, ContactMode};
 use super::progress::progress_bar;
-use super::record::{
+use super::track::TrackArgs;
+use railquake_eval::record::{
     ground_motion, parse_components, read_samples_with, read_station, GroundMotion, Offset,
 };
-use super::scenario::{self, Scenario};
-use super::track::TrackArgs;
+use railquake_eval::scenario::{self, Scenario};
 
 /// The options of `simulate`.
 #[derive(Debug, clap::Args)]

@@ -16,8 +16,8 @@ use railquake_rom::motion::spectrum::{
 use railquake_rom::motion::Accelerogram;
 use serde_json::json;
 
-use super::record::{read_samples_with, Offset};
 use crate::plot::{Figure, Mark, Panel, Series, PALETTE};
+use railquake_eval::record::{read_samples_with, Offset};
 
 /// Arguments of `railquake spectrum`.
 #[derive(Debug, Args)]

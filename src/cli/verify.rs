@@ -19,12 +19,14 @@ use railquake_rom::full::FullModel;
 use serde_json::{json, Value};
 
 use super::contact_summary::ContactMode;
-use super::matrix::{
-    peak_values, record_files, run_parallel, MatrixArgs, ReducedModel, PEAK_NAMES,
-};
-use super::record::{ground_motion, parse_components, read_samples, GroundMotion};
-use super::scenario::{self, Outcome, Scenario};
+use super::matrix::{peak_values, run_parallel, MatrixArgs, ReducedModel, PEAK_NAMES};
 use crate::plot::{limit_line, Figure, Mark, Panel, Series, PALETTE};
+use railquake_eval::record::record_files;
+use railquake_eval::record::{ground_motion, parse_components, read_samples, GroundMotion};
+use railquake_eval::scenario::{self, Outcome, Scenario};
+use railquake_eval::tolerance::{
+    indicator_agrees, relative, DECK_REL, INDICATOR_ABS, INDICATOR_ABS_BELOW, INDICATOR_REL,
+};
 
 /// The options of `verify`.
 #[derive(Debug, clap::Args)]
@@ -55,12 +57,6 @@ pub struct VerifyArgs {
     #[arg(long)]
     pub contact_model: Option<PathBuf>,
 }
-
-/// The stated tolerances.
-pub const INDICATOR_REL: f64 = 0.05;
-pub const INDICATOR_ABS: f64 = 0.02;
-pub const INDICATOR_ABS_BELOW: f64 = 0.4;
-const DECK_REL: f64 = 0.02;
 
 /// One case's inputs.
 pub struct Case {
@@ -156,31 +152,6 @@ impl Case {
 struct CaseResult {
     reduced: Outcome,
     full: Outcome,
-}
-
-/// Whether a reduced peak `r` agrees with the full model's `f` within the
-/// stated tolerances, and the error over its tolerance.
-pub fn indicator_agrees(r: f64, f: f64) -> (bool, f64) {
-    let abs = (r - f).abs();
-    if f < INDICATOR_ABS_BELOW {
-        (abs <= INDICATOR_ABS, abs / INDICATOR_ABS)
-    } else {
-        let rel = abs / f;
-        (rel <= INDICATOR_REL, rel / INDICATOR_REL)
-    }
-}
-
-/// (r − f)/f, 0 when both are 0, ∞ when only f is.
-pub fn relative(r: f64, f: f64) -> f64 {
-    if f == 0.0 {
-        if r == 0.0 {
-            0.0
-        } else {
-            f64::INFINITY
-        }
-    } else {
-        (r - f) / f
-    }
 }
 
 /// NRMSE of two histories sampled alike.
@@ -312,13 +283,6 @@ fn compare(
 
 /// Runs the command.
 pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
-    if args.contact == ContactMode::Nonlinear {
-        anyhow::ensure!(
-            !args.mode_acceleration,
-            "--contact nonlinear compares the core engine with the nonlinear full model: drop --mode-acceleration"
-        );
-        return super::verify_contact::run(args);
-    }
     let m = &args.matrix;
     let (bridge_path, train_path) = m.checked()?;
     let model = m.reduced_model()?;

@@ -19,9 +19,10 @@ use serde_json::{json, Value};
 
 use super::contact_summary::{self, contact_spec};
 use super::matrix::{peak_values, run_parallel, PEAK_NAMES};
-use super::scenario::{self, Outcome, STANDARD_NAMES};
-use super::verify::{indicator_agrees, relative, Case, Matrix, VerifyArgs};
+use super::verify::{Case, Matrix, VerifyArgs};
 use crate::plot::{Figure, Mark, Panel, Series, PALETTE};
+use railquake_eval::scenario::{self, Outcome, STANDARD_NAMES};
+use railquake_eval::tolerance::{indicator_agrees, relative};
 
 /// One case's results.
 struct CaseResult {
@@ -32,6 +33,10 @@ struct CaseResult {
 
 /// Runs the command.
 pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        !args.mode_acceleration,
+        "--contact nonlinear compares the core engine with the nonlinear full model: drop --mode-acceleration"
+    );
     let m = &args.matrix;
     let (bridge_path, train_path) = m.checked()?;
     let spec = contact_spec(args.contact_model.as_deref())?;

@@ -11,11 +11,8 @@
 //! × h1, and the train's middle is at mid-bridge at the record's peak
 //! (`simulate --entry-time auto`).
 
-mod fragility;
 mod plan;
 mod predict;
-mod rows;
-mod shard;
 mod summary;
 
 use std::path::{Path, PathBuf};
@@ -27,10 +24,12 @@ use railquake_core::package::ModelPackage;
 use railquake_core::records::Sample;
 use serde_json::{json, Value};
 
-use super::matrix::{record_files, run_parallel, MatrixArgs};
-use super::record::{ground_motion, parse_components, read_samples, GroundMotion};
-use super::scenario::{self, Scenario};
-use rows::CaseRow;
+use super::matrix::{run_parallel, MatrixArgs};
+use railquake_eval::record::record_files;
+use railquake_eval::record::{ground_motion, parse_components, read_samples, GroundMotion};
+use railquake_eval::rows::{self, CaseRow};
+use railquake_eval::scenario::{self, Scenario};
+use railquake_eval::shard;
 
 /// The options of `campaign`.
 #[derive(Debug, clap::Args)]

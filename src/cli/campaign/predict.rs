@@ -42,16 +42,16 @@ use railquake_runtime::lookahead::{
 use railquake_runtime::predictive::level_of;
 use serde_json::{json, Value};
 
-use super::fragility::{self, Fragility};
-use super::rows::optional;
 use super::summary::median;
 use super::{case_ground, load_records, matrix, orientations, RunArgs, ACROSS};
 use crate::cli::matrix::run_parallel;
-use crate::cli::record::{horizontal_peak, record_measures, still_before};
-use crate::cli::scenario::{self, Scenario};
 use crate::plot::{Figure, Mark, Panel, Series, PALETTE};
 use railquake_core::package::{Limits, LIMIT_COUNT, LIMIT_NAMES};
 use railquake_core::G;
+use railquake_eval::fragility::{self, Fragility};
+use railquake_eval::record::{horizontal_peak, record_measures, still_before};
+use railquake_eval::rows::optional;
+use railquake_eval::scenario::{self, Scenario};
 
 /// The options of `campaign --predict`.
 #[derive(Debug, clap::Args)]
@@ -724,15 +724,15 @@ fn plot_fragility(
     levels.sort_by(f64::total_cmp);
     levels.dedup();
     let curve = |fit: &Value, top: f64| -> Option<Vec<(f64, f64)>> {
-        let (m, b) = (fit["median"].as_f64()?, fit["beta"].as_f64()?);
+        let f = Fragility {
+            median: fit["median"].as_f64()?,
+            beta: fit["beta"].as_f64()?,
+        };
         Some(
             (1..=60)
                 .map(|k| {
                     let x = top * k as f64 / 60.0;
-                    (
-                        x,
-                        0.5 * libm::erfc(-(x / m).ln() / (b * core::f64::consts::SQRT_2)),
-                    )
+                    (x, f.probability(x))
                 })
                 .collect(),
         )

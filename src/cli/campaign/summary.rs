@@ -15,9 +15,9 @@ use std::path::Path;
 use railquake_core::advisory::Level;
 use serde_json::{json, Value};
 
-use super::rows::CaseRow;
 use crate::plot::{Figure, Mark, Panel, Series, PALETTE};
 use railquake_core::package::{Limits, LIMIT_NAMES};
+use railquake_eval::rows::CaseRow;
 
 /// Names of the legacy triggers, in the rows' order.
 pub const LEGACY: [&str; 2] = ["PGA 40 gal", "SI 18 cm/s"];

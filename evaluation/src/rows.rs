@@ -50,7 +50,7 @@ pub const HEADER: &str = "case,record,across,speed_kmh,pga_g,peak_D,peak_O,peak_
 const PEAKS_AT: usize = 5;
 
 /// An optional value as a CSV field (empty when absent).
-pub(super) fn optional(v: Option<f64>) -> String {
+pub fn optional(v: Option<f64>) -> String {
     v.map_or_else(String::new, |t| format!("{t}"))
 }
 

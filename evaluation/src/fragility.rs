@@ -38,6 +38,13 @@ impl NoFit {
     }
 }
 
+impl Fragility {
+    /// P(exceed | IM = x) = Φ((ln x − ln θ)/β).
+    pub fn probability(&self, x: f64) -> f64 {
+        phi_cdf((x / self.median).ln() / self.beta)
+    }
+}
+
 /// Φ(z).
 fn phi_cdf(z: f64) -> f64 {
     0.5 * libm::erfc(-z / core::f64::consts::SQRT_2)

@@ -13,7 +13,7 @@ use railquake_core::package::LIMIT_NAMES;
 use railquake_rom::simulator::Simulator;
 use serde_json::{json, Value};
 
-use super::record::{horizontal_peak, GroundMotion};
+use crate::record::{horizontal_peak, GroundMotion};
 
 /// The samples fed, the train's start and the deck points observed.
 #[derive(Clone, Debug)]

@@ -1,8 +1,8 @@
-//! Ground motion for the CLI: a record file read with the core's streaming
+//! Ground motion for a case: a record file read with the core's streaming
 //! readers, its components mapped to track axes, scaled, and the vertical
 //! completed from a ratio when the record has none.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use railquake_core::offset::{OffsetConfig, OffsetFilter};
@@ -10,6 +10,35 @@ use railquake_core::records::{Format, RecordReader, Sample, Units};
 use railquake_core::G;
 use railquake_runtime::seismic::miniseed;
 use railquake_runtime::seismic::station::Station;
+
+/// The records named on a command line: files as given, directories expanded
+/// to their .csv / .at2 / .v2 files, sorted; a directory's `INDEX.csv` (the
+/// record set's index, data/ground-motions/PROVENANCE.md) is not a record.
+pub fn record_files(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for p in inputs {
+        if p.is_dir() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
+                .with_context(|| format!("cannot list {}", p.display()))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|f| f.file_name().is_some_and(|n| n != "INDEX.csv"))
+                .filter(|f| {
+                    f.extension().and_then(|x| x.to_str()).is_some_and(|x| {
+                        ["csv", "at2", "v2", "v2c"]
+                            .iter()
+                            .any(|e| x.eq_ignore_ascii_case(e))
+                    })
+                })
+                .collect();
+            found.sort();
+            out.extend(found);
+        } else {
+            out.push(p.clone());
+        }
+    }
+    anyhow::ensure!(!out.is_empty(), "no records found in {inputs:?}");
+    Ok(out)
+}
 
 /// A ground-motion history in track axes \[s, m/s²\].
 #[derive(Clone, Debug, Default)]
@@ -50,7 +79,7 @@ pub fn parse_components(spec: &str) -> anyhow::Result<[Option<usize>; 3]> {
 }
 
 /// What is done with a record's offset (docs/ground-motion-input.md).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Offset {
     /// The causal online filter a live stream gets (`railquake_core::offset`,
     /// corner 0.05 Hz): what the decision service would see.
@@ -59,6 +88,20 @@ pub enum Offset {
     Mean,
     /// As recorded.
     Keep,
+}
+
+impl std::str::FromStr for Offset {
+    type Err = String;
+
+    /// `online`, `mean` or `keep`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "online" => Ok(Self::Online),
+            "mean" => Ok(Self::Mean),
+            "keep" => Ok(Self::Keep),
+            _ => Err(format!("{s:?}: use online, mean or keep")),
+        }
+    }
 }
 
 /// Whether a text format's samples carry the recorder's offset: K-NET's are
@@ -273,4 +316,28 @@ pub fn still_before(g: GroundMotion, pad: f64) -> GroundMotion {
         .collect();
     let a = std::iter::repeat_n([0.0; 3], n).chain(g.a).collect();
     GroundMotion { t, a }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A directory gives its records sorted, and neither its index nor a
+    /// file of another kind.
+    #[test]
+    fn a_directory_gives_its_records_but_not_its_index() {
+        let dir = std::env::temp_dir().join(format!("railquake-records-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for f in ["INDEX.csv", "b.csv", "a.AT2", "notes.txt"] {
+            std::fs::write(dir.join(f), "").unwrap();
+        }
+        let found = record_files(std::slice::from_ref(&dir)).unwrap();
+        let names: Vec<_> = found
+            .iter()
+            .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(names, ["a.AT2", "b.csv"]);
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert!(record_files(&[]).is_err());
+    }
 }

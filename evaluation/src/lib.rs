@@ -1,0 +1,23 @@
+//! # railquake-eval
+//!
+//! The offline evaluation (docs/architecture.md): what the CLI's
+//! `simulate`, `verify` and `campaign` run, as a library the tests call.
+//! - [`record`]: a record file read into ground motion on track axes;
+//! - [`scenario`]: one case — a train crossing a bridge during a record —
+//!   on either model through the same loop, and its summary;
+//! - [`pool`]: the threads a matrix's cases run on;
+//! - [`rows`]: a campaign's case rows and their CSV;
+//! - [`fragility`]: lognormal fragility curves fitted by maximum likelihood;
+//! - [`shard`]: a campaign split into shards and merged back;
+//! - [`tolerance`]: what the reduced model is verified against the full
+//!   model with.
+//!
+//! Argument parsing, printing and plots stay in the CLI.
+
+pub mod fragility;
+pub mod pool;
+pub mod record;
+pub mod rows;
+pub mod scenario;
+pub mod shard;
+pub mod tolerance;
