@@ -12,7 +12,7 @@ use railquake_core::advisory::{Level, Reasons};
 use railquake_core::engine::{Engine, EngineConfig, TrainAction};
 use railquake_core::forecast::{Forecast, LogNormal};
 use railquake_core::package::ModelPackage;
-use railquake_runtime::decision::{Bridge, PredictionSetup, ServiceStats};
+use railquake_runtime::decision::{PredictionSetup, ServiceStats};
 use railquake_runtime::lookahead::LookaheadConfig;
 use railquake_runtime::monitor::watch;
 use railquake_runtime::payload::{
@@ -20,7 +20,7 @@ use railquake_runtime::payload::{
 };
 use railquake_runtime::predictive::level_of;
 use railquake_runtime::replay::{replay, ReplayOptions};
-use railquake_runtime::service_thread::{spawn_service, Placement, ServiceFlags, ServiceSetup};
+use railquake_runtime::service_thread::{spawn_service, ServiceFlags};
 use railquake_runtime::services::{node, quiet_logs, Names, Sender};
 
 /// Eight seconds of still ground at 100 Hz.
@@ -60,29 +60,21 @@ fn run_with(test: &str, f: Forecast) -> (ServiceStats, Vec<AdvisoryPacket>) {
     let names = Names::for_run(&format!("test-{test}-{}", std::process::id()));
     let flags = ServiceFlags::default();
     let (reader_ready, reader_stop) = (AtomicBool::new(false), AtomicBool::new(false));
-    let setup = ServiceSetup {
-        node: format!("{test}-service"),
-        names: names.clone(),
-        bridges: vec![Bridge {
-            name: "ss32".into(),
-            model: 7,
-            station: 3,
-            standby: Vec::new(),
-            track: "t".into(),
-            engine,
-            prediction: Some(PredictionSetup {
-                site: "pier-1".into(),
-                brakes: train.brakes,
-                lookahead: LookaheadConfig {
-                    members: 4,
-                    budget: Some(Duration::from_secs(5)),
-                    ..LookaheadConfig::default()
-                },
-            }),
-        }],
-        deadline: Duration::from_secs(2),
-        placement: Placement::default(),
-    };
+    let prediction = Some(PredictionSetup {
+        site: "pier-1".into(),
+        brakes: train.brakes,
+        lookahead: LookaheadConfig {
+            members: 4,
+            budget: Some(Duration::from_secs(5)),
+            ..LookaheadConfig::default()
+        },
+    });
+    let setup = common::ss32_service(
+        test,
+        &names,
+        (engine, prediction),
+        Duration::from_secs(2),
+    );
     std::thread::scope(|s| {
         let reader = s.spawn(|| {
             let n = node(&format!("{test}-reader")).unwrap();

@@ -80,21 +80,7 @@ fn run_feeding(
     let names = Names::for_run(&format!("test-{test}-{}", std::process::id()));
     let flags = ServiceFlags::default();
     let (reader_ready, reader_stop) = (AtomicBool::new(false), AtomicBool::new(false));
-    let setup = ServiceSetup {
-        node: format!("{test}-service"),
-        names: names.clone(),
-        bridges: vec![Bridge {
-            name: "ss32".into(),
-            model: 7,
-            station: 3,
-            standby: Vec::new(),
-            track: "t".into(),
-            engine,
-            prediction: None,
-        }],
-        deadline,
-        placement: Placement::default(),
-    };
+    let setup = common::ss32_service(test, &names, (engine, None), deadline);
     let (stats, advisories) = std::thread::scope(|s| {
         // Samples die with their publisher: the reader drains while the
         // service still runs, and stops first.

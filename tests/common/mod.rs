@@ -4,8 +4,11 @@
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
-use railquake_core::engine::TrainState;
+use railquake_core::engine::{Engine, TrainState};
 use railquake_rom::vehicle::Train;
+use railquake_runtime::decision::{Bridge, PredictionSetup};
+use railquake_runtime::service_thread::{Placement, ServiceSetup};
+use railquake_runtime::services::Names;
 
 pub fn models() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("reduced-models/models")
@@ -83,5 +86,30 @@ pub fn cruising(s_head: f64, speed: f64) -> TrainState {
         s_head,
         speed,
         acceleration: 0.0,
+    }
+}
+
+/// The services' tests' decision service: bridge "ss32" (model 7) fed by
+/// station 3, following track "t", as node `<test>-service`.
+pub fn ss32_service<'a>(
+    test: &str,
+    names: &Names,
+    (engine, prediction): (Engine<'a>, Option<PredictionSetup>),
+    deadline: std::time::Duration,
+) -> ServiceSetup<'a> {
+    ServiceSetup {
+        node: format!("{test}-service"),
+        names: names.clone(),
+        bridges: vec![Bridge {
+            name: "ss32".into(),
+            model: 7,
+            station: 3,
+            standby: Vec::new(),
+            track: "t".into(),
+            engine,
+            prediction,
+        }],
+        deadline,
+        placement: Placement::default(),
     }
 }
