@@ -69,12 +69,7 @@ fn run_with(test: &str, f: Forecast) -> (ServiceStats, Vec<AdvisoryPacket>) {
             ..LookaheadConfig::default()
         },
     });
-    let setup = common::ss32_service(
-        test,
-        &names,
-        (engine, prediction),
-        Duration::from_secs(2),
-    );
+    let setup = common::ss32_service(test, &names, (engine, prediction), Duration::from_secs(2));
     std::thread::scope(|s| {
         let reader = s.spawn(|| {
             let n = node(&format!("{test}-reader")).unwrap();

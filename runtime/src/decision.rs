@@ -357,6 +357,15 @@ impl Running<'_> {
     }
 }
 
+/// A bridge's WaitSet attachments: its stations' ground streams (with the
+/// deadline), its train stream, its stations' health and its forecasts.
+struct Guards<'w, 'a> {
+    ground: Vec<WaitSetGuard<'w, 'a, ipc::Service>>,
+    train: WaitSetGuard<'w, 'a, ipc::Service>,
+    health: Vec<WaitSetGuard<'w, 'a, ipc::Service>>,
+    forecast: Option<WaitSetGuard<'w, 'a, ipc::Service>>,
+}
+
 /// Runs the service until `stop` is set: `deadline` is how long a ground
 /// stream may stay silent before it is stale. `ready` is set once every
 /// stream is open (a publisher started after it loses nothing).
@@ -367,6 +376,73 @@ pub fn serve(
     deadline: Duration,
     (ready, stop): (&AtomicBool, &AtomicBool),
 ) -> Result<ServiceStats, TransportError> {
+    let (streams, mut running) = open_streams(node, names, bridges)?;
+    let waitset = WaitSetBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|e| transport("waitset", e))?;
+    let guards = streams
+        .iter()
+        .map(|s| attach(&waitset, s, deadline))
+        .collect::<Result<Vec<_>, _>>()?;
+    log::info!(
+        "decision service: {} bridge(s) under {}",
+        running.len(),
+        names.advisory("*")
+    );
+    ready.store(true, Ordering::Release);
+    let mut stats = ServiceStats::default();
+    let mut events: Vec<(usize, Wake)> = Vec::new();
+    // Look-aheads run on threads of this scope: they borrow the engines'
+    // packages, and the scope joins them before the service returns.
+    std::thread::scope(|scope| -> Result<(), TransportError> {
+        let mut serve_loop = || -> Result<(), TransportError> {
+            while !stop.load(Ordering::Relaxed) {
+                events.clear();
+                let on_event = |id: WaitSetAttachmentId<ipc::Service>| {
+                    wakes(&id, &guards, &mut events);
+                    CallbackProgression::Continue
+                };
+                // While a look-ahead runs, wake often enough to publish its
+                // outlook soon after it is ready.
+                let pending = running
+                    .iter()
+                    .any(|r| r.predictive.as_ref().is_some_and(Predictive::running));
+                let timeout = Duration::from_millis(if pending { 10 } else { 100 });
+                waitset
+                    .wait_and_process_once_with_timeout(on_event, timeout)
+                    .map_err(|e| transport("wait", e))?;
+                for &(k, wake) in &events {
+                    running[k].wake(&streams[k], wake, &mut stats)?;
+                }
+                for (s, r) in streams.iter().zip(running.iter_mut()) {
+                    r.predict(scope, &s.out, &mut stats)?;
+                }
+            }
+            Ok(())
+        };
+        let result = serve_loop();
+        // The look-ahead threads end with their job channels; the scope
+        // waits for them, so the channels close after an error too.
+        for r in running.iter_mut() {
+            if let Some(p) = &mut r.predictive {
+                p.stop_worker();
+            }
+        }
+        result
+    })?;
+    for r in &running {
+        r.add_prediction_stats(&mut stats);
+    }
+    Ok(stats)
+}
+
+/// Every bridge's streams opened, and its running state.
+fn open_streams<'a>(
+    node: &Node<ipc::Service>,
+    names: &Names,
+    bridges: Vec<Bridge<'a>>,
+) -> Result<(Vec<Streams>, Vec<Running<'a>>), TransportError> {
     let mut streams = Vec::with_capacity(bridges.len());
     let mut running = Vec::with_capacity(bridges.len());
     for bridge in bridges {
@@ -400,145 +476,128 @@ pub fn serve(
             predictive,
         });
     }
-    let waitset = WaitSetBuilder::new()
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
-        .map_err(|e| transport("waitset", e))?;
-    let mut guards = Vec::with_capacity(streams.len());
-    for s in &streams {
-        let ground = s
+    Ok((streams, running))
+}
+
+/// A bridge's streams attached to `waitset`, the ground ones with
+/// `deadline`.
+fn attach<'w, 'a>(
+    waitset: &'w WaitSet<ipc::Service>,
+    s: &'a Streams,
+    deadline: Duration,
+) -> Result<Guards<'w, 'a>, TransportError> {
+    let attached = |e| transport("attach", e);
+    Ok(Guards {
+        ground: s
             .ground
             .iter()
             .map(|g| waitset.attach_deadline(g.listener(), deadline))
             .collect::<Result<Vec<_>, _>>()
-            .map_err(|e| transport("attach", e))?;
-        let train = waitset
+            .map_err(attached)?,
+        train: waitset
             .attach_notification(s.train.listener())
-            .map_err(|e| transport("attach", e))?;
-        let health = s
+            .map_err(attached)?,
+        health: s
             .health
             .iter()
             .map(|h| waitset.attach_notification(h.listener()))
             .collect::<Result<Vec<_>, _>>()
-            .map_err(|e| transport("attach", e))?;
-        let forecast = match &s.forecast {
+            .map_err(attached)?,
+        forecast: match &s.forecast {
             Some(f) => Some(
                 waitset
                     .attach_notification(f.listener())
-                    .map_err(|e| transport("attach", e))?,
+                    .map_err(attached)?,
             ),
             None => None,
-        };
-        guards.push((ground, train, health, forecast));
-    }
-    log::info!(
-        "decision service: {} bridge(s) under {}",
-        running.len(),
-        names.advisory("*")
-    );
-    ready.store(true, Ordering::Release);
-    let mut stats = ServiceStats::default();
-    let mut events: Vec<(usize, Wake)> = Vec::new();
-    // Look-aheads run on threads of this scope: they borrow the engines'
-    // packages, and the scope joins them before the service returns.
-    std::thread::scope(|scope| -> Result<(), TransportError> {
-        let mut serve_loop = || -> Result<(), TransportError> {
-            while !stop.load(Ordering::Relaxed) {
-                events.clear();
-                let on_event = |id: WaitSetAttachmentId<ipc::Service>| {
-                    for (k, (ground, train, health, forecast)) in guards.iter().enumerate() {
-                        for (j, g) in ground.iter().enumerate() {
-                            if id.has_event_from(g) {
-                                events.push((k, Wake::Ground(j)));
-                            } else if id.has_missed_deadline(g) {
-                                events.push((k, Wake::Stale(j)));
-                            }
-                        }
-                        for (j, h) in health.iter().enumerate() {
-                            if id.has_event_from(h) {
-                                events.push((k, Wake::Health(j)));
-                            }
-                        }
-                        if id.has_event_from(train) {
-                            events.push((k, Wake::Train));
-                        } else if forecast.as_ref().is_some_and(|f| id.has_event_from(f)) {
-                            events.push((k, Wake::Forecast));
-                        }
-                    }
-                    CallbackProgression::Continue
-                };
-                // While a look-ahead runs, wake often enough to publish its
-                // outlook soon after it is ready.
-                let pending = running
-                    .iter()
-                    .any(|r| r.predictive.as_ref().is_some_and(Predictive::running));
-                let timeout = Duration::from_millis(if pending { 10 } else { 100 });
-                waitset
-                    .wait_and_process_once_with_timeout(on_event, timeout)
-                    .map_err(|e| transport("wait", e))?;
-                for &(k, wake) in &events {
-                    let (s, r) = (&streams[k], &mut running[k]);
-                    match wake {
-                        Wake::Ground(j) => {
-                            for p in s.ground[j].drain()? {
-                                r.stations.arrived(j, &p);
-                                if !r.stations.is_active(j) {
-                                    continue;
-                                }
-                                let started = std::time::Instant::now();
-                                r.ground_packet(&p, None, &s.out, &mut stats)?;
-                                if stats.compute_ns.len() < MAX_TIMINGS {
-                                    stats.compute_ns.push(started.elapsed().as_nanos() as u64);
-                                }
-                            }
-                        }
-                        Wake::Stale(j) => {
-                            r.stations.stale(j);
-                            if r.stations.is_active(j) {
-                                log::warn!("{}: ground stream stale", r.bridge.name);
-                                stats.stale += 1;
-                                r.bridge.engine.report_fault(Reasons::STALE_STREAM);
-                                r.publish(&s.out, &mut stats)?;
-                            }
-                            r.fail_over(&s.out, &mut stats)?;
-                        }
-                        Wake::Health(j) => {
-                            for p in s.health[j].drain()? {
-                                r.health_packet(j, &p, &s.out, &mut stats)?;
-                            }
-                        }
-                        Wake::Train => {
-                            for p in s.train.drain()? {
-                                r.train_packet(&p, &mut stats);
-                            }
-                        }
-                        Wake::Forecast => {
-                            if let Some(f) = &s.forecast {
-                                for p in f.drain()? {
-                                    r.forecast_packet(&p, &s.out, &mut stats)?;
-                                }
-                            }
-                        }
-                    }
-                }
-                for (s, r) in streams.iter().zip(running.iter_mut()) {
-                    r.predict(scope, &s.out, &mut stats)?;
-                }
-            }
-            Ok(())
-        };
-        let result = serve_loop();
-        // The look-ahead threads end with their job channels; the scope
-        // waits for them, so the channels close after an error too.
-        for r in running.iter_mut() {
-            if let Some(p) = &mut r.predictive {
-                p.stop_worker();
+        },
+    })
+}
+
+/// What woke the WaitSet at attachment `id`: (bridge, wake) pairs.
+fn wakes(
+    id: &WaitSetAttachmentId<ipc::Service>,
+    guards: &[Guards<'_, '_>],
+    events: &mut Vec<(usize, Wake)>,
+) {
+    for (k, g) in guards.iter().enumerate() {
+        for (j, ground) in g.ground.iter().enumerate() {
+            if id.has_event_from(ground) {
+                events.push((k, Wake::Ground(j)));
+            } else if id.has_missed_deadline(ground) {
+                events.push((k, Wake::Stale(j)));
             }
         }
-        result
-    })?;
-    for r in &running {
-        if let Some(p) = &r.predictive {
+        for (j, h) in g.health.iter().enumerate() {
+            if id.has_event_from(h) {
+                events.push((k, Wake::Health(j)));
+            }
+        }
+        if id.has_event_from(&g.train) {
+            events.push((k, Wake::Train));
+        } else if g.forecast.as_ref().is_some_and(|f| id.has_event_from(f)) {
+            events.push((k, Wake::Forecast));
+        }
+    }
+}
+
+impl Running<'_> {
+    /// Handles one wake of this bridge's streams `s`.
+    fn wake(
+        &mut self,
+        s: &Streams,
+        wake: Wake,
+        stats: &mut ServiceStats,
+    ) -> Result<(), TransportError> {
+        match wake {
+            Wake::Ground(j) => {
+                for p in s.ground[j].drain()? {
+                    self.stations.arrived(j, &p);
+                    if !self.stations.is_active(j) {
+                        continue;
+                    }
+                    let started = std::time::Instant::now();
+                    self.ground_packet(&p, None, &s.out, stats)?;
+                    if stats.compute_ns.len() < MAX_TIMINGS {
+                        stats.compute_ns.push(started.elapsed().as_nanos() as u64);
+                    }
+                }
+            }
+            Wake::Stale(j) => {
+                self.stations.stale(j);
+                if self.stations.is_active(j) {
+                    log::warn!("{}: ground stream stale", self.bridge.name);
+                    stats.stale += 1;
+                    self.bridge.engine.report_fault(Reasons::STALE_STREAM);
+                    self.publish(&s.out, stats)?;
+                }
+                self.fail_over(&s.out, stats)?;
+            }
+            Wake::Health(j) => {
+                for p in s.health[j].drain()? {
+                    self.health_packet(j, &p, &s.out, stats)?;
+                }
+            }
+            Wake::Train => {
+                for p in s.train.drain()? {
+                    self.train_packet(&p, stats);
+                }
+            }
+            Wake::Forecast => {
+                if let Some(f) = &s.forecast {
+                    for p in f.drain()? {
+                        self.forecast_packet(&p, &s.out, stats)?;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Adds this bridge's look-ahead counts (and its last refusal) to
+    /// `stats`.
+    fn add_prediction_stats(&self, stats: &mut ServiceStats) {
+        if let Some(p) = &self.predictive {
             let (a, b) = (&mut stats.prediction, p.stats);
             a.forecasts += b.forecasts;
             a.refused_forecasts += b.refused_forecasts;
@@ -546,11 +605,10 @@ pub fn serve(
             a.outlooks += b.outlooks;
             a.failed += b.failed;
             if let Some(why) = &p.last_refusal {
-                stats.last_prediction_refusal = Some(format!("{}: {why}", r.bridge.name));
+                stats.last_prediction_refusal = Some(format!("{}: {why}", self.bridge.name));
             }
         }
     }
-    Ok(stats)
 }
 
 /// Why the WaitSet woke for a bridge.

@@ -26,14 +26,14 @@ use railquake_core::engine::{Engine, EngineConfig};
 use railquake_core::forecast::{Forecast, LogNormal};
 use railquake_core::package::{Limits, ModelPackage, LIMIT_COUNT};
 use railquake_rom::package::Basis;
-use railquake_runtime::decision::{Bridge, PredictionSetup};
+use railquake_runtime::decision::{Bridge, PredictionSetup, ServiceStats};
 use railquake_runtime::lookahead::LookaheadConfig;
 use railquake_runtime::monitor::{timeline_line, to_csv, watch};
 use railquake_runtime::payload::{
     AdvisoryPacket, ForecastPacket, TrainStatePacket, PREDICTION_CURRENT,
 };
 use railquake_runtime::predictive::level_of;
-use railquake_runtime::replay::{replay, ReplayOptions};
+use railquake_runtime::replay::{replay, ReplayOptions, ReplayReport};
 use railquake_runtime::service_thread::{spawn_service, Placement, ServiceFlags, ServiceSetup};
 use railquake_runtime::services::{node, Names, Sender};
 
@@ -84,14 +84,11 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
         forecast.issued, forecast.pga.median, forecast.pga.sigma_ln, forecast.s_arrival, forecast.duration
     );
     println!("advisory timeline (each change of level, health, legacy trigger or fault):");
-    let service_flags = ServiceFlags::default();
-    let (monitor_ready, monitor_stop) = (AtomicBool::new(false), AtomicBool::new(false));
-    let bridge_name = bundled::BRIDGE_NAME;
     let setup = ServiceSetup {
         node: "railquake-demo-service".into(),
         names: names.clone(),
         bridges: vec![Bridge {
-            name: bridge_name.into(),
+            name: bundled::BRIDGE_NAME.into(),
             model: 1,
             station: 1,
             standby: Vec::new(),
@@ -109,13 +106,72 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
         deadline: Duration::from_millis(500),
         placement: Placement::default(),
     };
-    let (packets, stats, sent) = std::thread::scope(|s| -> anyhow::Result<_> {
+    let (packets, stats, sent) = run_parts(setup, &names, &sc, &forecast)?;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    std::fs::write(out.join("advisories.csv"), to_csv(&packets))
+        .with_context(|| format!("cannot write {}", out.join("advisories.csv").display()))?;
+    let [legacy_pga, legacy_si] = legacy_times(&packets, &cfg);
+    let marks = Marks {
+        forecast: forecast.issued,
+        legacy: [legacy_pga, legacy_si],
+        entry: sc.entry,
+        exit: sc.entry + (pkg.track_length() + train.length()) / sc.speed,
+    };
+    plot(
+        &packets,
+        &sc.feed,
+        &pkg.limits(),
+        &marks,
+        &out.join("demo.png"),
+    )?;
+    summary(&packets, &cfg);
+    predictive_summary(&packets, &forecast, &cfg);
+    print_counts(&stats, &sent);
+    println!(
+        "wrote {}/advisories.csv and {}/demo.png; {:.1} s in all",
+        out.display(),
+        out.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+/// The look-ahead's and the transport's counts.
+fn print_counts(stats: &ServiceStats, sent: &ReplayReport) {
+    let p = &stats.prediction;
+    println!(
+        "look-ahead: {} forecast(s), {} refused; {} look-aheads, {} outlooks, {} failed",
+        p.forecasts, p.refused_forecasts, p.launched, p.outlooks, p.failed
+    );
+    if let Some(why) = &stats.last_prediction_refusal {
+        println!("  last refusal: {why}");
+    }
+    println!(
+        "transport: {} ground packets sent, {} accepted, {} advisories published; gaps {}, out of order {}, invalid {}, stale {}",
+        sent.sent, stats.packets, stats.advisories, stats.gaps, stats.out_of_order, stats.invalid, stats.stale
+    );
+}
+
+/// The demo's three parts over iceoryx2: the decision service of `setup`,
+/// the monitor printing the timeline, and the replay of the scenario's
+/// record with its forecast; returns the advisories the monitor received,
+/// the service's counts and the replay's.
+fn run_parts(
+    setup: ServiceSetup<'_>,
+    names: &Names,
+    sc: &Scenario,
+    forecast: &Forecast,
+) -> anyhow::Result<(Vec<AdvisoryPacket>, ServiceStats, ReplayReport)> {
+    let service_flags = ServiceFlags::default();
+    let (monitor_ready, monitor_stop) = (AtomicBool::new(false), AtomicBool::new(false));
+    let bridge_name = bundled::BRIDGE_NAME;
+    std::thread::scope(|s| -> anyhow::Result<_> {
         let service = spawn_service(s, &service_flags, setup);
         let monitor = s.spawn(|| -> anyhow::Result<Vec<AdvisoryPacket>> {
             let n = node("railquake-demo-monitor")?;
             Ok(watch(
                 &n,
-                &names,
+                names,
                 bridge_name,
                 (&monitor_ready, &monitor_stop),
                 |p, changed| {
@@ -137,57 +193,8 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
             Ok(())
         };
         let service = service.wait_ready(Duration::from_secs(10))?;
-        let replayed = wait_for(&monitor_ready, "monitor").and_then(|()| {
-            let n = node("railquake-demo-replay")?;
-            let trains: Sender<TrainStatePacket> = Sender::open(&n, &names.train("up"))?;
-            let st = sc.start();
-            trains.send(TrainStatePacket {
-                sequence: 0,
-                t_ns: 0,
-                consist: 1,
-                reserved: 0,
-                s_head: st.s_head,
-                speed: st.speed,
-                acceleration: 0.0,
-            })?;
-            let ground = Sender::open(&n, &names.ground(1))?;
-            let opts = ReplayOptions {
-                station: 1,
-                samples_per_packet: 10,
-                speedup: Some(SPEEDUP),
-                faults: Vec::new(),
-            };
-            // The forecast goes out when the replay's clock reaches its
-            // issue time.
-            let first = sc.feed.first().map_or(0.0, |s| s.0);
-            let due = Duration::from_secs_f64(((forecast.issued - first) / SPEEDUP).max(0.0));
-            let replay_start = Instant::now();
-            let replay_done = AtomicBool::new(false);
-            std::thread::scope(|inner| -> anyhow::Result<_> {
-                // Ports stay on the thread that made them.
-                let warned = inner.spawn(|| -> anyhow::Result<()> {
-                    let n = node("railquake-demo-forecast")?;
-                    let out: Sender<ForecastPacket> = Sender::open(&n, &names.forecast(SITE))?;
-                    if let Some(wait) = due.checked_sub(replay_start.elapsed()) {
-                        std::thread::sleep(wait);
-                    }
-                    out.send(ForecastPacket::from_forecast(0, &forecast))?;
-                    // A sample lives as long as its publisher: hold it
-                    // until the replay is over.
-                    while !replay_done.load(Ordering::Acquire) {
-                        std::thread::sleep(Duration::from_millis(20));
-                    }
-                    Ok(())
-                });
-                let sent = replay(&ground, &sc.feed, &opts);
-                replay_done.store(true, Ordering::Release);
-                let sent = sent?;
-                warned
-                    .join()
-                    .map_err(|_| anyhow::anyhow!("the forecast publisher panicked"))??;
-                Ok(sent)
-            })
-        });
+        let replayed =
+            wait_for(&monitor_ready, "monitor").and_then(|()| publish(names, sc, forecast));
         // Let the service answer the last packets, then stop both.
         std::thread::sleep(Duration::from_millis(300));
         let stats = service.stop();
@@ -197,45 +204,62 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
             .join()
             .map_err(|_| anyhow::anyhow!("the monitor panicked"))?;
         Ok((packets?, stats?, replayed?))
+    })
+}
+
+/// The replay's part: the train's state, then the record at twice real
+/// time with the forecast published when the replay's clock reaches its
+/// issue time.
+fn publish(names: &Names, sc: &Scenario, forecast: &Forecast) -> anyhow::Result<ReplayReport> {
+    let n = node("railquake-demo-replay")?;
+    let trains: Sender<TrainStatePacket> = Sender::open(&n, &names.train("up"))?;
+    let st = sc.start();
+    trains.send(TrainStatePacket {
+        sequence: 0,
+        t_ns: 0,
+        consist: 1,
+        reserved: 0,
+        s_head: st.s_head,
+        speed: st.speed,
+        acceleration: 0.0,
     })?;
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    std::fs::write(out.join("advisories.csv"), to_csv(&packets))
-        .with_context(|| format!("cannot write {}", out.join("advisories.csv").display()))?;
-    let [legacy_pga, legacy_si] = legacy_times(&packets, &cfg);
-    let marks = Marks {
-        forecast: forecast.issued,
-        legacy: [legacy_pga, legacy_si],
-        entry: sc.entry,
-        exit: sc.entry + (pkg.track_length() + train.length()) / sc.speed,
+    let ground = Sender::open(&n, &names.ground(1))?;
+    let opts = ReplayOptions {
+        station: 1,
+        samples_per_packet: 10,
+        speedup: Some(SPEEDUP),
+        faults: Vec::new(),
     };
-    plot(
-        &packets,
-        &sc.feed,
-        &pkg.limits(),
-        &marks,
-        &out.join("demo.png"),
-    )?;
-    summary(&packets, &cfg);
-    predictive_summary(&packets, &forecast, &cfg);
-    let p = &stats.prediction;
-    println!(
-        "look-ahead: {} forecast(s), {} refused; {} look-aheads, {} outlooks, {} failed",
-        p.forecasts, p.refused_forecasts, p.launched, p.outlooks, p.failed
-    );
-    if let Some(why) = &stats.last_prediction_refusal {
-        println!("  last refusal: {why}");
-    }
-    println!(
-        "transport: {} ground packets sent, {} accepted, {} advisories published; gaps {}, out of order {}, invalid {}, stale {}",
-        sent.sent, stats.packets, stats.advisories, stats.gaps, stats.out_of_order, stats.invalid, stats.stale
-    );
-    println!(
-        "wrote {}/advisories.csv and {}/demo.png; {:.1} s in all",
-        out.display(),
-        out.display(),
-        started.elapsed().as_secs_f64()
-    );
-    Ok(())
+    // The forecast goes out when the replay's clock reaches its
+    // issue time.
+    let first = sc.feed.first().map_or(0.0, |s| s.0);
+    let due = Duration::from_secs_f64(((forecast.issued - first) / SPEEDUP).max(0.0));
+    let replay_start = Instant::now();
+    let replay_done = AtomicBool::new(false);
+    std::thread::scope(|inner| -> anyhow::Result<_> {
+        // Ports stay on the thread that made them.
+        let warned = inner.spawn(|| -> anyhow::Result<()> {
+            let n = node("railquake-demo-forecast")?;
+            let out: Sender<ForecastPacket> = Sender::open(&n, &names.forecast(SITE))?;
+            if let Some(wait) = due.checked_sub(replay_start.elapsed()) {
+                std::thread::sleep(wait);
+            }
+            out.send(ForecastPacket::from_forecast(0, forecast))?;
+            // A sample lives as long as its publisher: hold it
+            // until the replay is over.
+            while !replay_done.load(Ordering::Acquire) {
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            Ok(())
+        });
+        let sent = replay(&ground, &sc.feed, &opts);
+        replay_done.store(true, Ordering::Release);
+        let sent = sent?;
+        warned
+            .join()
+            .map_err(|_| anyhow::anyhow!("the forecast publisher panicked"))??;
+        Ok(sent)
+    })
 }
 
 /// Still ground before the record \[s\].
