@@ -10,7 +10,8 @@
 //! - [`fragility`]: lognormal fragility curves fitted by maximum likelihood;
 //! - [`shard`]: a campaign split into shards and merged back;
 //! - [`tolerance`]: what the reduced model is verified against the full
-//!   model with.
+//!   model with;
+//! - [`verify`]: a verification's matrix, its cases and their comparison.
 //!
 //! Argument parsing, printing and plots stay in the CLI.
 
@@ -21,3 +22,4 @@ pub mod rows;
 pub mod scenario;
 pub mod shard;
 pub mod tolerance;
+pub mod verify;

@@ -5,14 +5,12 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use railquake_core::package::LIMIT_NAMES;
 use railquake_rom::bridge::modal::Modes;
 use railquake_rom::bridge::BridgeModel;
 use railquake_rom::vehicle::Train;
 
 use super::progress::cases_bar;
 use super::track::TrackArgs;
-use railquake_eval::scenario::Outcome;
 
 /// The options every case matrix takes: the model, the records, the speeds
 /// and PGA levels, and how to run the cases.
@@ -144,20 +142,4 @@ pub fn run_parallel<C: Sync, R: Send>(
     let results = railquake_eval::pool::run_parallel(cases, jobs, f, || bar.inc(1));
     bar.finish_and_clear();
     results
-}
-
-/// The six instantaneous indicators, in the order of [`peak_values`] and
-/// `Limits::values`: the first six of the package's limit names.
-pub const PEAK_NAMES: [&str; 6] = [
-    LIMIT_NAMES[0],
-    LIMIT_NAMES[1],
-    LIMIT_NAMES[2],
-    LIMIT_NAMES[3],
-    LIMIT_NAMES[4],
-    LIMIT_NAMES[5],
-];
-
-/// A case's peak of each indicator.
-pub fn peak_values(o: &Outcome) -> [f64; 6] {
-    o.peaks.values()
 }

@@ -1,32 +1,23 @@
-//! `railquake verify` (README, "CLI"): the reduced model against the full-order
-//! model over a matrix of records × speeds × PGA, with the same package
-//! (vehicles, track input, limits) and the same samples for both, so that
-//! the differences are the modal truncation's.
-//!
-//! Pass/fail per case: peak D, O and U within 5 % of the full
-//! model's, or within 0.02 absolute where the full value is below 0.4; every
-//! observe point's peak vertical and lateral deck displacement within 2 %;
-//! the same maximum advisory. H/H_lim and car-body accelerations are reported
-//! beside them. NRMSE of a history = RMS(reduced − full) / (max − min of full).
+//! `railquake verify` (README, "CLI"): the comparison of
+//! `railquake_eval::verify` over the matrix of the arguments, its table, its
+//! report and its plots.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
-use railquake_core::engine::{Engine, EngineConfig};
-use railquake_core::package::{Limits, ModelPackage};
+use railquake_core::engine::Engine;
+use railquake_core::package::Limits;
 use railquake_rom::full::modal_deck::ModalDeck;
 use railquake_rom::full::FullModel;
 use serde_json::{json, Value};
 
 use super::contact_summary::ContactMode;
-use super::matrix::{peak_values, run_parallel, MatrixArgs, ReducedModel, PEAK_NAMES};
+use super::matrix::{run_parallel, MatrixArgs, ReducedModel};
 use crate::plot::{limit_line, Figure, Mark, Panel, Series, PALETTE};
-use railquake_eval::record::record_files;
-use railquake_eval::record::{ground_motion, parse_components, read_samples, GroundMotion};
-use railquake_eval::scenario::{self, Outcome, Scenario};
-use railquake_eval::tolerance::{
-    indicator_agrees, relative, DECK_REL, INDICATOR_ABS, INDICATOR_ABS_BELOW, INDICATOR_REL,
-};
+use railquake_eval::record::parse_components;
+use railquake_eval::scenario::{self, Outcome};
+use railquake_eval::tolerance::{DECK_REL, INDICATOR_ABS, INDICATOR_ABS_BELOW, INDICATOR_REL};
+use railquake_eval::verify::{compare, peak_values, Case, CaseResult, Matrix};
 
 /// The options of `verify`.
 #[derive(Debug, clap::Args)]
@@ -56,229 +47,6 @@ pub struct VerifyArgs {
     /// The contact file for `--contact nonlinear` (default: the bundled one).
     #[arg(long)]
     pub contact_model: Option<PathBuf>,
-}
-
-/// One case's inputs.
-pub struct Case {
-    /// Index of its record.
-    pub record: usize,
-    /// Train speed \[km/h\].
-    pub speed_kmh: f64,
-    /// PGA \[g\].
-    pub pga_g: f64,
-}
-
-/// The records (name, samples) named on the command line.
-pub type Records = Vec<(String, Vec<railquake_core::records::Sample>)>;
-
-/// What every case of a verification shares.
-pub struct Matrix {
-    /// The records.
-    pub records: Records,
-    /// The package's observe points (name, s).
-    pub observe: Vec<(String, f64)>,
-    /// Every record × speed × PGA.
-    pub cases: Vec<Case>,
-    /// The engine configuration both models run at.
-    pub cfg: EngineConfig,
-}
-
-impl Matrix {
-    /// The records, observe points, cases and configuration of `args` on
-    /// the package `pkg`.
-    pub fn new(args: &VerifyArgs, pkg: &ModelPackage<'_>) -> anyhow::Result<Self> {
-        let m = &args.matrix;
-        let files = record_files(&m.records)?;
-        let records: Records = files
-            .iter()
-            .map(|f| Ok((f.display().to_string(), read_samples(f)?)))
-            .collect::<anyhow::Result<_>>()?;
-        let observe = (0..pkg.observe_count())
-            .filter_map(|i| pkg.observe_point(i))
-            .map(|(n, s)| (n.to_string(), s))
-            .collect();
-        let mut cases = Vec::new();
-        for record in 0..records.len() {
-            for &speed_kmh in &m.speeds {
-                for &pga_g in &m.pga {
-                    cases.push(Case {
-                        record,
-                        speed_kmh,
-                        pga_g,
-                    });
-                }
-            }
-        }
-        let cfg = EngineConfig::for_package(pkg);
-        Ok(Self {
-            records,
-            observe,
-            cases,
-            cfg,
-        })
-    }
-}
-
-impl Case {
-    /// The case's scenario: its record scaled to its PGA, the train at its
-    /// speed, its middle at mid-bridge at the record's peak.
-    pub fn scenario(
-        &self,
-        args: &VerifyArgs,
-        records: &Records,
-        pkg: &ModelPackage<'_>,
-        train: &railquake_rom::vehicle::Train,
-        observe: &[(String, f64)],
-    ) -> anyhow::Result<Scenario> {
-        let map = parse_components(&args.components)?;
-        let ground: GroundMotion = ground_motion(
-            &records[self.record].1,
-            map,
-            Some(self.pga_g),
-            Some(args.matrix.vertical_ratio),
-        )?;
-        Scenario::new(
-            &ground,
-            (pkg.track_length(), train.length()),
-            self.speed_kmh / 3.6,
-            None,
-            None,
-            observe.to_vec(),
-        )
-    }
-}
-
-/// One case's results.
-struct CaseResult {
-    reduced: Outcome,
-    full: Outcome,
-}
-
-/// NRMSE of two histories sampled alike.
-fn nrmse(r: impl Iterator<Item = f64>, f: &[f64]) -> f64 {
-    let (lo, hi) = f
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(*v), b.max(*v))
-        });
-    let (mut sum, mut n) = (0.0, 0usize);
-    for (a, b) in r.zip(f) {
-        sum += (a - b) * (a - b);
-        n += 1;
-    }
-    if n == 0 || hi <= lo {
-        return 0.0;
-    }
-    (sum / n as f64).sqrt() / (hi - lo)
-}
-
-/// The comparison of one case, as JSON, with its pass flag and its worst
-/// margin (largest error over its tolerance).
-fn compare(
-    case: &Case,
-    record: &str,
-    res: &CaseResult,
-    observe: &[(String, f64)],
-) -> (Value, bool, f64) {
-    let (r, f) = (peak_values(&res.reduced), peak_values(&res.full));
-    let mut failures = Vec::new();
-    let mut margin: f64 = 0.0;
-    let mut errors = serde_json::Map::new();
-    for k in 0..6 {
-        errors.insert(
-            PEAK_NAMES[k].into(),
-            json!({"relative": relative(r[k], f[k]), "absolute": r[k] - f[k]}),
-        );
-        if k < 3 {
-            let (ok, m) = indicator_agrees(r[k], f[k]);
-            margin = margin.max(m);
-            if !ok {
-                failures.push(format!(
-                    "{}: reduced {:.4} full {:.4}",
-                    PEAK_NAMES[k], r[k], f[k]
-                ));
-            }
-        }
-    }
-    let mut deck = serde_json::Map::new();
-    for (i, (name, _)) in observe.iter().enumerate() {
-        let (pr, pf) = (res.reduced.observe_peaks[i], res.full.observe_peaks[i]);
-        let (ez, ey) = (relative(pr[0], pf[0]), relative(pr[1], pf[1]));
-        for (what, e) in [("disp_z", ez), ("disp_y", ey)] {
-            margin = margin.max(e.abs() / DECK_REL);
-            if e.abs() > DECK_REL {
-                failures.push(format!("{name} peak {what}: {:+.2} %", 100.0 * e));
-            }
-        }
-        deck.insert(
-            name.clone(),
-            json!({"peak_disp_z": ez, "peak_disp_y": ey, "peak_acc_z": relative(pr[2], pf[2])}),
-        );
-    }
-    let (ar, af) = (res.reduced.max_level(), res.full.max_level());
-    if ar != af {
-        failures.push(format!(
-            "max advisory: reduced {} full {}",
-            ar.name(),
-            af.name()
-        ));
-        margin = margin.max(f64::INFINITY);
-    }
-    let mut series = serde_json::Map::new();
-    for (k, name) in PEAK_NAMES.iter().enumerate() {
-        let full: Vec<f64> = res.full.rows.iter().map(|x| x.worst[k]).collect();
-        series.insert(
-            (*name).into(),
-            json!(nrmse(res.reduced.rows.iter().map(|x| x.worst[k]), &full)),
-        );
-    }
-    for (i, (name, _)) in observe.iter().enumerate() {
-        for (c, what) in [(0, "disp_z"), (1, "disp_y")] {
-            let full: Vec<f64> = res.full.rows.iter().map(|x| x.observe[i][c]).collect();
-            series.insert(
-                format!("{name}_{what}"),
-                json!(nrmse(
-                    res.reduced.rows.iter().map(|x| x.observe[i][c]),
-                    &full
-                )),
-            );
-        }
-    }
-    let side = |o: &Outcome, p: &[f64; 6]| {
-        let mut obs = serde_json::Map::new();
-        for (i, (name, _)) in observe.iter().enumerate() {
-            let q = o.observe_peaks[i];
-            obs.insert(
-                name.clone(),
-                json!({"peak_disp_z": q[0], "peak_disp_y": q[1], "peak_acc_z": q[2]}),
-            );
-        }
-        let mut v = json!({
-            "max_advisory": o.max_level().name(),
-            "observations": obs,
-            "wall_time_s": o.wall,
-            "mean_coupling_iterations": o.mean_iterations,
-        });
-        for k in 0..6 {
-            v[format!("peak_{}", PEAK_NAMES[k])] = json!(p[k]);
-        }
-        v
-    };
-    let pass = failures.is_empty();
-    (
-        json!({
-            "record": record,
-            "speed_kmh": case.speed_kmh,
-            "pga_g": case.pga_g,
-            "reduced": side(&res.reduced, &r),
-            "full": side(&res.full, &f),
-            "errors": {"peaks": errors, "deck": deck, "nrmse": series},
-            "pass": pass,
-            "failures": failures,
-        }),
-        pass,
-        margin,
-    )
 }
 
 /// Runs the command.
@@ -315,9 +83,10 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
         observe,
         cases,
         cfg,
-    } = Matrix::new(args, &pkg)?;
+    } = Matrix::new(&m.records, (&m.speeds, &m.pga), &pkg)?;
+    let components = (parse_components(&args.components)?, m.vertical_ratio);
     let run_case = |case: &Case| -> anyhow::Result<CaseResult> {
-        let sc = case.scenario(args, &records, &pkg, train, &observe)?;
+        let sc = case.scenario(components, &records, &pkg, train, &observe)?;
         let reduced = match &modal_deck {
             Some(deck) => {
                 let mut m =

@@ -18,11 +18,13 @@ use railquake_rom::full::FullModel;
 use serde_json::{json, Value};
 
 use super::contact_summary::{self, contact_spec};
-use super::matrix::{peak_values, run_parallel, PEAK_NAMES};
-use super::verify::{Case, Matrix, VerifyArgs};
+use super::matrix::run_parallel;
+use super::verify::VerifyArgs;
 use crate::plot::{Figure, Mark, Panel, Series, PALETTE};
+use railquake_eval::record::parse_components;
 use railquake_eval::scenario::{self, Outcome, STANDARD_NAMES};
 use railquake_eval::tolerance::{indicator_agrees, relative};
+use railquake_eval::verify::{peak_values, Case, Matrix, Records, PEAK_NAMES};
 
 /// One case's results.
 struct CaseResult {
@@ -44,10 +46,12 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
     let (train, bridge) = (&model.train, &model.bridge);
     let consist = train.consist();
     let pkg = model.package()?;
-    let matrix = Matrix::new(args, &pkg)?;
+    let m = &args.matrix;
+    let matrix = Matrix::new(&m.records, (&m.speeds, &m.pga), &pkg)?;
+    let components = (parse_components(&args.components)?, m.vertical_ratio);
     let (records, cases, cfg) = (&matrix.records, &matrix.cases, matrix.cfg);
     let run_case = |case: &Case| -> anyhow::Result<CaseResult> {
-        let sc = case.scenario(args, records, &pkg, train, &matrix.observe)?;
+        let sc = case.scenario(components, records, &pkg, train, &matrix.observe)?;
         let mut engine =
             Engine::new(pkg, &consist, cfg, sc.start()).map_err(|e| anyhow::anyhow!("{e}"))?;
         let linear = scenario::run(&mut engine, &sc, &cfg, |_| ())?;
@@ -258,7 +262,7 @@ fn compared(o: &Outcome) -> Vec<f64> {
 /// the first at which it is; and over the groups, the lowest parting PGA,
 /// how many groups part on each side, and the lowest PGA at which the
 /// linear model reads low.
-fn parting(done: &[(&Case, CaseResult)], records: &super::verify::Records) -> Value {
+fn parting(done: &[(&Case, CaseResult)], records: &Records) -> Value {
     let mut out = serde_json::Map::new();
     for (k, (name, form)) in compared_names().into_iter().enumerate() {
         let mut groups = Vec::new();
@@ -344,11 +348,7 @@ fn record_speeds(done: &[(&Case, CaseResult)]) -> Vec<(usize, f64)> {
 
 /// Per record and speed: the lowest PGA at which the nonlinear model lifts
 /// a wheel, the linear model's U there and at the PGA below it.
-fn lift_onsets(
-    done: &[(&Case, CaseResult)],
-    records: &super::verify::Records,
-    u_limit: f64,
-) -> Vec<Value> {
+fn lift_onsets(done: &[(&Case, CaseResult)], records: &Records, u_limit: f64) -> Vec<Value> {
     record_speeds(done)
         .into_iter()
         .map(|(record, speed)| {
@@ -437,7 +437,7 @@ fn print_table(report: &Value) {
 /// model's wheel lift.
 fn plot_divergence(
     done: &[(&Case, CaseResult)],
-    records: &super::verify::Records,
+    records: &Records,
     indicators: &[(usize, &str)],
     path: &Path,
 ) -> anyhow::Result<()> {
