@@ -2,6 +2,8 @@
 //!
 //! The offline evaluation (docs/architecture.md): what the CLI's
 //! `simulate`, `verify` and `campaign` run, as a library the tests call.
+//! - [`contact_summary`]: the contact file a case runs on, and the
+//!   contact's part of a summary;
 //! - [`record`]: a record file read into ground motion on track axes;
 //! - [`scenario`]: one case — a train crossing a bridge during a record —
 //!   on either model through the same loop, and its summary;
@@ -11,10 +13,12 @@
 //! - [`shard`]: a campaign split into shards and merged back;
 //! - [`tolerance`]: what the reduced model is verified against the full
 //!   model with;
-//! - [`verify`]: a verification's matrix, its cases and their comparison.
+//! - [`verify`]: a verification's matrix, its cases and their comparison;
+//! - [`verify_contact`]: the linear reduced model against nonlinear contact.
 //!
 //! Argument parsing, printing and plots stay in the CLI.
 
+pub mod contact_summary;
 pub mod fragility;
 pub mod pool;
 pub mod record;
@@ -23,3 +27,4 @@ pub mod scenario;
 pub mod shard;
 pub mod tolerance;
 pub mod verify;
+pub mod verify_contact;
