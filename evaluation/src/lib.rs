@@ -2,6 +2,9 @@
 //!
 //! The offline evaluation (docs/architecture.md): what the CLI's
 //! `simulate`, `verify` and `campaign` run, as a library the tests call.
+//! - [`campaign`]: a campaign's cases, their ground motion, one case's run;
+//! - [`campaign_summary`]: a campaign's fragility, lead times and
+//!   disagreements with the legacy triggers, from its rows;
 //! - [`contact_summary`]: the contact file a case runs on, and the
 //!   contact's part of a summary;
 //! - [`record`]: a record file read into ground motion on track axes;
@@ -18,6 +21,8 @@
 //!
 //! Argument parsing, printing and plots stay in the CLI.
 
+pub mod campaign;
+pub mod campaign_summary;
 pub mod contact_summary;
 pub mod fragility;
 pub mod pool;

@@ -6,7 +6,8 @@
 //! `SLURM_ARRAY_TASK_MIN`/`_MAX` or `_COUNT`), or a Kubernetes Indexed Job (`JOB_COMPLETION_INDEX` with the
 //! completions count in `JOB_COMPLETIONS`, which the manifest of
 //! `campaign plan` sets). Shard k of n takes the cases whose index is
-//! k mod n.
+//! k mod n. A shard writes beside its output directory and replaces it
+//! whole; a merge finds the shards' directories by their names.
 
 use std::path::{Path, PathBuf};
 
@@ -123,6 +124,126 @@ fn from_scheduler(env: impl Fn(&str) -> Option<String>) -> anyhow::Result<Shard>
         ),
         (index, count) => Ok(Shard { index, count }),
     }
+}
+
+/// A suffix no other run shares: this process, this instant.
+pub fn unique() -> String {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    format!("{}-{nanos}", std::process::id())
+}
+
+/// Where a shard's outputs are written before they replace `out`: beside
+/// it, named for this run alone (two pods of one index never share it).
+pub fn partial_dir(out: &Path) -> PathBuf {
+    let name = out
+        .file_name()
+        .map_or_else(|| "campaign".into(), |n| n.to_string_lossy().into_owned());
+    out.with_file_name(format!("{name}{PARTIAL}{}", unique()))
+}
+
+/// The infix of a shard's outputs being written.
+pub const PARTIAL: &str = ".partial-";
+
+/// A shard may replace `out` only if it is absent or a campaign's output
+/// (a meta.json in it): never a directory of something else.
+pub fn replaceable(out: &Path) -> anyhow::Result<()> {
+    let empty = std::fs::read_dir(out).map_or(true, |mut d| d.next().is_none());
+    if empty || out.join("meta.json").exists() {
+        Ok(())
+    } else {
+        bail!(
+            "--out {} holds something other than a campaign's output: a shard would replace it whole; give another directory",
+            out.display()
+        )
+    }
+}
+
+/// Puts `new` in the place of `out`: an earlier run's directory is moved
+/// aside under a name of this run's and then removed, so `out` is never
+/// half of one run and half of another (it is absent for the instant
+/// between the two renames; merge runs after the shards, `afterok`). A
+/// leftover that cannot be removed is a warning, not a lost run.
+pub fn replace_dir(new: &Path, out: &Path) -> anyhow::Result<()> {
+    let old = out.with_file_name(format!(
+        "{}.replaced-{}",
+        out.file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
+        unique()
+    ));
+    if out.exists() {
+        std::fs::rename(out, &old)
+            .with_context(|| format!("cannot move {} aside", out.display()))?;
+    }
+    std::fs::rename(new, out).with_context(|| format!("cannot put {} in place", out.display()))?;
+    if old.exists() {
+        if let Err(e) = std::fs::remove_dir_all(&old) {
+            eprintln!("warning: cannot remove {}: {e}", old.display());
+        }
+    }
+    Ok(())
+}
+
+/// Whether `name` is a shard directory's own name, `shard-NNNN-of-NNNN`.
+pub fn is_shard_name(name: &str) -> bool {
+    let b = name.as_bytes();
+    b.len() == 18
+        && name.starts_with("shard-")
+        && &name[10..14] == "-of-"
+        && b[6..10].iter().chain(&b[14..18]).all(u8::is_ascii_digit)
+}
+
+/// The shard directories named: each given directory, or if it holds no
+/// meta.json, its `shard-NNNN-of-NNNN` directories. A shard that is only
+/// being written (or was killed while it was) is refused by name; one
+/// whose finished directory is there beside it is a stale leftover.
+pub fn shard_dirs(given: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
+    let mut dirs = Vec::new();
+    for dir in given {
+        if dir.join("meta.json").exists() {
+            dirs.push(dir.clone());
+            continue;
+        }
+        let entries =
+            std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))?;
+        let mut found: Vec<PathBuf> = Vec::new();
+        let mut partial: Vec<(String, PathBuf)> = Vec::new();
+        for e in entries {
+            let path = e?.path();
+            let name = path
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            if let Some((base, _)) = name.split_once(PARTIAL) {
+                partial.push((base.to_string(), path));
+            } else if is_shard_name(&name) {
+                anyhow::ensure!(
+                    path.join("meta.json").exists(),
+                    "{} is not a finished shard (no meta.json)",
+                    path.display()
+                );
+                found.push(path);
+            }
+        }
+        for (base, path) in partial {
+            if !dir.join(&base).join("meta.json").exists() {
+                bail!(
+                    "{base} is missing: {} is that shard still being written, or killed while it was; wait for it, or re-run that shard",
+                    path.display()
+                );
+            }
+        }
+        if found.is_empty() {
+            bail!(
+                "{} holds neither a campaign (meta.json) nor shard-NNNN-of-NNNN directories",
+                dir.display()
+            );
+        }
+        found.sort();
+        dirs.extend(found);
+    }
+    Ok(dirs)
 }
 
 #[cfg(test)]

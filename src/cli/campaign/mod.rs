@@ -19,17 +19,14 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{bail, Context};
-use railquake_core::engine::{Engine, EngineConfig};
+use railquake_core::engine::EngineConfig;
 use railquake_core::package::ModelPackage;
-use railquake_core::records::Sample;
 use serde_json::{json, Value};
 
 use super::matrix::{run_parallel, MatrixArgs};
-use railquake_eval::record::record_files;
-use railquake_eval::record::{ground_motion, parse_components, read_samples, GroundMotion};
+use railquake_eval::campaign::{load_records, matrix, orientations, Bench, Case, ACROSS};
 use railquake_eval::rows::{self, CaseRow};
-use railquake_eval::scenario::{self, Scenario};
-use railquake_eval::shard;
+use railquake_eval::shard::{self, partial_dir, replace_dir, replaceable, shard_dirs};
 
 /// The options of `campaign`.
 #[derive(Debug, clap::Args)]
@@ -83,135 +80,6 @@ pub struct RunArgs {
     /// `--predict` and its options.
     #[command(flatten)]
     pub predict: predict::PredictArgs,
-}
-
-/// One case of the matrix.
-#[derive(Clone, Copy, Debug)]
-struct Case {
-    index: usize,
-    record: usize,
-    across: usize,
-    speed_kmh: f64,
-    pga_g: f64,
-}
-
-/// The component maps of "h1 across" and "h2 across".
-const ACROSS: [(&str, &str); 2] = [("h1", "h1=y,h2=x"), ("h2", "h2=y,h1=x")];
-
-/// The records named on the command line, read (name, samples); a record
-/// that does not read, or whose name holds a comma (the CSV's separator),
-/// is an error.
-fn load_records(inputs: &[PathBuf]) -> anyhow::Result<Vec<(String, Vec<Sample>)>> {
-    record_files(inputs)?
-        .iter()
-        .map(|f| {
-            let name = f.file_name().map_or_else(
-                || f.display().to_string(),
-                |n| n.to_string_lossy().into_owned(),
-            );
-            anyhow::ensure!(!name.contains(','), "record name {name:?} contains a comma");
-            Ok((name, read_samples(f)?))
-        })
-        .collect()
-}
-
-/// A case's ground motion in track axes: orientation `across` (an index of
-/// [`ACROSS`]) scaled to `pga_g`; a record's own vertical drives z,
-/// otherwise `vertical_ratio` × h1.
-fn case_ground(
-    samples: &[Sample],
-    across: usize,
-    pga_g: f64,
-    vertical_ratio: f64,
-) -> anyhow::Result<GroundMotion> {
-    let components = samples.first().map_or(1, |s| s.components);
-    let map = parse_components(&match components {
-        0 | 1 => "h1=y".to_string(),
-        2 => ACROSS[across].1.to_string(),
-        _ => format!("{},v=z", ACROSS[across].1),
-    })?;
-    ground_motion(samples, map, Some(pga_g), Some(vertical_ratio))
-}
-
-/// The matrix's cases in order: records × orientations (those a record
-/// has) × speeds × PGA.
-fn matrix(
-    records: &[(String, Vec<Sample>)],
-    orientations: usize,
-    speeds: &[f64],
-    pga: &[f64],
-) -> Vec<Case> {
-    let mut cases = Vec::new();
-    for (record, (_, samples)) in records.iter().enumerate() {
-        let components = samples.first().map_or(1, |s| usize::from(s.components));
-        for across in 0..orientations.min(components.max(1)) {
-            for &speed_kmh in speeds {
-                for &pga_g in pga {
-                    cases.push(Case {
-                        index: cases.len(),
-                        record,
-                        across,
-                        speed_kmh,
-                        pga_g,
-                    });
-                }
-            }
-        }
-    }
-    cases
-}
-
-/// What every case of a matrix run shares.
-struct Bench<'a> {
-    records: &'a [(String, Vec<Sample>)],
-    pkg: ModelPackage<'a>,
-    consist: &'a [&'a str],
-    cfg: EngineConfig,
-    train_length: f64,
-    vertical_ratio: f64,
-}
-
-impl Bench<'_> {
-    /// Runs one case on the reduced model.
-    fn run(&self, case: &Case) -> anyhow::Result<CaseRow> {
-        let (name, samples) = &self.records[case.record];
-        let ground = case_ground(samples, case.across, case.pga_g, self.vertical_ratio)?;
-        let sc = Scenario::new(
-            &ground,
-            (self.pkg.track_length(), self.train_length),
-            case.speed_kmh / 3.6,
-            None,
-            None,
-            Vec::new(),
-        )?;
-        let mut engine = Engine::new(self.pkg, self.consist, self.cfg, sc.start())
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
-        let o = scenario::run(&mut engine, &sc, &self.cfg, |_| ())?;
-        Ok(CaseRow {
-            case: case.index,
-            record: name.clone(),
-            across: ACROSS[case.across].0.to_string(),
-            speed_kmh: case.speed_kmh,
-            pga_g: case.pga_g,
-            peaks: o.peaks.all_values(),
-            contact_loss_events: o.peaks.contact_loss_events,
-            max_advisory: o.max_level(),
-            first_level_s: [o.first_level[1], o.first_level[2], o.first_level[3]],
-            legacy_trigger_s: o.first_legacy,
-            legacy_values: o.legacy_values,
-            entry_time_s: sc.entry,
-            wall_s: o.wall,
-        })
-    }
-}
-
-/// How many orientations `--across` asks for.
-fn orientations(across: &str) -> anyhow::Result<usize> {
-    match across {
-        "both" => Ok(2),
-        "h1" => Ok(1),
-        other => bail!("--across {other:?}: use both or h1"),
-    }
 }
 
 /// Runs the command.
@@ -319,126 +187,6 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
         }
         None => finish(&out, meta, &done, wall),
     }
-}
-
-/// A suffix no other run shares: this process, this instant.
-fn unique() -> String {
-    let nanos = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_nanos());
-    format!("{}-{nanos}", std::process::id())
-}
-
-/// Where a shard's outputs are written before they replace `out`: beside
-/// it, named for this run alone (two pods of one index never share it).
-fn partial_dir(out: &Path) -> PathBuf {
-    let name = out
-        .file_name()
-        .map_or_else(|| "campaign".into(), |n| n.to_string_lossy().into_owned());
-    out.with_file_name(format!("{name}{PARTIAL}{}", unique()))
-}
-
-/// The infix of a shard's outputs being written.
-const PARTIAL: &str = ".partial-";
-
-/// A shard may replace `out` only if it is absent or a campaign's output
-/// (a meta.json in it): never a directory of something else.
-fn replaceable(out: &Path) -> anyhow::Result<()> {
-    let empty = std::fs::read_dir(out).map_or(true, |mut d| d.next().is_none());
-    if empty || out.join("meta.json").exists() {
-        Ok(())
-    } else {
-        bail!(
-            "--out {} holds something other than a campaign's output: a shard would replace it whole; give another directory",
-            out.display()
-        )
-    }
-}
-
-/// Puts `new` in the place of `out`: an earlier run's directory is moved
-/// aside under a name of this run's and then removed, so `out` is never
-/// half of one run and half of another (it is absent for the instant
-/// between the two renames; merge runs after the shards, `afterok`). A
-/// leftover that cannot be removed is a warning, not a lost run.
-fn replace_dir(new: &Path, out: &Path) -> anyhow::Result<()> {
-    let old = out.with_file_name(format!(
-        "{}.replaced-{}",
-        out.file_name()
-            .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
-        unique()
-    ));
-    if out.exists() {
-        std::fs::rename(out, &old)
-            .with_context(|| format!("cannot move {} aside", out.display()))?;
-    }
-    std::fs::rename(new, out).with_context(|| format!("cannot put {} in place", out.display()))?;
-    if old.exists() {
-        if let Err(e) = std::fs::remove_dir_all(&old) {
-            eprintln!("warning: cannot remove {}: {e}", old.display());
-        }
-    }
-    Ok(())
-}
-
-/// Whether `name` is a shard directory's own name, `shard-NNNN-of-NNNN`.
-fn is_shard_name(name: &str) -> bool {
-    let b = name.as_bytes();
-    b.len() == 18
-        && name.starts_with("shard-")
-        && &name[10..14] == "-of-"
-        && b[6..10].iter().chain(&b[14..18]).all(u8::is_ascii_digit)
-}
-
-/// The shard directories named: each given directory, or if it holds no
-/// meta.json, its `shard-NNNN-of-NNNN` directories. A shard that is only
-/// being written (or was killed while it was) is refused by name; one
-/// whose finished directory is there beside it is a stale leftover.
-fn shard_dirs(given: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
-    let mut dirs = Vec::new();
-    for dir in given {
-        if dir.join("meta.json").exists() {
-            dirs.push(dir.clone());
-            continue;
-        }
-        let entries =
-            std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))?;
-        let mut found: Vec<PathBuf> = Vec::new();
-        let mut partial: Vec<(String, PathBuf)> = Vec::new();
-        for e in entries {
-            let path = e?.path();
-            let name = path
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            if let Some((base, _)) = name.split_once(PARTIAL) {
-                partial.push((base.to_string(), path));
-            } else if is_shard_name(&name) {
-                anyhow::ensure!(
-                    path.join("meta.json").exists(),
-                    "{} is not a finished shard (no meta.json)",
-                    path.display()
-                );
-                found.push(path);
-            }
-        }
-        for (base, path) in partial {
-            if !dir.join(&base).join("meta.json").exists() {
-                bail!(
-                    "{base} is missing: {} is that shard still being written, or killed while it was; wait for it, or re-run that shard",
-                    path.display()
-                );
-            }
-        }
-        if found.is_empty() {
-            bail!(
-                "{} holds neither a campaign (meta.json) nor shard-NNNN-of-NNNN directories",
-                dir.display()
-            );
-        }
-        found.sort();
-        dirs.extend(found);
-    }
-    Ok(dirs)
 }
 
 /// Writes cases.csv, meta.json, summary.json and the plots; prints the table.

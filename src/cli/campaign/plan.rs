@@ -22,7 +22,8 @@ use anyhow::{bail, Context};
 use clap::Parser;
 use railquake_core::package::ModelPackage;
 
-use super::{load_records, matrix, orientations, Bench, RunArgs};
+use super::RunArgs;
+use railquake_eval::campaign::{load_records, matrix, orientations, Bench};
 
 /// Which scheduler.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]

@@ -42,12 +42,13 @@ use railquake_runtime::lookahead::{
 use railquake_runtime::predictive::level_of;
 use serde_json::{json, Value};
 
-use super::summary::median;
-use super::{case_ground, load_records, matrix, orientations, RunArgs, ACROSS};
+use super::RunArgs;
 use crate::cli::matrix::run_parallel;
 use crate::plot::{Figure, Mark, Panel, Series, PALETTE};
 use railquake_core::package::{Limits, LIMIT_COUNT, LIMIT_NAMES};
 use railquake_core::G;
+use railquake_eval::campaign::{case_ground, load_records, matrix, orientations, ACROSS};
+use railquake_eval::campaign_summary::median;
 use railquake_eval::fragility::{self, Fragility};
 use railquake_eval::record::{horizontal_peak, record_measures, still_before};
 use railquake_eval::rows::optional;
@@ -135,7 +136,7 @@ impl Position {
 /// One case: a case of the plain matrix, and a train position.
 struct Case {
     index: usize,
-    base: super::Case,
+    base: railquake_eval::campaign::Case,
     position: Position,
 }
 
