@@ -14,6 +14,7 @@
 //! - [`replay`]: the replay publisher with fault injection;
 //! - [`ingest`]: a station's streamed records merged, freed of their offset,
 //!   rotated to track axes and cut into ground packets, with its health;
+//! - [`forecast_form`]: the project's forecast form (TOML or JSON);
 //! - [`lookahead`]: the look-ahead ensembles behind predictive advisories;
 //! - [`predictive`]: a bridge's forecast, its background look-ahead and how
 //!   the outlook joins the reactive advisory;
@@ -27,6 +28,7 @@
 pub mod config;
 pub mod decision;
 pub mod forecast;
+pub mod forecast_form;
 pub mod ingest;
 pub mod lookahead;
 pub mod monitor;
