@@ -47,7 +47,8 @@ pub enum ServiceThreadError {
 }
 
 /// The service's two flags: set by it once its ports are open (`ready`),
-/// set by the caller to end it (`stop`). They outlive the scope.
+/// set by the caller to end it (`stop`; the service sets it too when it
+/// ends by itself, on an error). They outlive the scope.
 #[derive(Debug, Default)]
 pub struct ServiceFlags {
     ready: AtomicBool,
@@ -98,8 +99,10 @@ pub fn spawn_service<'scope, 'env>(
             setup.deadline,
             (&flags.ready, &flags.stop),
         );
-        // An early failure must not leave a caller waiting for `ready`.
+        // An early failure must not leave a caller waiting for `ready`, nor
+        // one waiting for the stop (a duration, a signal) after a failure.
         flags.ready.store(true, Ordering::Release);
+        flags.stop.store(true, Ordering::Relaxed);
         Ok(stats?)
     });
     ServiceRun { handle, flags }
