@@ -6,8 +6,10 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+use railquake_core::engine::Engine;
 use railquake_rom::package::{write_with, Basis, DEFAULT_DT};
 use railquake_rom::vehicle::Train;
+use railquake_runtime::decision::{Bridge, PredictionSetup};
 
 use railquake_eval::record::{ground_motion, parse_components, read_samples, GroundMotion};
 
@@ -32,6 +34,20 @@ pub fn model(basis: Basis) -> anyhow::Result<(Train, Vec<u8>)> {
         .with_context(|| format!("in {}", bridge_path.display()))?;
     let (bytes, _) = write_with(&bridge, basis, &text, &train.vehicles, DEFAULT_DT, None)?;
     Ok((train, bytes))
+}
+
+/// The bundled bridge for the decision service: model 1, fed by station 1,
+/// following track "up".
+pub fn bridge(engine: Engine<'_>, prediction: Option<PredictionSetup>) -> Bridge<'_> {
+    Bridge {
+        name: BRIDGE_NAME.into(),
+        model: 1,
+        station: 1,
+        standby: Vec::new(),
+        track: "up".into(),
+        engine,
+        prediction,
+    }
 }
 
 /// The bundled record, scaled and resolved on the track.

@@ -26,7 +26,7 @@ use railquake_core::engine::{Engine, EngineConfig};
 use railquake_core::forecast::{Forecast, LogNormal};
 use railquake_core::package::{Limits, ModelPackage, LIMIT_COUNT};
 use railquake_rom::package::Basis;
-use railquake_runtime::decision::{Bridge, PredictionSetup, ServiceStats};
+use railquake_runtime::decision::{PredictionSetup, ServiceStats};
 use railquake_runtime::lookahead::LookaheadConfig;
 use railquake_runtime::monitor::{timeline_line, to_csv, watch};
 use railquake_runtime::payload::{
@@ -87,14 +87,9 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
     let setup = ServiceSetup {
         node: "railquake-demo-service".into(),
         names: names.clone(),
-        bridges: vec![Bridge {
-            name: bundled::BRIDGE_NAME.into(),
-            model: 1,
-            station: 1,
-            standby: Vec::new(),
-            track: "up".into(),
+        bridges: vec![bundled::bridge(
             engine,
-            prediction: Some(PredictionSetup {
+            Some(PredictionSetup {
                 site: SITE.into(),
                 brakes: train.brakes,
                 lookahead: LookaheadConfig {
@@ -102,7 +97,7 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
                     ..LookaheadConfig::default()
                 },
             }),
-        }],
+        )],
         deadline: Duration::from_millis(500),
         placement: Placement::default(),
     };

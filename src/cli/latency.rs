@@ -20,7 +20,7 @@ use iceoryx2::prelude::*;
 use railquake_core::engine::{Engine, EngineConfig, TrainState};
 use railquake_core::forecast::{Forecast, LogNormal};
 use railquake_core::package::ModelPackage;
-use railquake_runtime::decision::{Bridge, PredictionSetup, ServiceStats};
+use railquake_runtime::decision::{PredictionSetup, ServiceStats};
 use railquake_runtime::lookahead::LookaheadConfig;
 use railquake_runtime::payload::{AdvisoryPacket, ForecastPacket, GroundPacket};
 use railquake_runtime::placement::pin_current_thread;
@@ -293,19 +293,14 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
     let setup = ServiceSetup {
         node: "railquake-latency-service".into(),
         names: names.clone(),
-        bridges: vec![Bridge {
-            name: bundled::BRIDGE_NAME.into(),
-            model: 1,
-            station: 1,
-            standby: Vec::new(),
-            track: "up".into(),
+        bridges: vec![bundled::bridge(
             engine,
-            prediction: args.lookahead.then(|| PredictionSetup {
+            args.lookahead.then(|| PredictionSetup {
                 site: SITE.into(),
                 brakes: train.brakes,
                 lookahead: LookaheadConfig::default(),
             }),
-        }],
+        )],
         deadline: Duration::from_secs(2),
         placement: Placement {
             cpu: args.service_cpu,
