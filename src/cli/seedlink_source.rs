@@ -17,7 +17,9 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use anyhow::{bail, Context};
 use miniseed_rs::{encode, EncodingFormat, MseedRecord, Samples};
+use railquake_core::records::Sample;
 use railquake_runtime::seismic::miniseed::nano_time;
+use railquake_runtime::seismic::station::Station;
 use seedlink_rs_server::{SeedLinkServer, ServerConfig};
 
 use super::parts::{stop_after, stop_on_signals};
@@ -144,6 +146,85 @@ fn corrupt(record: &mut [u8]) {
     }
 }
 
+/// Each channel's counts: acceleration = sign × counts × size, so counts =
+/// acceleration / (sign × size), plus the channel's digitiser offset.
+fn channel_counts(samples: &[Sample], station: &Station, offsets: &[i32]) -> Vec<Vec<i32>> {
+    station
+        .channels()
+        .iter()
+        .enumerate()
+        .map(|(c, ch)| {
+            let per_count = ch.acceleration(1.0);
+            samples
+                .iter()
+                .map(|s| {
+                    let a = if usize::from(s.components) > c {
+                        s.a[c]
+                    } else {
+                        0.0
+                    };
+                    (a / per_count + f64::from(offsets[c])).round() as i32
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The stream's first sample's wall time \[ns since 1970\] and the chunks
+/// already sent: the journal's, or `--start` (default now) and none.
+fn start_point(args: &SeedLinkSourceArgs) -> anyhow::Result<(i64, usize)> {
+    if let Some(p) = args.journal.as_deref().and_then(read_progress) {
+        return Ok(p);
+    }
+    let now = SystemTime::now().duration_since(UNIX_EPOCH)?.as_secs_f64();
+    let start = args.start.unwrap_or(now);
+    anyhow::ensure!(
+        start.is_finite(),
+        "--start must be a time in seconds since 1970"
+    );
+    Ok(((start * 1e9).round() as i64, 0))
+}
+
+/// One chunk of the record: its first sample's time \[ns\], the rate
+/// \[Hz\], its samples and whether its first channel's record is corrupted.
+struct Chunk {
+    t0: i64,
+    rate: f64,
+    range: std::ops::Range<usize>,
+    corrupted: bool,
+}
+
+/// Encodes `chunk` of each channel's `counts` (but the `missing` one) as
+/// Steim-2 records and pushes them into the server's store.
+fn push_chunk(
+    store: &seedlink_rs_server::DataStore,
+    station: &Station,
+    (counts, missing): (&[Vec<i32>], Option<&str>),
+    chunk: &Chunk,
+) -> anyhow::Result<()> {
+    for (c, ch) in station.channels().iter().enumerate() {
+        if missing == Some(ch.code.as_str()) {
+            continue;
+        }
+        let nslc = (
+            station.network.as_str(),
+            station.station.as_str(),
+            ch.location.as_str(),
+            ch.code.as_str(),
+        );
+        let records = encode_records(nslc, chunk.t0, chunk.rate, &counts[c][chunk.range.clone()])?;
+        for mut r in records {
+            if c == 0 && chunk.corrupted {
+                corrupt(&mut r);
+            }
+            store
+                .push(&station.network, &station.station, &r)
+                .map_err(|e| anyhow::anyhow!("push: {e}"))?;
+        }
+    }
+    Ok(())
+}
+
 /// Runs the source.
 pub fn run(args: &SeedLinkSourceArgs) -> anyhow::Result<()> {
     stop_on_signals();
@@ -175,38 +256,8 @@ pub fn run(args: &SeedLinkSourceArgs) -> anyhow::Result<()> {
         _ => bail!("{}: fewer than two samples", args.record.display()),
     };
     let rate = 1.0 / dt;
-    // Counts of each channel: acceleration = sign × counts × size, so
-    // counts = acceleration / (sign × size), plus the offset.
-    let counts: Vec<Vec<i32>> = channels
-        .iter()
-        .enumerate()
-        .map(|(c, ch)| {
-            let per_count = ch.acceleration(1.0);
-            samples
-                .iter()
-                .map(|s| {
-                    let a = if usize::from(s.components) > c {
-                        s.a[c]
-                    } else {
-                        0.0
-                    };
-                    (a / per_count + f64::from(args.offsets[c])).round() as i32
-                })
-                .collect()
-        })
-        .collect();
-    let (start_ns, done) = match args.journal.as_deref().and_then(read_progress) {
-        Some(p) => p,
-        None => {
-            let now = SystemTime::now().duration_since(UNIX_EPOCH)?.as_secs_f64();
-            let start = args.start.unwrap_or(now);
-            anyhow::ensure!(
-                start.is_finite(),
-                "--start must be a time in seconds since 1970"
-            );
-            ((start * 1e9).round() as i64, 0)
-        }
-    };
+    let counts = channel_counts(&samples, &station, &args.offsets);
+    let (start_ns, done) = start_point(args)?;
     if let Some(dir) = &args.journal {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
@@ -260,26 +311,14 @@ pub fn run(args: &SeedLinkSourceArgs) -> anyhow::Result<()> {
             }
             if !faults.contains(&SourceFault::Gap(k)) {
                 let t0 = start_ns + ((from as f64 * dt) * 1e9).round() as i64;
-                for (c, ch) in channels.iter().enumerate() {
-                    if args.missing.as_ref() == Some(&ch.code) {
-                        continue;
-                    }
-                    let nslc = (
-                        station.network.as_str(),
-                        station.station.as_str(),
-                        ch.location.as_str(),
-                        ch.code.as_str(),
-                    );
-                    let records = encode_records(nslc, t0, rate, &counts[c][from..to])?;
-                    for mut r in records {
-                        if c == 0 && faults.contains(&SourceFault::Corrupt(k)) {
-                            corrupt(&mut r);
-                        }
-                        store
-                            .push(&station.network, &station.station, &r)
-                            .map_err(|e| anyhow::anyhow!("push: {e}"))?;
-                    }
-                }
+                let corrupted = faults.contains(&SourceFault::Corrupt(k));
+                let chunk = Chunk {
+                    t0,
+                    rate,
+                    range: from..to,
+                    corrupted,
+                };
+                push_chunk(&store, &station, (&counts, args.missing.as_deref()), &chunk)?;
             }
             if let Some(dir) = &args.journal {
                 write_progress(dir, start_ns, k + 1)?;
