@@ -195,11 +195,6 @@ impl Reasons {
     pub const fn intersection(self, other: Self) -> Self {
         Self(self.0 & other.0)
     }
-
-    /// The flags of `self` that are not in `other`.
-    pub const fn difference(self, other: Self) -> Self {
-        Self(self.0 & !other.0)
-    }
 }
 
 impl core::ops::BitOr for Reasons {
