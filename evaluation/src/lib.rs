@@ -11,6 +11,8 @@
 //! - [`scenario`]: one case — a train crossing a bridge during a record —
 //!   on either model through the same loop, and its summary;
 //! - [`pool`]: the threads a matrix's cases run on;
+//! - [`predict`]: the predictive advisory against the reactive one and the
+//!   legacy triggers, per lead and σ;
 //! - [`rows`]: a campaign's case rows and their CSV;
 //! - [`fragility`]: lognormal fragility curves fitted by maximum likelihood;
 //! - [`shard`]: a campaign split into shards and merged back;
@@ -26,6 +28,7 @@ pub mod campaign_summary;
 pub mod contact_summary;
 pub mod fragility;
 pub mod pool;
+pub mod predict;
 pub mod record;
 pub mod rows;
 pub mod scenario;

@@ -1,58 +1,22 @@
-//! `railquake campaign --predict`: the predictive advisory against the
-//! reactive one and the legacy triggers, over records × orientations ×
-//! speeds × PGA × train positions (docs/predictive.md).
-//!
-//! For each case the reduced model first runs the record with the train
-//! continuing: that run gives the record's first 40 gal at the bridge
-//! (t₄₀, the legacy PGA trigger), the SI trigger, the reactive physics
-//! advisory's first ServiceBrake, and the truth of "continue". For each
-//! warning lead L the engine is forked at t_d = t₄₀ − L:
-//! - the *truth* of every action is the same engine fed the real record
-//!   from t_d with that action's brake command (a look-ahead whose one
-//!   continuation is the record);
-//! - for each σ, a forecast is issued at t_d: the record's true PGA times
-//!   exp(σ ε) (ε standard normal, one draw per case and σ, the same at every
-//!   lead), σ_ln = σ, S arrival at t₄₀, the record's D5–95 as its duration;
-//!   the look-ahead's ensemble drawn from it recommends an action (risk
-//!   rule).
-//!
-//! Every record is preceded by still ground for the longest lead (plus
-//! 1 s), so that a warning can come before its first motion.
-//!
-//! Each decider stops or not: predictive (ServiceBrake or EmergencyBrake
-//! recommended at t_d), reactive (the physics advisory reaches
-//! ServiceBrake), legacy PGA (40 gal) and SI (18 cm/s). A stop is
-//! unnecessary when continuing was safe in truth; a danger is missed when
-//! the decider did not stop and continuing exceeded a safety limit in
-//! truth. Lead times are t₄₀ minus the stop's time (positive: earlier).
+//! `railquake campaign --predict`: its options, its driver, its table and
+//! plots; the evaluation itself is `railquake_eval::predict`
+//! (docs/predictive.md).
 
 use std::path::Path;
 use std::time::Instant;
 
-use anyhow::{bail, Context};
-use railquake_core::advisory::Level;
-use railquake_core::engine::{Brakes, Engine, EngineConfig, TrainAction};
-use railquake_core::forecast::{Forecast, LogNormal};
+use anyhow::Context;
+use railquake_core::engine::EngineConfig;
 use railquake_core::package::ModelPackage;
-use railquake_core::records::Sample;
-use railquake_core::stochastic::SplitMix64;
-use railquake_runtime::lookahead::{
-    look_ahead, Continuation, DecisionRule, LookaheadConfig, ACTIONS,
-};
-use railquake_runtime::predictive::level_of;
+use railquake_core::package::{Limits, LIMIT_NAMES};
+use railquake_eval::campaign::{load_records, matrix, orientations, ACROSS};
+use railquake_eval::fragility::Fragility;
+use railquake_eval::predict::{self, CaseResult, Options, Position, Shared, DECIDERS};
 use serde_json::{json, Value};
 
 use super::RunArgs;
 use crate::cli::matrix::run_parallel;
 use crate::plot::{Figure, Mark, Panel, Series, PALETTE};
-use railquake_core::package::{Limits, LIMIT_COUNT, LIMIT_NAMES};
-use railquake_core::G;
-use railquake_eval::campaign::{case_ground, load_records, matrix, orientations, ACROSS};
-use railquake_eval::campaign_summary::median;
-use railquake_eval::fragility::{self, Fragility};
-use railquake_eval::record::{horizontal_peak, record_measures, still_before};
-use railquake_eval::rows::optional;
-use railquake_eval::scenario::{self, Scenario};
 
 /// The options of `campaign --predict`.
 #[derive(Debug, clap::Args)]
@@ -83,98 +47,23 @@ pub struct PredictArgs {
 }
 
 impl PredictArgs {
-    fn check(&self) -> anyhow::Result<()> {
-        anyhow::ensure!(
-            !self.leads.is_empty() && self.leads.iter().all(|l| l.is_finite() && *l >= 0.0),
-            "--leads must be seconds ≥ 0 (got {:?})",
-            self.leads
-        );
-        anyhow::ensure!(
-            !self.sigmas.is_empty() && self.sigmas.iter().all(|s| s.is_finite() && *s >= 0.0),
-            "--sigmas must be numbers ≥ 0 (got {:?})",
-            self.sigmas
-        );
-        anyhow::ensure!(self.members >= 1, "--members must be at least 1");
-        anyhow::ensure!(
-            (0.0..=1.0).contains(&self.risk),
-            "--risk must be a probability (got {})",
-            self.risk
-        );
-        for p in &self.positions {
-            Position::parse(p)?;
-        }
-        Ok(())
+    /// The evaluation's options, checked.
+    fn options(&self) -> anyhow::Result<Options> {
+        let options = Options {
+            leads: self.leads.clone(),
+            sigmas: self.sigmas.clone(),
+            members: self.members,
+            positions: self
+                .positions
+                .iter()
+                .map(|s| Position::parse(s))
+                .collect::<anyhow::Result<_>>()?,
+            risk: self.risk,
+            forecast_seed: self.forecast_seed,
+        };
+        options.check()?;
+        Ok(options)
     }
-}
-
-/// Where the train is when the shaking comes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Position {
-    /// Its middle at mid-bridge at the record's peak.
-    On,
-    /// Its head at the bridge's start at the record's peak.
-    Approach,
-}
-
-impl Position {
-    fn parse(text: &str) -> anyhow::Result<Self> {
-        match text {
-            "on" => Ok(Self::On),
-            "approach" => Ok(Self::Approach),
-            other => bail!("--positions {other:?}: use on and/or approach"),
-        }
-    }
-
-    fn name(self) -> &'static str {
-        match self {
-            Self::On => "on",
-            Self::Approach => "approach",
-        }
-    }
-}
-
-/// One case: a case of the plain matrix, and a train position.
-struct Case {
-    index: usize,
-    base: railquake_eval::campaign::Case,
-    position: Position,
-}
-
-/// The forecast's decision at one lead and σ.
-#[derive(Clone, Debug)]
-struct Forecasted {
-    sigma_ln: f64,
-    forecast_pga_g: f64,
-    recommended: TrainAction,
-    p_danger: [f64; 4],
-    wall_s: f64,
-}
-
-/// The truth and the forecasts at one lead.
-#[derive(Clone, Debug)]
-struct AtLead {
-    lead_s: f64,
-    t_decision_s: f64,
-    truth_danger: [bool; 4],
-    forecasts: Vec<Forecasted>,
-}
-
-/// A base case's results.
-#[derive(Clone, Debug)]
-struct CaseResult {
-    case: usize,
-    record: String,
-    across: &'static str,
-    speed_kmh: f64,
-    pga_g: f64,
-    position: Position,
-    psa1_g: f64,
-    peaks: [f64; LIMIT_COUNT],
-    danger_continue: bool,
-    t40_s: Option<f64>,
-    reactive_s: Option<f64>,
-    legacy_si_s: Option<f64>,
-    leads: Vec<AtLead>,
 }
 
 /// Runs `campaign --predict`.
@@ -182,17 +71,12 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let started = Instant::now();
     let (m, p) = (&args.matrix, &args.predict);
     let (bridge, train) = m.checked()?;
-    p.check()?;
+    let p = &p.options()?;
     anyhow::ensure!(
         args.shard.is_none(),
         "--shard does not split --predict campaigns (their summary is not merged yet)"
     );
     let orientations = orientations(&args.across)?;
-    let positions: Vec<Position> = p
-        .positions
-        .iter()
-        .map(|s| Position::parse(s))
-        .collect::<anyhow::Result<_>>()?;
     let records = load_records(&m.records)?;
     let model = m.reduced_model()?;
     let brakes = model.train.brakes.with_context(|| {
@@ -205,16 +89,10 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         .map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
     let consist = model.train.consist();
     let cfg = EngineConfig::for_package(&pkg);
-    let cases: Vec<Case> = matrix(&records, orientations, &m.speeds, &m.pga)
-        .into_iter()
-        .flat_map(|base| positions.iter().map(move |&position| (base, position)))
-        .enumerate()
-        .map(|(index, (base, position))| Case {
-            index,
-            base,
-            position,
-        })
-        .collect();
+    let cases = predict::cases(
+        matrix(&records, orientations, &m.speeds, &m.pga),
+        &p.positions,
+    );
     eprintln!(
         "{} cases × {} leads × {} σ, {} members per forecast",
         cases.len(),
@@ -247,7 +125,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         })?);
     }
     let limits = pkg.limits();
-    let mut summary = summarise(&done, p, &limits);
+    let mut summary = predict::summarise(&done, p, &limits);
     summary["wall_time_s"] = json!(started.elapsed().as_secs_f64());
     summary["bridge"] = json!(bridge.display().to_string());
     summary["train"] = json!(train.display().to_string());
@@ -255,7 +133,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     summary["risk"] = json!(p.risk);
     let out = &args.out;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    write_csv(&out.join("predict.csv"), &done)?;
+    let path = out.join("predict.csv");
+    std::fs::write(&path, predict::csv(&done))
+        .with_context(|| format!("cannot write {}", path.display()))?;
     let path = out.join("summary.json");
     std::fs::write(&path, serde_json::to_string_pretty(&summary)?)
         .with_context(|| format!("cannot write {}", path.display()))?;
@@ -269,346 +149,6 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         out.display()
     );
     Ok(())
-}
-
-/// What every case shares.
-struct Shared<'p> {
-    pkg: ModelPackage<'p>,
-    consist: &'p [&'p str],
-    cfg: EngineConfig,
-    brakes: Brakes,
-    train_length: f64,
-    vertical_ratio: f64,
-    predict: &'p PredictArgs,
-}
-
-impl Shared<'_> {
-    fn engine(&self, sc: &Scenario) -> anyhow::Result<Engine<'_>> {
-        Engine::new(self.pkg, self.consist, self.cfg, sc.start())
-            .map_err(|e| anyhow::anyhow!("{e}"))
-    }
-
-    fn run_case(
-        &self,
-        c: &Case,
-        (name, samples): &(String, Vec<Sample>),
-    ) -> anyhow::Result<CaseResult> {
-        let p = self.predict;
-        let ground = still_before(
-            case_ground(samples, c.base.across, c.base.pga_g, self.vertical_ratio)?,
-            p.leads.iter().fold(0.0f64, |m, l| m.max(*l)) + 1.0,
-        );
-        let (pga, t_peak) = horizontal_peak(&ground);
-        let entry = match c.position {
-            Position::On => None,
-            Position::Approach => Some(format!("{t_peak}")),
-        };
-        let sc = Scenario::new(
-            &ground,
-            (self.pkg.track_length(), self.train_length),
-            c.base.speed_kmh / 3.6,
-            entry.as_deref(),
-            None,
-            Vec::new(),
-        )?;
-        let (psa1, pgv, d595) = record_measures(&ground)?;
-        let limits = self.cfg.limits;
-        let mut plain = self.engine(&sc)?;
-        let o = scenario::run(&mut plain, &sc, &self.cfg, |_| ())?;
-        let peaks = o.peaks.all_values();
-        let t40 = o.first_legacy[0];
-        let measures = (pga, pgv, psa1, d595);
-        let leads = match t40 {
-            Some(t40) => p
-                .leads
-                .iter()
-                .map(|&lead| self.at_lead(c, &sc, (t40, lead), measures))
-                .collect::<anyhow::Result<_>>()?,
-            None => Vec::new(),
-        };
-        Ok(CaseResult {
-            case: c.index,
-            record: name.clone(),
-            across: ACROSS[c.base.across].0,
-            speed_kmh: c.base.speed_kmh,
-            pga_g: c.base.pga_g,
-            position: c.position,
-            psa1_g: psa1 / G,
-            peaks,
-            danger_continue: limits.exceeded_by(&peaks),
-            t40_s: t40,
-            reactive_s: o.first_level[2],
-            legacy_si_s: o.first_legacy[1],
-            leads,
-        })
-    }
-
-    /// The truth of each action and the forecasts' decisions when the
-    /// warning comes `lead` seconds before the first 40 gal at `t40`.
-    fn at_lead(
-        &self,
-        c: &Case,
-        sc: &Scenario,
-        (t40, lead): (f64, f64),
-        (pga, pgv, psa1, d595): (f64, f64, f64, f64),
-    ) -> anyhow::Result<AtLead> {
-        let p = self.predict;
-        let limits = self.cfg.limits;
-        let first = sc.feed.first().map_or(0.0, |s| s.0);
-        let t_d = (t40 - lead).max(first);
-        let split = sc.feed.partition_point(|(t, _)| *t <= t_d).max(1);
-        let mut fork = self.engine(sc)?;
-        for &(t, a) in &sc.feed[..split] {
-            fork.push_ground(t, a)
-                .map_err(|e| anyhow::anyhow!("sample at t = {t} s refused: {e}"))?;
-        }
-        let pre = fork.peaks().all_values();
-        let single = LookaheadConfig {
-            budget: None,
-            threads: 1,
-            nice: 0,
-            ..LookaheadConfig::default()
-        };
-        let truth = look_ahead(
-            &fork,
-            &self.brakes,
-            Continuation::Record(&sc.feed[split..]),
-            &single,
-        )?;
-        let truth_danger: [bool; 4] = core::array::from_fn(|k| {
-            let after = truth.actions[k].median;
-            limits.exceeded_by(&core::array::from_fn(|i| pre[i].max(after[i])))
-        });
-        let mut forecasts = Vec::new();
-        for (si, &sigma_ln) in p.sigmas.iter().enumerate() {
-            let eps = SplitMix64::stream(p.forecast_seed, (c.index * 16 + si) as u64).next_normal();
-            let factor = (sigma_ln * eps).exp();
-            let now = fork.time();
-            let forecast = Forecast {
-                issued: now,
-                // The case has no origin: the look-ahead does not use it.
-                origin_time: now,
-                s_arrival: t40.max(now + 1e-3),
-                pga: LogNormal {
-                    median: pga * factor,
-                    sigma_ln,
-                },
-                pgv: LogNormal {
-                    median: pgv * factor,
-                    sigma_ln,
-                },
-                psa: [
-                    Some((
-                        1.0,
-                        LogNormal {
-                            median: psa1 * factor,
-                            sigma_ln,
-                        },
-                    )),
-                    None,
-                    None,
-                    None,
-                ],
-                duration: d595.max(1.0),
-            };
-            let ensemble = LookaheadConfig {
-                members: p.members,
-                min_members: p.members,
-                seed: p.forecast_seed ^ (c.index as u64).wrapping_mul(0x9E37_79B9),
-                rule: DecisionRule::Risk {
-                    max_probability: p.risk,
-                },
-                ..single
-            };
-            let out = look_ahead(
-                &fork,
-                &self.brakes,
-                Continuation::Forecast(&forecast),
-                &ensemble,
-            )?;
-            forecasts.push(Forecasted {
-                sigma_ln,
-                forecast_pga_g: pga * factor / G,
-                recommended: out.recommended,
-                p_danger: out.actions.map(|a| a.p_danger),
-                wall_s: out.wall_s,
-            });
-        }
-        Ok(AtLead {
-            lead_s: lead,
-            t_decision_s: t_d,
-            truth_danger,
-            forecasts,
-        })
-    }
-}
-
-fn action_name(a: TrainAction) -> &'static str {
-    match a {
-        TrainAction::Continue => "continue",
-        TrainAction::Caution => "caution",
-        TrainAction::ServiceBrake => "service_brake",
-        TrainAction::EmergencyBrake => "emergency_brake",
-    }
-}
-
-/// Whether an action stops the train (its level is ServiceBrake or above).
-fn is_stop(a: TrainAction) -> bool {
-    level_of(a) >= Level::ServiceBrake
-}
-
-/// predict.csv: one row per case, lead and σ.
-fn write_csv(path: &Path, results: &[CaseResult]) -> anyhow::Result<()> {
-    let mut text = String::from(
-        "case,record,across,speed_kmh,pga_g,position,psa1_g,t40_s,reactive_s,legacy_si_s,",
-    );
-    text.push_str(&LIMIT_NAMES.join(","));
-    text.push_str(",danger_continue,lead_s,t_decision_s,");
-    for a in ACTIONS {
-        text.push_str(&format!("truth_danger_{},", action_name(a)));
-    }
-    text.push_str("sigma_ln,forecast_pga_g,recommended,");
-    for a in ACTIONS {
-        text.push_str(&format!("p_danger_{},", action_name(a)));
-    }
-    text.push_str("lookahead_wall_s\n");
-    for r in results {
-        let base = format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{}",
-            r.case,
-            r.record,
-            r.across,
-            r.speed_kmh,
-            r.pga_g,
-            r.position.name(),
-            r.psa1_g,
-            optional(r.t40_s),
-            optional(r.reactive_s),
-            optional(r.legacy_si_s),
-            r.peaks.map(|v| v.to_string()).join(","),
-            r.danger_continue
-        );
-        if r.leads.is_empty() {
-            text.push_str(&format!("{base}{}\n", ",".repeat(14)));
-        }
-        for l in &r.leads {
-            for f in &l.forecasts {
-                text.push_str(&format!(
-                    "{base},{},{},{},{},{},{},{},{}\n",
-                    l.lead_s,
-                    l.t_decision_s,
-                    l.truth_danger.map(|d| d.to_string()).join(","),
-                    f.sigma_ln,
-                    f.forecast_pga_g,
-                    action_name(f.recommended),
-                    f.p_danger.map(|v| v.to_string()).join(","),
-                    f.wall_s
-                ));
-            }
-        }
-    }
-    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
-}
-
-/// The decider names of summary.json.
-const DECIDERS: [&str; 4] = ["predictive", "reactive", "legacy_pga", "legacy_si"];
-
-/// A decider's counts over cases: (stopped at, danger in truth).
-fn decider_value(outcomes: &[(Option<f64>, bool, f64)]) -> Value {
-    let stops = outcomes.iter().filter(|o| o.0.is_some()).count();
-    let unnecessary = outcomes.iter().filter(|o| o.0.is_some() && !o.1).count();
-    let missed = outcomes.iter().filter(|o| o.0.is_none() && o.1).count();
-    let leads: Vec<f64> = outcomes
-        .iter()
-        .filter_map(|o| o.0.map(|t| o.2 - t))
-        .collect();
-    json!({
-        "stops": stops,
-        "unnecessary_stops": unnecessary,
-        "missed_dangers": missed,
-        "median_lead_s": median(leads),
-    })
-}
-
-/// summary.json: per lead and σ the four deciders; the fragility fits.
-fn summarise(results: &[CaseResult], p: &PredictArgs, limits: &Limits) -> Value {
-    let values = limits.all_values();
-    let triggered: Vec<&CaseResult> = results.iter().filter(|r| r.t40_s.is_some()).collect();
-    let mut groups = Vec::new();
-    for (li, &lead) in p.leads.iter().enumerate() {
-        for (si, &sigma) in p.sigmas.iter().enumerate() {
-            let mut per: [Vec<(Option<f64>, bool, f64)>; 4] = Default::default();
-            let mut after_action = 0usize;
-            for r in &triggered {
-                let (Some(t40), Some(l)) = (r.t40_s, r.leads.get(li)) else {
-                    continue;
-                };
-                let Some(f) = l.forecasts.get(si) else {
-                    continue;
-                };
-                let dc = r.danger_continue;
-                per[0].push((is_stop(f.recommended).then_some(l.t_decision_s), dc, t40));
-                per[1].push((r.reactive_s, dc, t40));
-                per[2].push((Some(t40), dc, t40));
-                per[3].push((r.legacy_si_s, dc, t40));
-                let k = ACTIONS
-                    .iter()
-                    .position(|a| *a == f.recommended)
-                    .unwrap_or(0);
-                after_action += usize::from(l.truth_danger[k]);
-            }
-            let deciders: serde_json::Map<String, Value> = DECIDERS
-                .iter()
-                .zip(&per)
-                .map(|(n, o)| (n.to_string(), decider_value(o)))
-                .collect();
-            groups.push(json!({
-                "lead_s": lead,
-                "sigma_ln": sigma,
-                "cases": per[0].len(),
-                "dangers_in_truth": per[0].iter().filter(|o| o.1).count(),
-                "predictive_dangers_after_action": after_action,
-                "deciders": deciders,
-            }));
-        }
-    }
-    let fit = |im: &dyn Fn(&CaseResult) -> f64| -> Value {
-        LIMIT_NAMES
-            .iter()
-            .enumerate()
-            .map(|(i, name)| {
-                let pts: Vec<(f64, f64, f64)> = results
-                    .iter()
-                    .map(|r| (im(r), f64::from(u8::from(r.peaks[i] >= values[i])), 1.0))
-                    .collect();
-                let v = match fragility::fit(&pts) {
-                    Ok(Fragility { median, beta }) => json!({"median": median, "beta": beta}),
-                    Err(e) => json!({"median": null, "beta": null, "reason": e.reason()}),
-                };
-                (name.to_string(), v)
-            })
-            .collect::<serde_json::Map<String, Value>>()
-            .into()
-    };
-    json!({
-        "cases": results.len(),
-        "cases_without_40gal": results.len() - triggered.len(),
-        "leads_s": p.leads,
-        "sigmas_ln": p.sigmas,
-        "groups": groups,
-        "fragility": {
-            "pga_g": fit(&|r| r.pga_g),
-            "psa_1s_g": fit(&|r| r.psa1_g),
-        },
-        "definitions": {
-            "stop": "predictive: ServiceBrake or EmergencyBrake recommended at t40 - L; reactive: the physics advisory reaches ServiceBrake; legacy: the trigger fires",
-            "unnecessary_stop": "the decider stops although continuing was safe in truth (the record, the train continuing)",
-            "missed_danger": "the decider does not stop although continuing exceeded a safety limit of the deciding form in truth (standard: (Y/Q)2m, (SumY)2m, JNR index, U and O at 20 Hz; instantaneous: D, O, U, H)",
-            "median_lead_s": "median over stops of the record's first 40 gal at the bridge minus the stop's time (positive: earlier)",
-            "predictive_dangers_after_action": "cases where the recommended action itself exceeded a safety limit in truth",
-            "fragility": "log-normal P(peak >= limit | IM) by maximum likelihood over every case (all speeds and positions)",
-        },
-    })
 }
 
 /// The table on stdout.
