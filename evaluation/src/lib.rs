@@ -10,6 +10,7 @@
 //! - [`record`]: a record file read into ground motion on track axes;
 //! - [`scenario`]: one case — a train crossing a bridge during a record —
 //!   on either model through the same loop, and its summary;
+//! - [`plan`]: a campaign's cluster jobs (Slurm, Kubernetes);
 //! - [`pool`]: the threads a matrix's cases run on;
 //! - [`predict`]: the predictive advisory against the reactive one and the
 //!   legacy triggers, per lead and σ;
@@ -27,6 +28,7 @@ pub mod campaign;
 pub mod campaign_summary;
 pub mod contact_summary;
 pub mod fragility;
+pub mod plan;
 pub mod pool;
 pub mod predict;
 pub mod record;
