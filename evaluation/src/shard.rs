@@ -12,6 +12,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
+use serde_json::Value;
 
 /// One shard: its 0-based index and the count.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -244,6 +245,109 @@ pub fn shard_dirs(given: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
         dirs.extend(found);
     }
     Ok(dirs)
+}
+
+/// Shards merged back into one campaign.
+pub struct Merged {
+    /// The campaign's meta.json, without the shard's own field.
+    pub meta: serde_json::Value,
+    /// Every case's row, in case order.
+    pub rows: Vec<crate::rows::CaseRow>,
+    /// The sum of the shards' wall times \[s\].
+    pub wall_s: f64,
+}
+
+/// Reads shard directories back into one campaign: the shards must come
+/// from the same matrix (their meta.json equal but for the shard), each
+/// hold all its own cases, and together hold each case once.
+pub fn merge(shards: &[PathBuf]) -> anyhow::Result<Merged> {
+    let mut meta: Option<Value> = None;
+    let mut all: Vec<crate::rows::CaseRow> = Vec::new();
+    let mut wall = 0.0;
+    for dir in shards {
+        let path = dir.join("meta.json");
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let mut m: Value =
+            serde_json::from_str(&text).with_context(|| format!("in {}", path.display()))?;
+        let own = m["shard"].take();
+        let total = m["total_cases"].as_u64();
+        match &meta {
+            None => meta = Some(m),
+            Some(first) if *first != m => {
+                let differs: Vec<&String> = m
+                    .as_object()
+                    .into_iter()
+                    .flatten()
+                    .filter(|(k, v)| first.get(k.as_str()) != Some(v))
+                    .map(|(k, _)| k)
+                    .collect();
+                bail!(
+                    "{} belongs to a different campaign: its meta.json differs from {}'s in {differs:?}",
+                    dir.display(),
+                    shards[0].display()
+                )
+            }
+            Some(_) => {}
+        }
+        let summary = std::fs::read_to_string(dir.join("summary.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str::<Value>(&t).ok());
+        wall += summary
+            .and_then(|s| s["wall_time_s"].as_f64())
+            .unwrap_or(0.0);
+        let mut rows = crate::rows::read(&dir.join("cases.csv"))?;
+        crate::rows::read_timings(&dir.join("timings.csv"), &mut rows)?;
+        if let (Some(i), Some(n), Some(total)) = (own[0].as_u64(), own[1].as_u64(), total) {
+            let s = Shard {
+                index: i.saturating_sub(1) as usize,
+                count: n.max(1) as usize,
+            };
+            let expected = (0..total as usize).filter(|c| s.takes(*c)).count();
+            if rows.len() != expected || rows.iter().any(|r| !s.takes(r.case)) {
+                bail!(
+                    "{} is a partial or foreign shard: shard {i}/{n} takes {expected} cases, it holds {} ({} not its own)",
+                    dir.display(),
+                    rows.len(),
+                    rows.iter().filter(|r| !s.takes(r.case)).count()
+                );
+            }
+        }
+        all.extend(rows);
+    }
+    let meta = meta.context("no shards given")?;
+    let total = meta["total_cases"]
+        .as_u64()
+        .context("meta.json has no total_cases")? as usize;
+    all.sort_by_key(|r| r.case);
+    each_case_once(&all, total)?;
+    Ok(Merged {
+        meta,
+        rows: all,
+        wall_s: wall,
+    })
+}
+
+/// Refuses merged rows that miss a case of the matrix of `total`, hold one
+/// twice, or hold one outside it.
+fn each_case_once(rows: &[crate::rows::CaseRow], total: usize) -> anyhow::Result<()> {
+    let mut seen = vec![false; total];
+    for r in rows {
+        match seen.get_mut(r.case) {
+            Some(s) if !*s => *s = true,
+            Some(_) => bail!("case {} appears in two shards", r.case),
+            None => bail!("case {} is outside the matrix of {total}", r.case),
+        }
+    }
+    let missing: Vec<usize> = (0..total).filter(|i| !seen[*i]).collect();
+    if !missing.is_empty() {
+        bail!(
+            "{} of {total} cases are missing (first: {:?}); merge every shard",
+            missing.len(),
+            &missing[..missing.len().min(5)]
+        );
+    }
+    Ok(())
 }
 
 #[cfg(test)]

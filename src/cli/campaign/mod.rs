@@ -18,7 +18,7 @@ mod summary;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{bail, Context};
+use anyhow::Context;
 use railquake_core::engine::EngineConfig;
 use railquake_core::package::ModelPackage;
 use serde_json::{json, Value};
@@ -236,92 +236,22 @@ enum Wall {
     ShardSum(f64),
 }
 
-/// `campaign merge`: the shards must come from the same matrix, and
-/// together hold each of its cases once.
+/// `campaign merge`: the shards' rows joined, then written as one campaign.
 fn merge(given: &[PathBuf], out: &Path) -> anyhow::Result<()> {
     let started = Instant::now();
     let shards = shard_dirs(given)?;
-    let shards = shards.as_slice();
-    let mut meta: Option<Value> = None;
-    let mut all: Vec<CaseRow> = Vec::new();
-    let mut wall = 0.0;
-    for dir in shards {
-        let path = dir.join("meta.json");
-        let text = std::fs::read_to_string(&path)
-            .with_context(|| format!("cannot read {}", path.display()))?;
-        let mut m: Value =
-            serde_json::from_str(&text).with_context(|| format!("in {}", path.display()))?;
-        let own = m["shard"].take();
-        let total = m["total_cases"].as_u64();
-        match &meta {
-            None => meta = Some(m),
-            Some(first) if *first != m => {
-                let differs: Vec<&String> = m
-                    .as_object()
-                    .into_iter()
-                    .flatten()
-                    .filter(|(k, v)| first.get(k.as_str()) != Some(v))
-                    .map(|(k, _)| k)
-                    .collect();
-                bail!(
-                    "{} belongs to a different campaign: its meta.json differs from {}'s in {differs:?}",
-                    dir.display(),
-                    shards[0].display()
-                )
-            }
-            Some(_) => {}
-        }
-        let summary = std::fs::read_to_string(dir.join("summary.json"))
-            .ok()
-            .and_then(|t| serde_json::from_str::<Value>(&t).ok());
-        wall += summary
-            .and_then(|s| s["wall_time_s"].as_f64())
-            .unwrap_or(0.0);
-        let mut rows = rows::read(&dir.join("cases.csv"))?;
-        rows::read_timings(&dir.join("timings.csv"), &mut rows)?;
-        if let (Some(i), Some(n), Some(total)) = (own[0].as_u64(), own[1].as_u64(), total) {
-            let s = shard::Shard {
-                index: i.saturating_sub(1) as usize,
-                count: n.max(1) as usize,
-            };
-            let expected = (0..total as usize).filter(|c| s.takes(*c)).count();
-            if rows.len() != expected || rows.iter().any(|r| !s.takes(r.case)) {
-                bail!(
-                    "{} is a partial or foreign shard: shard {i}/{n} takes {expected} cases, it holds {} ({} not its own)",
-                    dir.display(),
-                    rows.len(),
-                    rows.iter().filter(|r| !s.takes(r.case)).count()
-                );
-            }
-        }
-        all.extend(rows);
-    }
-    let meta = meta.context("no shards given")?;
-    let total = meta["total_cases"]
-        .as_u64()
-        .context("meta.json has no total_cases")? as usize;
-    all.sort_by_key(|r| r.case);
-    let mut seen = vec![false; total];
-    for r in &all {
-        match seen.get_mut(r.case) {
-            Some(s) if !*s => *s = true,
-            Some(_) => bail!("case {} appears in two shards", r.case),
-            None => bail!("case {} is outside the matrix of {total}", r.case),
-        }
-    }
-    let missing: Vec<usize> = (0..total).filter(|i| !seen[*i]).collect();
-    if !missing.is_empty() {
-        bail!(
-            "{} of {total} cases are missing (first: {:?}); merge every shard",
-            missing.len(),
-            &missing[..missing.len().min(5)]
-        );
-    }
+    let merged = shard::merge(&shards)?;
     eprintln!(
-        "merged {} shards: {total} cases ({:.1} s of shard wall time, {:.1} s to merge)",
+        "merged {} shards: {} cases ({:.1} s of shard wall time, {:.1} s to merge)",
         shards.len(),
-        wall,
+        merged.rows.len(),
+        merged.wall_s,
         started.elapsed().as_secs_f64()
     );
-    finish(out, meta, &all, Wall::ShardSum(wall))
+    finish(
+        out,
+        merged.meta,
+        &merged.rows,
+        Wall::ShardSum(merged.wall_s),
+    )
 }
