@@ -19,6 +19,8 @@
 //! - [`predictive`]: a bridge's forecast, its background look-ahead and how
 //!   the outlook joins the reactive advisory;
 //! - [`seedlink`]: a station's SeedLink connection on its own thread;
+//! - [`seedlink_source`]: a SeedLink server that streams a record as a
+//!   station would (tests, demos, latency);
 //! - [`seismic`]: miniSEED records and station metadata (StationXML or
 //!   TOML), for the stream and for files;
 //! - [`stations`]: the stations feeding a bridge, the one in use and its
@@ -37,6 +39,7 @@ pub mod placement;
 pub mod predictive;
 pub mod replay;
 pub mod seedlink;
+pub mod seedlink_source;
 pub mod seismic;
 pub mod service_thread;
 pub mod services;

@@ -31,10 +31,10 @@ use serde_json::json;
 use railquake_runtime::seismic::station::Station;
 
 use super::bundled;
-use super::seedlink_source::encode_records;
 use railquake_eval::record::{read_station, GroundMotion};
 use railquake_runtime::ingest::pump::{pump, station_ingest, Outputs};
 use railquake_runtime::seedlink::{self, LinkConfig};
+use railquake_runtime::seismic::miniseed::encode_steim2;
 
 /// Options of `latency`.
 #[derive(Debug, clap::Args)]
@@ -214,7 +214,7 @@ impl SeedLinkFeed {
                 ch.location.as_str(),
                 ch.code.as_str(),
             );
-            for r in encode_records(nslc, self.epoch_ns + p.t0_ns, p.sample_rate_hz, &counts)? {
+            for r in encode_steim2(nslc, self.epoch_ns + p.t0_ns, p.sample_rate_hz, &counts)? {
                 self.store
                     .push(&s.network, &s.station, &r)
                     .map_err(|e| anyhow::anyhow!("push: {e}"))?;

@@ -76,6 +76,14 @@ pub enum MseedError {
     /// The channels do not overlap in time.
     #[error("the three channels share no time")]
     NoOverlap,
+    /// Counts the encoder refused (not even one sample fits a record).
+    #[error("cannot encode {channel}: {message}")]
+    Encode {
+        /// The channel.
+        channel: String,
+        /// The encoder's message.
+        message: String,
+    },
 }
 
 /// Days in year `y` (Gregorian).
@@ -112,6 +120,46 @@ pub fn nano_time(ns: i64) -> NanoTime {
         second: (in_day / 1_000_000_000 % 60) as u8,
         nanosecond: (in_day % 1_000_000_000) as u32,
     }
+}
+
+/// Steim-2 records of 512 bytes of one channel's `counts` from `start_ns`
+/// \[ns since 1970\] at `rate` \[Hz\], as many samples each as fit.
+pub fn encode_steim2(
+    (network, station, location, channel): (&str, &str, &str, &str),
+    start_ns: i64,
+    rate: f64,
+    counts: &[i32],
+) -> Result<Vec<Vec<u8>>, MseedError> {
+    let mut out = Vec::new();
+    let mut from = 0;
+    while from < counts.len() {
+        let mut n = counts.len() - from;
+        loop {
+            let t = start_ns + ((from as f64 / rate) * 1e9).round() as i64;
+            let record = MseedRecord::new()
+                .with_nslc(network, station, location, channel)
+                .with_start_time(nano_time(t))
+                .with_sample_rate(rate)
+                .with_encoding(EncodingFormat::Steim2)
+                .with_record_length(512)
+                .with_samples(Samples::Int(counts[from..from + n].to_vec()));
+            match miniseed_rs::encode(&record) {
+                Ok(bytes) => {
+                    out.push(bytes);
+                    break;
+                }
+                Err(_) if n > 1 => n = n.div_ceil(2),
+                Err(e) => {
+                    return Err(MseedError::Encode {
+                        channel: channel.to_string(),
+                        message: e.to_string(),
+                    })
+                }
+            }
+        }
+        from += n;
+    }
+    Ok(out)
 }
 
 /// A channel's continuous trace.

@@ -171,6 +171,32 @@ impl Station {
         [&self.horizontals[0], &self.horizontals[1], &self.vertical]
     }
 
+    /// Each channel's counts of the ground acceleration `samples` \[m/s², the
+    /// ground motion's components\]: acceleration = sign × counts × size, so
+    /// counts = acceleration / (sign × size), plus the channel's digitiser
+    /// offset. A missing component counts as still ground.
+    pub fn counts(
+        &self,
+        samples: &[railquake_core::records::Sample],
+        offsets: [i32; 3],
+    ) -> [Vec<i32>; 3] {
+        let channels = self.channels();
+        core::array::from_fn(|c| {
+            let per_count = channels[c].acceleration(1.0);
+            samples
+                .iter()
+                .map(|s| {
+                    let a = if usize::from(s.components) > c {
+                        s.a[c]
+                    } else {
+                        0.0
+                    };
+                    (a / per_count + f64::from(offsets[c])).round() as i32
+                })
+                .collect()
+        })
+    }
+
     /// The azimuths of its horizontals \[degrees clockwise from north\].
     pub fn azimuths(&self) -> [f64; 2] {
         [
