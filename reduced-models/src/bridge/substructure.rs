@@ -31,7 +31,7 @@ use std::collections::BTreeSet;
 use nalgebra::{DMatrix, DVector};
 use railquake_core::newmark::Newmark;
 
-use super::assembly::Equation;
+use super::assembly::{Assembled, Equation};
 use super::tables::TrackTables;
 use super::BridgeModel;
 use crate::linalg::{dense_generalized, EigenError, Skyline};
@@ -140,6 +140,216 @@ pub struct NewmarkFactor {
     pub schur: Skyline,
 }
 
+/// The interface: the bearings' releases and the DOFs of their support
+/// nodes (the piers' tops), in equation order.
+fn interface_dofs(bridge: &BridgeModel) -> Vec<usize> {
+    let asm = &bridge.assembled;
+    let support_nodes: BTreeSet<usize> = bridge
+        .frame
+        .bearings
+        .iter()
+        .filter_map(|b| b.support_node)
+        .collect();
+    (0..asm.dofs.count)
+        .filter(|e| match asm.dofs.equations[*e] {
+            Equation::Release { .. } => true,
+            Equation::Node { node, .. } => support_nodes.contains(&node),
+        })
+        .collect()
+}
+
+/// The interior DOFs (those not in `interface`) in connected components:
+/// union–find over K's and M's shared profile, each group in equation
+/// order, the groups in the order of their first DOF.
+fn interior_groups(asm: &Assembled, interface: &[usize]) -> Vec<Vec<usize>> {
+    let n = asm.dofs.count;
+    let mut on_interface = vec![false; n];
+    for e in interface {
+        on_interface[*e] = true;
+    }
+    let interior_dof = |e: usize| !on_interface[e];
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn root(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    for j in (0..n).filter(|j| interior_dof(*j)) {
+        // K and M share one profile: entries left of it are zero.
+        for i in asm.k.first(j)..j {
+            if interior_dof(i) && (asm.k.get(i, j) != 0.0 || asm.m.get(i, j) != 0.0) {
+                let (ri, rj) = (root(&mut parent, i), root(&mut parent, j));
+                if ri != rj {
+                    parent[ri.max(rj)] = ri.min(rj);
+                }
+            }
+        }
+    }
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut group_of_root = std::collections::BTreeMap::new();
+    for e in (0..n).filter(|e| interior_dof(*e)) {
+        let r = root(&mut parent, e);
+        let g = *group_of_root.entry(r).or_insert_with(|| {
+            groups.push(Vec::new());
+            groups.len() - 1
+        });
+        groups[g].push(e);
+    }
+    groups
+}
+
+/// Why a component's fixed-interface modes could not be found.
+enum ComponentError {
+    /// K_ii is not positive definite (the component is not held by the
+    /// interface).
+    Unsupported,
+    /// The eigensolver failed.
+    Eigen(EigenError),
+}
+
+impl Component {
+    /// A component's Craig–Bampton reduction: its fixed-interface modes up
+    /// to ω_cut (K_ii φ = λ M_ii φ), its static constraint modes
+    /// Ψ = −K_ii⁻¹ K_ib and their coupling Φᵀ (M_ii Ψ + M_ib). The first
+    /// mode's index is left 0 for the caller to place.
+    fn fixed_interface(
+        asm: &Assembled,
+        interface: &[usize],
+        (interior, kind): (Vec<usize>, &'static str),
+        omega_cut: f64,
+    ) -> Result<Self, ComponentError> {
+        let boundary: Vec<usize> = (0..interface.len())
+            .filter(|b| {
+                interior.iter().any(|i| {
+                    asm.k.get(*i, interface[*b]) != 0.0 || asm.m.get(*i, interface[*b]) != 0.0
+                })
+            })
+            .collect();
+        let b_eq: Vec<usize> = boundary.iter().map(|b| interface[*b]).collect();
+        let k_ii = block(&asm.k, &interior, &interior);
+        let m_ii = block(&asm.m, &interior, &interior);
+        let k_ib = block(&asm.k, &interior, &b_eq);
+        let m_ib = block(&asm.m, &interior, &b_eq);
+        let chol = k_ii.clone().cholesky().ok_or(ComponentError::Unsupported)?;
+        let constraint = -chol.solve(&k_ib);
+        let pairs =
+            dense_generalized(&k_ii, &m_ii, interior.len()).map_err(ComponentError::Eigen)?;
+        let kept = pairs
+            .values
+            .iter()
+            .take_while(|l| l.max(0.0).sqrt() <= omega_cut)
+            .count();
+        let modes = pairs.vectors.columns(0, kept).into_owned();
+        let coupling = modes.transpose() * (&m_ii * &constraint + &m_ib);
+        Ok(Self {
+            kind,
+            interior,
+            boundary,
+            lambda: pairs.values[..kept].to_vec(),
+            modes,
+            constraint,
+            coupling,
+            first_mode: 0,
+        })
+    }
+}
+
+/// The interface's condensed stiffness and mass: K̄ = K_bb + Σ K_biᵀ Ψ and
+/// M̄ = M_bb + Σ (Ψᵀ M_ii Ψ + Ψᵀ M_ib + M_biΨ) over the components, on the
+/// profile of the pairs coupled directly or through a component.
+fn interface_matrices(
+    asm: &Assembled,
+    interface: &[usize],
+    components: &[Component],
+) -> (Skyline, Skyline) {
+    let nb = interface.len();
+    let mut first: Vec<usize> = (0..nb).collect();
+    for (j, ej) in interface.iter().enumerate() {
+        for (i, ei) in interface.iter().enumerate().take(j) {
+            if asm.k.get(*ei, *ej) != 0.0 || asm.m.get(*ei, *ej) != 0.0 {
+                first[j] = first[j].min(i);
+                break;
+            }
+        }
+    }
+    for comp in components {
+        if let Some(lo) = comp.boundary.iter().min() {
+            for b in &comp.boundary {
+                first[*b] = first[*b].min(*lo);
+            }
+        }
+    }
+    let mut k_bar = Skyline::with_profile(first);
+    let mut m_bar = k_bar.zeros_like();
+    for j in 0..nb {
+        for i in 0..=j {
+            let (kv, mv) = (
+                asm.k.get(interface[i], interface[j]),
+                asm.m.get(interface[i], interface[j]),
+            );
+            if kv != 0.0 || mv != 0.0 {
+                k_bar.add(i, j, kv);
+                m_bar.add(i, j, mv);
+            }
+        }
+    }
+    for comp in components {
+        let b_eq: Vec<usize> = comp.boundary.iter().map(|b| interface[*b]).collect();
+        let k_ib = block(&asm.k, &comp.interior, &b_eq);
+        let m_ib = block(&asm.m, &comp.interior, &b_eq);
+        let m_ii = block(&asm.m, &comp.interior, &comp.interior);
+        let psi = &comp.constraint;
+        let dk = k_ib.transpose() * psi;
+        let mpsi = &m_ii * psi;
+        let dm = psi.transpose() * &mpsi + psi.transpose() * &m_ib + m_ib.transpose() * psi;
+        for (a, ba) in comp.boundary.iter().enumerate() {
+            for (b, bb) in comp.boundary.iter().enumerate() {
+                if ba <= bb {
+                    k_bar.add(*ba, *bb, 0.5 * (dk[(a, b)] + dk[(b, a)]));
+                    m_bar.add(*ba, *bb, 0.5 * (dm[(a, b)] + dm[(b, a)]));
+                }
+            }
+        }
+    }
+    (k_bar, m_bar)
+}
+
+/// The ground loads in the local coordinates, Γ̂ = Tᵀ b_d for each
+/// direction d: the `n_eta` modal rows first, then the interface's.
+fn ground_loads(
+    bridge: &BridgeModel,
+    interface: &[usize],
+    components: &[Component],
+    n_eta: usize,
+) -> Vec<[f64; 3]> {
+    let loads: Vec<DVector<f64>> = (0..3).map(|d| bridge.inertia_load(d)).collect();
+    let mut gamma = vec![[0.0; 3]; n_eta + interface.len()];
+    for (b, e) in interface.iter().enumerate() {
+        for d in 0..3 {
+            gamma[n_eta + b][d] = loads[d][*e];
+        }
+    }
+    for comp in components {
+        for d in 0..3 {
+            let b_i = DVector::from_iterator(
+                comp.interior.len(),
+                comp.interior.iter().map(|e| loads[d][*e]),
+            );
+            let g_eta = comp.modes.transpose() * &b_i;
+            for (k, g) in g_eta.iter().enumerate() {
+                gamma[comp.first_mode + k][d] = *g;
+            }
+            let g_b = comp.constraint.transpose() * &b_i;
+            for (k, b) in comp.boundary.iter().enumerate() {
+                gamma[n_eta + b][d] += g_b[k];
+            }
+        }
+    }
+    gamma
+}
+
 /// Dense block of a skyline matrix.
 fn block(a: &Skyline, rows: &[usize], cols: &[usize]) -> DMatrix<f64> {
     DMatrix::from_fn(rows.len(), cols.len(), |i, j| a.get(rows[i], cols[j]))
@@ -151,57 +361,13 @@ impl LocalBasis {
     pub fn new(bridge: &BridgeModel, opts: LocalOptions) -> Result<Self, LocalBasisError> {
         let asm = &bridge.assembled;
         let n = asm.dofs.count;
-        let support_nodes: BTreeSet<usize> = bridge
-            .frame
-            .bearings
-            .iter()
-            .filter_map(|b| b.support_node)
-            .collect();
-        let is_interface = |e: usize| match asm.dofs.equations[e] {
-            Equation::Release { .. } => true,
-            Equation::Node { node, .. } => support_nodes.contains(&node),
-        };
-        let interface: Vec<usize> = (0..n).filter(|e| is_interface(*e)).collect();
+        let interface = interface_dofs(bridge);
         if interface.is_empty() {
             return Err(LocalBasisError::NoInterface);
         }
         let mut owner = vec![Owner::Interface(0); n];
         for (b, e) in interface.iter().enumerate() {
             owner[*e] = Owner::Interface(b);
-        }
-        // Components: connected interior DOFs (union–find over K's profile).
-        let mut parent: Vec<usize> = (0..n).collect();
-        fn root(p: &mut [usize], mut i: usize) -> usize {
-            while p[i] != i {
-                p[i] = p[p[i]];
-                i = p[i];
-            }
-            i
-        }
-        let interior_dof = |e: usize| !is_interface(e);
-        for j in 0..n {
-            if !interior_dof(j) {
-                continue;
-            }
-            // K and M share one profile: entries left of it are zero.
-            for i in asm.k.first(j)..j {
-                if interior_dof(i) && (asm.k.get(i, j) != 0.0 || asm.m.get(i, j) != 0.0) {
-                    let (ri, rj) = (root(&mut parent, i), root(&mut parent, j));
-                    if ri != rj {
-                        parent[ri.max(rj)] = ri.min(rj);
-                    }
-                }
-            }
-        }
-        let mut groups: Vec<Vec<usize>> = Vec::new();
-        let mut group_of_root = std::collections::BTreeMap::new();
-        for e in (0..n).filter(|e| interior_dof(*e)) {
-            let r = root(&mut parent, e);
-            let g = *group_of_root.entry(r).or_insert_with(|| {
-                groups.push(Vec::new());
-                groups.len() - 1
-            });
-            groups[g].push(e);
         }
         let girder_nodes: BTreeSet<usize> = bridge
             .frame
@@ -211,9 +377,9 @@ impl LocalBasis {
             .flat_map(|m| m.nodes)
             .collect();
         let omega_cut = 2.0 * std::f64::consts::PI * opts.cutoff_hz;
-        let mut components = Vec::with_capacity(groups.len());
+        let mut components = Vec::new();
         let mut first_mode = 0;
-        for (c, interior) in groups.into_iter().enumerate() {
+        for (c, interior) in interior_groups(asm, &interface).into_iter().enumerate() {
             for (position, e) in interior.iter().enumerate() {
                 owner[*e] = Owner::Interior {
                     component: c,
@@ -224,118 +390,19 @@ impl LocalBasis {
                 Equation::Node { node, .. } if girder_nodes.contains(&node) => "girder",
                 _ => "pier",
             };
-            let boundary: Vec<usize> = (0..interface.len())
-                .filter(|b| {
-                    interior.iter().any(|i| {
-                        asm.k.get(*i, interface[*b]) != 0.0 || asm.m.get(*i, interface[*b]) != 0.0
-                    })
-                })
-                .collect();
-            let b_eq: Vec<usize> = boundary.iter().map(|b| interface[*b]).collect();
-            let k_ii = block(&asm.k, &interior, &interior);
-            let m_ii = block(&asm.m, &interior, &interior);
-            let k_ib = block(&asm.k, &interior, &b_eq);
-            let m_ib = block(&asm.m, &interior, &b_eq);
-            let chol = k_ii
-                .clone()
-                .cholesky()
-                .ok_or(LocalBasisError::Unsupported { component: c, kind })?;
-            let constraint = -chol.solve(&k_ib);
-            let pairs = dense_generalized(&k_ii, &m_ii, interior.len())?;
-            let kept = pairs
-                .values
-                .iter()
-                .take_while(|l| l.max(0.0).sqrt() <= omega_cut)
-                .count();
-            let modes = pairs.vectors.columns(0, kept).into_owned();
-            let coupling = modes.transpose() * (&m_ii * &constraint + &m_ib);
-            components.push(Component {
-                kind,
-                interior,
-                boundary,
-                lambda: pairs.values[..kept].to_vec(),
-                modes,
-                constraint,
-                coupling,
-                first_mode,
-            });
-            first_mode += kept;
-        }
-        // Interface profile: pairs coupled directly or through a component.
-        let nb = interface.len();
-        let mut first: Vec<usize> = (0..nb).collect();
-        for (j, ej) in interface.iter().enumerate() {
-            for (i, ei) in interface.iter().enumerate().take(j) {
-                if asm.k.get(*ei, *ej) != 0.0 || asm.m.get(*ei, *ej) != 0.0 {
-                    first[j] = first[j].min(i);
-                    break;
-                }
-            }
-        }
-        for comp in &components {
-            if let Some(lo) = comp.boundary.iter().min() {
-                for b in &comp.boundary {
-                    first[*b] = first[*b].min(*lo);
-                }
-            }
-        }
-        let mut k_bar = Skyline::with_profile(first);
-        let mut m_bar = k_bar.zeros_like();
-        for j in 0..nb {
-            for i in 0..=j {
-                let (kv, mv) = (
-                    asm.k.get(interface[i], interface[j]),
-                    asm.m.get(interface[i], interface[j]),
-                );
-                if kv != 0.0 || mv != 0.0 {
-                    k_bar.add(i, j, kv);
-                    m_bar.add(i, j, mv);
-                }
-            }
-        }
-        for comp in &components {
-            let b_eq: Vec<usize> = comp.boundary.iter().map(|b| interface[*b]).collect();
-            let k_ib = block(&asm.k, &comp.interior, &b_eq);
-            let m_ib = block(&asm.m, &comp.interior, &b_eq);
-            let m_ii = block(&asm.m, &comp.interior, &comp.interior);
-            let psi = &comp.constraint;
-            let dk = k_ib.transpose() * psi;
-            let mpsi = &m_ii * psi;
-            let dm = psi.transpose() * &mpsi + psi.transpose() * &m_ib + m_ib.transpose() * psi;
-            for (a, ba) in comp.boundary.iter().enumerate() {
-                for (b, bb) in comp.boundary.iter().enumerate() {
-                    if ba <= bb {
-                        k_bar.add(*ba, *bb, 0.5 * (dk[(a, b)] + dk[(b, a)]));
-                        m_bar.add(*ba, *bb, 0.5 * (dm[(a, b)] + dm[(b, a)]));
+            let comp = Component::fixed_interface(asm, &interface, (interior, kind), omega_cut)
+                .map_err(|e| match e {
+                    ComponentError::Unsupported => {
+                        LocalBasisError::Unsupported { component: c, kind }
                     }
-                }
-            }
+                    ComponentError::Eigen(e) => e.into(),
+                })?;
+            let comp = Component { first_mode, ..comp };
+            first_mode += comp.lambda.len();
+            components.push(comp);
         }
-        // Ground loads Γ̂ = Tᵀ b_d.
-        let loads: Vec<DVector<f64>> = (0..3).map(|d| bridge.inertia_load(d)).collect();
-        let n_eta = first_mode;
-        let mut gamma = vec![[0.0; 3]; n_eta + nb];
-        for (b, e) in interface.iter().enumerate() {
-            for d in 0..3 {
-                gamma[n_eta + b][d] = loads[d][*e];
-            }
-        }
-        for comp in &components {
-            for d in 0..3 {
-                let b_i = DVector::from_iterator(
-                    comp.interior.len(),
-                    comp.interior.iter().map(|e| loads[d][*e]),
-                );
-                let g_eta = comp.modes.transpose() * &b_i;
-                for (k, g) in g_eta.iter().enumerate() {
-                    gamma[comp.first_mode + k][d] = *g;
-                }
-                let g_b = comp.constraint.transpose() * &b_i;
-                for (k, b) in comp.boundary.iter().enumerate() {
-                    gamma[n_eta + b][d] += g_b[k];
-                }
-            }
-        }
+        let (k_bar, m_bar) = interface_matrices(asm, &interface, &components);
+        let gamma = ground_loads(bridge, &interface, &components, first_mode);
         Ok(Self {
             components,
             interface,
