@@ -326,6 +326,37 @@ fn local_section(
 
 /// Serialises a package.
 pub fn write(c: &PackageContents<'_>) -> Result<Vec<u8>, WriteError> {
+    check_capacities(c)?;
+    let tables = c.basis.tables();
+    let mut sections: Vec<(SectionId, Vec<u8>)> =
+        vec![(SectionId::Provenance, provenance_section(c)?)];
+    match &c.basis {
+        BasisContents::Global { modes, .. } => {
+            sections.push((SectionId::Modal, modal_section(modes)));
+        }
+        BasisContents::Local {
+            basis,
+            factor,
+            tables,
+        } => sections.push((SectionId::Local, local_section(basis, factor, tables)?)),
+    }
+    sections.push((SectionId::Track, track_section(c, tables)));
+    sections.push((SectionId::Shapes, shapes_section(tables)));
+    sections.push((SectionId::Observe, observe_section(c)?));
+    sections.push((
+        SectionId::Limits,
+        railquake_core::package::limits::section_bytes(&c.limits).to_vec(),
+    ));
+    sections.push((SectionId::Vehicles, vehicles_section(c)?));
+    if let Some(irr) = c.irregularity {
+        sections.push((SectionId::Irregularity, irregularity_section(irr)?));
+    }
+    Ok(assemble(&sections))
+}
+
+/// Refuses contents beyond the core's capacities, and two vehicle types of
+/// one name.
+fn check_capacities(c: &PackageContents<'_>) -> Result<(), WriteError> {
     let n_coordinates = c.basis.coordinates();
     let tables = c.basis.tables();
     match c.basis {
@@ -368,8 +399,13 @@ pub fn write(c: &PackageContents<'_>) -> Result<Vec<u8>, WriteError> {
             return Err(WriteError::DuplicateVehicle(v.spec.name.clone()));
         }
     }
-    let mut sections: Vec<(SectionId, Vec<u8>)> = Vec::new();
+    Ok(())
+}
 
+/// Provenance: the source TOML's SHA-256, the writer, the bridge's name,
+/// the coordinate count, dt \[s\] and the rail height \[m\].
+fn provenance_section(c: &PackageContents<'_>) -> Result<Vec<u8>, WriteError> {
+    let n_coordinates = c.basis.coordinates();
     let mut p = Buf::default();
     p.0.extend_from_slice(&Sha256::digest(c.source_toml.as_bytes()));
     p.name(concat!("railquake-rom ", env!("CARGO_PKG_VERSION")))?;
@@ -378,19 +414,12 @@ pub fn write(c: &PackageContents<'_>) -> Result<Vec<u8>, WriteError> {
     p.u32(0);
     p.f64(c.dt);
     p.f64(c.bridge.frame.rail_height);
-    sections.push((SectionId::Provenance, p.0));
 
-    match &c.basis {
-        BasisContents::Global { modes, .. } => {
-            sections.push((SectionId::Modal, modal_section(modes)));
-        }
-        BasisContents::Local {
-            basis,
-            factor,
-            tables,
-        } => sections.push((SectionId::Local, local_section(basis, factor, tables)?)),
-    }
+    Ok(p.0)
+}
 
+/// Track: the segments and the stations' geometry.
+fn track_section(c: &PackageContents<'_>, tables: &TrackTables) -> Vec<u8> {
     let mut t = Buf::default();
     t.u32(tables.segments.len());
     t.u32(tables.geometry.len());
@@ -403,8 +432,12 @@ pub fn write(c: &PackageContents<'_>) -> Result<Vec<u8>, WriteError> {
         t.u32(s.count);
     }
     t.f64s(tables.geometry.iter().flatten().copied());
-    sections.push((SectionId::Track, t.0));
 
+    t.0
+}
+
+/// Shapes: each station's shape values, row by row.
+fn shapes_section(tables: &TrackTables) -> Vec<u8> {
     let mut s = Buf::default();
     s.u32(tables.geometry.len());
     s.u32(tables.modes);
@@ -414,8 +447,12 @@ pub fn write(c: &PackageContents<'_>) -> Result<Vec<u8>, WriteError> {
             s.f64s(station.iter().map(|v| v[row]));
         }
     }
-    sections.push((SectionId::Shapes, s.0));
 
+    s.0
+}
+
+/// Observation points: their names and stations \[m\].
+fn observe_section(c: &PackageContents<'_>) -> Result<Vec<u8>, WriteError> {
     let mut o = Buf::default();
     o.u32(c.bridge.spec.observe.len());
     o.u32(0);
@@ -423,47 +460,53 @@ pub fn write(c: &PackageContents<'_>) -> Result<Vec<u8>, WriteError> {
         o.name(&point.name)?;
         o.f64(point.s);
     }
-    sections.push((SectionId::Observe, o.0));
 
-    sections.push((
-        SectionId::Limits,
-        railquake_core::package::limits::section_bytes(&c.limits).to_vec(),
-    ));
+    Ok(o.0)
+}
 
+/// Vehicles: one record per vehicle type.
+fn vehicles_section(c: &PackageContents<'_>) -> Result<Vec<u8>, WriteError> {
     let mut v = Buf::default();
     v.u32(c.vehicles.len());
     v.u32(0);
     for veh in c.vehicles {
         v.0.extend_from_slice(&vehicle_record(veh)?);
     }
-    sections.push((SectionId::Vehicles, v.0));
 
-    if let Some(irr) = c.irregularity {
-        check(
-            "irregularity samples",
-            irr.samples.len(),
-            capacity::MAX_IRREGULARITY_SAMPLES,
-        )?;
-        let mut b = Buf::default();
-        b.u32(irr.samples.len());
-        b.u32(0);
-        let h = irr.hunting.unwrap_or(Hunting {
-            amplitude: 0.0,
-            wavelength: 1.0,
-            phase: 0.0,
-            conicity: 0.0,
-        });
-        b.f64s([
-            irr.s_start,
-            irr.spacing,
-            h.amplitude,
-            h.wavelength,
-            h.phase,
-            h.conicity,
-        ]);
-        b.f64s(irr.samples.iter().flatten().copied());
-        sections.push((SectionId::Irregularity, b.0));
-    }
+    Ok(v.0)
+}
+
+/// Irregularity: the samples, their start and spacing \[m\], and the
+/// hunting (zero amplitude when none).
+fn irregularity_section(irr: &TrackIrregularity) -> Result<Vec<u8>, WriteError> {
+    check(
+        "irregularity samples",
+        irr.samples.len(),
+        capacity::MAX_IRREGULARITY_SAMPLES,
+    )?;
+    let mut b = Buf::default();
+    b.u32(irr.samples.len());
+    b.u32(0);
+    let h = irr.hunting.unwrap_or(Hunting {
+        amplitude: 0.0,
+        wavelength: 1.0,
+        phase: 0.0,
+        conicity: 0.0,
+    });
+    b.f64s([
+        irr.s_start,
+        irr.spacing,
+        h.amplitude,
+        h.wavelength,
+        h.phase,
+        h.conicity,
+    ]);
+    b.f64s(irr.samples.iter().flatten().copied());
+    Ok(b.0)
+}
+
+/// The package: header, section table, sections, CRC-32 trailer.
+fn assemble(sections: &[(SectionId, Vec<u8>)]) -> Vec<u8> {
     let table_len = sections.len() * format::SECTION_ENTRY_LEN;
     let mut offset = format::HEADER_LEN + table_len;
     let body_len = offset + sections.iter().map(|(_, b)| b.len()).sum::<usize>();
@@ -474,18 +517,18 @@ pub fn write(c: &PackageContents<'_>) -> Result<Vec<u8>, WriteError> {
     out.extend_from_slice(&0u16.to_le_bytes());
     out.extend_from_slice(&(total as u32).to_le_bytes());
     out.extend_from_slice(&(sections.len() as u32).to_le_bytes());
-    for (id, bytes) in &sections {
+    for (id, bytes) in sections {
         out.extend_from_slice(&(*id as u32).to_le_bytes());
         out.extend_from_slice(&(offset as u32).to_le_bytes());
         out.extend_from_slice(&(bytes.len() as u32).to_le_bytes());
         offset += bytes.len();
     }
-    for (_, bytes) in &sections {
+    for (_, bytes) in sections {
         out.extend_from_slice(bytes);
     }
     let crc = railquake_core::crc32::crc32(&out);
     out.extend_from_slice(&crc.to_le_bytes());
-    Ok(out)
+    out
 }
 
 /// Why a package could not be built.
