@@ -218,19 +218,6 @@ impl ContactSpec {
             file: file.to_string(),
             message: e.to_string(),
         })?;
-        let range = |section, field, value: f64, ok: bool, allowed| {
-            if ok && value.is_finite() {
-                Ok(())
-            } else {
-                Err(SpecError::Range {
-                    file: file.to_string(),
-                    section,
-                    field,
-                    value,
-                    allowed,
-                })
-            }
-        };
         let profile = |section: &'static str| {
             move |e: ProfileError| SpecError::Range {
                 file: file.to_string(),
@@ -240,13 +227,74 @@ impl ContactSpec {
                 allowed: e.allowed,
             }
         };
-        let w = &raw.wheel;
-        range(
-            "wheel",
-            "flange_angle_deg",
-            w.flange_angle_deg,
-            w.flange_angle_deg > 0.0 && w.flange_angle_deg < 90.0,
-            "0° to 90°, exclusive",
+        let (w, m, ws, i) = (&raw.wheel, &raw.material, &raw.wheelset, &raw.integration);
+        check_fields(
+            file,
+            &[
+                Field {
+                    section: "wheel",
+                    name: "flange_angle_deg",
+                    value: w.flange_angle_deg,
+                    ok: w.flange_angle_deg > 0.0 && w.flange_angle_deg < 90.0,
+                    allowed: "0° to 90°, exclusive",
+                },
+                Field::new(
+                    "material",
+                    "friction",
+                    m.friction,
+                    (0.0..=1.0).contains(&m.friction),
+                    "0 to 1",
+                ),
+                Field::new(
+                    "material",
+                    "young_modulus",
+                    m.young_modulus,
+                    m.young_modulus > 0.0,
+                    "> 0 Pa",
+                ),
+                Field::new(
+                    "material",
+                    "poisson",
+                    m.poisson,
+                    (0.0..0.5).contains(&m.poisson),
+                    "0 to 0.5",
+                ),
+                Field::new(
+                    "wheelset",
+                    "yaw_inertia",
+                    ws.yaw_inertia,
+                    ws.yaw_inertia > 0.0,
+                    "> 0 kg m2",
+                ),
+                Field::new(
+                    "wheelset",
+                    "yaw_stiffness",
+                    ws.yaw_stiffness,
+                    ws.yaw_stiffness >= 0.0,
+                    ">= 0 N m/rad",
+                ),
+                Field::new(
+                    "wheelset",
+                    "yaw_damping",
+                    ws.yaw_damping,
+                    ws.yaw_damping >= 0.0,
+                    ">= 0 N m s/rad",
+                ),
+                Field::new(
+                    "integration",
+                    "substep",
+                    i.substep,
+                    i.substep > 0.0 && i.substep <= 1e-3,
+                    "0 to 1e-3 s",
+                ),
+                Field::new(
+                    "integration",
+                    "min_creep_speed",
+                    i.min_creep_speed,
+                    i.min_creep_speed > 0.0,
+                    "> 0 m/s",
+                ),
+            ],
         )?;
         let wheel = WheelShape {
             conicity: w.conicity,
@@ -263,130 +311,11 @@ impl ContactSpec {
             r.field_half_width,
         )
         .map_err(profile("rail"))?;
-        let m = &raw.material;
-        range(
-            "material",
-            "friction",
-            m.friction,
-            (0.0..=1.0).contains(&m.friction),
-            "0 to 1",
-        )?;
-        range(
-            "material",
-            "young_modulus",
-            m.young_modulus,
-            m.young_modulus > 0.0,
-            "> 0 Pa",
-        )?;
-        range(
-            "material",
-            "poisson",
-            m.poisson,
-            (0.0..0.5).contains(&m.poisson),
-            "0 to 0.5",
-        )?;
-        let ws = &raw.wheelset;
-        range(
-            "wheelset",
-            "yaw_inertia",
-            ws.yaw_inertia,
-            ws.yaw_inertia > 0.0,
-            "> 0 kg m2",
-        )?;
-        range(
-            "wheelset",
-            "yaw_stiffness",
-            ws.yaw_stiffness,
-            ws.yaw_stiffness >= 0.0,
-            ">= 0 N m/rad",
-        )?;
-        range(
-            "wheelset",
-            "yaw_damping",
-            ws.yaw_damping,
-            ws.yaw_damping >= 0.0,
-            ">= 0 N m s/rad",
-        )?;
-        let track = match &raw.track {
-            None => None,
-            Some(t) => {
-                for (field, value, allowed) in [
-                    ("rail_mass_per_length", t.rail_mass_per_length, "> 0 kg/m"),
-                    (
-                        "lateral_bending_stiffness",
-                        t.lateral_bending_stiffness,
-                        "> 0 N m2",
-                    ),
-                    (
-                        "vertical_bending_stiffness",
-                        t.vertical_bending_stiffness,
-                        "> 0 N m2",
-                    ),
-                    (
-                        "lateral_foundation_modulus",
-                        t.lateral_foundation_modulus,
-                        "> 0 N/m2",
-                    ),
-                    (
-                        "vertical_foundation_modulus",
-                        t.vertical_foundation_modulus,
-                        "> 0 N/m2",
-                    ),
-                ] {
-                    range("track", field, value, value > 0.0, allowed)?;
-                }
-                for (field, value) in [
-                    ("lateral_damping", t.lateral_damping),
-                    ("vertical_damping", t.vertical_damping),
-                ] {
-                    range("track", field, value, value >= 0.0, ">= 0 N s/m")?;
-                }
-                let support = TrackSupport::winkler(
-                    t.rail_mass_per_length,
-                    (
-                        (t.lateral_bending_stiffness, t.lateral_foundation_modulus),
-                        (t.vertical_bending_stiffness, t.vertical_foundation_modulus),
-                    ),
-                    (t.lateral_damping, t.vertical_damping),
-                );
-                // The bending kernel's grid and reach are sized for rails,
-                // not for beams of metres (full::rail_bending).
-                for (field, value) in [
-                    (
-                        "lateral_bending_stiffness and lateral_foundation_modulus",
-                        support.bending_lengths.0,
-                    ),
-                    (
-                        "vertical_bending_stiffness and vertical_foundation_modulus",
-                        support.bending_lengths.1,
-                    ),
-                ] {
-                    range(
-                        "track",
-                        field,
-                        value,
-                        value > 0.05 && value < 10.0,
-                        "a characteristic length (4EI/k)^(1/4) of 0.05 to 10 m",
-                    )?;
-                }
-                Some(support)
-            }
-        };
-        let i = &raw.integration;
-        range(
-            "integration",
-            "substep",
-            i.substep,
-            i.substep > 0.0 && i.substep <= 1e-3,
-            "0 to 1e-3 s",
-        )?;
-        range(
-            "integration",
-            "min_creep_speed",
-            i.min_creep_speed,
-            i.min_creep_speed > 0.0,
-            "> 0 m/s",
-        )?;
+        let track = raw
+            .track
+            .as_ref()
+            .map(|t| track_support(t, file))
+            .transpose()?;
         Ok(Self {
             wheel,
             rail,
@@ -402,6 +331,116 @@ impl ContactSpec {
             min_creep_speed: i.min_creep_speed,
         })
     }
+}
+
+/// A field of the file, its value and whether it lies in its range.
+struct Field {
+    section: &'static str,
+    name: &'static str,
+    value: f64,
+    ok: bool,
+    allowed: &'static str,
+}
+
+impl Field {
+    fn new(
+        section: &'static str,
+        name: &'static str,
+        value: f64,
+        ok: bool,
+        allowed: &'static str,
+    ) -> Self {
+        Self {
+            section,
+            name,
+            value,
+            ok,
+            allowed,
+        }
+    }
+}
+
+/// The first field out of its range (or not finite), named.
+fn check_fields(file: &str, fields: &[Field]) -> Result<(), SpecError> {
+    match fields.iter().find(|f| !(f.ok && f.value.is_finite())) {
+        None => Ok(()),
+        Some(f) => Err(SpecError::Range {
+            file: file.to_string(),
+            section: f.section,
+            field: f.name,
+            value: f.value,
+            allowed: f.allowed,
+        }),
+    }
+}
+
+/// The `[track]` table's Winkler support, checked: positive masses,
+/// stiffnesses and moduli, non-negative damping, and characteristic
+/// lengths (4EI/k)^(1/4) the bending kernel's grid and reach are sized for
+/// (rails, not beams of metres: full::rail_bending).
+fn track_support(t: &TrackToml, file: &str) -> Result<TrackSupport, SpecError> {
+    let positive =
+        |name, value: f64, allowed| Field::new("track", name, value, value > 0.0, allowed);
+    let damping = |name, value: f64| Field::new("track", name, value, value >= 0.0, ">= 0 N s/m");
+    check_fields(
+        file,
+        &[
+            positive("rail_mass_per_length", t.rail_mass_per_length, "> 0 kg/m"),
+            positive(
+                "lateral_bending_stiffness",
+                t.lateral_bending_stiffness,
+                "> 0 N m2",
+            ),
+            positive(
+                "vertical_bending_stiffness",
+                t.vertical_bending_stiffness,
+                "> 0 N m2",
+            ),
+            positive(
+                "lateral_foundation_modulus",
+                t.lateral_foundation_modulus,
+                "> 0 N/m2",
+            ),
+            positive(
+                "vertical_foundation_modulus",
+                t.vertical_foundation_modulus,
+                "> 0 N/m2",
+            ),
+            damping("lateral_damping", t.lateral_damping),
+            damping("vertical_damping", t.vertical_damping),
+        ],
+    )?;
+    let support = TrackSupport::winkler(
+        t.rail_mass_per_length,
+        (
+            (t.lateral_bending_stiffness, t.lateral_foundation_modulus),
+            (t.vertical_bending_stiffness, t.vertical_foundation_modulus),
+        ),
+        (t.lateral_damping, t.vertical_damping),
+    );
+    let length = |name, value: f64| {
+        Field::new(
+            "track",
+            name,
+            value,
+            value > 0.05 && value < 10.0,
+            "a characteristic length (4EI/k)^(1/4) of 0.05 to 10 m",
+        )
+    };
+    check_fields(
+        file,
+        &[
+            length(
+                "lateral_bending_stiffness and lateral_foundation_modulus",
+                support.bending_lengths.0,
+            ),
+            length(
+                "vertical_bending_stiffness and vertical_foundation_modulus",
+                support.bending_lengths.1,
+            ),
+        ],
+    )?;
+    Ok(support)
 }
 
 #[cfg(test)]
