@@ -227,75 +227,8 @@ impl ContactSpec {
                 allowed: e.allowed,
             }
         };
+        check_scalars(&raw, file)?;
         let (w, m, ws, i) = (&raw.wheel, &raw.material, &raw.wheelset, &raw.integration);
-        check_fields(
-            file,
-            &[
-                Field {
-                    section: "wheel",
-                    name: "flange_angle_deg",
-                    value: w.flange_angle_deg,
-                    ok: w.flange_angle_deg > 0.0 && w.flange_angle_deg < 90.0,
-                    allowed: "0° to 90°, exclusive",
-                },
-                Field::new(
-                    "material",
-                    "friction",
-                    m.friction,
-                    (0.0..=1.0).contains(&m.friction),
-                    "0 to 1",
-                ),
-                Field::new(
-                    "material",
-                    "young_modulus",
-                    m.young_modulus,
-                    m.young_modulus > 0.0,
-                    "> 0 Pa",
-                ),
-                Field::new(
-                    "material",
-                    "poisson",
-                    m.poisson,
-                    (0.0..0.5).contains(&m.poisson),
-                    "0 to 0.5",
-                ),
-                Field::new(
-                    "wheelset",
-                    "yaw_inertia",
-                    ws.yaw_inertia,
-                    ws.yaw_inertia > 0.0,
-                    "> 0 kg m2",
-                ),
-                Field::new(
-                    "wheelset",
-                    "yaw_stiffness",
-                    ws.yaw_stiffness,
-                    ws.yaw_stiffness >= 0.0,
-                    ">= 0 N m/rad",
-                ),
-                Field::new(
-                    "wheelset",
-                    "yaw_damping",
-                    ws.yaw_damping,
-                    ws.yaw_damping >= 0.0,
-                    ">= 0 N m s/rad",
-                ),
-                Field::new(
-                    "integration",
-                    "substep",
-                    i.substep,
-                    i.substep > 0.0 && i.substep <= 1e-3,
-                    "0 to 1e-3 s",
-                ),
-                Field::new(
-                    "integration",
-                    "min_creep_speed",
-                    i.min_creep_speed,
-                    i.min_creep_speed > 0.0,
-                    "> 0 m/s",
-                ),
-            ],
-        )?;
         let wheel = WheelShape {
             conicity: w.conicity,
             flange_offset: w.flange_offset,
@@ -331,6 +264,80 @@ impl ContactSpec {
             min_creep_speed: i.min_creep_speed,
         })
     }
+}
+
+/// The wheel's, material's, wheelset's and integration's numbers in
+/// their ranges.
+fn check_scalars(raw: &SpecToml, file: &str) -> Result<(), SpecError> {
+    let (w, m, ws, i) = (&raw.wheel, &raw.material, &raw.wheelset, &raw.integration);
+    check_fields(
+        file,
+        &[
+            Field {
+                section: "wheel",
+                name: "flange_angle_deg",
+                value: w.flange_angle_deg,
+                ok: w.flange_angle_deg > 0.0 && w.flange_angle_deg < 90.0,
+                allowed: "0° to 90°, exclusive",
+            },
+            Field::new(
+                "material",
+                "friction",
+                m.friction,
+                (0.0..=1.0).contains(&m.friction),
+                "0 to 1",
+            ),
+            Field::new(
+                "material",
+                "young_modulus",
+                m.young_modulus,
+                m.young_modulus > 0.0,
+                "> 0 Pa",
+            ),
+            Field::new(
+                "material",
+                "poisson",
+                m.poisson,
+                (0.0..0.5).contains(&m.poisson),
+                "0 to 0.5",
+            ),
+            Field::new(
+                "wheelset",
+                "yaw_inertia",
+                ws.yaw_inertia,
+                ws.yaw_inertia > 0.0,
+                "> 0 kg m2",
+            ),
+            Field::new(
+                "wheelset",
+                "yaw_stiffness",
+                ws.yaw_stiffness,
+                ws.yaw_stiffness >= 0.0,
+                ">= 0 N m/rad",
+            ),
+            Field::new(
+                "wheelset",
+                "yaw_damping",
+                ws.yaw_damping,
+                ws.yaw_damping >= 0.0,
+                ">= 0 N m s/rad",
+            ),
+            Field::new(
+                "integration",
+                "substep",
+                i.substep,
+                i.substep > 0.0 && i.substep <= 1e-3,
+                "0 to 1e-3 s",
+            ),
+            Field::new(
+                "integration",
+                "min_creep_speed",
+                i.min_creep_speed,
+                i.min_creep_speed > 0.0,
+                "> 0 m/s",
+            ),
+        ],
+    )
 }
 
 /// A field of the file, its value and whether it lies in its range.
