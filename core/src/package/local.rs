@@ -79,6 +79,18 @@ impl<'a> LocalView<'a> {
     /// rows start at or before their diagonal and follow each other, columns
     /// that name coordinates, and a segment with no column at all refused.
     pub fn validate(bytes: &'a [u8], segments: usize, dt: f64) -> Result<Self, PackageError> {
+        let counts = Self::checked_counts(bytes, segments)?;
+        let view = Self::split(bytes, counts)?;
+        view.check_values(dt)?;
+        view.check_modes()?;
+        view.check_interface()?;
+        view.check_segments()?;
+        Ok(view)
+    }
+
+    /// The header's counts, within the core's capacities and matching the
+    /// track's `segments`.
+    fn checked_counts(bytes: &[u8], segments: usize) -> Result<LocalCounts, PackageError> {
         let id = SectionId::Local;
         let bounds = PackageError::SectionBounds(id);
         let h = |i: usize| u32_at(bytes, 4 * i).map(|v| v as usize).ok_or(bounds);
@@ -111,6 +123,14 @@ impl<'a> LocalView<'a> {
         if counts.interface == 0 || counts.width == 0 {
             return Err(err(LocalField::Counts, 0));
         }
+        Ok(counts)
+    }
+
+    /// The section cut into its parts by `counts`; its length must be
+    /// theirs exactly.
+    fn split(bytes: &'a [u8], counts: LocalCounts) -> Result<Self, PackageError> {
+        let bounds = PackageError::SectionBounds(SectionId::Local);
+        let n = counts.coordinates();
         let lens = [
             format::LOCAL_HEADER_LEN,
             24 * n,
@@ -134,7 +154,7 @@ impl<'a> LocalView<'a> {
         }
         let [header, gamma, modes, coupling, interface, k_bar, m_bar, factor, columns, kernel] =
             parts;
-        let view = Self {
+        Ok(Self {
             counts,
             header,
             gamma,
@@ -146,8 +166,14 @@ impl<'a> LocalView<'a> {
             factor,
             columns,
             kernel,
-        };
-        for (i, v) in f64s(header.get(32..).unwrap_or(&[])).enumerate() {
+        })
+    }
+
+    /// The header's numbers, Γ̂, K̄ and M̄ finite; the damping non-negative;
+    /// the step the package's.
+    fn check_values(&self, dt: f64) -> Result<(), PackageError> {
+        let id = SectionId::Local;
+        for (i, v) in f64s(self.header.get(32..).unwrap_or(&[])).enumerate() {
             if !v.is_finite() {
                 return Err(PackageError::NonFinite {
                     section: id,
@@ -155,15 +181,15 @@ impl<'a> LocalView<'a> {
                 });
             }
         }
-        if !(view.alpha() >= 0.0 && view.beta() >= 0.0) {
+        if !(self.alpha() >= 0.0 && self.beta() >= 0.0) {
             return Err(err(LocalField::Damping, 0));
         }
-        if view.dt() != dt || dt <= 0.0 {
+        if self.dt() != dt || dt <= 0.0 {
             return Err(err(LocalField::TimeStep, 0));
         }
-        for (i, v) in f64s(gamma)
-            .chain(f64s(k_bar))
-            .chain(f64s(m_bar))
+        for (i, v) in f64s(self.gamma)
+            .chain(f64s(self.k_bar))
+            .chain(f64s(self.m_bar))
             .enumerate()
         {
             if !v.is_finite() {
@@ -173,9 +199,17 @@ impl<'a> LocalView<'a> {
                 });
             }
         }
+        Ok(())
+    }
+
+    /// Each mode's eigenvalue ≥ 0 and pivot > 0, and its coupling entries
+    /// following the previous mode's, all of them in use, each naming an
+    /// interface coordinate.
+    fn check_modes(&self) -> Result<(), PackageError> {
+        let bounds = PackageError::SectionBounds(SectionId::Local);
         let mut next_coupling = 0;
-        for m in 0..counts.modes {
-            let (lambda, d, first, count) = view.mode(m).ok_or(bounds)?;
+        for m in 0..self.counts.modes {
+            let (lambda, d, first, count) = self.mode(m).ok_or(bounds)?;
             if !(lambda.is_finite() && lambda >= 0.0) {
                 return Err(err(LocalField::ModeEigenvalue, m));
             }
@@ -183,43 +217,58 @@ impl<'a> LocalView<'a> {
                 return Err(err(LocalField::NotPositiveDefinite, m));
             }
             let end = first.saturating_add(count);
-            if first != next_coupling || end > counts.coupling {
+            if first != next_coupling || end > self.counts.coupling {
                 return Err(err(LocalField::CouplingRange, m));
             }
             next_coupling = end;
         }
-        if next_coupling != counts.coupling {
-            return Err(err(LocalField::CouplingRange, counts.modes));
+        if next_coupling != self.counts.coupling {
+            return Err(err(LocalField::CouplingRange, self.counts.modes));
         }
-        for e in 0..counts.coupling {
-            let (b, v) = view.coupling_entry(e).ok_or(bounds)?;
-            if b >= counts.interface || !v.is_finite() {
+        for e in 0..self.counts.coupling {
+            let (b, v) = self.coupling_entry(e).ok_or(bounds)?;
+            if b >= self.counts.interface || !v.is_finite() {
                 return Err(err(LocalField::InterfaceIndex, e));
             }
         }
+        Ok(())
+    }
+
+    /// The interface's skyline profile consistent, its factor's pivots
+    /// positive and every factor value finite.
+    fn check_interface(&self) -> Result<(), PackageError> {
+        let bounds = PackageError::SectionBounds(SectionId::Local);
         let mut next = 0;
-        for j in 0..counts.interface {
-            let (first, offset) = view.interface_record(j).ok_or(bounds)?;
+        for j in 0..self.counts.interface {
+            let (first, offset) = self.interface_record(j).ok_or(bounds)?;
             if first > j || offset != 8 * next {
                 return Err(err(LocalField::Profile, j));
             }
             next += j - first + 1;
             // The row's last value is its pivot D_j.
-            let pivot = f64_at(factor, 8 * (next - 1)).unwrap_or(f64::NAN);
+            let pivot = f64_at(self.factor, 8 * (next - 1)).unwrap_or(f64::NAN);
             if !(pivot.is_finite() && pivot > 0.0) {
-                return Err(err(LocalField::NotPositiveDefinite, counts.modes + j));
+                return Err(err(LocalField::NotPositiveDefinite, self.counts.modes + j));
             }
         }
-        if next != counts.profile {
-            return Err(err(LocalField::Profile, counts.interface));
+        if next != self.counts.profile {
+            return Err(err(LocalField::Profile, self.counts.interface));
         }
-        for (i, v) in f64s(factor).enumerate() {
+        for (i, v) in f64s(self.factor).enumerate() {
             if !v.is_finite() {
                 return Err(err(LocalField::Factor, i));
             }
         }
-        for k in 0..counts.segments {
-            let cols = view.segment_columns(k).ok_or(bounds)?;
+        Ok(())
+    }
+
+    /// Every segment's columns name coordinates (or padding), and at least
+    /// one.
+    fn check_segments(&self) -> Result<(), PackageError> {
+        let bounds = PackageError::SectionBounds(SectionId::Local);
+        let n = self.counts.coordinates();
+        for k in 0..self.counts.segments {
+            let cols = self.segment_columns(k).ok_or(bounds)?;
             let mut used = 0;
             for c in cols.as_chunks::<4>().0 {
                 let c = u32::from_le_bytes(*c);
@@ -235,7 +284,7 @@ impl<'a> LocalView<'a> {
                 return Err(err(LocalField::EmptySegment, k));
             }
         }
-        Ok(view)
+        Ok(())
     }
 
     /// Counts.
