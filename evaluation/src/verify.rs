@@ -12,12 +12,14 @@
 
 use std::path::PathBuf;
 
-use railquake_core::engine::EngineConfig;
+use railquake_core::engine::{Engine, EngineConfig};
 use railquake_core::package::{ModelPackage, LIMIT_NAMES};
+use railquake_rom::full::modal_deck::ModalDeck;
+use railquake_rom::full::FullModel;
 use serde_json::{json, Value};
 
 use crate::record::{ground_motion, read_samples, record_files, GroundMotion};
-use crate::scenario::{Outcome, Scenario};
+use crate::scenario::{self, Outcome, Scenario};
 use crate::tolerance::{indicator_agrees, relative, DECK_REL};
 
 /// One case's inputs.
@@ -121,6 +123,115 @@ pub struct CaseResult {
     pub reduced: Outcome,
     /// On the full model.
     pub full: Outcome,
+}
+
+/// The two models a verification runs each case on: the full-order model,
+/// and the reduced one — the core engine on the package, or with a
+/// mode-acceleration deck the modal bridge in the full model's coupled step.
+pub struct Sides<'a> {
+    /// The full-order bridge.
+    pub bridge: &'a railquake_rom::bridge::BridgeModel,
+    /// The reduced model's package.
+    pub pkg: ModelPackage<'a>,
+    /// The train's vehicle types, car by car.
+    pub consist: &'a [&'a str],
+    /// The engine configuration of both.
+    pub cfg: EngineConfig,
+    /// The mode-acceleration deck of the reduced side, if it is the rom's.
+    pub deck: Option<ModalDeck>,
+}
+
+impl Sides<'_> {
+    /// Runs the case's scenario on both sides.
+    pub fn run(&self, sc: &Scenario) -> anyhow::Result<CaseResult> {
+        let (pkg, cfg, consist) = (self.pkg, self.cfg, self.consist);
+        let reduced = match &self.deck {
+            Some(deck) => {
+                let mut m =
+                    FullModel::with_deck(self.bridge, pkg, consist, cfg, sc.start(), deck.clone())?;
+                scenario::run(&mut m, sc, &cfg, |_| ())?
+            }
+            None => {
+                let mut engine = Engine::new(pkg, consist, cfg, sc.start())
+                    .map_err(|e| anyhow::anyhow!("{e}"))?;
+                scenario::run(&mut engine, sc, &cfg, |_| ())?
+            }
+        };
+        let mut full = FullModel::new(self.bridge, pkg, consist, cfg, sc.start())?;
+        let full = scenario::run(&mut full, sc, &cfg, |_| ())?;
+        Ok(CaseResult { reduced, full })
+    }
+}
+
+/// The mode-acceleration deck of a global basis's `modes` at step `dt`.
+pub fn mode_acceleration_deck(
+    bridge: &railquake_rom::bridge::BridgeModel,
+    modes: Option<&railquake_rom::bridge::modal::Modes>,
+    dt: f64,
+) -> anyhow::Result<ModalDeck> {
+    let Some(modes) = modes else {
+        anyhow::bail!(
+            "--mode-acceleration corrects the truncation of a global basis: give --basis global"
+        );
+    };
+    ModalDeck::new(bridge, modes, dt, true).map_err(|e| {
+        anyhow::anyhow!(
+            "the stiffness matrix is not positive definite (column {})",
+            e.column
+        )
+    })
+}
+
+/// Every case compared: the reports in case order, the cases' results,
+/// the index (into `results`) of the case of largest margin, and the
+/// reduced and full wall times summed \[s\].
+pub struct Compared {
+    /// Each case's JSON report.
+    pub reports: Vec<Value>,
+    /// Each case's index and results.
+    pub results: Vec<(usize, CaseResult)>,
+    /// The worst case's position in `results`.
+    pub worst: Option<usize>,
+    /// Reduced and full wall time \[s\].
+    pub wall_s: (f64, f64),
+}
+
+/// Compares each case's results; the first case that failed to run fails
+/// the whole, named.
+pub fn compare_all(
+    cases: &[Case],
+    records: &[(String, Vec<railquake_core::records::Sample>)],
+    results: Vec<anyhow::Result<CaseResult>>,
+    observe: &[(String, f64)],
+) -> anyhow::Result<Compared> {
+    let mut out = Compared {
+        reports: Vec::new(),
+        results: Vec::new(),
+        worst: None,
+        wall_s: (0.0, 0.0),
+    };
+    let mut worst_margin = f64::NEG_INFINITY;
+    for (i, r) in results.into_iter().enumerate() {
+        let case = &cases[i];
+        let name = &records[case.record].0;
+        let res = r.map_err(|e| {
+            anyhow::anyhow!(
+                "case {name} at {} km/h, {} g: {e:#}",
+                case.speed_kmh,
+                case.pga_g
+            )
+        })?;
+        let (report, _, margin) = compare(case, name, &res, observe);
+        out.wall_s.0 += res.reduced.wall;
+        out.wall_s.1 += res.full.wall;
+        if out.worst.is_none() || margin > worst_margin {
+            worst_margin = margin;
+            out.worst = Some(out.results.len());
+        }
+        out.reports.push(report);
+        out.results.push((i, res));
+    }
+    Ok(out)
 }
 
 /// NRMSE of two histories sampled alike.

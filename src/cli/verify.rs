@@ -4,11 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context};
-use railquake_core::engine::Engine;
+use anyhow::Context;
 use railquake_core::package::Limits;
-use railquake_rom::full::modal_deck::ModalDeck;
-use railquake_rom::full::FullModel;
 use serde_json::{json, Value};
 
 use super::contact_summary::ContactMode;
@@ -17,7 +14,9 @@ use crate::plot::{limit_line, Figure, Mark, Panel, Series, PALETTE};
 use railquake_eval::record::parse_components;
 use railquake_eval::scenario::{self, Outcome};
 use railquake_eval::tolerance::{DECK_REL, INDICATOR_ABS, INDICATOR_ABS_BELOW, INDICATOR_REL};
-use railquake_eval::verify::{compare, peak_values, Case, CaseResult, Matrix};
+use railquake_eval::verify::{
+    compare_all, mode_acceleration_deck, peak_values, Case, CaseResult, Compared, Matrix, Sides,
+};
 
 /// The options of `verify`.
 #[derive(Debug, clap::Args)]
@@ -61,22 +60,10 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
         ..
     } = &model;
     let consist = train.consist();
-    let modal_deck = if args.mode_acceleration {
-        let Some(modes) = modes else {
-            anyhow::bail!(
-                "--mode-acceleration corrects the truncation of a global basis: give --basis global"
-            );
-        };
-        let deck = ModalDeck::new(bridge, modes, m.dt, true).map_err(|e| {
-            anyhow::anyhow!(
-                "the stiffness matrix is not positive definite (column {})",
-                e.column
-            )
-        })?;
-        Some(deck)
-    } else {
-        None
-    };
+    let deck = args
+        .mode_acceleration
+        .then(|| mode_acceleration_deck(bridge, modes.as_ref(), m.dt))
+        .transpose()?;
     let pkg = model.package()?;
     let Matrix {
         records,
@@ -85,52 +72,25 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
         cfg,
     } = Matrix::new(&m.records, (&m.speeds, &m.pga), &pkg)?;
     let components = (parse_components(&args.components)?, m.vertical_ratio);
-    let run_case = |case: &Case| -> anyhow::Result<CaseResult> {
-        let sc = case.scenario(components, &records, &pkg, train, &observe)?;
-        let reduced = match &modal_deck {
-            Some(deck) => {
-                let mut m =
-                    FullModel::with_deck(bridge, pkg, &consist, cfg, sc.start(), deck.clone())?;
-                scenario::run(&mut m, &sc, &cfg, |_| ())?
-            }
-            None => {
-                let mut engine = Engine::new(pkg, &consist, cfg, sc.start())
-                    .map_err(|e| anyhow::anyhow!("{e}"))?;
-                scenario::run(&mut engine, &sc, &cfg, |_| ())?
-            }
-        };
-        let mut full = FullModel::new(bridge, pkg, &consist, cfg, sc.start())?;
-        let full = scenario::run(&mut full, &sc, &cfg, |_| ())?;
-        Ok(CaseResult { reduced, full })
+    let sides = Sides {
+        bridge,
+        pkg,
+        consist: &consist,
+        cfg,
+        deck,
     };
-    let results = run_parallel(&cases, m.jobs, run_case);
-    let mut reports = Vec::new();
-    let mut worst: Option<(f64, usize)> = None;
-    let (mut wall_r, mut wall_f) = (0.0, 0.0);
-    let mut done: Vec<(usize, CaseResult)> = Vec::new();
-    for (i, r) in results.into_iter().enumerate() {
-        let case = &cases[i];
-        let name = &records[case.record].0;
-        let res = match r {
-            Ok(res) => res,
-            Err(e) => bail!(
-                "case {name} at {} km/h, {} g: {e:#}",
-                case.speed_kmh,
-                case.pga_g
-            ),
-        };
-        let (report, _, margin) = compare(case, name, &res, &observe);
-        wall_r += res.reduced.wall;
-        wall_f += res.full.wall;
-        if worst.is_none_or(|(m, _)| margin > m) {
-            worst = Some((margin, done.len()));
-        }
-        reports.push(report);
-        done.push((i, res));
-    }
-    let all_pass = reports.iter().all(|r| r["pass"] == json!(true));
+    let run_case = |case: &Case| -> anyhow::Result<CaseResult> {
+        sides.run(&case.scenario(components, &records, &pkg, train, &observe)?)
+    };
+    let compared = compare_all(
+        &cases,
+        &records,
+        run_parallel(&cases, m.jobs, run_case),
+        &observe,
+    )?;
+    let (wall_r, wall_f) = compared.wall_s;
     let mut report = json!({
-        "all_pass": all_pass,
+        "all_pass": compared.reports.iter().all(|r| r["pass"] == json!(true)),
         "bridge": bridge_path.display().to_string(),
         "train": train_path.display().to_string(),
         "reduced_model": if args.mode_acceleration { "modal, mode-acceleration correction (rom)" } else { "core engine" },
@@ -143,7 +103,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
         },
         "timing": {"reduced_wall_s": wall_r, "full_wall_s": wall_f,
                    "full_over_reduced": if wall_r > 0.0 { wall_f / wall_r } else { f64::NAN }},
-        "cases": reports,
+        "cases": compared.reports,
     });
     super::basis::add_fields(&mut report, &pkg);
     std::fs::create_dir_all(&args.out)
@@ -153,29 +113,11 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
         serde_json::to_string_pretty(&report)?,
     )
     .with_context(|| format!("cannot write {}", args.out.join("report.json").display()))?;
-    if let Some((_, k)) = worst {
-        let (i, res) = &done[k];
-        let case = &cases[*i];
-        let title = format!(
-            "worst case: {} at {} km/h, {} g",
-            Path::new(&records[case.record].0)
-                .file_name()
-                .map_or_else(String::new, |f| f.to_string_lossy().into_owned()),
-            case.speed_kmh,
-            case.pga_g
-        );
-        plot_case(
-            &title,
-            res,
-            &observe,
-            &pkg.limits(),
-            &args.out.join("worst_case.png"),
-        )?;
-    }
-    plot_scatter(
-        &done.iter().map(|(_, r)| r).collect::<Vec<_>>(),
-        &observe,
-        &args.out.join("peaks_scatter.png"),
+    plot_outcomes(
+        &compared,
+        (&cases, &records),
+        (&observe, &pkg.limits()),
+        &args.out,
     )?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
@@ -187,6 +129,33 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
         args.out.display()
     );
     Ok(())
+}
+
+/// worst_case.png (the case of largest margin) and peaks_scatter.png.
+fn plot_outcomes(
+    compared: &Compared,
+    (cases, records): (&[Case], &[(String, Vec<railquake_core::records::Sample>)]),
+    (observe, limits): (&[(String, f64)], &Limits),
+    out: &Path,
+) -> anyhow::Result<()> {
+    if let Some(k) = compared.worst {
+        let (i, res) = &compared.results[k];
+        let case = &cases[*i];
+        let title = format!(
+            "worst case: {} at {} km/h, {} g",
+            Path::new(&records[case.record].0)
+                .file_name()
+                .map_or_else(String::new, |f| f.to_string_lossy().into_owned()),
+            case.speed_kmh,
+            case.pga_g
+        );
+        plot_case(&title, res, observe, limits, &out.join("worst_case.png"))?;
+    }
+    plot_scatter(
+        &compared.results.iter().map(|(_, r)| r).collect::<Vec<_>>(),
+        observe,
+        &out.join("peaks_scatter.png"),
+    )
 }
 
 fn print_table(report: &Value) {
