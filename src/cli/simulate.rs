@@ -9,6 +9,7 @@ use railquake_core::engine::{Engine, EngineConfig};
 use railquake_core::package::ModelPackage;
 use railquake_core::G;
 use railquake_rom::bridge::BridgeModel;
+use railquake_rom::full::contact_report::ContactReport;
 use railquake_rom::full::FullModel;
 use railquake_rom::motion::scale::{factor_to_psa, rotate_to_track};
 use railquake_rom::motion::Accelerogram;
@@ -21,7 +22,7 @@ use super::track::TrackArgs;
 use railquake_eval::record::{
     ground_motion, parse_components, read_samples_with, read_station, GroundMotion, Offset,
 };
-use railquake_eval::scenario::{self, Scenario};
+use railquake_eval::scenario::{self, Outcome, Scenario};
 
 /// The options of `simulate`.
 #[derive(Debug, clap::Args)]
@@ -156,15 +157,12 @@ fn scaled_to_psa(
     Ok(g)
 }
 
-/// Runs the command.
-pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
-    let train = Train::load(&args.train)?;
-    super::check_speeds(&train, &[args.speed])?;
-    let (bridge_toml, bytes) = load_package(args, &train)?;
-    let pkg =
-        ModelPackage::parse(&bytes).map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
-    let consist = train.consist();
-    let ground = match &args.record {
+/// The record of `--record` on track axes: components mapped by
+/// `--components` (by default h1 across, h2 along), or a station's (or
+/// `--azimuths`') horizontals turned to `--track-azimuth`; still ground
+/// without a record.
+fn record_ground(args: &SimulateArgs) -> anyhow::Result<GroundMotion> {
+    Ok(match &args.record {
         Some(path) => {
             let samples =
                 read_samples_with(path, args.offset, Offset::Online, args.station.as_deref())?;
@@ -208,7 +206,18 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
             }
         }
         None => GroundMotion::default(),
-    };
+    })
+}
+
+/// Runs the command.
+pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
+    let train = Train::load(&args.train)?;
+    super::check_speeds(&train, &[args.speed])?;
+    let (bridge_toml, bytes) = load_package(args, &train)?;
+    let pkg =
+        ModelPackage::parse(&bytes).map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
+    let consist = train.consist();
+    let ground = record_ground(args)?;
     let ground = match args.scale_psa.as_slice() {
         [] => ground,
         &[period, zeta, psa_g] => scaled_to_psa(ground, period, zeta, psa_g)?,
@@ -237,33 +246,14 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     if args.contact == ContactMode::Nonlinear && !args.full {
         bail!("--contact nonlinear needs --full (the reduced model's wheelsets follow the rails)")
     }
-    let mut state_hash = None;
-    let mut contact = None;
-    let (outcome, model) = if args.full {
-        let Some(text) = bridge_toml else {
-            bail!("--full needs --bridge (the full model is the FE model of the bridge TOML)")
-        };
-        let bridge = BridgeModel::from_toml(&text)?;
-        let mut full = FullModel::new(&bridge, pkg, &consist, cfg, sc.start())?;
-        if args.contact == ContactMode::Nonlinear {
-            let file = args.contact_model.as_deref();
-            full = full
-                .with_nonlinear_contact(&contact_spec(file)?)
-                .with_context(|| {
-                    format!("on the contact of {}", contact_summary::contact_file(file))
-                })?;
-        }
-        let bar = progress_bar(sc.feed.last().map_or(0.0, |s| s.0));
-        let outcome = scenario::run(&mut full, &sc, &cfg, |f| bar.update(f))?;
-        bar.finish();
-        contact = full.contact_report().cloned();
-        (outcome, "full")
+    let (outcome, model, state_hash, contact) = if args.full {
+        let (outcome, contact) = run_full(args, bridge_toml, (pkg, &consist, cfg), &sc)?;
+        (outcome, "full", None, contact)
     } else {
         let mut engine =
             Engine::new(pkg, &consist, cfg, sc.start()).map_err(|e| anyhow::anyhow!("{e}"))?;
         let outcome = scenario::run(&mut engine, &sc, &cfg, |_| ())?;
-        state_hash = Some(state_sha256(&engine));
-        (outcome, "reduced")
+        (outcome, "reduced", Some(state_sha256(&engine)), None)
     };
     let mut summary = outcome.summary(&sc, &cfg, model, pkg.mode_count(), cfg.dt);
     if !args.full {
@@ -280,6 +270,33 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     write("timeseries.csv", &outcome.timeseries_csv(&sc))?;
     print_summary(&summary, &args.out);
     Ok(())
+}
+
+/// The scenario on the full-order model of the bridge TOML, with linked
+/// or nonlinear contact, with a progress bar.
+fn run_full(
+    args: &SimulateArgs,
+    bridge_toml: Option<String>,
+    (pkg, consist, cfg): (ModelPackage<'_>, &[&str], EngineConfig),
+    sc: &Scenario,
+) -> anyhow::Result<(Outcome, Option<ContactReport>)> {
+    let Some(text) = bridge_toml else {
+        bail!("--full needs --bridge (the full model is the FE model of the bridge TOML)")
+    };
+    let bridge = BridgeModel::from_toml(&text)?;
+    let mut full = FullModel::new(&bridge, pkg, consist, cfg, sc.start())?;
+    if args.contact == ContactMode::Nonlinear {
+        let file = args.contact_model.as_deref();
+        full = full
+            .with_nonlinear_contact(&contact_spec(file)?)
+            .with_context(|| {
+                format!("on the contact of {}", contact_summary::contact_file(file))
+            })?;
+    }
+    let bar = progress_bar(sc.feed.last().map_or(0.0, |s| s.0));
+    let outcome = scenario::run(&mut full, sc, &cfg, |f| bar.update(f))?;
+    bar.finish();
+    Ok((outcome, full.contact_report().cloned()))
 }
 
 /// SHA-256 of the engine's final state, bit for bit: the bridge
