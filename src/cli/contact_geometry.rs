@@ -42,29 +42,13 @@ pub struct ContactGeometryArgs {
 
 /// Writes contact_geometry.csv and contact_geometry.png and prints the
 /// equivalent conicity and the flange clearance.
-pub fn run(args: &ContactGeometryArgs) -> anyhow::Result<()> {
-    let wheel = WheelProfile::new(
-        args.radius,
-        args.conicity,
-        args.flange_offset,
-        args.flange_angle_deg.to_radians(),
-        args.flange_height,
-    )?;
-    let rail = RailProfile::sixty_kg();
-    anyhow::ensure!(
-        args.y_max > 0.0 && args.y_max < 0.03 && args.rows >= 2,
-        "--y-max {} must be in (0, 0.03) m and --rows {} at least 2",
-        args.y_max,
-        args.rows
-    );
-    let table = WheelsetContact::table(&wheel, &rail, args.y_max, args.rows)
-        .context("the centred wheelset misses the rail head")?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
+/// contact_geometry.csv: one row per lateral displacement where both
+/// wheels bear.
+fn table_csv(table: &[WheelsetContact]) -> String {
     let mut csv = String::from(
         "y_m,r_left_m,r_right_m,delta_r_m,angle_left_rad,angle_right_rad,x_left_m,x_right_m,points_left,points_right\n",
     );
-    for row in &table {
+    for row in table {
         let (Some(l), Some(r)) = (row.left.bearing(), row.right.bearing()) else {
             continue;
         };
@@ -84,20 +68,13 @@ pub fn run(args: &ContactGeometryArgs) -> anyhow::Result<()> {
             row.right.points.len()
         );
     }
-    let csv_path = args.out.join("contact_geometry.csv");
-    std::fs::write(&csv_path, csv)
-        .with_context(|| format!("cannot write {}", csv_path.display()))?;
-    // The flange clearance: the smallest displacement at which a wheel bears
-    // on its flank (the flank's contact angle is well above any tread's).
-    let on_flange = |w: &WheelContact| {
-        w.bearing()
-            .is_some_and(|p| p.angle > 0.5 * wheel.flange_angle)
-    };
-    let clearance = table
-        .iter()
-        .filter(|row| row.y >= 0.0 && on_flange(&row.left))
-        .map(|row| row.y)
-        .next();
+    csv
+}
+
+/// contact_geometry.png: the rolling-radius difference (against the
+/// cone's 2λy), the contact angles and the contact positions on the rail
+/// heads, against the lateral displacement.
+fn figure(table: &[WheelsetContact], conicity: f64) -> Figure {
     let mm = |v: f64| 1e3 * v;
     let series = |f: &dyn Fn(&WheelsetContact) -> Option<f64>| -> Vec<(f64, f64)> {
         table
@@ -106,13 +83,10 @@ pub fn run(args: &ContactGeometryArgs) -> anyhow::Result<()> {
             .collect()
     };
     let dr = series(&|r| r.radius_difference().map(mm));
-    let linear: Vec<(f64, f64)> = dr
-        .iter()
-        .map(|p| (p.0, 2.0 * wheel.conicity * p.0))
-        .collect();
+    let linear: Vec<(f64, f64)> = dr.iter().map(|p| (p.0, 2.0 * conicity * p.0)).collect();
     let deg = |w: &WheelContact| w.bearing().map(|p| p.angle.to_degrees());
     let pos = |w: &WheelContact| w.bearing().map(|p| mm(p.x));
-    let figure = Figure::new(vec![
+    Figure::new(vec![
         Panel {
             title: "Rolling-radius difference".into(),
             x_label: "lateral displacement y [mm] (to the left)".into(),
@@ -163,9 +137,45 @@ pub fn run(args: &ContactGeometryArgs) -> anyhow::Result<()> {
             ],
             ..Panel::default()
         },
-    ]);
+    ])
+}
+
+pub fn run(args: &ContactGeometryArgs) -> anyhow::Result<()> {
+    let wheel = WheelProfile::new(
+        args.radius,
+        args.conicity,
+        args.flange_offset,
+        args.flange_angle_deg.to_radians(),
+        args.flange_height,
+    )?;
+    let rail = RailProfile::sixty_kg();
+    anyhow::ensure!(
+        args.y_max > 0.0 && args.y_max < 0.03 && args.rows >= 2,
+        "--y-max {} must be in (0, 0.03) m and --rows {} at least 2",
+        args.y_max,
+        args.rows
+    );
+    let table = WheelsetContact::table(&wheel, &rail, args.y_max, args.rows)
+        .context("the centred wheelset misses the rail head")?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let csv_path = args.out.join("contact_geometry.csv");
+    std::fs::write(&csv_path, table_csv(&table))
+        .with_context(|| format!("cannot write {}", csv_path.display()))?;
+    // The flange clearance: the smallest displacement at which a wheel bears
+    // on its flank (the flank's contact angle is well above any tread's).
+    let on_flange = |w: &WheelContact| {
+        w.bearing()
+            .is_some_and(|p| p.angle > 0.5 * wheel.flange_angle)
+    };
+    let clearance = table
+        .iter()
+        .filter(|row| row.y >= 0.0 && on_flange(&row.left))
+        .map(|row| row.y)
+        .next();
+    let mm = |v: f64| 1e3 * v;
     let png = args.out.join("contact_geometry.png");
-    figure.save(&png)?;
+    figure(&table, wheel.conicity).save(&png)?;
     println!(
         "wheel r0 {} m, cone λ {}, flange {}° × {} mm at {} mm; rail head R{} mm crown, R{} mm gauge corner",
         wheel.radius,
