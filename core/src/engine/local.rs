@@ -19,7 +19,7 @@
 
 use super::coupling::{Pass, Predictors, Trial};
 use super::model::{EngineModel, LocalBridge};
-use super::state::{Coordinates, EngineState, StepScratch, MAX_COORDINATES};
+use super::state::{BridgeState, Coordinates, EngineState, StepScratch, MAX_COORDINATES};
 use super::wheelset::dot;
 use super::{Outcome, StepInput};
 use crate::bounded::{nth, span, span_mut};
@@ -223,8 +223,18 @@ pub(super) fn factor_solves_matrices(lb: &LocalBridge<'_>) -> bool {
     err.is_finite() && err <= 1e-9 * scale
 }
 
+/// Γ̂_i · s for one coordinate's ground-load factors `g` and the summed
+/// ground accelerations `s` (aₙ₊₁ + aₙ) \[m/s²\].
+#[inline(always)]
+fn ground_load(g: &[[u8; 8]; 3], s: [f64; 3]) -> f64 {
+    f64::from_le_bytes(g[0]) * s[0]
+        + f64::from_le_bytes(g[1]) * s[1]
+        + f64::from_le_bytes(g[2]) * s[2]
+}
+
 /// One coupled step on the local basis with ground acceleration `a` at
-/// t_n+1; commits the bridge if the result is finite.
+/// t_n+1: predict the right-hand side, iterate the wheelset force to
+/// convergence, commit the bridge if the result is finite.
 #[inline(never)]
 pub(super) fn step(
     model: &EngineModel<'_>,
@@ -232,14 +242,6 @@ pub(super) fn step(
     state: &mut EngineState,
     input: StepInput,
 ) -> Outcome {
-    let StepInput {
-        a,
-        speed,
-        accel,
-        on_count,
-    } = input;
-    let n = lb.n.min(MAX_COORDINATES);
-    let nm = model.nm;
     let EngineState {
         bridge: br,
         cars,
@@ -247,25 +249,59 @@ pub(super) fn step(
         scratch,
         ..
     } = state;
+    predict(model, lb, br, scratch, input.a);
+    let mut pass = Pass {
+        model,
+        cars,
+        ws,
+        predictors: Predictors::Newmark {
+            x: &br.x,
+            xd: &br.xd,
+            xdd: &br.xdd,
+        },
+        speed: input.speed,
+        accel: input.accel,
+    };
+    pass.rigid_track_forces();
+    let forces = (&mut br.force, &mut br.force_used);
+    let (iterations, converged) = iterate(
+        model,
+        lb,
+        &mut pass,
+        (&br.x, forces),
+        scratch,
+        input.on_count,
+    );
+    let finite = commit(model, lb, br, scratch, input.a);
+    Outcome {
+        iterations,
+        converged,
+        finite,
+    }
+}
+
+/// The right-hand side g = −Γ̂(aₙ₊₁ + aₙ) − f̃ₙ₊₁ − f̃ₙ + a2 pₙ − 2kₙ with
+/// the predicted wheelset force f̃ₙ₊₁ = 2fₙ − fₙ₋₁ (into dx, kept in rhs);
+/// the force this solve assumes into force_used, the history shifted; then
+/// the first solve S Δx = g.
+fn predict(
+    model: &EngineModel<'_>,
+    lb: &LocalBridge<'_>,
+    br: &mut BridgeState,
+    scratch: &mut StepScratch,
+    a: [f64; 3],
+) {
+    let n = lb.n.min(MAX_COORDINATES);
+    let nm = model.nm;
     let a_n = br.a_step;
-    let StepScratch { dx, rhs, corr } = scratch;
-    // The right-hand side g (into dx, kept in rhs), the force this solve
-    // assumes (into force_used), and the force history shifted.
-    let gamma = lb.view.gamma().as_chunks::<24>().0;
-    for (i, g3) in gamma.iter().enumerate().take(n) {
-        let gam = |d: usize| {
-            let b: [u8; 8] = g3
-                .get(8 * d..8 * d + 8)
-                .and_then(|s| s.try_into().ok())
-                .unwrap_or([0; 8]);
-            f64::from_le_bytes(b)
-        };
-        let ground = gam(0) * (a[0] + a_n[0]) + gam(1) * (a[1] + a_n[1]) + gam(2) * (a[2] + a_n[2]);
+    let sum = [a[0] + a_n[0], a[1] + a_n[1], a[2] + a_n[2]];
+    let StepScratch { dx, rhs, .. } = scratch;
+    for (i, g3) in lb.gamma.iter().enumerate().take(n) {
         let f = nth(&br.force, i);
         let predicted = 2.0 * f - nth(&br.force_prev, i);
         let used = nth(&br.force_used, i);
-        let g =
-            -ground - predicted - used + nm.a2 * nth(&br.momentum, i) - 2.0 * nth(&br.elastic, i);
+        let g = -ground_load(g3, sum) - predicted - used + nm.a2 * nth(&br.momentum, i)
+            - 2.0 * nth(&br.elastic, i);
         if let (Some(u), Some(p), Some(d), Some(r)) = (
             br.force_used.get_mut(i),
             br.force_prev.get_mut(i),
@@ -276,56 +312,60 @@ pub(super) fn step(
         }
     }
     solve(lb, dx);
-    let mut pass = Pass {
-        model,
-        cars,
-        ws,
-        predictors: Predictors::Newmark {
-            x: &br.x,
-            xd: &br.xd,
-            xdd: &br.xdd,
-        },
-        speed,
-        accel,
-    };
-    pass.rigid_track_forces();
-    let mut iterations = 0;
-    let mut converged = false;
+}
+
+/// The fixed point on the wheelset force: the rail forces at the solved
+/// x₁, the correction S⁻¹(f̃ − f_w) they imply added, until it is below
+/// `coupling_tolerance` × max|x₁| in mass-scaled coordinates √M_ii x_i (the
+/// modes are mass-normalised already, the interface DOFs scaled by √M̄_jj,
+/// so that the test means what the global basis's test means). Returns
+/// the passes made and whether they converged.
+fn iterate(
+    model: &EngineModel<'_>,
+    lb: &LocalBridge<'_>,
+    pass: &mut Pass<'_, '_, '_>,
+    (x, (force, force_used)): (&Coordinates, (&mut Coordinates, &mut Coordinates)),
+    scratch: &mut StepScratch,
+    on_count: usize,
+) -> (u32, bool) {
+    let n = lb.n.min(MAX_COORDINATES);
+    let StepScratch { dx, rhs, corr } = scratch;
     let tol = model.cfg.coupling_tolerance;
+    let mut iterations = 0;
     while iterations < model.cfg.max_coupling_iterations {
         iterations += 1;
         if on_count > 0 {
             let trial = Trial {
-                base: &br.x,
+                base: x,
                 delta: Some(dx),
             };
-            pass.linked_forces(trial, &mut br.force);
+            pass.linked_forces(trial, force);
         } else {
-            br.force.iter_mut().take(n).for_each(|f| *f = 0.0);
+            force.iter_mut().take(n).for_each(|f| *f = 0.0);
         }
         // The correction of the force the solve assumed, and its effect on x.
         let mut any = false;
-        for ((c, f), u) in corr.iter_mut().zip(&br.force).zip(&br.force_used).take(n) {
+        for ((c, f), u) in corr
+            .iter_mut()
+            .zip(force.iter())
+            .zip(force_used.iter())
+            .take(n)
+        {
             *c = u - f;
             any |= *c != 0.0;
         }
         if !any {
-            converged = true;
-            break;
+            return (iterations, true);
         }
         for (r, c) in rhs.iter_mut().zip(corr.iter()).take(n) {
             *r += c;
         }
         solve(lb, corr);
-        // Sizes in mass-scaled coordinates √M_ii x_i (compared squared): the
-        // modes are mass-normalised already (M_ii = 1), the interface DOFs
-        // are scaled by √M̄_jj, so that the test means what the global
-        // basis's test on its mass-normalised modal coordinates means.
         let (mut max_dx2, mut max_x2) = (0.0f64, 0.0f64);
         for (((d, c), x), m) in dx
             .iter_mut()
             .zip(corr.iter())
-            .zip(&br.x)
+            .zip(x.iter())
             .zip(mass_diagonal(lb))
             .take(n)
         {
@@ -334,51 +374,62 @@ pub(super) fn step(
             max_dx2 = max_dx2.max(m * c * c);
             max_x2 = max_x2.max(m * x1 * x1);
         }
-        let (used, force) = (&mut br.force_used, &br.force);
-        used.iter_mut()
-            .zip(force)
+        force_used
+            .iter_mut()
+            .zip(force.iter())
             .take(n)
             .for_each(|(u, f)| *u = *f);
         if max_dx2 <= tol * tol * max_x2 {
-            converged = true;
-            break;
+            return (iterations, true);
         }
     }
+    (iterations, false)
+}
+
+/// Commits Δx when every x + Δx is finite: K̂Δx, then M̂Δx =
+/// (g − (1 + a1β)K̂Δx)/σ, Newmark's rates, p₁ = a1 M̂Δx − p, k₁ = k + K̂Δx.
+/// Returns whether it was finite (a non-finite step is not committed).
+fn commit(
+    model: &EngineModel<'_>,
+    lb: &LocalBridge<'_>,
+    br: &mut BridgeState,
+    scratch: &mut StepScratch,
+    a: [f64; 3],
+) -> bool {
+    let n = lb.n.min(MAX_COORDINATES);
+    let nm = model.nm;
+    let StepScratch { dx, rhs, corr } = scratch;
     let finite =
         br.x.iter()
             .zip(dx.iter())
             .take(n)
             .all(|(x, d)| (x + d).is_finite());
-    if finite {
-        // K̂Δx into corr, then M̂Δx = (g − (1 + a1β)K̂Δx)/σ.
-        stiffness_product(lb, dx, corr);
-        for i in 0..n {
-            let (d, kd, g) = (
-                nth(dx.as_slice(), i),
-                nth(corr.as_slice(), i),
-                nth(rhs.as_slice(), i),
-            );
-            let md = (g - lb.stiff * kd) / lb.sigma;
-            if let (Some(x), Some(xd), Some(xdd), Some(p), Some(k)) = (
-                br.x.get_mut(i),
-                br.xd.get_mut(i),
-                br.xdd.get_mut(i),
-                br.momentum.get_mut(i),
-                br.elastic.get_mut(i),
-            ) {
-                let (v, acc) = nm.rates(d, *xd, *xdd);
-                *x += d;
-                *xd = v;
-                *xdd = acc;
-                *p = nm.a1 * md - *p;
-                *k += kd;
-            }
+    if !finite {
+        return false;
+    }
+    stiffness_product(lb, dx, corr);
+    for i in 0..n {
+        let (d, kd, g) = (
+            nth(dx.as_slice(), i),
+            nth(corr.as_slice(), i),
+            nth(rhs.as_slice(), i),
+        );
+        let md = (g - lb.stiff * kd) / lb.sigma;
+        if let (Some(x), Some(xd), Some(xdd), Some(p), Some(k)) = (
+            br.x.get_mut(i),
+            br.xd.get_mut(i),
+            br.xdd.get_mut(i),
+            br.momentum.get_mut(i),
+            br.elastic.get_mut(i),
+        ) {
+            let (v, acc) = nm.rates(d, *xd, *xdd);
+            *x += d;
+            *xd = v;
+            *xdd = acc;
+            *p = nm.a1 * md - *p;
+            *k += kd;
         }
-        br.a_step = a;
     }
-    Outcome {
-        iterations,
-        converged,
-        finite,
-    }
+    br.a_step = a;
+    true
 }

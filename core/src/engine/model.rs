@@ -39,6 +39,9 @@ pub(super) struct ModalBridge {
 pub(super) struct LocalBridge<'a> {
     /// The package's local section.
     pub(super) view: LocalView<'a>,
+    /// Γ̂, typed once: each coordinate's three ground-load factors
+    /// (x, y, z), little-endian f64s.
+    pub(super) gamma: &'a [[[u8; 8]; 3]],
     /// Reduced coordinates: modes first, then interface DOFs.
     pub(super) n: usize,
     /// Component modes.
@@ -112,6 +115,7 @@ impl<'a> EngineModel<'a> {
                 let c = view.counts();
                 BridgeBasis::Local(LocalBridge {
                     view,
+                    gamma: view.gamma().as_chunks::<8>().0.as_chunks::<3>().0,
                     n: c.coordinates(),
                     modes: c.modes,
                     sigma: nm.a0 + nm.a1 * view.alpha(),
