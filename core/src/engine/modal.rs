@@ -14,7 +14,7 @@
 use super::coupling::{Pass, Predictors, Trial};
 use super::dense::entry;
 use super::model::{EngineModel, ModalBridge};
-use super::state::EngineState;
+use super::state::{BridgeState, EngineState};
 use super::wheelset;
 use super::{Outcome, StepInput};
 use crate::package::format::capacity::MAX_MODES;
@@ -57,8 +57,18 @@ fn refresh_coupling_diagonal(model: &EngineModel<'_>, n: usize, state: &mut Engi
     state.bridge.coupling_diag = dc;
 }
 
+/// One step's Newmark predictors b1, b0, its right-hand side and the
+/// modal coordinates q being solved for (first `n` entries in use).
+struct Predicted {
+    pred1: [f64; MAX_MODES],
+    pred0: [f64; MAX_MODES],
+    rhs: [f64; MAX_MODES],
+    q: [f64; MAX_MODES],
+}
+
 /// One coupled step on the modal basis with ground acceleration `a` at
-/// t_n+1; commits the bridge if the result is finite.
+/// t_n+1: predict, iterate the wheelset force to convergence, commit the
+/// bridge if the result is finite.
 #[inline(never)]
 pub(super) fn step(
     model: &EngineModel<'_>,
@@ -66,14 +76,7 @@ pub(super) fn step(
     state: &mut EngineState,
     input: StepInput,
 ) -> Outcome {
-    let StepInput {
-        a,
-        speed,
-        accel,
-        on_count,
-    } = input;
-    let n = mb.n;
-    let nm = model.nm;
+    let on_count = input.on_count;
     if state
         .intake
         .clock
@@ -81,7 +84,7 @@ pub(super) fn step(
         .is_multiple_of(PRECONDITIONER_REFRESH)
         || on_count != state.bridge.linked_wheelsets
     {
-        refresh_coupling_diagonal(model, n, state);
+        refresh_coupling_diagonal(model, mb.n, state);
         state.bridge.linked_wheelsets = on_count;
     }
     let EngineState {
@@ -90,88 +93,149 @@ pub(super) fn step(
         ws,
         ..
     } = state;
-    // Predictors b1, b0 and the right-hand side.
-    let mut rhs = [0.0; MAX_MODES];
-    let (mut pred1, mut pred0) = ([0.0; MAX_MODES], [0.0; MAX_MODES]);
+    let mut p = Predicted {
+        pred1: [0.0; MAX_MODES],
+        pred0: [0.0; MAX_MODES],
+        rhs: [0.0; MAX_MODES],
+        q: [0.0; MAX_MODES],
+    };
+    predict(model, mb, br, input.a, &mut p);
+    let mut pass = Pass {
+        model,
+        cars,
+        ws,
+        predictors: Predictors::Arrays {
+            b1: &p.pred1,
+            b0: &p.pred0,
+        },
+        speed: input.speed,
+        accel: input.accel,
+    };
+    pass.rigid_track_forces();
+    let mut force = [0.0; MAX_MODES];
+    let (iterations, converged) = if on_count > 0 {
+        let (rhs, q) = (&p.rhs, &mut p.q);
+        iterate(
+            model,
+            mb,
+            &mut pass,
+            (rhs, &br.coupling_diag),
+            q,
+            &mut force,
+        )
+    } else {
+        (0, true)
+    };
+    let finite = commit(model, mb, br, &p, &mut force);
+    Outcome {
+        iterations,
+        converged,
+        finite,
+    }
+}
+
+/// The predictors b1, b0 of each mode, the right-hand side
+/// b0 + c b1 − Γ·a, and the first guess q⁰ = (rhs − F̃)/D with the coupling
+/// force extrapolated linearly, F̃ = 2F_n − F_n−1, into `p`.
+#[inline(always)]
+fn predict(
+    model: &EngineModel<'_>,
+    mb: &ModalBridge,
+    br: &BridgeState,
+    a: [f64; 3],
+    p: &mut Predicted,
+) {
+    let (n, nm) = (mb.n, model.nm);
     let st = br.x.iter().zip(br.xd.iter()).zip(br.xdd.iter());
     let modal = mb.c_modal.iter().zip(mb.gamma.iter());
-    let outputs = pred1.iter_mut().zip(pred0.iter_mut()).zip(rhs.iter_mut());
+    let outputs = p
+        .pred1
+        .iter_mut()
+        .zip(p.pred0.iter_mut())
+        .zip(p.rhs.iter_mut());
     for ((((q, qd), qdd), (c, g)), ((x1, x0), r)) in st.zip(modal).zip(outputs).take(n) {
         let (v1, v0) = (nm.b1(*q, *qd), nm.b0(*q, *qd, *qdd));
         *x1 = v1;
         *x0 = v0;
         *r = v0 + c * v1 - (g[0] * a[0] + g[1] * a[1] + g[2] * a[2]);
     }
-    // Predictor q⁰ = (rhs − F̃)/D with the coupling force extrapolated
-    // linearly, F̃ = 2F_n − F_n−1.
-    let mut q = [0.0; MAX_MODES];
-    let known = rhs
+    let known = p
+        .rhs
         .iter()
         .zip(br.force.iter().zip(br.force_prev.iter()))
         .zip(mb.diag.iter());
-    for (qi, ((r, (f, f2)), d)) in q.iter_mut().zip(known).take(n) {
+    for (qi, ((r, (f, f2)), d)) in p.q.iter_mut().zip(known).take(n) {
         *qi = (r - (2.0 * f - f2)) / d;
     }
-    let mut pass = Pass {
-        model,
-        cars,
-        ws,
-        predictors: Predictors::Arrays {
-            b1: &pred1,
-            b0: &pred0,
-        },
-        speed,
-        accel,
-    };
-    pass.rigid_track_forces();
-    let mut force = [0.0; MAX_MODES];
+}
+
+/// The fixed point on the wheelset force, preconditioned by the coupling's
+/// diagonal: q += (rhs − D q − F(q))/(D + C) until the largest change is
+/// below `coupling_tolerance` × max|q|. Returns the passes made and
+/// whether they converged; the last force is in `force`.
+#[inline(always)]
+fn iterate(
+    model: &EngineModel<'_>,
+    mb: &ModalBridge,
+    pass: &mut Pass<'_, '_, '_>,
+    (rhs, coupling_diag): (&[f64; MAX_MODES], &[f64; MAX_MODES]),
+    q: &mut [f64; MAX_MODES],
+    force: &mut [f64; MAX_MODES],
+) -> (u32, bool) {
     let mut iterations = 0;
-    let mut converged = on_count == 0;
-    if on_count > 0 {
-        while iterations < model.cfg.max_coupling_iterations {
-            iterations += 1;
-            pass.linked_forces(Trial::of(&q), &mut force);
-            let mut max_dq = 0.0f64;
-            let mut max_q = 0.0f64;
-            let known = rhs
-                .iter()
-                .zip(mb.diag.iter())
-                .zip(force.iter().zip(br.coupling_diag.iter()));
-            for (qi, ((r, d), (f, c))) in q.iter_mut().zip(known).take(n) {
-                let dq = (r - d * *qi - f) / (d + c);
-                *qi += dq;
-                max_dq = max_dq.max(dq.abs());
-                max_q = max_q.max(qi.abs());
-            }
-            if max_dq <= model.cfg.coupling_tolerance * max_q || max_dq == 0.0 {
-                converged = true;
-                break;
-            }
+    while iterations < model.cfg.max_coupling_iterations {
+        iterations += 1;
+        pass.linked_forces(Trial::of(q), force);
+        let mut max_dq = 0.0f64;
+        let mut max_q = 0.0f64;
+        let known = rhs
+            .iter()
+            .zip(mb.diag.iter())
+            .zip(force.iter().zip(coupling_diag.iter()));
+        for (qi, ((r, d), (f, c))) in q.iter_mut().zip(known).take(mb.n) {
+            let dq = (r - d * *qi - f) / (d + c);
+            *qi += dq;
+            max_dq = max_dq.max(dq.abs());
+            max_q = max_q.max(qi.abs());
+        }
+        if max_dq <= model.cfg.coupling_tolerance * max_q || max_dq == 0.0 {
+            return (iterations, true);
         }
     }
-    let finite = q.iter().all(|v| v.is_finite());
+    (iterations, false)
+}
+
+/// Commits q when it is finite (ẋ = a1 q − b1, ẍ = a0 q − b0, x = q; a
+/// non-finite step keeps the state and zeroes the force), then keeps F_n
+/// and F_n−1 for the next predictor. Returns whether q was finite.
+#[inline(always)]
+fn commit(
+    model: &EngineModel<'_>,
+    mb: &ModalBridge,
+    br: &mut BridgeState,
+    p: &Predicted,
+    force: &mut [f64; MAX_MODES],
+) -> bool {
+    let (n, nm) = (mb.n, model.nm);
+    let finite = p.q.iter().all(|v| v.is_finite());
     if finite {
         let st = br.x.iter_mut().zip(br.xd.iter_mut()).zip(br.xdd.iter_mut());
-        for (((x, xd), xdd), (qi, (v1, v0))) in
-            st.zip(q.iter().zip(pred1.iter().zip(pred0.iter()))).take(n)
+        for (((x, xd), xdd), (qi, (v1, v0))) in st
+            .zip(p.q.iter().zip(p.pred1.iter().zip(p.pred0.iter())))
+            .take(n)
         {
             *xd = nm.a1 * qi - v1;
             *xdd = nm.a0 * qi - v0;
             *x = *qi;
         }
     } else {
-        force = [0.0; MAX_MODES];
+        *force = [0.0; MAX_MODES];
     }
-    // Keep F_n and F_n−1 for the predictor (only the n modes in use).
     if let (Some(p2), Some(p1)) = (br.force_prev.get_mut(..n), br.force.get(..n)) {
         p2.copy_from_slice(p1);
     }
     if let (Some(p1), Some(f)) = (br.force.get_mut(..n), force.get(..n)) {
         p1.copy_from_slice(f);
     }
-    Outcome {
-        iterations,
-        converged,
-        finite,
-    }
+    finite
 }
