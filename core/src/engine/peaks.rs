@@ -5,7 +5,7 @@ use super::EngineConfig;
 use crate::advisory::{Assessment, Reasons};
 use crate::indicators::{wheelset_indicators, WheelForces, WheelsetIndicators, WheelsetStatics};
 use crate::package::{DecisionForm, LIMIT_COUNT};
-use crate::standards::{StandardIndicators, StandardsConfig, WheelsetStandards};
+use crate::standards::{StandardForms, StandardIndicators, StandardsConfig, WheelsetStandards};
 use crate::triggers::GroundTriggers;
 
 /// Peak of an indicator with where it happened.
@@ -46,64 +46,27 @@ impl Peak {
 }
 
 /// Peaks of the standard forms (docs/indicators.md).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct StandardPeaks {
-    /// (Y/Q)₂ₘ of a wheel (EN 14363).
-    pub derailment: Peak,
-    /// (ΣY)₂ₘ / (ΣY)_lim (EN 14363).
-    pub lateral_force_ratio: Peak,
-    /// The JNR index of a wheel (1: the duration rule's limit).
-    pub jnr: Peak,
-    /// ΔQ/Q₀ on the 20 Hz wheel loads.
-    pub unloading: Peak,
-    /// The offload factor on the 20 Hz wheel loads.
-    pub offload: Peak,
-}
+pub type StandardPeaks = StandardForms<Peak>;
 
 impl StandardPeaks {
-    /// The five peak values in the order (Y/Q)₂ₘ, (ΣY)₂ₘ, JNR, ΔQ/Q₀, O
-    /// (that of `Limits::standard_values`).
+    /// The five peak values in their order.
     pub fn values(&self) -> [f64; 5] {
-        [
-            self.derailment.value,
-            self.lateral_force_ratio.value,
-            self.jnr.value,
-            self.unloading.value,
-            self.offload.value,
-        ]
-    }
-
-    fn fields(&mut self) -> [&mut Peak; 5] {
-        [
-            &mut self.derailment,
-            &mut self.lateral_force_ratio,
-            &mut self.jnr,
-            &mut self.unloading,
-            &mut self.offload,
-        ]
+        self.to_array().map(|p| p.value)
     }
 
     /// Offers wheelset `ws` of car `car` at time t; whether every value was
     /// finite.
     fn offer(&mut self, s: &StandardIndicators, t: f64, car: usize, ws: usize) -> bool {
-        let values = [
-            s.derailment,
-            s.lateral_force_ratio,
-            s.jnr,
-            s.unloading,
-            s.offload,
-        ];
-        self.fields()
+        self.each_mut()
             .into_iter()
-            .zip(values)
+            .zip(s.forms.to_array())
             .fold(true, |ok, (p, v)| p.offer(v, t, car, ws) && ok)
     }
 
     fn absorb(&mut self, step: &StandardPeaks) {
-        let mut step = *step;
-        for (peak, now) in self.fields().into_iter().zip(step.fields()) {
+        for (peak, now) in self.each_mut().into_iter().zip(step.to_array()) {
             if now.value > peak.value {
-                *peak = *now;
+                *peak = now;
             }
         }
     }
@@ -147,7 +110,7 @@ impl Peaks {
     /// Every peak, the six instantaneous then the five standard forms (the
     /// order of `LIMIT_NAMES` and `Limits::all_values`).
     pub fn all_peaks(&self) -> [Peak; LIMIT_COUNT] {
-        let s = &self.standard;
+        let [g, h, i, j, k] = self.standard.to_array();
         [
             self.derailment,
             self.offload,
@@ -155,11 +118,11 @@ impl Peaks {
             self.lateral_force_ratio,
             self.carbody_acc_z,
             self.carbody_acc_y,
-            s.derailment,
-            s.lateral_force_ratio,
-            s.jnr,
-            s.unloading,
-            s.offload,
+            g,
+            h,
+            i,
+            j,
+            k,
         ]
     }
 

@@ -68,19 +68,7 @@ impl DecisionForm {
 }
 
 /// The limits of the standard forms.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct StandardLimits {
-    /// (Y/Q)₂ₘ.
-    pub derailment: f64,
-    /// (ΣY)₂ₘ / (ΣY)_lim.
-    pub lateral_force_ratio: f64,
-    /// The JNR index (1: the rule itself).
-    pub jnr: f64,
-    /// ΔQ/Q₀ on the filtered wheel loads.
-    pub unloading: f64,
-    /// The offload factor on the filtered wheel loads.
-    pub offload: f64,
-}
+pub type StandardLimits = crate::standards::StandardForms<f64>;
 
 /// Safety limits with their standards.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -157,14 +145,7 @@ impl Limits {
     /// The five standard-form limits in the order (Y/Q)₂ₘ, (ΣY)₂ₘ, JNR,
     /// ΔQ/Q₀ and O filtered.
     pub fn standard_values(&self) -> [f64; 5] {
-        let s = &self.standard;
-        [
-            s.derailment,
-            s.lateral_force_ratio,
-            s.jnr,
-            s.unloading,
-            s.offload,
-        ]
+        self.standard.to_array()
     }
 
     /// Every limit in the order of [`LIMIT_NAMES`].

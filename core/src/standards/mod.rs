@@ -113,19 +113,65 @@ impl StandardsConfig {
     }
 }
 
+/// One value of kind `T` for each of the five standard forms, in the
+/// order (Y/Q)₂ₘ, (ΣY)₂ₘ / (ΣY)_lim, the JNR index, ΔQ/Q₀ and O on the
+/// 20 Hz wheel loads (that of the last five limit names): a wheelset's
+/// indicators, their peaks and their limits are each one of these.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StandardForms<T> {
+    /// (Y/Q)₂ₘ (EN 14363): of a wheel, the larger of the two.
+    pub derailment: T,
+    /// |(ΣY)₂ₘ| / (ΣY)_lim (EN 14363).
+    pub lateral_force_ratio: T,
+    /// The JNR index (1: the duration rule's limit): of a wheel, the
+    /// larger of the two.
+    pub jnr: T,
+    /// ΔQ/Q₀ on the 20 Hz wheel loads.
+    pub unloading: T,
+    /// The offload factor on the 20 Hz wheel loads.
+    pub offload: T,
+}
+
+impl<T: Copy> StandardForms<T> {
+    /// The same value for every form.
+    pub const fn splat(v: T) -> Self {
+        Self {
+            derailment: v,
+            lateral_force_ratio: v,
+            jnr: v,
+            unloading: v,
+            offload: v,
+        }
+    }
+
+    /// The five values in their order.
+    pub fn to_array(&self) -> [T; 5] {
+        [
+            self.derailment,
+            self.lateral_force_ratio,
+            self.jnr,
+            self.unloading,
+            self.offload,
+        ]
+    }
+
+    /// The five values in their order, to change in place.
+    pub fn each_mut(&mut self) -> [&mut T; 5] {
+        [
+            &mut self.derailment,
+            &mut self.lateral_force_ratio,
+            &mut self.jnr,
+            &mut self.unloading,
+            &mut self.offload,
+        ]
+    }
+}
+
 /// The standard indicators of one wheelset at a step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StandardIndicators {
-    /// Largest (Y/Q)₂ₘ of the two wheels.
-    pub derailment: f64,
-    /// |(ΣY)₂ₘ| / (ΣY)_lim.
-    pub lateral_force_ratio: f64,
-    /// Largest JNR index of the two wheels.
-    pub jnr: f64,
-    /// ΔQ/Q₀ on the filtered wheel loads.
-    pub unloading: f64,
-    /// Offload factor on the filtered wheel loads.
-    pub offload: f64,
+    /// The five forms' values.
+    pub forms: StandardForms<f64>,
     /// The train ran no distance this step: the 2 m means are those of the
     /// window where it stopped.
     pub window_held: bool,
@@ -156,11 +202,7 @@ impl WheelsetStandards {
     ) -> StandardIndicators {
         if !f.lateral.iter().chain(&f.vertical).all(|v| v.is_finite()) {
             return StandardIndicators {
-                derailment: f64::NAN,
-                lateral_force_ratio: f64::NAN,
-                jnr: f64::NAN,
-                unloading: f64::NAN,
-                offload: f64::NAN,
+                forms: StandardForms::splat(f64::NAN),
                 window_held: false,
             };
         }
@@ -181,13 +223,14 @@ impl WheelsetStandards {
                 *slot = [yf, qf];
             }
             if let Some(mean) = self.ratio_mean.get_mut(w) {
-                out.derailment =
-                    out.derailment
+                out.forms.derailment =
+                    out.forms
+                        .derailment
                         .max(mean.push(&cfg.window, wheel_ratio(yf, qf), ds));
                 out.window_held |= mean.held();
             }
             if let Some(judge) = self.jnr.get_mut(w) {
-                out.jnr = out.jnr.max(judge.push(&cfg.jnr, wheel_ratio(*y, *q)));
+                out.forms.jnr = out.forms.jnr.max(judge.push(&cfg.jnr, wheel_ratio(*y, *q)));
             }
         }
         let [[yl, ql], [yr, qr]] = filtered;
@@ -196,9 +239,9 @@ impl WheelsetStandards {
         // included: the filtered ΣY is the difference of the filtered Y's.
         let sum_y = self.axle_mean.push(&cfg.window, yr - yl, ds);
         out.window_held |= self.axle_mean.held();
-        out.lateral_force_ratio = sum_y.abs() * statics.inv_h_lim();
-        out.unloading = statics.unloading([ql, qr]);
-        out.offload = statics.offload([ql, qr]);
+        out.forms.lateral_force_ratio = sum_y.abs() * statics.inv_h_lim();
+        out.forms.unloading = statics.unloading([ql, qr]);
+        out.forms.offload = statics.offload([ql, qr]);
         out
     }
 }
@@ -229,17 +272,17 @@ mod tests {
         }
         let [ql, qr] = f.vertical;
         let close = |a: f64, b: f64| (a / b - 1.0).abs() < 1e-9;
-        assert!(close(last.derailment, 20e3 / qr), "{last:?}");
+        assert!(close(last.forms.derailment, 20e3 / qr), "{last:?}");
         assert!(
-            close(last.lateral_force_ratio, 20e3 * st.inv_h_lim()),
+            close(last.forms.lateral_force_ratio, 20e3 * st.inv_h_lim()),
             "{last:?}"
         );
         assert!(
-            (last.jnr / (20e3 / qr / 0.8) - 1.0).abs() < 1e-6,
+            (last.forms.jnr / (20e3 / qr / 0.8) - 1.0).abs() < 1e-6,
             "{last:?}"
         );
-        assert!(close(last.unloading, st.unloading([ql, qr])));
-        assert!(close(last.offload, st.offload([ql, qr])));
+        assert!(close(last.forms.unloading, st.unloading([ql, qr])));
+        assert!(close(last.forms.offload, st.offload([ql, qr])));
     }
 
     /// A non-finite force gives NaN indicators (saturated and faulted by
@@ -260,7 +303,7 @@ mod tests {
             ..f
         };
         let out = hit.push(&cfg, &st, &bad, 0.05);
-        assert!(out.derailment.is_nan() && out.jnr.is_nan());
+        assert!(out.forms.derailment.is_nan() && out.forms.jnr.is_nan());
         assert_eq!(hit, clean);
     }
 }
