@@ -28,6 +28,7 @@ pub const G: f64 = 9.80665;
 pub mod advisory;
 mod bounded;
 pub mod crc32;
+pub mod decision_table;
 pub mod engine;
 pub mod forecast;
 pub mod indicators;
