@@ -24,6 +24,9 @@
 //!   2 m windows, JNR queues; docs/indicators.md), the share of the loaded
 //!   step they cost.
 //!
+//! - `decision_table/decide`: the bundled case's decision table answering
+//!   one train at a forecast.
+//!
 //! After each loaded-step bench the work of a step is printed: flops and
 //! bytes of tables and matrices read, counted from the algorithm.
 
@@ -417,5 +420,37 @@ fn indicators_bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench, lookahead_bench, indicators_bench);
+/// `decision_table/decide`: the bundled case's decision table
+/// (data/decision-tables/, docs/decision-tables.md) answering one train
+/// at a forecast: the bin's lookup, four probabilities and the least-cost
+/// choice — what a decision costs per train when the table answers.
+fn decision_table_bench(c: &mut Criterion) {
+    use railquake_core::decision_table::{Costs, Rule, TrainAtArrival};
+    use railquake_core::forecast::LogNormal;
+    let table = railquake_runtime::decision_table_file::read(
+        &root().join("data/decision-tables/viaduct-10x32-crh380a-8.json"),
+    )
+    .unwrap();
+    let at = TrainAtArrival {
+        speed: SPEED,
+        position: -200.0,
+        lead: 5.0,
+    };
+    let forecast = LogNormal {
+        median: 0.3 * G,
+        sigma_ln: 0.6,
+    };
+    let rule = Rule::LeastCost(Costs::ratio(10.0));
+    c.bench_function("decision_table/decide", |b| {
+        b.iter(|| table.decide(black_box(at), black_box(forecast), rule))
+    });
+}
+
+criterion_group!(
+    benches,
+    bench,
+    lookahead_bench,
+    indicators_bench,
+    decision_table_bench
+);
 criterion_main!(benches);

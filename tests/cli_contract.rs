@@ -404,6 +404,8 @@ fn the_demo_runs_end_to_end_twice_at_once() {
             "{text}"
         );
         assert!(text.contains("gaps 0, out of order 0, invalid 0"), "{text}");
+        // The bundled decision table answers for the bundled case.
+        assert!(text.contains("decision table at the forecast"), "{text}");
         assert!(dir.join("demo.png").is_file() && dir.join("advisories.csv").is_file());
     }
 }
@@ -1037,5 +1039,80 @@ fn a_miniseed_record_in_counts_simulates_like_the_processed_one() {
     assert!(
         !refused.status.success() && err.contains("is miniSEED: give --station"),
         "{err}"
+    );
+}
+
+/// `decision-table build` on two records writes a table the runtime's
+/// reader accepts for the same package, an evaluation with a skill per
+/// measure and the reliability figure; a table is refused for another
+/// train.
+#[test]
+fn decision_table_build_writes_a_table_the_runtime_reads() {
+    let out = tempdir("decision-table");
+    let r = root();
+    let record = |n: &str| {
+        r.join("data/ground-motions/fema-p695")
+            .join(n)
+            .display()
+            .to_string()
+    };
+    let (rec_a, rec_b) = (
+        record("farfield-06-RSN174.csv"),
+        record("farfield-03-RSN1602.csv"),
+    );
+    let bridge = r.join("reduced-models/models/bridges/viaduct-10x32.toml");
+    let train = r.join("reduced-models/models/trains/crh380a-8.toml");
+    let o = railquake(&[
+        "decision-table",
+        "build",
+        "--bridge",
+        &bridge.display().to_string(),
+        "--train",
+        &train.display().to_string(),
+        "--records",
+        &rec_a,
+        &rec_b,
+        "--speeds",
+        "300",
+        "--pga",
+        "0.3",
+        "--across",
+        "h1",
+        "--leads",
+        "5",
+        "--out",
+        &out.display().to_string(),
+    ]);
+    assert_ok(&o);
+    let table = railquake_runtime::decision_table_file::read(&out.join("table.json"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(table.identity().train.as_str(), "crh380a-8");
+    let e: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("evaluation.json")).unwrap())
+            .unwrap();
+    assert!(
+        e["skill_by_measure"]["psa_0.5s"]["binned"][0]["skill"].is_number(),
+        "{e}"
+    );
+    assert!(out.join("reliability.png").exists());
+    // The bundled package is the one the table was built on; another
+    // train's name is refused.
+    let text = std::fs::read_to_string(&bridge).unwrap();
+    let bridge = railquake_rom::bridge::BridgeModel::from_toml(&text).unwrap();
+    let t = railquake_rom::vehicle::Train::load(&train).unwrap();
+    let (bytes, _) = railquake_rom::package::write_with(
+        &bridge,
+        railquake_rom::package::Basis::Global { modes: 60 },
+        &text,
+        &t.vehicles,
+        railquake_rom::package::DEFAULT_DT,
+        None,
+    )
+    .unwrap();
+    let pkg = railquake_core::package::ModelPackage::parse(&bytes).unwrap();
+    assert_eq!(table.check_for(&pkg, "crh380a-8"), Ok(()));
+    assert_eq!(
+        table.check_for(&pkg, "other-train"),
+        Err(railquake_core::decision_table::TableError::OtherTrain)
     );
 }

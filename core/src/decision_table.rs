@@ -123,6 +123,19 @@ pub struct TableIdentity {
     pub package_crc: u32,
 }
 
+impl TableIdentity {
+    /// The identity of a table for `bridge` and `train` on the package of
+    /// CRC `package_crc`.
+    pub fn new(bridge: &str, train: &str, package_crc: u32) -> Result<Self, TableError> {
+        let name = |s: &str| heapless::String::try_from(s).map_err(|_| TableError::NameTooLong);
+        Ok(Self {
+            bridge: name(bridge)?,
+            train: name(train)?,
+            package_crc,
+        })
+    }
+}
+
 /// Why a table was refused, or gives no answer for a train.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum TableError {
@@ -453,11 +466,7 @@ mod tests {
     use super::*;
 
     fn identity() -> TableIdentity {
-        TableIdentity {
-            bridge: heapless::String::try_from("b").unwrap(),
-            train: heapless::String::try_from("t").unwrap(),
-            package_crc: 7,
-        }
+        TableIdentity::new("b", "t", 7).unwrap()
     }
 
     fn bin(curves: [Curve; 4], same_as: [u8; 4]) -> Bin {

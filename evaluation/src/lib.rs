@@ -5,6 +5,8 @@
 //! - [`campaign`]: a campaign's cases, their ground motion, one case's run;
 //! - [`campaign_summary`]: a campaign's fragility, lead times and
 //!   disagreements with the legacy triggers, from its rows;
+//! - [`decision_table`]: decision tables fitted on a campaign's truths, and
+//!   their record-wise cross-validation;
 //! - [`contact_summary`]: the contact file a case runs on, and the
 //!   contact's part of a summary;
 //! - [`record`]: a record file read into ground motion on track axes;
@@ -27,6 +29,7 @@
 pub mod campaign;
 pub mod campaign_summary;
 pub mod contact_summary;
+pub mod decision_table;
 pub mod fragility;
 pub mod plan;
 pub mod pool;

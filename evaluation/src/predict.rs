@@ -44,7 +44,7 @@ use serde_json::{json, Value};
 use crate::campaign::{case_ground, ACROSS};
 use crate::campaign_summary::median;
 use crate::fragility::{self, Fragility};
-use crate::record::{horizontal_peak, record_measures, still_before};
+use crate::record::{horizontal_peak, lateral_spectrum, record_measures, still_before, PERIODS};
 use crate::rows::optional;
 use crate::scenario::{self, Scenario};
 
@@ -157,6 +157,9 @@ pub struct AtLead {
     pub lead_s: f64,
     pub t_decision_s: f64,
     pub truth_danger: [bool; 4],
+    /// Each action's peaks in truth, from the start of the record (the
+    /// peaks before t_d included).
+    pub truth_peaks: [[f64; LIMIT_COUNT]; 4],
     pub forecasts: Vec<Forecasted>,
 }
 
@@ -170,6 +173,12 @@ pub struct CaseResult {
     pub pga_g: f64,
     pub position: Position,
     pub psa1_g: f64,
+    /// PSA(T, 5 %) of the component across the track at each of
+    /// `record::PERIODS` \[g\].
+    pub lateral_psa_g: [f64; PERIODS.len()],
+    /// The head's position relative to the bridge's start at the first
+    /// 40 gal \[m\] (the train continuing).
+    pub head_at_t40_m: Option<f64>,
     pub peaks: [f64; LIMIT_COUNT],
     pub danger_continue: bool,
     pub t40_s: Option<f64>,
@@ -242,6 +251,8 @@ impl Shared<'_> {
             pga_g: c.base.pga_g,
             position: c.position,
             psa1_g: psa1 / G,
+            lateral_psa_g: lateral_spectrum(&ground)?.map(|v| v / G),
+            head_at_t40_m: t40.map(|t| sc.speed * (t - sc.entry)),
             peaks,
             danger_continue: limits.exceeded_by(&peaks),
             t40_s: t40,
@@ -283,10 +294,11 @@ impl Shared<'_> {
             Continuation::Record(&sc.feed[split..]),
             &single,
         )?;
-        let truth_danger: [bool; 4] = core::array::from_fn(|k| {
+        let truth_peaks: [[f64; LIMIT_COUNT]; 4] = core::array::from_fn(|k| {
             let after = truth.actions[k].median;
-            limits.exceeded_by(&core::array::from_fn(|i| pre[i].max(after[i])))
+            core::array::from_fn(|i| pre[i].max(after[i]))
         });
+        let truth_danger = truth_peaks.map(|p| limits.exceeded_by(&p));
         let mut forecasts = Vec::new();
         for (si, &sigma_ln) in p.sigmas.iter().enumerate() {
             let eps = SplitMix64::stream(p.forecast_seed, (c.index * 16 + si) as u64).next_normal();
@@ -346,6 +358,7 @@ impl Shared<'_> {
             lead_s: lead,
             t_decision_s: t_d,
             truth_danger,
+            truth_peaks,
             forecasts,
         })
     }

@@ -300,6 +300,37 @@ pub fn record_measures(g: &GroundMotion) -> anyhow::Result<(f64, f64, f64)> {
     Ok((psa, pgv, d595))
 }
 
+/// Periods \[s\] of the spectral ordinates a case's forecast can carry.
+pub const PERIODS: [f64; 7] = [0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0];
+
+/// PSA(T, 5 %) \[m/s²\] of the component across the track (y) at each of
+/// [`PERIODS`].
+pub fn lateral_spectrum(g: &GroundMotion) -> anyhow::Result<[f64; PERIODS.len()]> {
+    let acc = lateral(g)?;
+    let mut out = [0.0; PERIODS.len()];
+    for (o, t) in out.iter_mut().zip(PERIODS) {
+        *o = railquake_rom::motion::spectrum::ordinate(&acc, t, 0.05)?.psa_mps2;
+    }
+    Ok(out)
+}
+
+/// PSA(T, 5 %) \[m/s²\] of the component across the track (y).
+pub fn lateral_psa(g: &GroundMotion, period: f64) -> anyhow::Result<f64> {
+    Ok(railquake_rom::motion::spectrum::ordinate(&lateral(g)?, period, 0.05)?.psa_mps2)
+}
+
+/// The component across the track (y) as an accelerogram.
+fn lateral(g: &GroundMotion) -> anyhow::Result<railquake_rom::motion::Accelerogram> {
+    let dt = match g.t.as_slice() {
+        [t0, t1, ..] => t1 - t0,
+        _ => bail!("the record has fewer than two samples"),
+    };
+    Ok(railquake_rom::motion::Accelerogram::new(
+        dt,
+        g.a.iter().map(|a| a[1]).collect(),
+    )?)
+}
+
 /// The record preceded by `pad` seconds of still ground: a record starts
 /// with its own first motion, and a warning L seconds before its first
 /// 40 gal needs those seconds before it.

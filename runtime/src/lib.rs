@@ -10,6 +10,8 @@
 //!   and its bridges wired onto their packages;
 //! - [`decision`]: the decision service (one engine per bridge, one WaitSet
 //!   with deadlines, fault handling);
+//! - [`decision_table_file`]: a decision table's file read into the core's
+//!   validated table;
 //! - [`service_thread`]: the decision service on a thread of its own;
 //! - [`replay`]: the replay publisher with fault injection;
 //! - [`ingest`]: a station's streamed records merged, freed of their offset,
@@ -29,6 +31,7 @@
 
 pub mod config;
 pub mod decision;
+pub mod decision_table_file;
 pub mod forecast;
 pub mod forecast_form;
 pub mod ingest;

@@ -16,6 +16,10 @@ use railquake_eval::record::{ground_motion, parse_components, read_samples, Grou
 /// The bundled case's record, relative to the repository.
 pub const RECORD: &str = "data/ground-motions/fema-p695/farfield-06-RSN174.csv";
 
+/// The bundled case's decision table (`decision-table build` on the FEMA
+/// P695 far-field set, docs/decision-tables.md), relative to the repository.
+pub const DECISION_TABLE: &str = "data/decision-tables/viaduct-10x32-crh380a-8.json";
+
 /// The bundled bridge's name (its advisory service's).
 pub const BRIDGE_NAME: &str = "viaduct-10x32";
 

@@ -63,7 +63,8 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
         Vec::new(),
     )?;
     let cfg = EngineConfig::for_package(&pkg);
-    let forecast = demo_forecast(&ground, cfg.pga_trigger)?;
+    let mut forecast = demo_forecast(&ground, cfg.pga_trigger)?;
+    let table = table_answer(&pkg, &train.spec.name, (&ground, &mut forecast), &sc);
     let consist = train.consist();
     let engine = Engine::new(pkg, &consist, cfg, sc.start()).map_err(|e| anyhow::anyhow!("{e}"))?;
     let run_id = format!(
@@ -120,6 +121,10 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
         &out.join("demo.png"),
     )?;
     summary(&packets, &cfg);
+    match &table {
+        Ok(line) => println!("  {line}"),
+        Err(e) => println!("  decision table: none ({e:#})"),
+    }
     predictive_summary(&packets, &forecast, &cfg);
     print_counts(&stats, &sent);
     println!(
@@ -303,6 +308,51 @@ fn demo_forecast(
         psa: [None; 4],
         duration: d595,
     })
+}
+
+/// The bundled case's decision table at the forecast: the forecast gets
+/// the table's measure (the record's own, σ_ln 0.3), and the table gives
+/// each action's P and the least-cost action at a cost ratio of 1:10 for
+/// the train where it will be at the S arrival. The line says it.
+fn table_answer(
+    pkg: &ModelPackage<'_>,
+    train: &str,
+    (ground, forecast): (&railquake_eval::record::GroundMotion, &mut Forecast),
+    sc: &Scenario,
+) -> anyhow::Result<String> {
+    use railquake_core::decision_table::{Measure, TrainAtArrival};
+    let path = bundled::path(bundled::DECISION_TABLE);
+    let table = railquake_runtime::decision_table_file::read(&path)?;
+    table.check_for(pkg, train)?;
+    let (name, im) = match table.measure() {
+        Measure::Pga => ("PGA".to_string(), forecast.pga),
+        Measure::Psa(t) => {
+            let im = LogNormal {
+                median: railquake_eval::record::lateral_psa(ground, t)?,
+                sigma_ln: 0.3,
+            };
+            forecast.psa[0] = Some((t, im));
+            (format!("PSA({t} s)"), im)
+        }
+    };
+    let at = TrainAtArrival {
+        speed: sc.speed,
+        position: sc.start().s_head + sc.speed * forecast.s_arrival,
+        lead: forecast.s_arrival - forecast.issued,
+    };
+    let d = table.decide(at, im, railquake_eval::decision_table::least_cost(10.0))?;
+    Ok(format!(
+        "decision table at the forecast ({name} {:.2} m/s2, σ_ln {}; head at {:.0} m at the S arrival, lead {:.1} s): P(exceedance) continue {:.2}, caution {:.2}, service {:.2}, emergency {:.2} → {} (least expected cost, an exceedance costing 10 stops)",
+        im.median,
+        im.sigma_ln,
+        at.position,
+        at.lead,
+        d.p_danger[0],
+        d.p_danger[1],
+        d.p_danger[2],
+        d.p_danger[3],
+        railquake_eval::predict::action_name(d.action)
+    ))
 }
 
 /// When the predictive advisory first stopped the train, and its lead

@@ -6,6 +6,7 @@ mod bundled;
 mod campaign;
 mod contact_geometry;
 mod contact_summary;
+mod decision_table;
 mod demo;
 mod forecast;
 mod ingest;
@@ -120,6 +121,10 @@ enum Command {
     /// A case matrix on the reduced model: records × speeds × PGA, the
     /// physics advisory against the legacy triggers (CSV, summary, plots).
     Campaign(campaign::CampaignArgs),
+    /// Decision tables: per-action fragility curves fitted on a campaign's
+    /// truths, cross-validated by record (docs/decision-tables.md).
+    #[command(subcommand)]
+    DecisionTable(decision_table::DecisionTableCommand),
     /// Response spectra (SD, SV, PSA) and intensity measures of a record.
     Spectrum(spectrum::SpectrumArgs),
     /// The forecast a ShakeAlert event_message gives a site.
@@ -180,6 +185,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Forecast(args) => forecast::run(&args),
         Command::Synth(args) => synth::run(&args),
         Command::Campaign(args) => campaign::run(&args),
+        Command::DecisionTable(command) => decision_table::run(&command),
         Command::Demo { out } => demo::run(&out),
         Command::Serve(args) => parts::run_serve(&args),
         Command::Latency(args) => latency::run(&args),
