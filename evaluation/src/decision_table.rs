@@ -447,7 +447,9 @@ pub fn brier(cases: &[TableCase], scored: &[&Scored]) -> (f64, f64, f64) {
 
 /// Reliability of P(danger | continue) in ten equal bins of P: each bin's
 /// mean P, observed frequency, count and the 95 % binomial band of the
-/// frequency around the mean P (√(p(1−p)/n) × 1.96).
+/// frequency around the mean P (√(p(1−p)/n) × 1.96, n the bin's count
+/// over [`DRAWS`]: a case's draws share its one outcome, so they are not
+/// independent trials).
 pub fn reliability(cases: &[TableCase], scored: &[&Scored]) -> Vec<Value> {
     (0..10)
         .filter_map(|k| {
@@ -463,11 +465,12 @@ pub fn reliability(cases: &[TableCase], scored: &[&Scored]) -> Vec<Value> {
             let n = inside.len() as f64;
             let mean_p = inside.iter().map(|s| s.p[0]).sum::<f64>() / n;
             let observed = inside.iter().filter(|s| cases[s.index].danger[0]).count() as f64 / n;
-            let band = 1.96 * (mean_p * (1.0 - mean_p) / n).sqrt();
+            let trials = (n / DRAWS as f64).max(1.0);
+            let band = 1.96 * (mean_p * (1.0 - mean_p) / trials).sqrt();
             Some(json!({
                 "p_from": lo, "p_to": hi, "mean_p": mean_p, "observed": observed,
                 "count": inside.len(), "band": band,
-                "within_band": (observed - mean_p).abs() <= band.max(0.5 / n),
+                "within_band": (observed - mean_p).abs() <= band.max(0.5 / trials),
             }))
         })
         .collect()
