@@ -39,12 +39,7 @@ pub const MAX_BINS: usize = 64;
 pub const MAX_NAME: usize = 64;
 
 /// The actions in the order of a bin's curves.
-pub const ACTIONS: [TrainAction; 4] = [
-    TrainAction::Continue,
-    TrainAction::Caution,
-    TrainAction::ServiceBrake,
-    TrainAction::EmergencyBrake,
-];
+pub const ACTIONS: [TrainAction; 4] = TrainAction::ALL;
 
 /// The intensity measure a table's curves are fitted against.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -317,7 +317,7 @@ pub fn fit_table(cases: &[TableCase], m: usize) -> Fitted {
 }
 
 /// Sorted distinct values.
-fn distinct(values: impl Iterator<Item = f64>) -> Vec<f64> {
+pub fn distinct(values: impl Iterator<Item = f64>) -> Vec<f64> {
     let mut v: Vec<f64> = values.collect();
     v.sort_by(f64::total_cmp);
     v.dedup();

@@ -11,8 +11,8 @@ use railquake_core::decision_table::{package_crc, TableIdentity};
 use railquake_core::engine::EngineConfig;
 use railquake_eval::campaign::{load_records, matrix, orientations};
 use railquake_eval::decision_table::{
-    self as table, brier, cross_validate, decision_counts, fit_table, least_cost, legacy_counts,
-    measure_name, measures, reliability, table_cases, Scored, TableCase,
+    self as table, brier, cross_validate, decision_counts, distinct, fit_table, least_cost,
+    legacy_counts, measure_name, measures, reliability, table_cases, Scored, TableCase,
 };
 use railquake_eval::predict::{self, Options, Position, Shared};
 use serde_json::{json, Value};
@@ -298,13 +298,6 @@ fn pooled(tc: &[TableCase]) -> Vec<TableCase> {
             c
         })
         .collect()
-}
-
-fn distinct(values: impl Iterator<Item = f64>) -> Vec<f64> {
-    let mut v: Vec<f64> = values.collect();
-    v.sort_by(f64::total_cmp);
-    v.dedup();
-    v
 }
 
 /// The skill table and the decisions on stdout.

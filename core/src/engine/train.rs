@@ -58,6 +58,17 @@ pub enum TrainAction {
     EmergencyBrake,
 }
 
+impl TrainAction {
+    /// Every action, mildest first (the order of a look-ahead's outlooks
+    /// and of a decision table's curves).
+    pub const ALL: [TrainAction; 4] = [
+        TrainAction::Continue,
+        TrainAction::Caution,
+        TrainAction::ServiceBrake,
+        TrainAction::EmergencyBrake,
+    ];
+}
+
 /// A brake application: from `t_command + delay` on, the train decelerates
 /// at `deceleration` until it runs at `target_speed` (0: it stops), then
 /// holds that speed.

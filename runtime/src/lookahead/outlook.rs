@@ -13,12 +13,7 @@ use railquake_core::engine::TrainAction;
 use railquake_core::package::{Limits, LIMIT_COUNT};
 
 /// The actions, mildest first.
-pub const ACTIONS: [TrainAction; 4] = [
-    TrainAction::Continue,
-    TrainAction::Caution,
-    TrainAction::ServiceBrake,
-    TrainAction::EmergencyBrake,
-];
+pub const ACTIONS: [TrainAction; 4] = TrainAction::ALL;
 
 /// How the recommended action is chosen.
 #[derive(Clone, Copy, Debug, PartialEq)]
