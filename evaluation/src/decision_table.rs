@@ -649,6 +649,108 @@ pub fn least_cost(ratio: f64) -> Rule {
     Rule::LeastCost(Costs::ratio(ratio))
 }
 
+/// The cross-validated skill of every measure (binned table and one pooled
+/// curve), the best measure's reliability and decisions; returns the
+/// evaluation and the best measure's index.
+pub fn evaluate(
+    tc: &[TableCase],
+    sigmas: &[f64],
+    cost_ratios: &[f64],
+    seed: u64,
+) -> (Value, usize) {
+    let pooled = pooled(tc);
+    let rule = least_cost(cost_ratios[0]);
+    let skill_of = |cases: &[TableCase], m: usize| -> Vec<Value> {
+        let scored = cross_validate(cases, m, sigmas, (rule, seed));
+        sigmas
+            .iter()
+            .map(|&sigma| {
+                let at: Vec<&Scored> = scored.iter().filter(|s| s.sigma == sigma).collect();
+                let (bs, reference, skill) = brier(cases, &at);
+                json!({"sigma_ln": sigma, "brier": bs, "brier_base_rate": reference, "skill": skill, "scored": at.len()})
+            })
+            .collect()
+    };
+    let mut per_measure = serde_json::Map::new();
+    let mut best = (0, f64::NEG_INFINITY);
+    for (k, m) in measures().iter().enumerate() {
+        let binned = skill_of(tc, k);
+        let mean: f64 = binned
+            .iter()
+            .filter_map(|v| v["skill"].as_f64())
+            .sum::<f64>()
+            / binned.len().max(1) as f64;
+        if mean > best.1 {
+            best = (k, mean);
+        }
+        per_measure.insert(
+            measure_name(*m),
+            json!({"binned": binned, "pooled_one_curve": skill_of(&pooled, k)}),
+        );
+    }
+    let m = best.0;
+    let mut decisions = Vec::new();
+    for &ratio in cost_ratios {
+        let scored = cross_validate(tc, m, sigmas, (least_cost(ratio), seed));
+        for &sigma in sigmas {
+            for &lead in &distinct(tc.iter().map(|c| c.lead_s)) {
+                let at: Vec<&Scored> = scored
+                    .iter()
+                    .filter(|s| s.sigma == sigma && tc[s.index].lead_s == lead)
+                    .collect();
+                let indices: Vec<usize> = at.iter().map(|s| s.index).collect();
+                let mut once = indices.clone();
+                once.dedup();
+                let dangers = once.iter().filter(|i| tc[**i].danger[0]).count();
+                decisions.push(json!({
+                    "cost_ratio": ratio, "sigma_ln": sigma, "lead_s": lead,
+                    "table": decision_counts(tc, &at),
+                    "legacy_40gal": legacy_counts(tc, &indices),
+                    "dangers_continuing": dangers,
+                }));
+            }
+        }
+    }
+    let scored = cross_validate(tc, m, sigmas, (rule, seed));
+    let reliability: Vec<Value> = sigmas
+        .iter()
+        .map(|&sigma| {
+            let at: Vec<&Scored> = scored.iter().filter(|s| s.sigma == sigma).collect();
+            json!({"sigma_ln": sigma, "bins": reliability(tc, &at)})
+        })
+        .collect();
+    let value = json!({
+        "measure": measure_name(measures()[m]),
+        "measure_choice": "the measure of the highest cross-validated Brier skill of P(danger | continue), averaged over σ",
+        "skill_by_measure": per_measure,
+        "reliability": reliability,
+        "decisions": decisions,
+        "base_rate_continue": tc.iter().filter(|c| c.danger[0]).count() as f64 / tc.len() as f64,
+        "definitions": {
+            "skill": "1 − Brier / Brier of the training records' base rate, each record held out in turn (record-wise cross-validation)",
+            "binned": "one curve per action, speed, position class (head before or on the bridge at the first 40 gal) and lead",
+            "pooled_one_curve": "one curve per action over every case (the one-parameter baseline)",
+            "unnecessary_stops": "the decision stops (service or emergency brake) although continuing was safe in truth",
+            "avertable_dangers_missed": "the decided action exceeded a limit in truth although another action's run was safe",
+        },
+    });
+    (value, m)
+}
+
+/// Every case in one bin: the one-curve baseline.
+fn pooled(tc: &[TableCase]) -> Vec<TableCase> {
+    tc.iter()
+        .cloned()
+        .map(|mut c| {
+            c.speed_kmh = 1.0;
+            c.lead_s = 0.0;
+            c.position = Position::On;
+            c.head_m = 0.0;
+            c
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
