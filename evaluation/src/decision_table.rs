@@ -26,8 +26,7 @@
 //! decision the table takes against the truth of every action.
 
 use railquake_core::decision_table::{
-    choose, normal_cdf, Bin, Costs, Curve, DecisionTable, Measure, Rule, Span, TableIdentity,
-    ACTIONS,
+    choose, normal_cdf, Bin, Costs, Curve, Measure, Rule, Span, TableIdentity, ACTIONS,
 };
 use railquake_core::forecast::LogNormal;
 use railquake_core::stochastic::SplitMix64;
@@ -622,27 +621,6 @@ pub fn table_json(identity: &TableIdentity, measure: Measure, fitted: &Fitted) -
     })
 }
 
-/// The core's table for `fitted` (validated there), its medians turned
-/// from g to m/s² as the forecasts carry them.
-pub fn core_table(
-    identity: TableIdentity,
-    measure: Measure,
-    fitted: &Fitted,
-) -> Result<DecisionTable, railquake_core::decision_table::TableError> {
-    let bins: Vec<Bin> = fitted
-        .bins
-        .iter()
-        .map(|b| Bin {
-            curves: b.curves.map(|c| Curve {
-                median: c.median * railquake_core::G,
-                beta: c.beta,
-            }),
-            ..*b
-        })
-        .collect();
-    DecisionTable::new(identity, measure, &bins)
-}
-
 /// The least-cost rule at a cost ratio (an exceedance costs `ratio`
 /// unneeded stops).
 pub fn least_cost(ratio: f64) -> Rule {
@@ -690,6 +668,7 @@ pub fn evaluate(
     }
     let m = best.0;
     let mut decisions = Vec::new();
+    let mut first_scored = Vec::new();
     for &ratio in cost_ratios {
         let scored = cross_validate(tc, m, sigmas, (least_cost(ratio), seed));
         for &sigma in sigmas {
@@ -710,8 +689,12 @@ pub fn evaluate(
                 }));
             }
         }
+        if first_scored.is_empty() {
+            first_scored = scored;
+        }
     }
-    let scored = cross_validate(tc, m, sigmas, (rule, seed));
+    // P does not depend on the rule: the first ratio's forecasts serve.
+    let scored = first_scored;
     let reliability: Vec<Value> = sigmas
         .iter()
         .map(|&sigma| {
@@ -791,9 +774,9 @@ mod tests {
     }
 
     /// The table file the builder writes reads back (runtime's reader)
-    /// into the table the builder validated.
+    /// into the fitted table, its medians in m/s².
     #[test]
-    fn a_written_table_reads_back_into_the_same_core_table() {
+    fn a_written_table_reads_back_into_the_fitted_table() {
         let mut cases = Vec::new();
         for k in 0..40 {
             let x = 0.02 * (k + 1) as f64;
@@ -817,17 +800,15 @@ mod tests {
         }
         let fitted = fit_table(&cases, 0);
         let identity = TableIdentity::new("b", "t", 0xdead_beef).unwrap_or_else(|e| panic!("{e}"));
-        let built =
-            core_table(identity.clone(), Measure::Pga, &fitted).unwrap_or_else(|e| panic!("{e}"));
         let text = table_json(&identity, Measure::Pga, &fitted).to_string();
         let read = railquake_runtime::decision_table_file::parse(&text, "table.json")
             .unwrap_or_else(|e| panic!("{e}"));
-        assert_eq!(read.identity(), built.identity());
-        assert_eq!(read.bins().len(), built.bins().len());
-        for (a, b) in read.bins().iter().zip(built.bins()) {
+        assert_eq!(read.identity(), &identity);
+        assert_eq!(read.bins().len(), fitted.bins.len());
+        for (a, b) in read.bins().iter().zip(&fitted.bins) {
             for (ca, cb) in a.curves.iter().zip(b.curves) {
                 assert!(
-                    (ca.median / cb.median - 1.0).abs() < 1e-12
+                    (ca.median / (cb.median * railquake_core::G) - 1.0).abs() < 1e-12
                         && (ca.beta / cb.beta - 1.0).abs() < 1e-12,
                     "{ca:?} {cb:?}"
                 );

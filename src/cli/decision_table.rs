@@ -122,18 +122,17 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
     .map_err(|e| anyhow::anyhow!("{e}"))?;
     let measure = measures()[best];
     let fitted = fit_table(&tc, best);
-    table::core_table(identity.clone(), measure, &fitted)
-        .map_err(|e| anyhow::anyhow!("the fitted table is refused by the core: {e}"))?;
+    // The file, read back as the service reads it: the core validates it.
+    let text = serde_json::to_string_pretty(&table::table_json(&identity, measure, &fitted))?;
+    railquake_runtime::decision_table_file::parse(&text, "the fitted table")
+        .map_err(|e| anyhow::anyhow!("the fitted table is refused: {e}"))?;
     let out = &args.out;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let write = |name: &str, text: String| -> anyhow::Result<()> {
         let path = out.join(name);
         std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))
     };
-    write(
-        "table.json",
-        serde_json::to_string_pretty(&table::table_json(&identity, measure, &fitted))?,
-    )?;
+    write("table.json", text)?;
     let mut evaluation = evaluation;
     evaluation["wall_time_s"] = json!(started.elapsed().as_secs_f64());
     evaluation["table_cases"] = json!(tc.len());
