@@ -68,23 +68,30 @@ pub struct Options {
 impl Options {
     /// Refuses leads, σ, members or a risk that cannot be evaluated.
     pub fn check(&self) -> anyhow::Result<()> {
-        anyhow::ensure!(
-            !self.leads.is_empty() && self.leads.iter().all(|l| l.is_finite() && *l >= 0.0),
-            "--leads must be seconds ≥ 0 (got {:?})",
-            self.leads
-        );
+        self.check_truths()?;
         anyhow::ensure!(
             !self.sigmas.is_empty() && self.sigmas.iter().all(|s| s.is_finite() && *s >= 0.0),
             "--sigmas must be numbers ≥ 0 (got {:?})",
             self.sigmas
         );
         anyhow::ensure!(self.members >= 1, "--members must be at least 1");
-        anyhow::ensure!(!self.positions.is_empty(), "--positions names no position");
         anyhow::ensure!(
             (0.0..=1.0).contains(&self.risk),
             "--risk must be a probability (got {})",
             self.risk
         );
+        Ok(())
+    }
+
+    /// Refuses leads or positions the truths cannot be run at (all a run
+    /// of truths alone, without forecasts, needs).
+    pub fn check_truths(&self) -> anyhow::Result<()> {
+        anyhow::ensure!(
+            !self.leads.is_empty() && self.leads.iter().all(|l| l.is_finite() && *l >= 0.0),
+            "--leads must be seconds ≥ 0 (got {:?})",
+            self.leads
+        );
+        anyhow::ensure!(!self.positions.is_empty(), "--positions names no position");
         Ok(())
     }
 }

@@ -91,10 +91,7 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
         risk: 0.01,
         forecast_seed: args.forecast_seed,
     };
-    anyhow::ensure!(
-        !options.leads.is_empty() && options.leads.iter().all(|l| l.is_finite() && *l >= 0.0),
-        "--leads must be seconds ≥ 0"
-    );
+    options.check_truths()?;
     let records = load_records(&m.records)?;
     let model = m.reduced_model()?;
     let brakes = model.train.brakes.with_context(|| {
