@@ -404,9 +404,26 @@ fn the_demo_runs_end_to_end_twice_at_once() {
             "{text}"
         );
         assert!(text.contains("gaps 0, out of order 0, invalid 0"), "{text}");
-        // The bundled decision table answers for the bundled case.
-        assert!(text.contains("decision table at the forecast"), "{text}");
-        assert!(dir.join("demo.png").is_file() && dir.join("advisories.csv").is_file());
+        // The bundled decision table answers in both cases, and the second
+        // case's truth needs the brake the table chose.
+        assert_eq!(
+            text.matches("decision table at the forecast").count(),
+            2,
+            "{text}"
+        );
+        assert!(text.contains("→ continue"), "{text}");
+        assert!(
+            text.contains("continue EXCEEDS") && text.contains("→ emergency_brake"),
+            "{text}"
+        );
+        for name in [
+            "demo.png",
+            "advisories.csv",
+            "demo-braking.png",
+            "advisories-braking.csv",
+        ] {
+            assert!(dir.join(name).is_file(), "{name}");
+        }
     }
 }
 

@@ -155,7 +155,7 @@ impl Reasons {
         (Self::OUT_OF_ORDER, "out of order"),
         (Self::NUMERICAL_DIVERGENCE, "numerical divergence"),
         (Self::LIMIT_EXCEEDED, "limit exceeded"),
-        (Self::PREDICTED, "predicted by the look-ahead"),
+        (Self::PREDICTED, "predicted (decision table or look-ahead)"),
         (Self::FORECAST_REFUSED, "forecast refused"),
         (Self::IMPLAUSIBLE_INPUT, "implausible input"),
         (Self::STATION_FAULT, "station fault"),

@@ -28,8 +28,8 @@
 
 use heapless::Vec;
 
-use crate::engine::TrainAction;
-use crate::forecast::LogNormal;
+use crate::engine::{TrainAction, TrainState};
+use crate::forecast::{Forecast, LogNormal};
 use crate::package::ModelPackage;
 
 /// Bins a table may hold.
@@ -49,6 +49,27 @@ pub enum Measure {
     /// Pseudo-spectral acceleration at a period \[s\], 5 % damping, of the
     /// component across the track \[m/s²\].
     Psa(f64),
+}
+
+/// The relative distance within which a forecast's PSA period is the
+/// table's (periods are written to a few digits).
+const PERIOD_MATCH: f64 = 1e-3;
+
+impl Measure {
+    /// The forecast's prediction of this measure: its PGA, or its PSA at
+    /// this period (a period within 0.1 % of it).
+    pub fn of_forecast(self, f: &Forecast) -> Result<LogNormal, TableError> {
+        match self {
+            Self::Pga => Ok(f.pga),
+            Self::Psa(t) => f
+                .psa
+                .iter()
+                .flatten()
+                .find(|(period, _)| (period - t).abs() <= PERIOD_MATCH * t)
+                .map(|(_, psa)| *psa)
+                .ok_or(TableError::MeasureMissing { period: t }),
+        }
+    }
 }
 
 /// One log-normal curve P(danger | IM = x) = Φ((ln x − ln θ)/β).
@@ -175,6 +196,11 @@ pub enum TableError {
     NotCovered,
     /// A forecast whose median is not positive or whose σ is negative.
     Forecast,
+    /// The forecast does not give the PSA the table is fitted against.
+    MeasureMissing {
+        /// The table's period \[s\].
+        period: f64,
+    },
 }
 
 impl core::fmt::Display for TableError {
@@ -203,6 +229,10 @@ impl core::fmt::Display for TableError {
                 "no bin covers the train's speed, position and lead"
             ),
             Self::Forecast => write!(f, "the forecast's median must be positive and σ ≥ 0"),
+            Self::MeasureMissing { period } => write!(
+                f,
+                "the forecast gives no PSA({period} s), the table's measure"
+            ),
         }
     }
 }
@@ -220,6 +250,20 @@ pub struct TrainAtArrival {
     pub position: f64,
     /// The S arrival's time after now \[s\].
     pub lead: f64,
+}
+
+impl TrainAtArrival {
+    /// Where a train in `state` (at its time `state.t`) will be at the S
+    /// arrival `s_arrival` if it runs on at its speed: the table's bins are
+    /// of trains not yet braked.
+    pub fn of(state: TrainState, s_arrival: f64) -> Self {
+        let lead = s_arrival - state.t;
+        Self {
+            speed: state.speed,
+            position: state.s_head + state.speed * lead,
+            lead,
+        }
+    }
 }
 
 /// The costs an action's expected cost is made of (any unit, the same for
@@ -397,6 +441,21 @@ impl DecisionTable {
         let bin = self.bin_for(at)?;
         let p_danger = bin.curves.map(|c| c.probability(forecast));
         Ok(choose(p_danger, bin.same_as, rule))
+    }
+}
+
+impl DecisionTable {
+    /// [`Self::decide`] for a train in `state` on a forecast: the train
+    /// where it will be at the forecast's S arrival, the forecast's value
+    /// of the table's measure.
+    pub fn decide_on_forecast(
+        &self,
+        state: TrainState,
+        forecast: &Forecast,
+        rule: Rule,
+    ) -> Result<TableDecision, TableError> {
+        let im = self.measure.of_forecast(forecast)?;
+        self.decide(TrainAtArrival::of(state, forecast.s_arrival), im, rule)
     }
 }
 
@@ -608,5 +667,60 @@ mod tests {
             sigma_ln: 0.3,
         };
         assert_eq!(t.decide(at, bad, rule), Err(TableError::Forecast));
+    }
+
+    /// On a forecast the train is placed where it runs to by the S arrival
+    /// (head + v·lead) and the forecast's PSA at the table's period is the
+    /// measure; a forecast without that period is refused by name.
+    #[test]
+    fn a_forecast_is_read_at_the_tables_measure_and_the_trains_arrival() {
+        let curve = Curve {
+            median: 2.0,
+            beta: 0.5,
+        };
+        let t = DecisionTable::new(
+            identity(),
+            Measure::Psa(0.75),
+            &[bin([curve; 4], [0, 1, 2, 3])],
+        )
+        .unwrap();
+        let state = TrainState {
+            t: 10.0,
+            s_head: -100.0,
+            speed: 80.0,
+            acceleration: 0.0,
+        };
+        let at = TrainAtArrival::of(state, 14.0);
+        assert_eq!(
+            at,
+            TrainAtArrival {
+                speed: 80.0,
+                position: 220.0,
+                lead: 4.0
+            }
+        );
+        let psa = LogNormal {
+            median: 3.0,
+            sigma_ln: 0.6,
+        };
+        let mut f = Forecast {
+            s_arrival: 14.0,
+            pga: LogNormal {
+                median: 1.0,
+                sigma_ln: 0.3,
+            },
+            ..Forecast::default()
+        };
+        f.psa[1] = Some((0.7502, psa));
+        let rule = Rule::Risk(0.01);
+        assert_eq!(
+            t.decide_on_forecast(state, &f, rule),
+            t.decide(at, psa, rule)
+        );
+        f.psa[1] = Some((1.0, psa));
+        assert_eq!(
+            t.decide_on_forecast(state, &f, rule),
+            Err(TableError::MeasureMissing { period: 0.75 })
+        );
     }
 }

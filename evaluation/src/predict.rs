@@ -282,29 +282,8 @@ impl Shared<'_> {
         let limits = self.cfg.limits;
         let first = sc.feed.first().map_or(0.0, |s| s.0);
         let t_d = (t40 - lead).max(first);
-        let split = sc.feed.partition_point(|(t, _)| *t <= t_d).max(1);
-        let mut fork = self.engine(sc)?;
-        for &(t, a) in &sc.feed[..split] {
-            fork.push_ground(t, a)
-                .map_err(|e| anyhow::anyhow!("sample at t = {t} s refused: {e}"))?;
-        }
-        let pre = fork.peaks().all_values();
-        let single = LookaheadConfig {
-            budget: None,
-            threads: 1,
-            nice: 0,
-            ..LookaheadConfig::default()
-        };
-        let truth = look_ahead(
-            &fork,
-            &self.brakes,
-            Continuation::Record(&sc.feed[split..]),
-            &single,
-        )?;
-        let truth_peaks: [[f64; LIMIT_COUNT]; 4] = core::array::from_fn(|k| {
-            let after = truth.actions[k].median;
-            core::array::from_fn(|i| pre[i].max(after[i]))
-        });
+        let (fork, truth_peaks) = action_truths(self.engine(sc)?, sc, t_d, &self.brakes)?;
+        let single = single_thread();
         let truth_danger = truth_peaks.map(|p| limits.exceeded_by(&p));
         let mut forecasts = Vec::new();
         for (si, &sigma_ln) in p.sigmas.iter().enumerate() {
@@ -369,6 +348,49 @@ impl Shared<'_> {
             forecasts,
         })
     }
+}
+
+/// A look-ahead on the calling thread, without a budget (an evaluation's
+/// cases run in parallel already).
+fn single_thread() -> LookaheadConfig {
+    LookaheadConfig {
+        budget: None,
+        threads: 1,
+        nice: 0,
+        ..LookaheadConfig::default()
+    }
+}
+
+/// `engine` fed `sc`'s record up to `t_d`, and each action's peaks in
+/// truth when it is commanded at `t_d`, from the start of the record (the
+/// peaks before `t_d` included): the same engine fed the real record from
+/// `t_d` with that action's brake command (a look-ahead whose one
+/// continuation is the record).
+pub fn action_truths<'p>(
+    mut engine: Engine<'p>,
+    sc: &Scenario,
+    t_d: f64,
+    brakes: &Brakes,
+) -> anyhow::Result<(Engine<'p>, [[f64; LIMIT_COUNT]; 4])> {
+    let split = sc.feed.partition_point(|(t, _)| *t <= t_d).max(1);
+    for &(t, a) in &sc.feed[..split] {
+        engine
+            .push_ground(t, a)
+            .map_err(|e| anyhow::anyhow!("sample at t = {t} s refused: {e}"))?;
+    }
+    let pre = engine.peaks().all_values();
+    let single = single_thread();
+    let truth = look_ahead(
+        &engine,
+        brakes,
+        Continuation::Record(&sc.feed[split..]),
+        &single,
+    )?;
+    let peaks = core::array::from_fn(|k| {
+        let after = truth.actions[k].median;
+        core::array::from_fn(|i| pre[i].max(after[i]))
+    });
+    Ok((engine, peaks))
 }
 
 /// An action's name in predict.csv.

@@ -8,6 +8,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use railquake_core::decision_table::{Costs, Rule};
 use railquake_core::engine::{Brakes, Engine, EngineConfig, TrainState};
 use railquake_core::package::ModelPackage;
 use railquake_core::G;
@@ -15,6 +16,7 @@ use serde::Deserialize;
 
 use crate::decision::{Bridge, PredictionSetup};
 use crate::lookahead::LookaheadConfig;
+use crate::predictive::TableSetup;
 
 /// Why a configuration was refused.
 #[derive(Debug, thiserror::Error)]
@@ -59,6 +61,22 @@ pub enum ConfigError {
         /// The value given.
         value: f64,
     },
+    /// A cost ratio or risk that is not a positive number (a risk at
+    /// most 1).
+    #[error("bridge {name}: {field} = {value} is not a positive number{hint}")]
+    Rule {
+        /// The bridge.
+        name: String,
+        /// The field.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// What else it must be.
+        hint: &'static str,
+    },
+    /// Both a cost ratio and a risk are given.
+    #[error("bridge {0}: give at most one of `cost_ratio` and `max_risk`")]
+    TwoRules(String),
     /// A bridge's engine cannot be built on its package.
     #[error("bridge {name}: {why}")]
     Engine {
@@ -132,7 +150,28 @@ pub struct BridgeEntry {
     /// The look-ahead's wall-time budget \[s\] (default 1 s).
     #[serde(default)]
     pub lookahead_budget_s: Option<f64>,
+    /// The bridge's decision table (`railquake decision-table build`): it
+    /// answers each forecast at once; refused (another bridge, train or
+    /// package build), the look-ahead answers instead.
+    #[serde(default)]
+    pub decision_table: Option<PathBuf>,
+    /// The table decides by least expected cost, an exceedance costing
+    /// this many unneeded stops (default 10) …
+    #[serde(default)]
+    pub cost_ratio: Option<f64>,
+    /// … or takes the least disruptive action whose P(danger) is at most
+    /// this.
+    #[serde(default)]
+    pub max_risk: Option<f64>,
+    /// Whether a look-ahead still runs after the table has answered and
+    /// replaces its answer (default false).
+    #[serde(default)]
+    pub refine_with_lookahead: bool,
 }
+
+/// A table's cost ratio when none is given: an exceedance costs 10
+/// unneeded stops.
+pub const DEFAULT_COST_RATIO: f64 = 10.0;
 
 fn default_modes() -> usize {
     60
@@ -204,16 +243,17 @@ impl BridgeEntry {
     }
 
     /// The decision service's bridge on `pkg`, its advisories published as
-    /// model `model`, for the train `consist` with `brakes` (the actions of
-    /// its predictive advisories); the engine at the package's step and
-    /// limits, a sample beyond `full_scale_g` (default: the engine's 4 g)
-    /// refused, starting from this entry's train state.
+    /// model `model`, for the train `name` of `consist` with `brakes` (the
+    /// actions of its predictive advisories); the engine at the package's
+    /// step and limits, a sample beyond `full_scale_g` (default: the
+    /// engine's 4 g) refused, starting from this entry's train state. Its
+    /// decision table's path is relative to `base`.
     pub fn bridge<'a>(
         &self,
         model: u32,
         pkg: ModelPackage<'a>,
-        (consist, brakes): (&[&str], Option<Brakes>),
-        full_scale_g: Option<f64>,
+        (name, consist, brakes): (&str, &[&str], Option<Brakes>),
+        (full_scale_g, base): (Option<f64>, &Path),
     ) -> Result<Bridge<'a>, ConfigError> {
         let start = TrainState {
             t: 0.0,
@@ -243,10 +283,54 @@ impl BridgeEntry {
                     site: site.clone(),
                     brakes,
                     lookahead: self.lookahead()?,
+                    table: self.table(&pkg, name, base)?,
                 }),
                 None => None,
             },
         })
+    }
+
+    /// The rule its table decides by: `max_risk`, or least cost at
+    /// `cost_ratio` (default [`DEFAULT_COST_RATIO`]).
+    pub fn rule(&self) -> Result<Rule, ConfigError> {
+        let bad = |field, value, hint| ConfigError::Rule {
+            name: self.name.clone(),
+            field,
+            value,
+            hint,
+        };
+        match (self.cost_ratio, self.max_risk) {
+            (Some(_), Some(_)) => Err(ConfigError::TwoRules(self.name.clone())),
+            (_, Some(p)) if !(p > 0.0 && p <= 1.0) => Err(bad("max_risk", p, " at most 1")),
+            (_, Some(p)) => Ok(Rule::Risk(p)),
+            (Some(r), None) if !(r.is_finite() && r > 0.0) => Err(bad("cost_ratio", r, "")),
+            (r, None) => Ok(Rule::LeastCost(Costs::ratio(
+                r.unwrap_or(DEFAULT_COST_RATIO),
+            ))),
+        }
+    }
+
+    /// Its decision table, read and checked against `pkg` and the train
+    /// `train`: none when not configured, the refusal in words when the
+    /// file cannot be read or is not this bridge's (the look-ahead answers
+    /// instead; a bad rule is a configuration error).
+    fn table(
+        &self,
+        pkg: &ModelPackage<'_>,
+        train: &str,
+        base: &Path,
+    ) -> Result<Option<Result<TableSetup, String>>, ConfigError> {
+        let Some(path) = &self.decision_table else {
+            return Ok(None);
+        };
+        let rule = self.rule()?;
+        let checked = TableSetup::load(
+            &base.join(path),
+            (pkg, train),
+            rule,
+            self.refine_with_lookahead,
+        );
+        Ok(Some(checked))
     }
 
     /// Its look-ahead: the defaults with this entry's members and budget.

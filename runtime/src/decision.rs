@@ -24,7 +24,7 @@ use crate::lookahead::LookaheadConfig;
 use crate::payload::{
     AdvisoryPacket, ForecastPacket, GroundPacket, StationHealthPacket, TrainStatePacket,
 };
-use crate::predictive::{Predictive, PredictiveStats};
+use crate::predictive::{Predictive, PredictiveStats, TableSetup};
 use crate::services::{Names, Receiver, Sender, TransportError};
 use crate::stations::StationSet;
 
@@ -56,6 +56,9 @@ pub struct PredictionSetup {
     pub brakes: Option<Brakes>,
     /// How the look-ahead runs.
     pub lookahead: LookaheadConfig,
+    /// The bridge's decision table (checked against its package and
+    /// train), or why it was refused; none: the look-ahead answers.
+    pub table: Option<Result<TableSetup, String>>,
 }
 
 /// Packet timings kept in [`ServiceStats::compute_ns`] (8 MB).
@@ -146,10 +149,11 @@ impl Running<'_> {
             let (state, outlook) = p.status();
             packet.prediction = state;
             if let Some(o) = outlook {
-                packet.p_danger = o.actions.map(|a| a.p_danger);
+                packet.p_danger = o.p_danger;
                 packet.prediction_t_ns = (o.now * 1e9).round() as i64;
                 packet.prediction_members = o.members.min(usize::from(u16::MAX)) as u16;
-                packet.predicted = o.recommended as u8;
+                packet.predicted = o.action as u8;
+                packet.prediction_source = o.source as u8;
             }
         }
         out.send(packet)?;
@@ -322,9 +326,9 @@ impl Running<'_> {
         out: &Sender<AdvisoryPacket>,
         stats: &mut ServiceStats,
     ) -> Result<(), TransportError> {
-        let now = self.bridge.engine.time();
+        let train = self.bridge.engine.train_state();
         if let Some(pred) = &mut self.predictive {
-            pred.on_forecast(p.forecast(), now);
+            pred.on_forecast(p.forecast(), train);
         }
         self.publish(out, stats)
     }
@@ -468,7 +472,7 @@ fn open_streams<'a>(
         let predictive = bridge
             .prediction
             .as_ref()
-            .map(|setup| Predictive::new(setup.lookahead, setup.brakes));
+            .map(|setup| Predictive::new(setup.lookahead, setup.brakes, setup.table.clone()));
         running.push(Running {
             bridge,
             stations,
@@ -604,6 +608,8 @@ impl Running<'_> {
             a.launched += b.launched;
             a.outlooks += b.outlooks;
             a.failed += b.failed;
+            a.table_answers += b.table_answers;
+            a.table_misses += b.table_misses;
             if let Some(why) = &p.last_refusal {
                 stats.last_prediction_refusal = Some(format!("{}: {why}", self.bridge.name));
             }

@@ -142,8 +142,11 @@ pub struct AdvisoryPacket {
     pub predicted: u8,
     /// [`PREDICTION_NONE`], [`PREDICTION_CURRENT`] or [`PREDICTION_REFUSED`].
     pub prediction: u8,
+    /// Who gave the prediction in force: 0 none, 1 the decision table,
+    /// 2 a look-ahead (`predictive::Source`).
+    pub prediction_source: u8,
     /// Padding (zero).
-    pub reserved3: u32,
+    pub reserved3: [u8; 3],
 }
 
 /// No forecast in force: the advisory is the reactive one.

@@ -56,11 +56,17 @@ pub fn bridge(engine: Engine<'_>, prediction: Option<PredictionSetup>) -> Bridge
 
 /// The bundled record, scaled and resolved on the track.
 pub fn ground() -> anyhow::Result<GroundMotion> {
-    let samples = read_samples(&path(RECORD))?;
+    ground_of(RECORD, 0.3)
+}
+
+/// A record of the repository scaled to `pga_g` and resolved on the track
+/// as the bundled one is.
+pub fn ground_of(record: &str, pga_g: f64) -> anyhow::Result<GroundMotion> {
+    let samples = read_samples(&path(record))?;
     ground_motion(
         &samples,
         parse_components("h1=y,h2=x")?,
-        Some(0.3),
+        Some(pga_g),
         Some(2.0 / 3.0),
     )
 }

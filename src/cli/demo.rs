@@ -1,19 +1,30 @@
-//! `railquake demo`: the whole chain on the bundled default case, over real
-//! iceoryx2 shared memory. The decision service (one core engine for
-//! viaduct-10x32), a monitor and a replay publisher run as three parts with
-//! their own nodes; the replay sends FEMA P695 far-field record 06 (RSN 174,
-//! 1979 Imperial Valley, scaled to PGA 0.3 g; h1 lateral, h2 longitudinal,
-//! vertical 2/3 of h1), after 10 s of still ground, at twice real time in
-//! packets of ten samples, while crh380a-8 crosses at 300 km/h during the
-//! strong shaking. An early-warning forecast for the bridge's site is
-//! published on `forecast/<site>` 10 s before the record's first 40 gal
-//! (median PGA the record's, σ_ln 0.3, S arrival at that first 40 gal,
-//! duration its D5–95): the service's look-ahead turns it into a predictive
-//! advisory, and the summary gives its lead over the legacy triggers.
-//! Twice real time, not faster: the look-ahead's budget is wall time, and
-//! the outlook must come before the shaking it predicts. Service
-//! names carry a per-run id, so two demos at once do not meet, and dead
-//! nodes of a crashed run are cleaned up when a node is created.
+//! `railquake demo`: the whole chain over real iceoryx2 shared memory, on
+//! two cases. The decision service (one core engine for viaduct-10x32,
+//! with the bundled decision table), a monitor and a replay publisher run
+//! as three parts with their own nodes; the replay sends a FEMA P695
+//! far-field record (h1 lateral, h2 longitudinal, vertical 2/3 of h1), after
+//! 10 s of still ground, at four times real time in packets of ten
+//! samples, while crh380a-8 crosses. An early-warning forecast for the
+//! bridge's site is published on `forecast/<site>` 10 s before the record's
+//! first 40 gal (medians the record's own PGA, PGV and PSA at the table's
+//! period, σ_ln 0.3; S arrival at that first 40 gal; duration its D5–95):
+//! the service's decision table answers it at once with P per action and
+//! the action of least expected cost (docs/decision-tables.md). The demo
+//! then runs each action's truth offline (the record run on from the
+//! forecast with that action) and says whether the decision was right.
+//!
+//! - Case 1, the bundled case: far-field 06 (RSN 174, 1979 Imperial
+//!   Valley) at 0.3 g, the train at 300 km/h on the bridge through the
+//!   strong shaking; every action stays under every limit.
+//! - Case 2, braking needed: far-field 15 (RSN 1633, 1990 Manjil) at
+//!   0.3 g, the train approaching at 160 km/h (its head at the bridge at
+//!   the record's peak); continuing exceeds (ΣY)₂ₘ, braking averts it.
+//!
+//! Four times real time, not faster: should the table be refused, the
+//! look-ahead answers within its wall-time budget, which must end before
+//! the shaking it predicts. Service names carry a per-run id, so two demos
+//! at once do not meet, and dead nodes of a crashed run are cleaned up
+//! when a node is created.
 
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -22,17 +33,19 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use railquake_core::advisory::Level;
 use railquake_core::advisory::Reasons;
+use railquake_core::decision_table::Measure;
 use railquake_core::engine::{Engine, EngineConfig};
 use railquake_core::forecast::{Forecast, LogNormal};
-use railquake_core::package::{Limits, ModelPackage, LIMIT_COUNT};
+use railquake_core::package::{Limits, ModelPackage, LIMIT_COUNT, LIMIT_NAMES};
 use railquake_rom::package::Basis;
+use railquake_rom::vehicle::Train;
 use railquake_runtime::decision::{PredictionSetup, ServiceStats};
 use railquake_runtime::lookahead::LookaheadConfig;
 use railquake_runtime::monitor::{timeline_line, to_csv, watch};
 use railquake_runtime::payload::{
     AdvisoryPacket, ForecastPacket, TrainStatePacket, PREDICTION_CURRENT,
 };
-use railquake_runtime::predictive::level_of;
+use railquake_runtime::predictive::{level_of, Source, TableSetup};
 use railquake_runtime::replay::{replay, ReplayOptions, ReplayReport};
 use railquake_runtime::service_thread::{spawn_service, Placement, ServiceFlags, ServiceSetup};
 use railquake_runtime::services::{node, Names, Sender};
@@ -41,6 +54,45 @@ use super::bundled;
 use crate::plot::{limit_line, Band, Figure, Mark, Panel, Rule, Series, PALETTE};
 use railquake_eval::record::{record_measures, still_before};
 use railquake_eval::scenario::Scenario;
+
+/// One case of the demo.
+struct DemoCase {
+    /// What it shows.
+    title: &'static str,
+    /// Its outputs' names: `demo{suffix}.png`, `advisories{suffix}.csv`.
+    suffix: &'static str,
+    /// Its record (in the repository).
+    record: &'static str,
+    /// The record's scaled PGA \[g\].
+    pga_g: f64,
+    /// The train's speed \[km/h\].
+    speed_kmh: f64,
+    /// Whether the train's head reaches the bridge at the record's peak
+    /// (the train approaching at the warning) rather than the default
+    /// placement (on the bridge through the strong shaking).
+    approach: bool,
+}
+
+/// The demo's two cases: the bundled one, and one where braking is
+/// needed and averts the exceedance (docs/decision-tables.md).
+const CASES: [DemoCase; 2] = [
+    DemoCase {
+        title: "the bundled case: FEMA far-field 06 at 0.3 g, crh380a-8 at 300 km/h",
+        suffix: "",
+        record: bundled::RECORD,
+        pga_g: 0.3,
+        speed_kmh: 300.0,
+        approach: false,
+    },
+    DemoCase {
+        title: BRAKING_TITLE,
+        suffix: "-braking",
+        record: BRAKING_RECORD,
+        pga_g: BRAKING_PGA_G,
+        speed_kmh: 160.0,
+        approach: true,
+    },
+];
 
 /// Runs the demo; output in `out`.
 pub fn run(out: &Path) -> anyhow::Result<()> {
@@ -52,19 +104,44 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
     let (train, bytes) = bundled::model(Basis::Global { modes: 60 })?;
     let pkg =
         ModelPackage::parse(&bytes).map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
-    let record = bundled::path(bundled::RECORD);
-    let ground = still_before(bundled::ground()?, STILL_S);
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    for (k, case) in CASES.iter().enumerate() {
+        println!("\ncase {}: {}", k + 1, case.title);
+        run_case(case, (&train, pkg), out)?;
+    }
+    println!("\n{:.1} s in all", started.elapsed().as_secs_f64());
+    Ok(())
+}
+
+/// One case over iceoryx2: the service, with the bundled decision table,
+/// the monitor and the replay; then the summary, the table's answer and
+/// each action's truth, the figure and the advisories.
+fn run_case(
+    case: &DemoCase,
+    (train, pkg): (&Train, ModelPackage<'_>),
+    out: &Path,
+) -> anyhow::Result<()> {
+    let ground = still_before(bundled::ground_of(case.record, case.pga_g)?, STILL_S);
+    let entry = case
+        .approach
+        .then(|| format!("{}", railquake_eval::record::horizontal_peak(&ground).1));
     let sc = Scenario::new(
         &ground,
         (pkg.track_length(), train.length()),
-        300.0 / 3.6,
-        None,
+        case.speed_kmh / 3.6,
+        entry.as_deref(),
         None,
         Vec::new(),
     )?;
     let cfg = EngineConfig::for_package(&pkg);
-    let mut forecast = demo_forecast(&ground, cfg.pga_trigger)?;
-    let table = table_answer(&pkg, &train.spec.name, (&ground, &mut forecast), &sc);
+    let table = TableSetup::load(
+        &bundled::path(bundled::DECISION_TABLE),
+        (&pkg, &train.spec.name),
+        railquake_eval::decision_table::least_cost(COST_RATIO),
+        false,
+    );
+    let measure = table.as_ref().ok().map(|t| t.table.measure());
+    let forecast = demo_forecast(&ground, cfg.pga_trigger, measure)?;
     let consist = train.consist();
     let engine = Engine::new(pkg, &consist, cfg, sc.start()).map_err(|e| anyhow::anyhow!("{e}"))?;
     let run_id = format!(
@@ -76,14 +153,12 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
     );
     let names = Names::for_run(&run_id);
     println!(
-        "record {} (PGA 0.3 g), train head reaches the bridge at t = {:.2} s; services under railquake/{run_id}/",
-        record.file_name().map_or_else(String::new, |f| f.to_string_lossy().into_owned()),
+        "record {} (PGA {} g), train head reaches the bridge at t = {:.2} s; services under railquake/{run_id}/",
+        Path::new(case.record).file_name().map_or_else(String::new, |f| f.to_string_lossy().into_owned()),
+        case.pga_g,
         sc.entry
     );
-    println!(
-        "forecast for the site published at t = {:.2} s: PGA {:.2} m/s2 (sigma_ln {}), S waves at t = {:.2} s, {:.1} s of strong motion",
-        forecast.issued, forecast.pga.median, forecast.pga.sigma_ln, forecast.s_arrival, forecast.duration
-    );
+    print_forecast(&forecast);
     println!("advisory timeline (each change of level, health, legacy trigger or fault):");
     let setup = ServiceSetup {
         node: "railquake-demo-service".into(),
@@ -97,15 +172,16 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
                     budget: Some(Duration::from_secs_f64(BUDGET_S)),
                     ..LookaheadConfig::default()
                 },
+                table: Some(table.clone()),
             }),
         )],
         deadline: Duration::from_millis(500),
         placement: Placement::default(),
     };
     let (packets, stats, sent) = run_parts(setup, &names, &sc, &forecast)?;
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    std::fs::write(out.join("advisories.csv"), to_csv(&packets))
-        .with_context(|| format!("cannot write {}", out.join("advisories.csv").display()))?;
+    let csv = out.join(format!("advisories{}.csv", case.suffix));
+    std::fs::write(&csv, to_csv(&packets))
+        .with_context(|| format!("cannot write {}", csv.display()))?;
     let [legacy_pga, legacy_si] = legacy_times(&packets, &cfg);
     let marks = Marks {
         forecast: forecast.issued,
@@ -113,35 +189,113 @@ pub fn run(out: &Path) -> anyhow::Result<()> {
         entry: sc.entry,
         exit: sc.entry + (pkg.track_length() + train.length()) / sc.speed,
     };
-    plot(
-        &packets,
-        &sc.feed,
-        &pkg.limits(),
-        &marks,
-        &out.join("demo.png"),
-    )?;
+    let png = out.join(format!("demo{}.png", case.suffix));
+    plot(&packets, &sc.feed, &pkg.limits(), &marks, &png)?;
     summary(&packets, &cfg);
+    println!("  (the demo's train runs on whatever is advised: the peaks above are continuing's)");
     match &table {
-        Ok(line) => println!("  {line}"),
-        Err(e) => println!("  decision table: none ({e:#})"),
+        Ok(_) => table_summary(&packets),
+        Err(why) => println!("  decision table: refused ({why}); the look-ahead answers"),
     }
+    let truth = Engine::new(pkg, &consist, cfg, sc.start())
+        .map_err(|e| anyhow::anyhow!("{e}"))
+        .and_then(|e| {
+            railquake_eval::predict::action_truths(
+                e,
+                &sc,
+                forecast.issued,
+                &train.brakes.context("the train has no brakes")?,
+            )
+        });
+    print_truths(&truth?.1, &cfg.limits, forecast.issued);
     predictive_summary(&packets, &forecast, &cfg);
     print_counts(&stats, &sent);
-    println!(
-        "wrote {}/advisories.csv and {}/demo.png; {:.1} s in all",
-        out.display(),
-        out.display(),
-        started.elapsed().as_secs_f64()
-    );
+    println!("wrote {} and {}", csv.display(), png.display());
     Ok(())
+}
+
+/// The forecast's intensity measures, as published.
+fn print_forecast(f: &Forecast) {
+    let psa: String = f
+        .psa
+        .iter()
+        .flatten()
+        .map(|(t, p)| format!(", PSA({t} s) {:.2} m/s2", p.median))
+        .collect();
+    println!(
+        "forecast for the site published at t = {:.2} s: PGA {:.2} m/s2, PGV {:.3} m/s{psa} (each sigma_ln {}), S waves at t = {:.2} s, {:.1} s of strong motion",
+        f.issued, f.pga.median, f.pgv.median, f.pga.sigma_ln, f.s_arrival, f.duration
+    );
+}
+
+/// The decision table's answer as the service published it: P per action
+/// and the action of least expected cost.
+fn table_summary(packets: &[AdvisoryPacket]) {
+    let Some(p) = packets
+        .iter()
+        .find(|p| p.prediction_source == Source::Table as u8)
+    else {
+        println!("  decision table: no answer was published");
+        return;
+    };
+    let action = railquake_runtime::lookahead::ACTIONS[usize::from(p.predicted.min(3))];
+    let cost = |k: usize| {
+        let c = railquake_core::decision_table::Costs::ratio(COST_RATIO);
+        [0.0, c.caution, c.stop, c.stop][k] + c.exceedance * p.p_danger[k]
+    };
+    println!(
+        "  decision table at the forecast (published at t = {:.2} s): P(exceedance) continue {:.2}, caution {:.2}, service {:.2}, emergency {:.2}; expected cost (an exceedance = {COST_RATIO} stops, a caution 1/4) {:.2}, {:.2}, {:.2}, {:.2} → {}",
+        p.time(),
+        p.p_danger[0],
+        p.p_danger[1],
+        p.p_danger[2],
+        p.p_danger[3],
+        cost(0),
+        cost(1),
+        cost(2),
+        cost(3),
+        railquake_eval::predict::action_name(action)
+    );
+}
+
+/// Each action's truth: the record run on from the forecast's issue with
+/// that action commanded then (offline, the same engine).
+fn print_truths(peaks: &[[f64; LIMIT_COUNT]; 4], limits: &Limits, t_d: f64) {
+    let all = limits.all_values();
+    let words: Vec<String> = peaks
+        .iter()
+        .zip(railquake_runtime::lookahead::ACTIONS)
+        .map(|(p, a)| {
+            let (i, ratio) = limits
+                .safety_indices()
+                .iter()
+                .map(|&i| (i, p[i] / all[i]))
+                .fold((0, 0.0), |best, x| if x.1 > best.1 { x } else { best });
+            format!(
+                "{} {} ({} at {:.2} of its limit)",
+                railquake_eval::predict::action_name(a),
+                if limits.exceeded_by(p) {
+                    "EXCEEDS"
+                } else {
+                    "safe"
+                },
+                LIMIT_NAMES[i],
+                ratio
+            )
+        })
+        .collect();
+    println!(
+        "  in truth (the record run on with each action from t = {t_d:.2} s): {}",
+        words.join("; ")
+    );
 }
 
 /// The look-ahead's and the transport's counts.
 fn print_counts(stats: &ServiceStats, sent: &ReplayReport) {
     let p = &stats.prediction;
     println!(
-        "look-ahead: {} forecast(s), {} refused; {} look-aheads, {} outlooks, {} failed",
-        p.forecasts, p.refused_forecasts, p.launched, p.outlooks, p.failed
+        "prediction: {} forecast(s), {} refused; decision table: {} answered, {} could not; {} look-aheads, {} outlooks, {} failed",
+        p.forecasts, p.refused_forecasts, p.table_answers, p.table_misses, p.launched, p.outlooks, p.failed
     );
     if let Some(why) = &stats.last_prediction_refusal {
         println!("  last refusal: {why}");
@@ -267,21 +421,33 @@ const STILL_S: f64 = 10.0;
 /// Warning lead of the demo's forecast before the first 40 gal \[s\].
 const LEAD_S: f64 = 10.0;
 /// Record seconds per wall second.
-const SPEEDUP: f64 = 2.0;
-/// The look-ahead's wall-time budget \[s\]: with the whole train on the
-/// bridge a member costs about a second of one core (docs/performance.md), so the default 1 s allows too few; 4 s at
-/// twice real time is 8 s of record, within the forecast's 10 s lead.
-const BUDGET_S: f64 = 4.0;
+const SPEEDUP: f64 = 4.0;
+/// The second case's record, PGA and title: a case where continuing
+/// exceeds a limit and braking at the forecast averts it (found in
+/// `decision-table build` at 160 km/h, approach, L 10 s, 0.3 g).
+const BRAKING_RECORD: &str = "data/ground-motions/fema-p695/farfield-15-RSN1633.csv";
+const BRAKING_PGA_G: f64 = 0.3;
+const BRAKING_TITLE: &str =
+    "braking needed: FEMA far-field 15 (1990 Manjil) at 0.3 g, crh380a-8 approaching at 160 km/h";
+/// The look-ahead's wall-time budget \[s\], should the table be refused:
+/// with the whole train on the bridge a member costs about a second of one
+/// core (docs/performance.md), so the default 1 s allows too few; 2 s at
+/// four times real time is 8 s of record, within the forecast's 10 s lead.
+const BUDGET_S: f64 = 2.0;
+/// The table's cost ratio: an exceedance costs this many unneeded stops.
+const COST_RATIO: f64 = 10.0;
 /// The bridge's forecast site.
 const SITE: &str = "viaduct-10x32-site";
 
 /// The forecast an early-warning network could have issued for the record:
-/// `LEAD_S` before its first 40 gal, the record's own PGA and PGV as
-/// medians with σ_ln 0.3, the S arrival at that first 40 gal and the
-/// record's D5–95 as the duration.
+/// `LEAD_S` before its first 40 gal, the record's own PGA, PGV and (for a
+/// table on a PSA) lateral PSA at the table's period as medians with σ_ln
+/// 0.3, the S arrival at that first 40 gal and the record's D5–95 as the
+/// duration.
 fn demo_forecast(
     ground: &railquake_eval::record::GroundMotion,
     trigger: f64,
+    measure: Option<Measure>,
 ) -> anyhow::Result<Forecast> {
     let (pga, _) = railquake_eval::record::horizontal_peak(ground);
     let (_, pgv, d595) = record_measures(ground)?;
@@ -293,91 +459,46 @@ fn demo_forecast(
         .map(|(t, _)| *t)
         .context("the demo record never reaches 40 gal")?;
     let issued = (t40 - LEAD_S).max(0.0);
+    let sigma = |median| LogNormal {
+        median,
+        sigma_ln: 0.3,
+    };
+    let mut psa = [None; 4];
+    if let Some(Measure::Psa(t)) = measure {
+        psa[0] = Some((t, sigma(railquake_eval::record::lateral_psa(ground, t)?)));
+    }
     Ok(Forecast {
         issued,
         origin_time: issued - 5.0,
         s_arrival: t40,
-        pga: LogNormal {
-            median: pga,
-            sigma_ln: 0.3,
-        },
-        pgv: LogNormal {
-            median: pgv,
-            sigma_ln: 0.3,
-        },
-        psa: [None; 4],
+        pga: sigma(pga),
+        pgv: sigma(pgv),
+        psa,
         duration: d595,
     })
-}
-
-/// The bundled case's decision table at the forecast: the forecast gets
-/// the table's measure (the record's own, σ_ln 0.3), and the table gives
-/// each action's P and the least-cost action at a cost ratio of 1:10 for
-/// the train where it will be at the S arrival. The line says it.
-fn table_answer(
-    pkg: &ModelPackage<'_>,
-    train: &str,
-    (ground, forecast): (&railquake_eval::record::GroundMotion, &mut Forecast),
-    sc: &Scenario,
-) -> anyhow::Result<String> {
-    use railquake_core::decision_table::{Measure, TrainAtArrival};
-    let path = bundled::path(bundled::DECISION_TABLE);
-    let table = railquake_runtime::decision_table_file::read(&path)?;
-    table.check_for(pkg, train)?;
-    let (name, im) = match table.measure() {
-        Measure::Pga => ("PGA".to_string(), forecast.pga),
-        Measure::Psa(t) => {
-            let im = LogNormal {
-                median: railquake_eval::record::lateral_psa(ground, t)?,
-                sigma_ln: 0.3,
-            };
-            forecast.psa[0] = Some((t, im));
-            (format!("PSA({t} s)"), im)
-        }
-    };
-    let at = TrainAtArrival {
-        speed: sc.speed,
-        position: sc.start().s_head + sc.speed * forecast.s_arrival,
-        lead: forecast.s_arrival - forecast.issued,
-    };
-    let d = table.decide(at, im, railquake_eval::decision_table::least_cost(10.0))?;
-    Ok(format!(
-        "decision table at the forecast ({name} {:.2} m/s2, σ_ln {}; head at {:.0} m at the S arrival, lead {:.1} s): P(exceedance) continue {:.2}, caution {:.2}, service {:.2}, emergency {:.2} → {} (least expected cost, an exceedance costing 10 stops)",
-        im.median,
-        im.sigma_ln,
-        at.position,
-        at.lead,
-        d.p_danger[0],
-        d.p_danger[1],
-        d.p_danger[2],
-        d.p_danger[3],
-        railquake_eval::predict::action_name(d.action)
-    ))
 }
 
 /// When the predictive advisory first stopped the train, and its lead
 /// over the reactive advisory and the legacy triggers.
 fn predictive_summary(packets: &[AdvisoryPacket], f: &Forecast, cfg: &EngineConfig) {
     let at = |t: Option<f64>| t.map_or_else(|| "never".to_string(), |t| format!("t = {t:.2} s"));
-    let first_outlook = packets
-        .iter()
-        .find(|p| p.prediction == PREDICTION_CURRENT && p.prediction_members > 0);
-    let Some(o) = first_outlook else {
-        println!("  predictive: no outlook was published");
-        return;
-    };
-    let action = railquake_runtime::lookahead::ACTIONS[usize::from(o.predicted.min(3))];
-    println!(
-        "  predictive: first outlook at {} ({} members, forked at t = {:.2} s): recommends {} (P(exceedance) continue {:.2}, caution {:.2}, service {:.2}, emergency {:.2})",
-        at(Some(o.time())),
-        o.prediction_members,
-        o.prediction_t_ns as f64 * 1e-9,
-        level_of(action).name(),
-        o.p_danger[0],
-        o.p_danger[1],
-        o.p_danger[2],
-        o.p_danger[3]
-    );
+    let first_outlook = packets.iter().find(|p| {
+        p.prediction == PREDICTION_CURRENT && p.prediction_source == Source::LookAhead as u8
+    });
+    if let Some(o) = first_outlook {
+        let action = railquake_runtime::lookahead::ACTIONS[usize::from(o.predicted.min(3))];
+        println!(
+            "  look-ahead: first outlook at {} ({} members, forked at t = {:.2} s): recommends {} (P(exceedance) continue {:.2}, caution {:.2}, service {:.2}, emergency {:.2})",
+            at(Some(o.time())),
+            o.prediction_members,
+            o.prediction_t_ns as f64 * 1e-9,
+            level_of(action).name(),
+            o.p_danger[0],
+            o.p_danger[1],
+            o.p_danger[2],
+            o.p_danger[3]
+        );
+    }
     let stop = |pred: &dyn Fn(&AdvisoryPacket) -> bool| {
         packets
             .iter()
@@ -617,9 +738,9 @@ fn plot(
                 Mark::Line,
             ),
             Series::new(
-                "look-ahead's action",
+                "predicted action (decision table or look-ahead)",
                 level(&|p| {
-                    (p.prediction == PREDICTION_CURRENT && p.prediction_members > 0)
+                    (p.prediction == PREDICTION_CURRENT && p.prediction_source != 0)
                         .then_some(f64::from(p.predicted))
                 }),
                 PALETTE[2],

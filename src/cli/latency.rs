@@ -299,6 +299,9 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
                 site: SITE.into(),
                 brakes: train.brakes,
                 lookahead: LookaheadConfig::default(),
+                // The look-ahead's load on the reactive path is what
+                // `--lookahead` measures: no table answers first.
+                table: None,
             }),
         )],
         deadline: Duration::from_secs(2),

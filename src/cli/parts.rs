@@ -128,8 +128,12 @@ pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
         let pkg = ModelPackage::parse(&packages[k])
             .map_err(|e| anyhow::anyhow!("bridge {}: {e}", b.name))?;
         let consist = trains[k].consist();
-        let train = (consist.as_slice(), trains[k].brakes);
-        bridges.push(b.bridge(k as u32 + 1, pkg, train, cfg.full_scale_g)?);
+        let train = (
+            trains[k].spec.name.as_str(),
+            consist.as_slice(),
+            trains[k].brakes,
+        );
+        bridges.push(b.bridge(k as u32 + 1, pkg, train, (cfg.full_scale_g, &base))?);
     }
     let flags = ServiceFlags::default();
     let setup = ServiceSetup {
@@ -174,8 +178,8 @@ pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
     let p = &stats.prediction;
     if p.forecasts > 0 {
         eprintln!(
-            "forecasts: {} received, {} refused; look-aheads: {} started, {} outlooks, {} failed",
-            p.forecasts, p.refused_forecasts, p.launched, p.outlooks, p.failed
+            "forecasts: {} received, {} refused; decision table: {} answered, {} could not; look-aheads: {} started, {} outlooks, {} failed",
+            p.forecasts, p.refused_forecasts, p.table_answers, p.table_misses, p.launched, p.outlooks, p.failed
         );
     }
     if let Some(why) = &stats.last_prediction_refusal {
