@@ -1097,6 +1097,7 @@ fn decision_table_build_writes_a_table_the_runtime_reads() {
         "h1",
         "--leads",
         "5",
+        "--published",
         "--out",
         &out.display().to_string(),
     ]);
@@ -1112,6 +1113,91 @@ fn decision_table_build_writes_a_table_the_runtime_reads() {
         "{e}"
     );
     assert!(out.join("reliability.png").exists());
+    // The closed loop: every decider scored on the same cases and dangers;
+    // the 40 gal decider acts at the first 40 gal of the continuing run (a
+    // second path to the same time: lead 0) on every case.
+    for row in e["published"].as_array().unwrap() {
+        let deciders = row["deciders"].as_array().unwrap();
+        assert_eq!(deciders.len(), 5, "{row}");
+        let cases = deciders[0]["cases"].as_u64().unwrap();
+        let dangers = deciders[0]["dangers"].as_u64().unwrap();
+        assert!(cases > 0, "{row}");
+        for d in deciders {
+            assert_eq!(d["cases"].as_u64(), Some(cases), "{d}");
+            assert_eq!(d["dangers"].as_u64(), Some(dangers), "{d}");
+            let averted = d["averted"].as_u64().unwrap();
+            assert_eq!(d["not_averted"].as_u64(), Some(dangers - averted), "{d}");
+            assert_eq!(d["expected_cost"].as_array().unwrap().len(), 2, "{d}");
+        }
+        let legacy = &deciders[3];
+        assert_eq!(legacy["decider"], "40 gal");
+        assert_eq!(legacy["stops"].as_u64(), Some(cases), "{legacy}");
+        assert_eq!(
+            legacy["median_lead_over_40gal_s"].as_f64(),
+            Some(0.0),
+            "{legacy}"
+        );
+    }
+    // Two shards of the truths, fitted together, are the whole run's.
+    let mut dirs = Vec::new();
+    for k in ["1/2", "2/2"] {
+        let dir = tempdir(&format!("decision-table-shard-{}", &k[..1]));
+        let o = railquake(&[
+            "decision-table",
+            "build",
+            "--bridge",
+            &bridge.display().to_string(),
+            "--train",
+            &train.display().to_string(),
+            "--records",
+            &rec_a,
+            &rec_b,
+            "--speeds",
+            "300",
+            "--pga",
+            "0.3",
+            "--across",
+            "h1",
+            "--leads",
+            "5",
+            "--shard",
+            k,
+            "--out",
+            &dir.display().to_string(),
+        ]);
+        assert_ok(&o);
+        dirs.push(dir.display().to_string());
+    }
+    let merged = tempdir("decision-table-merged");
+    let o = railquake(&[
+        "decision-table",
+        "build",
+        "--bridge",
+        &bridge.display().to_string(),
+        "--train",
+        &train.display().to_string(),
+        "--records",
+        &rec_a,
+        &rec_b,
+        "--speeds",
+        "300",
+        "--pga",
+        "0.3",
+        "--across",
+        "h1",
+        "--leads",
+        "5",
+        "--cases",
+        &dirs[0],
+        &dirs[1],
+        "--out",
+        &merged.display().to_string(),
+    ]);
+    assert_ok(&o);
+    assert_eq!(
+        std::fs::read_to_string(merged.join("cases.csv")).unwrap(),
+        std::fs::read_to_string(out.join("cases.csv")).unwrap()
+    );
     // The bundled package is the one the table was built on; another
     // train's name is refused.
     let text = std::fs::read_to_string(&bridge).unwrap();

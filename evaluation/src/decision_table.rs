@@ -162,6 +162,14 @@ fn normal_quantile(p: f64) -> f64 {
     0.5 * (lo + hi)
 }
 
+/// Golden-section steps at most: 0.618^1600 shrinks any finite range of
+/// doubles below 1e-10.
+const GOLDEN_STEPS: usize = 1600;
+
+/// The pooled β a bin's fit may fall back on: a pooled fit's β outside
+/// these is not a spread of the data but a flat likelihood.
+const POOLED_BETA: (f64, f64) = (0.05, 3.0);
+
 /// θ by maximum likelihood with β fixed (the log-likelihood is concave in
 /// ln θ), by golden-section search over the measures' range ± 6β.
 fn fit_median(points: &[(f64, f64)], beta: f64) -> f64 {
@@ -182,7 +190,13 @@ fn fit_median(points: &[(f64, f64)], beta: f64) -> f64 {
     let (mut a, mut b) = (lo_x - 6.0 * beta, hi_x + 6.0 * beta);
     let r = 0.5 * (5f64.sqrt() - 1.0);
     let (mut c, mut d) = (b - r * (b - a), a + r * (b - a));
-    while b - a > 1e-10 {
+    // To 1e-10 in ln θ, or as close as the doubles allow (a wide range's
+    // ends may be farther apart than 1e-10 in their last bit):
+    // r^GOLDEN_STEPS of any finite range is below that.
+    for _ in 0..GOLDEN_STEPS {
+        if b - a <= 1e-10 {
+            break;
+        }
         if ll(c) > ll(d) {
             b = d;
         } else {
@@ -259,7 +273,10 @@ pub fn fit_table(cases: &[TableCase], m: usize) -> Fitted {
             .iter()
             .map(|c| (c.measures[m], f64::from(u8::from(c.danger[a])), 1.0))
             .collect();
-        fragility::fit(&pts).ok().map(|f| f.beta)
+        fragility::fit(&pts)
+            .ok()
+            .map(|f| f.beta)
+            .filter(|b| (POOLED_BETA.0..=POOLED_BETA.1).contains(b))
     });
     let fallback_beta = |a: usize| pooled[a].or(pooled[0]).unwrap_or(0.5);
     let mut out = Fitted {
@@ -752,6 +769,19 @@ mod tests {
     /// With β fixed, the ML median of a sample symmetric in ln x is its
     /// centre: outcomes 0, 0, 1, 1 at 1, 2, 4, 8 (separated) give √8, the
     /// likelihood being symmetric about ln √8.
+    /// Regression: a flat pooled fit gave a huge β, whose search range's
+    /// ends are farther apart than 1e-10 in their last bit, and the
+    /// golden-section search never ended. It ends now, and (the sample
+    /// being symmetric about ln √8, so is the likelihood) near the centre:
+    /// at β = 1e6 the log-likelihood changes by (Δ ln θ/β)² ≈ its own
+    /// rounding (1e-15) only at |Δ ln θ| ≈ 0.03, hence 0.1.
+    #[test]
+    fn a_huge_beta_does_not_hang_the_median_search() {
+        let pts = [(1.0, 0.0), (2.0, 0.0), (4.0, 1.0), (8.0, 1.0)];
+        let m = fit_median(&pts, 1e6);
+        assert!((m / 8f64.sqrt()).ln().abs() < 0.1, "{m}");
+    }
+
     #[test]
     fn the_fixed_beta_median_of_a_symmetric_sample_is_its_centre() {
         let pts = [(1.0, 0.0), (2.0, 0.0), (4.0, 1.0), (8.0, 1.0)];

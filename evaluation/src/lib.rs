@@ -16,6 +16,8 @@
 //! - [`pool`]: the threads a matrix's cases run on;
 //! - [`predict`]: the predictive advisory against the reactive one and the
 //!   legacy triggers, per lead and σ;
+//! - [`published`]: what the service publishes, in closed loop: each
+//!   decider's braking applied in the engine, its own braked truth.
 //! - [`rows`]: a campaign's case rows and their CSV;
 //! - [`fragility`]: lognormal fragility curves fitted by maximum likelihood;
 //! - [`shard`]: a campaign split into shards and merged back;
@@ -34,6 +36,7 @@ pub mod fragility;
 pub mod plan;
 pub mod pool;
 pub mod predict;
+pub mod published;
 pub mod record;
 pub mod rows;
 pub mod scenario;

@@ -206,23 +206,26 @@ pub struct Shared<'p> {
 }
 
 impl Shared<'_> {
-    fn engine(&self, sc: &Scenario) -> anyhow::Result<Engine<'_>> {
+    /// A fresh engine at the scenario's start.
+    pub fn engine(&self, sc: &Scenario) -> anyhow::Result<Engine<'_>> {
         Engine::new(self.pkg, self.consist, self.cfg, sc.start())
             .map_err(|e| anyhow::anyhow!("{e}"))
     }
 
-    /// Runs one case: continuing, then every lead's truth and forecasts.
-    pub fn run_case(
+    /// A case's ground motion (after still ground for the longest lead,
+    /// plus 1 s) and its scenario: the train on the bridge through the
+    /// strong shaking, or its head reaching the bridge at the record's
+    /// peak.
+    pub fn scenario(
         &self,
         c: &Case,
-        (name, samples): &(String, Vec<Sample>),
-    ) -> anyhow::Result<CaseResult> {
-        let p = self.predict;
+        samples: &[Sample],
+    ) -> anyhow::Result<(crate::record::GroundMotion, Scenario)> {
         let ground = still_before(
             case_ground(samples, c.base.across, c.base.pga_g, self.vertical_ratio)?,
-            p.leads.iter().fold(0.0f64, |m, l| m.max(*l)) + 1.0,
+            self.predict.leads.iter().fold(0.0f64, |m, l| m.max(*l)) + 1.0,
         );
-        let (pga, t_peak) = horizontal_peak(&ground);
+        let (_, t_peak) = horizontal_peak(&ground);
         let entry = match c.position {
             Position::On => None,
             Position::Approach => Some(format!("{t_peak}")),
@@ -235,6 +238,18 @@ impl Shared<'_> {
             None,
             Vec::new(),
         )?;
+        Ok((ground, sc))
+    }
+
+    /// Runs one case: continuing, then every lead's truth and forecasts.
+    pub fn run_case(
+        &self,
+        c: &Case,
+        (name, samples): &(String, Vec<Sample>),
+    ) -> anyhow::Result<CaseResult> {
+        let p = self.predict;
+        let (ground, sc) = self.scenario(c, samples)?;
+        let (pga, _) = horizontal_peak(&ground);
         let (psa1, pgv, d595) = record_measures(&ground)?;
         let limits = self.cfg.limits;
         let mut plain = self.engine(&sc)?;

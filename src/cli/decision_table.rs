@@ -12,6 +12,7 @@ use railquake_core::engine::EngineConfig;
 use railquake_eval::campaign::{load_records, matrix, orientations};
 use railquake_eval::decision_table::{self as table, fit_table, measures, table_cases, TableCase};
 use railquake_eval::predict::{self, Options, Position, Shared};
+use railquake_eval::shard;
 use serde_json::{json, Value};
 
 use super::matrix::{run_parallel, MatrixArgs};
@@ -46,13 +47,26 @@ pub struct BuildArgs {
     /// are scored at.
     #[arg(long, value_delimiter = ',', default_value = "10,100")]
     pub cost_ratios: Vec<f64>,
-    /// Fit and evaluate the truths of an earlier run's cases.csv instead of
-    /// running the campaign (the same model options must be given).
+    /// Fit and evaluate the truths of earlier runs instead of running the
+    /// campaign (the same model options must be given): cases.csv files,
+    /// shard directories, or a directory of `--shard auto` shards, merged.
+    #[arg(long, num_args = 1..)]
+    pub cases: Vec<PathBuf>,
+    /// Run only shard i of n (1-based) of the truths, or `auto` (a Slurm
+    /// job array's or a Kubernetes Indexed Job's index, into
+    /// `OUT/shard-NNNN-of-NNNN`): writes its cases.csv alone, for a later
+    /// `--cases` to fit on.
     #[arg(long)]
-    pub cases: Option<PathBuf>,
+    pub shard: Option<String>,
     /// Seed of the forecast errors.
     #[arg(long, default_value_t = 1)]
     pub forecast_seed: u64,
+    /// Also evaluate what the service publishes, in closed loop: each
+    /// decider's braking applied in the engine (published, table only,
+    /// reactive, 40 gal, SI), the table cross-validated by record and
+    /// deciding at the first cost ratio.
+    #[arg(long)]
+    pub published: bool,
     /// Output directory: table.json, evaluation.json, cases.csv,
     /// reliability.png.
     #[arg(long, default_value = "out/decision-table")]
@@ -101,12 +115,17 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
         )
     })?;
     let pkg = model.package()?;
-    let tc = match &args.cases {
-        Some(path) => table::read_cases_csv(
-            &std::fs::read_to_string(path)
-                .with_context(|| format!("cannot read {}", path.display()))?,
-        )?,
-        None => run_cases(args, &options, (&records, &model, brakes))?,
+    anyhow::ensure!(
+        args.shard.is_none() || (args.cases.is_empty() && !args.published),
+        "--shard runs a shard of the truths alone: give --cases and --published to the run that fits them"
+    );
+    if let Some(text) = &args.shard {
+        return run_shard(args, text, &options, (&records, &model, brakes));
+    }
+    let tc = if args.cases.is_empty() {
+        run_cases(args, &options, (&records, &model, brakes), None)?
+    } else {
+        read_cases(&args.cases)?
     };
     anyhow::ensure!(!tc.is_empty(), "no case reached 40 gal: nothing to fit");
     let (evaluation, best) =
@@ -131,6 +150,13 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
     };
     write("table.json", text)?;
     let mut evaluation = evaluation;
+    if args.published {
+        let limits = EngineConfig::for_package(&pkg).limits;
+        let closed = run_published(args, &options, (&records, &model, brakes), (&tc, best))?;
+        let summary = railquake_eval::published::summarise(&closed, &limits, &args.cost_ratios);
+        print_published(&summary);
+        evaluation["published"] = summary;
+    }
     evaluation["wall_time_s"] = json!(started.elapsed().as_secs_f64());
     evaluation["table_cases"] = json!(tc.len());
     write(
@@ -149,23 +175,99 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The campaign's cases run to their truths at every lead and action.
+/// One shard of the truths (`--shard`): its cases.csv and a meta.json
+/// in its directory, which replaces an earlier run's whole.
+fn run_shard(
+    args: &BuildArgs,
+    text: &str,
+    options: &Options,
+    inputs: Inputs<'_>,
+) -> anyhow::Result<()> {
+    let s = shard::parse(text, |k| std::env::var(k).ok())?;
+    let out = if text.trim() == "auto" {
+        s.dir(&args.out)
+    } else {
+        args.out.clone()
+    };
+    shard::replaceable(&out)?;
+    let tc = run_cases(args, options, inputs, Some(s))?;
+    let partial = shard::partial_dir(&out);
+    std::fs::create_dir_all(&partial)
+        .with_context(|| format!("cannot create {}", partial.display()))?;
+    std::fs::write(partial.join("cases.csv"), table::cases_csv(&tc))?;
+    let meta = json!({"command": "decision-table build", "shard": [s.index + 1, s.count], "table_cases": tc.len()});
+    std::fs::write(
+        partial.join("meta.json"),
+        serde_json::to_string_pretty(&meta)?,
+    )?;
+    shard::replace_dir(&partial, &out)?;
+    println!(
+        "shard {}/{}: {} table cases; wrote {}/cases.csv (fit them with --cases)",
+        s.index + 1,
+        s.count,
+        tc.len(),
+        out.display()
+    );
+    Ok(())
+}
+
+/// The table cases of `paths` (cases.csv files, shard directories, or
+/// directories of shards), merged in case order; a case and lead given
+/// twice is refused.
+fn read_cases(paths: &[PathBuf]) -> anyhow::Result<Vec<TableCase>> {
+    let (files, dirs): (Vec<PathBuf>, Vec<PathBuf>) =
+        paths.iter().cloned().partition(|p| p.is_file());
+    let mut all = files;
+    all.extend(
+        shard::shard_dirs(&dirs)?
+            .into_iter()
+            .map(|d| d.join("cases.csv")),
+    );
+    let mut tc = Vec::new();
+    for path in &all {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        tc.extend(table::read_cases_csv(&text).with_context(|| format!("in {}", path.display()))?);
+    }
+    tc.sort_by(|a: &TableCase, b| a.case.cmp(&b.case).then(a.lead_s.total_cmp(&b.lead_s)));
+    if let Some(w) = tc
+        .windows(2)
+        .find(|w| w[0].case == w[1].case && w[0].lead_s == w[1].lead_s)
+    {
+        anyhow::bail!(
+            "case {} at lead {} s is given twice (the same shard twice?)",
+            w[0].case,
+            w[0].lead_s
+        );
+    }
+    Ok(tc)
+}
+
+/// The records, the model and the train's brakes.
+type Inputs<'a> = (
+    &'a [(String, Vec<railquake_core::records::Sample>)],
+    &'a super::matrix::ReducedModel,
+    railquake_core::engine::Brakes,
+);
+
+/// The campaign's cases (those of `shard`, when given) run to their
+/// truths at every lead and action.
 fn run_cases(
     args: &BuildArgs,
     options: &Options,
-    (records, model, brakes): (
-        &[(String, Vec<railquake_core::records::Sample>)],
-        &super::matrix::ReducedModel,
-        railquake_core::engine::Brakes,
-    ),
+    (records, model, brakes): Inputs<'_>,
+    shard: Option<shard::Shard>,
 ) -> anyhow::Result<Vec<TableCase>> {
     let m = &args.matrix;
     let pkg = model.package()?;
     let consist = model.train.consist();
-    let cases = predict::cases(
+    let mut cases = predict::cases(
         matrix(records, orientations(&args.across)?, &m.speeds, &m.pga),
         &options.positions,
     );
+    if let Some(s) = shard {
+        cases.retain(|c| s.takes(c.index));
+    }
     eprintln!(
         "{} cases × {} leads × 4 actions",
         cases.len(),
@@ -194,6 +296,147 @@ fn run_cases(
     };
     let tc = table_cases(&done, record_of);
     Ok(tc)
+}
+
+/// Every case in closed loop (`--published`), each on the table fitted
+/// without its record.
+fn run_published(
+    args: &BuildArgs,
+    options: &Options,
+    (records, model, brakes): Inputs<'_>,
+    (tc, m): (&[TableCase], usize),
+) -> anyhow::Result<Vec<railquake_eval::published::PublishedCase>> {
+    use railquake_runtime::predictive::TableSetup;
+    let mx = &args.matrix;
+    let pkg = model.package()?;
+    let consist = model.train.consist();
+    let identity = TableIdentity::new(
+        pkg.provenance().bridge,
+        &model.train.spec.name,
+        package_crc(&pkg),
+    )
+    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let rule = table::least_cost(args.cost_ratios[0]);
+    let mut tables = Vec::new();
+    for r in 0..records.len() {
+        let others: Vec<TableCase> = tc.iter().filter(|c| c.record != r).cloned().collect();
+        tables.push(if others.is_empty() {
+            None
+        } else {
+            let text = table::table_json(&identity, measures()[m], &fit_table(&others, m));
+            let table = railquake_runtime::decision_table_file::parse(
+                &text.to_string(),
+                "a held-out table",
+            )
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+            Some(TableSetup {
+                table,
+                rule,
+                refine: false,
+            })
+        });
+    }
+    let cases = predict::cases(
+        matrix(records, orientations(&args.across)?, &mx.speeds, &mx.pga),
+        &options.positions,
+    );
+    eprintln!(
+        "closed loop: {} cases, 3 fixed deciders and 2 × {} leads × {} σ each",
+        cases.len(),
+        options.leads.len(),
+        args.sigmas.len()
+    );
+    let ctx = Shared {
+        pkg,
+        consist: &consist,
+        cfg: EngineConfig::for_package(&pkg),
+        brakes,
+        train_length: model.train.length(),
+        vertical_ratio: mx.vertical_ratio,
+        predict: options,
+    };
+    // The service's own logs (a forecast the table cannot answer, each
+    // refusal) would flood a campaign: its counts are in the output.
+    let level = log::max_level();
+    log::set_max_level(log::LevelFilter::Error);
+    let results = run_parallel(&cases, mx.jobs, |c| {
+        let mine: Vec<&TableCase> = tc.iter().filter(|t| t.case == c.index).collect();
+        match &tables[c.base.record] {
+            Some(table) if !mine.is_empty() => ctx.run_published(
+                c,
+                &records[c.base.record].1,
+                (&mine, table, m),
+                (&args.sigmas, args.forecast_seed),
+            ),
+            _ => Ok(None),
+        }
+    });
+    log::set_max_level(level);
+    let mut done = Vec::new();
+    for (c, r) in cases.iter().zip(results) {
+        done.extend(r.with_context(|| format!("closed loop, case {}", c.index))?);
+    }
+    Ok(done)
+}
+
+/// A number of a JSON value, to one decimal.
+fn f_of(v: &Value) -> String {
+    v.as_f64().map_or("-".into(), |x| format!("{x:.1}"))
+}
+
+/// The closed-loop deciders' table on stdout.
+fn print_published(rows: &Value) {
+    println!("what is published, in closed loop (each decider's own braking):");
+    println!(
+        "{:>5} {:>5}  {:<11} {:>6} {:>5} {:>9} {:>8} {:>8} {:>8} {:>8} {:>6} {:>7} {:>11}",
+        "L s",
+        "σ",
+        "decider",
+        "stops",
+        "caut",
+        "unneeded",
+        "dangers",
+        "averted",
+        "missed*",
+        "no table",
+        "ratio",
+        "lead s",
+        "cost"
+    );
+    for row in rows.as_array().into_iter().flatten() {
+        for d in row["deciders"].as_array().into_iter().flatten() {
+            let f = |k: &str| d[k].as_f64().map_or("-".into(), |v| format!("{v:.2}"));
+            let n = |k: &str| d[k].as_u64().map_or("-".into(), |v| v.to_string());
+            let costs: Vec<String> = d["expected_cost"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .map(|c| {
+                    format!(
+                        "{:.2}",
+                        c["expected_cost_per_case"].as_f64().unwrap_or(f64::NAN)
+                    )
+                })
+                .collect();
+            println!(
+                "{:>5} {:>5}  {:<11} {:>6} {:>5} {:>9} {:>8} {:>8} {:>8} {:>8} {:>6} {:>7} {:>11}",
+                f_of(&row["lead_s"]),
+                f_of(&row["sigma"]),
+                d["decider"].as_str().unwrap_or(""),
+                n("stops"),
+                n("cautions"),
+                n("unneeded_stops"),
+                n("dangers"),
+                n("averted"),
+                n("missed_avertable"),
+                n("table_could_not_answer"),
+                f("median_peak_ratio_to_continuing"),
+                f("median_lead_over_40gal_s"),
+                costs.join("/")
+            );
+        }
+    }
+    println!("* dangers some action at the warning would have averted that the decider's own run still has; cost per case at each cost ratio");
 }
 
 /// The skill table and the decisions on stdout.

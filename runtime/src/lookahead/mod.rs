@@ -312,15 +312,27 @@ pub fn look_ahead(
         rows: Mutex::new(Vec::with_capacity(requested)),
     };
     let threads = cfg.threads.min(requested);
+    // Each worker is joined here: one that panicked is an error of the
+    // look-ahead (the decision degrades), not a panic of its caller.
     let spawned: Result<(), LookaheadError> = std::thread::scope(|scope| {
+        let mut workers = Vec::with_capacity(threads);
+        let mut failed = None;
         for w in 0..threads {
-            std::thread::Builder::new()
+            match std::thread::Builder::new()
                 .name(format!("lookahead-{w}"))
                 .stack_size(WORKER_STACK)
                 .spawn_scoped(scope, || work(&shared, requested))
-                .map_err(|e| LookaheadError::Thread(e.to_string()))?;
+            {
+                Ok(h) => workers.push(h),
+                Err(e) => failed = Some(LookaheadError::Thread(e.to_string())),
+            }
         }
-        Ok(())
+        for h in workers {
+            if h.join().is_err() {
+                failed = Some(LookaheadError::Thread("a member worker panicked".into()));
+            }
+        }
+        failed.map_or(Ok(()), Err)
     });
     spawned?;
     let mut rows = shared.rows.into_inner().unwrap_or_else(|e| e.into_inner());
