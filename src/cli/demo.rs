@@ -184,6 +184,25 @@ fn run_case(
         .with_context(|| format!("cannot write {}", csv.display()))?;
     let [legacy_pga, legacy_si] = legacy_times(&packets, &cfg);
     let marks = Marks {
+        record: format!(
+            "{} at {} g",
+            Path::new(case.record)
+                .file_stem()
+                .map_or_else(String::new, |f| f.to_string_lossy().into_owned()),
+            case.pga_g
+        ),
+        decision: table_packet(&packets).map(|p| {
+            format!(
+                "table: P(exceedance) {:.2} / {:.2} / {:.2} / {:.2} → {}",
+                p.p_danger[0],
+                p.p_danger[1],
+                p.p_danger[2],
+                p.p_danger[3],
+                railquake_eval::predict::action_name(
+                    railquake_runtime::lookahead::ACTIONS[usize::from(p.predicted.min(3))]
+                )
+            )
+        }),
         forecast: forecast.issued,
         legacy: [legacy_pga, legacy_si],
         entry: sc.entry,
@@ -228,13 +247,17 @@ fn print_forecast(f: &Forecast) {
     );
 }
 
+/// The first advisory carrying the decision table's answer.
+fn table_packet(packets: &[AdvisoryPacket]) -> Option<&AdvisoryPacket> {
+    packets
+        .iter()
+        .find(|p| p.prediction_source == Source::Table as u8)
+}
+
 /// The decision table's answer as the service published it: P per action
 /// and the action of least expected cost.
 fn table_summary(packets: &[AdvisoryPacket]) {
-    let Some(p) = packets
-        .iter()
-        .find(|p| p.prediction_source == Source::Table as u8)
-    else {
+    let Some(p) = table_packet(packets) else {
         println!("  decision table: no answer was published");
         return;
     };
@@ -587,6 +610,10 @@ fn summary(packets: &[AdvisoryPacket], cfg: &EngineConfig) {
 /// Times the figure marks: the forecast's issue, the legacy triggers, the
 /// train's entry onto the bridge and the exit of its tail \[s\].
 struct Marks {
+    /// What the ground panel shows (record and scale).
+    record: String,
+    /// The table's answer in a few words, for the levels panel.
+    decision: Option<String>,
     forecast: f64,
     legacy: [Option<f64>; 2],
     entry: f64,
@@ -631,8 +658,8 @@ fn band_of(level: Level, from: f64, to: f64) -> Option<Band> {
 /// demo.png: the ground acceleration, the deciding form's safety
 /// indicators against their limits (the standard forms with the
 /// instantaneous value they filter beside them), and the advisory levels
-/// (published, reactive, the look-ahead's
-/// action); every panel shades the published level and marks the
+/// (published, reactive, the predicted action, with the table's P per
+/// action in the title); every panel shades the published level and marks the
 /// forecast's issue, the legacy triggers' times and the train's entry and
 /// exit.
 fn plot(
@@ -669,7 +696,7 @@ fn plot(
     let lateral: Vec<(f64, f64)> = ground.iter().map(|(t, a)| (*t, a[1])).collect();
     let along: Vec<(f64, f64)> = ground.iter().map(|(t, a)| (*t, a[0])).collect();
     let mut panels = vec![panel(
-        "ground acceleration at the bridge (FEMA far-field 06 at 0.3 g)".into(),
+        format!("ground acceleration at the bridge ({})", marks.record),
         "a [m/s²]",
         vec![
             Series::new("lateral a_y", lateral, PALETTE[0], Mark::Line),
@@ -722,7 +749,10 @@ fn plot(
             .collect()
     };
     let mut levels = panel(
-        "advisory level (0 Clear, 1 Caution, 2 ServiceBrake, 3 EmergencyBrake)".into(),
+        match &marks.decision {
+            Some(d) => format!("advisory level (0 Clear … 3 EmergencyBrake); {d}"),
+            None => "advisory level (0 Clear, 1 Caution, 2 ServiceBrake, 3 EmergencyBrake)".into(),
+        },
         "level",
         vec![
             Series::new(
@@ -738,7 +768,7 @@ fn plot(
                 Mark::Line,
             ),
             Series::new(
-                "predicted action (decision table or look-ahead)",
+                "predicted action",
                 level(&|p| {
                     (p.prediction == PREDICTION_CURRENT && p.prediction_source != 0)
                         .then_some(f64::from(p.predicted))
