@@ -141,7 +141,10 @@ fn run_with(test: &str, f: Forecast, table: Option<Table>) -> (ServiceStats, Vec
             faults: vec![],
         };
         replay(&ground, &still(), &opts).unwrap();
-        std::thread::sleep(Duration::from_millis(200));
+        // An outlook finished after the last packet goes out at the
+        // service's next wake-up, the stream's 2 s deadline at the latest
+        // (on a loaded machine the look-ahead may outlast the replay).
+        std::thread::sleep(Duration::from_millis(2500));
         reader_stop.store(true, Ordering::Relaxed);
         let advisories = reader.join().unwrap().unwrap();
         (service.stop().unwrap(), advisories)

@@ -154,6 +154,7 @@ pub struct Forecasted {
     pub sigma_ln: f64,
     pub forecast_pga_g: f64,
     pub recommended: TrainAction,
+    /// Each action's P(danger): the ensemble's Jeffreys mean.
     pub p_danger: [f64; 4],
     pub wall_s: f64,
 }
@@ -351,7 +352,7 @@ impl Shared<'_> {
                 sigma_ln,
                 forecast_pga_g: pga * factor / G,
                 recommended: out.recommended,
-                p_danger: out.actions.map(|a| a.p_danger),
+                p_danger: out.actions.map(|a| a.p_mean()),
                 wall_s: out.wall_s,
             });
         }

@@ -127,7 +127,8 @@ impl Answer {
         Self {
             source: Source::LookAhead,
             now: o.now,
-            p_danger: o.actions.map(|a| a.p_danger),
+            // The estimate with its sampling uncertainty, never 0 or 1.
+            p_danger: o.actions.map(|a| a.p_mean()),
             action: o.recommended,
             members: o.members,
             horizon_end: o.horizon_end,
@@ -561,6 +562,8 @@ mod tests {
             action,
             p_exceed: [0.0; LIMIT_COUNT],
             p_danger: 0.0,
+            dangerous: 0,
+            members: 4,
             median: [0.0; LIMIT_COUNT],
             p90: [0.0; LIMIT_COUNT],
         };

@@ -358,6 +358,8 @@ pub fn look_ahead(
         action: TrainAction::Continue,
         p_exceed: [0.0; LIMIT_COUNT],
         p_danger: 0.0,
+        dangerous: 0,
+        members: 0,
         median: [0.0; LIMIT_COUNT],
         p90: [0.0; LIMIT_COUNT],
     }; 4];
@@ -369,7 +371,7 @@ pub fn look_ahead(
     Ok(Outlook {
         now,
         horizon_end: end,
-        recommended: outlook::recommend(&actions, &cfg.rule),
+        recommended: outlook::recommend(&actions, outlook::same_runs(&peaks), &cfg.rule),
         actions,
         members: done,
         requested,

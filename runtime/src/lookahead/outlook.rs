@@ -8,6 +8,19 @@
 //! wheel–rail safety indicators of the form the limits decide on reaches
 //! its limit (`Limits::exceeded_by`); the car-body accelerations are
 //! comfort limits and are reported, not decided on.
+//!
+//! A fraction of a few members is not a probability to decide on: "P ≤ 1 %"
+//! read as "0 of 8" would continue half the time when the true risk is 8 %.
+//! The rules therefore carry the sampling uncertainty of k dangerous
+//! members in n:
+//! - the risk rule compares the one-sided 95 % Clopper–Pearson upper bound
+//!   on the rate (1 − 0.05^(1/n) after none in n) with the accepted risk;
+//! - the cost rule weighs the Jeffreys posterior mean (k + ½)/(n + 1).
+//!
+//! Actions whose members' peaks are all equal within the horizon (a
+//! Caution whose slow-down outlasts it is a service brake) are one action,
+//! the stronger; when no action meets the risk rule the rule takes the
+//! action of least risk, not the strongest.
 
 use railquake_core::engine::TrainAction;
 use railquake_core::package::{Limits, LIMIT_COUNT};
@@ -72,6 +85,10 @@ pub struct ActionOutlook {
     pub p_exceed: [f64; LIMIT_COUNT],
     /// Fraction of members with any safety exceedance.
     pub p_danger: f64,
+    /// Members with a safety exceedance.
+    pub dangerous: usize,
+    /// Members.
+    pub members: usize,
     /// Median peak of each indicator.
     pub median: [f64; LIMIT_COUNT],
     /// 90 % quantile of each indicator's peak.
@@ -111,40 +128,114 @@ impl ActionOutlook {
             action,
             p_exceed,
             p_danger: danger as f64 / n,
+            dangerous: danger,
+            members: peaks.len(),
             median,
             p90,
         })
     }
+
+    /// The one-sided 95 % upper bound on the danger rate.
+    pub fn p_upper(&self) -> f64 {
+        upper_bound(self.dangerous, self.members, 0.05)
+    }
+
+    /// The Jeffreys posterior mean of the danger rate, (k + ½)/(n + 1).
+    pub fn p_mean(&self) -> f64 {
+        (self.dangerous as f64 + 0.5) / (self.members as f64 + 1.0)
+    }
 }
 
-/// The recommended action of four outlooks (in [`ACTIONS`] order).
-pub fn recommend(outlooks: &[ActionOutlook; 4], rule: &DecisionRule) -> TrainAction {
-    match *rule {
-        DecisionRule::Risk { max_probability } => outlooks
+/// P(X ≤ k) for X binomial(n, p).
+fn binomial_cdf(k: usize, n: usize, p: f64) -> f64 {
+    if p <= 0.0 {
+        return 1.0;
+    }
+    if p >= 1.0 {
+        return if k >= n { 1.0 } else { 0.0 };
+    }
+    let ratio = p / (1.0 - p);
+    let mut term = (1.0 - p).powi(n as i32);
+    let mut sum = term;
+    for j in 0..k.min(n) {
+        term *= (n - j) as f64 / (j + 1) as f64 * ratio;
+        sum += term;
+    }
+    sum.min(1.0)
+}
+
+/// The Clopper–Pearson one-sided upper bound on a rate after `k` in `n`
+/// at level `alpha`: the p with P(X ≤ k | n, p) = alpha (1 when k = n; 1
+/// without trials), by bisection to 1e-12.
+pub fn upper_bound(k: usize, n: usize, alpha: f64) -> f64 {
+    if n == 0 || k >= n {
+        return 1.0;
+    }
+    let (mut lo, mut hi) = (k as f64 / n as f64, 1.0f64);
+    while hi - lo > 1e-12 {
+        let mid = 0.5 * (lo + hi);
+        if binomial_cdf(k, n, mid) > alpha {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Which stronger action each action is the same run as (its own index
+/// when distinct): equal peaks of every indicator in every member.
+pub fn same_runs(peaks: &[Vec<[f64; LIMIT_COUNT]>; 4]) -> [usize; 4] {
+    let mut same = [0, 1, 2, 3];
+    for k in (0..3).rev() {
+        if let Some(j) = (k + 1..4).find(|&j| !peaks[k].is_empty() && peaks[k] == peaks[j]) {
+            same[k] = same[j];
+        }
+    }
+    same
+}
+
+/// The recommended action of four outlooks (in [`ACTIONS`] order), among
+/// the distinct actions of `same` (see [`same_runs`]).
+pub fn recommend(
+    outlooks: &[ActionOutlook; 4],
+    same: [usize; 4],
+    rule: &DecisionRule,
+) -> TrainAction {
+    let distinct: Vec<&ActionOutlook> = outlooks
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| same[*k] == *k)
+        .map(|(_, o)| o)
+        .collect();
+    // The first (mildest) of equal values wins.
+    let least = |value: &dyn Fn(&ActionOutlook) -> f64| {
+        distinct
             .iter()
-            .find(|o| o.p_danger <= max_probability)
-            .map_or(TrainAction::EmergencyBrake, |o| o.action),
+            .fold(None::<(&ActionOutlook, f64)>, |best, o| match best {
+                Some((_, v)) if v <= value(o) => best,
+                _ => Some((o, value(o))),
+            })
+            .map_or(TrainAction::EmergencyBrake, |(o, _)| o.action)
+    };
+    match *rule {
+        DecisionRule::Risk { max_probability } => distinct
+            .iter()
+            .find(|o| o.p_upper() <= max_probability)
+            .map_or_else(|| least(&ActionOutlook::p_upper), |o| o.action),
         DecisionRule::Cost {
             stop_cost,
             caution_cost,
         } => {
-            let safe_if_continuing = 1.0 - outlooks[0].p_danger;
-            let cost = |o: &ActionOutlook| {
+            let safe_if_continuing = 1.0 - outlooks[0].p_mean();
+            least(&|o: &ActionOutlook| {
                 let unneeded = match o.action {
                     TrainAction::Continue => 0.0,
                     TrainAction::Caution => caution_cost,
                     TrainAction::ServiceBrake | TrainAction::EmergencyBrake => stop_cost,
                 };
-                o.p_danger + unneeded * safe_if_continuing
-            };
-            // The first (mildest) of equal costs wins.
-            outlooks
-                .iter()
-                .fold(None::<(&ActionOutlook, f64)>, |best, o| match best {
-                    Some((_, c)) if c <= cost(o) => best,
-                    _ => Some((o, cost(o))),
-                })
-                .map_or(TrainAction::EmergencyBrake, |(o, _)| o.action)
+                o.p_mean() + unneeded * safe_if_continuing
+            })
         }
     }
 }
@@ -154,19 +245,25 @@ mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
 
-    fn outlooks(p: [f64; 4]) -> [ActionOutlook; 4] {
-        core::array::from_fn(|k| {
+    /// Outlooks of `n` members, `k[a]` of them dangerous for action a.
+    fn outlooks(k: [usize; 4], n: usize) -> [ActionOutlook; 4] {
+        core::array::from_fn(|a| {
+            let p = k[a] as f64 / n as f64;
             let mut p_exceed = [0.0; LIMIT_COUNT];
-            p_exceed[6] = p[k];
+            p_exceed[6] = p;
             ActionOutlook {
-                action: ACTIONS[k],
+                action: ACTIONS[a],
                 p_exceed,
-                p_danger: p[k],
+                p_danger: p,
+                dangerous: k[a],
+                members: n,
                 median: [0.0; LIMIT_COUNT],
                 p90: [0.0; LIMIT_COUNT],
             }
         })
     }
+
+    const DISTINCT: [usize; 4] = [0, 1, 2, 3];
 
     /// Fractions, medians and 90 % quantiles by hand on ten members; a
     /// car-body exceedance alone is no danger, nor is the instantaneous D
@@ -193,41 +290,98 @@ mod tests {
         assert!(ActionOutlook::of(TrainAction::Continue, &[], &limits).is_none());
     }
 
-    /// The risk rule takes the mildest action within the risk, and the
-    /// emergency brake when none is; the cost rule weighs an unneeded stop
-    /// against the exceedance it avoids.
+    /// The risk rule takes the mildest action whose 95 % upper bound is
+    /// within the risk, and the least-risk action when none is; the cost
+    /// rule weighs an unneeded stop against the exceedance it avoids, on
+    /// the Jeffreys means.
     #[test]
     fn rules_pick_the_expected_action() {
         let risk = DecisionRule::default();
+        // 0 of 1000: the bound is 1 − 0.05^(1/1000) = 0.0030 ≤ 0.01.
         assert_eq!(
-            recommend(&outlooks([0.0, 0.0, 0.0, 0.0]), &risk),
+            recommend(&outlooks([0, 0, 0, 0], 1000), DISTINCT, &risk),
             TrainAction::Continue
         );
         assert_eq!(
-            recommend(&outlooks([0.2, 0.05, 0.0, 0.0]), &risk),
+            recommend(&outlooks([200, 50, 0, 0], 1000), DISTINCT, &risk),
             TrainAction::ServiceBrake
         );
+        // None within the risk: the least risk, not the strongest.
         assert_eq!(
-            recommend(&outlooks([0.5, 0.5, 0.5, 0.3]), &risk),
-            TrainAction::EmergencyBrake
+            recommend(&outlooks([5, 5, 2, 3], 10), DISTINCT, &risk),
+            TrainAction::ServiceBrake
         );
         let cost = DecisionRule::Cost {
             stop_cost: 0.1,
             caution_cost: 0.02,
         };
-        // Continue 0.05; Caution 0.04 + 0.02·0.95 = 0.059; stop 0 + 0.1·0.95.
+        // Means 0.0504, 0.0405, 0.0005, 0.0005: continue 0.050; Caution
+        // 0.0405 + 0.02·0.95 = 0.059; stop 0.0005 + 0.1·0.95 = 0.095.
         assert_eq!(
-            recommend(&outlooks([0.05, 0.04, 0.0, 0.0]), &cost),
+            recommend(&outlooks([50, 40, 0, 0], 1000), DISTINCT, &cost),
             TrainAction::Continue
         );
-        // Continue 0.5; Caution 0.3 + 0.01; stop 0.05: the stop wins.
+        // Continue 0.5; Caution 0.3 + 0.01; stop ≈ 0.05: the stop wins.
         assert_eq!(
-            recommend(&outlooks([0.5, 0.3, 0.0, 0.0]), &cost),
+            recommend(&outlooks([500, 300, 0, 0], 1000), DISTINCT, &cost),
             TrainAction::ServiceBrake
         );
         assert!(!DecisionRule::Risk {
             max_probability: 1.5
         }
         .is_valid());
+    }
+
+    /// Regression: with 8 members "P ≤ 1 %" meant "0 of 8", so the risk
+    /// rule continued half the time at a true risk of 8 %. After none in
+    /// 8 the 95 % bound is 1 − 0.05^(1/8) = 0.312 (the closed form): not
+    /// within a 1 % risk, so 0 of 8 never reads as safe; a braking action
+    /// dangerous in 0 of 8 against continuing's 1 of 8 is the least risk.
+    #[test]
+    fn none_dangerous_in_eight_members_is_not_a_one_percent_risk() {
+        let closed = 1.0 - 0.05f64.powf(1.0 / 8.0);
+        assert!((upper_bound(0, 8, 0.05) - closed).abs() < 1e-9);
+        let o = outlooks([0, 0, 0, 0], 8);
+        assert!((o[0].p_upper() - closed).abs() < 1e-9);
+        assert!(o[0].p_upper() > 0.01);
+        assert_eq!(
+            recommend(
+                &outlooks([1, 1, 0, 0], 8),
+                DISTINCT,
+                &DecisionRule::default()
+            ),
+            TrainAction::ServiceBrake
+        );
+        // The bound meets its definition at k > 0: P(X ≤ 3 | 20, p_u) = 0.05.
+        let p = upper_bound(3, 20, 0.05);
+        assert!((binomial_cdf(3, 20, p) - 0.05).abs() < 1e-9);
+        assert!((o[0].p_mean() - 0.5 / 9.0).abs() < 1e-15);
+    }
+
+    /// Regression: at 300 km/h a Caution (to 160 km/h, 66 s away) is the
+    /// same run as a service brake within the horizon, so the service
+    /// brake was never chosen and a recommended Caution scored as a miss.
+    /// The same run is one action, the stronger.
+    #[test]
+    fn an_action_whose_run_is_a_stronger_ones_is_that_action() {
+        let row = |v: f64| {
+            let mut p = [0.0; LIMIT_COUNT];
+            p[6] = v;
+            p
+        };
+        let peaks: [Vec<[f64; LIMIT_COUNT]>; 4] = [
+            vec![row(0.9), row(0.85)],
+            vec![row(0.5), row(0.4)],
+            vec![row(0.5), row(0.4)],
+            vec![row(0.3), row(0.2)],
+        ];
+        let same = same_runs(&peaks);
+        assert_eq!(same, [0, 2, 2, 3]);
+        // Caution would be the mildest within the risk; it is ServiceBrake.
+        let o = outlooks([1000, 0, 0, 0], 1000);
+        assert_eq!(
+            recommend(&o, same, &DecisionRule::default()),
+            TrainAction::ServiceBrake
+        );
     }
 }
