@@ -38,7 +38,10 @@ fn engine<'a>(pkg: ModelPackage<'a>, consist: &[&str], s_head: f64) -> Engine<'a
 /// an engine that ran the record from the start with that action's brake
 /// command at 4 s (the splice is void: the continuation *is* what the
 /// engine would have been fed). Equal to the last bit: the fork replays the
-/// same arithmetic.
+/// same arithmetic. At 300 km/h the Caution's slow-down to 160 km/h (65 s)
+/// outlasts the record, so the look-ahead does not run it but takes the
+/// service brake's row (`same_by_kinematics`): equal to the last bit to a
+/// plain run with the Caution command too.
 #[test]
 fn a_fork_fed_the_coming_record_predicts_a_plain_run() {
     let train = common::train("crh380a-8");

@@ -224,6 +224,9 @@ struct Shared<'s, 'a> {
     /// Per action: the engine after the shared prefix, brakes applied and
     /// peaks counted from the fork.
     starts: Vec<Snapshot>,
+    /// The action each action's run is the same as within the horizon
+    /// (its own index when it is run): see [`same_by_kinematics`].
+    same: [usize; 4],
     /// Time of the last shared sample (the fork itself without a prefix).
     after: f64,
     continuation: Continuation<'s>,
@@ -296,10 +299,12 @@ pub fn look_ahead(
         }
         Continuation::Record(_) => Vec::new(),
     };
-    let starts = action_starts(engine, brakes, &prefix, cfg, started)?;
+    let same = same_by_kinematics(engine, brakes, end);
+    let starts = action_starts(engine, brakes, (&prefix, same), cfg, started)?;
     let shared = Shared {
         engine,
         starts,
+        same,
         after: prefix.last().map_or(now, |s| s.0),
         continuation,
         last,
@@ -398,7 +403,7 @@ fn into_background(cfg: &LookaheadConfig) {
 fn action_starts(
     engine: &Engine<'_>,
     brakes: &Brakes,
-    prefix: &[(f64, [f64; 3])],
+    (prefix, same): (&[(f64, [f64; 3])], [usize; 4]),
     cfg: &LookaheadConfig,
     started: Instant,
 ) -> Result<Vec<Snapshot>, LookaheadError> {
@@ -444,6 +449,7 @@ fn action_starts(
                     into_background(cfg);
                     (w..ACTIONS.len())
                         .step_by(threads)
+                        .filter(|&k| same[k] == k)
                         .map(|k| (k, start(ACTIONS[k])))
                         .collect::<Vec<_>>()
                 })
@@ -460,9 +466,44 @@ fn action_starts(
         }
         Ok(())
     })?;
+    // An action the same as another starts from that one's state.
+    for k in 0..ACTIONS.len() {
+        if same[k] != k {
+            out[k] = match &out[same[k]] {
+                Some(Ok(snapshot)) => Some(Ok(snapshot.clone())),
+                _ => None,
+            };
+        }
+    }
     out.into_iter()
         .map(|r| r.unwrap_or_else(|| Err(LookaheadError::Thread("a prefix was not run".into()))))
         .collect()
+}
+
+/// Which action each action's run is the same as within the horizon
+/// ending at `end`, from the train's kinematics alone (its own index when
+/// it must be run): for a train cruising (no brake in force, no
+/// acceleration) faster than the Caution speed, a Caution whose slow-down,
+/// t + τ + (v − v_c)/a_service, ends at or after the horizon is the
+/// service brake over it, bit for bit (the two decelerate alike until the
+/// Caution's target), so it is ServiceBrake and members run three actions,
+/// not four. (A Caution of a train already slower than its target does
+/// nothing either, but its run is Continue's only to the coupling
+/// iteration's tolerance, not bit for bit: it is run.)
+fn same_by_kinematics(engine: &Engine<'_>, brakes: &Brakes, end: f64) -> [usize; 4] {
+    let mut same = [0, 1, 2, 3];
+    let motion = engine.train_motion();
+    let state = engine.train_state();
+    if motion.brake.is_some() || state.acceleration != 0.0 {
+        return same;
+    }
+    let slowed = state.t
+        + brakes.build_up_delay
+        + (state.speed - brakes.caution_speed) / brakes.service_deceleration;
+    if state.speed > brakes.caution_speed && slowed >= end {
+        same[1] = 2;
+    }
+    same
 }
 
 /// One worker: members in index order until none is left or the budget
@@ -539,7 +580,10 @@ fn run_member(
         Continuation::Record(samples) => samples,
     };
     let mut rows = [[0.0; LIMIT_COUNT]; 4];
-    for (row, start) in rows.iter_mut().zip(&shared.starts) {
+    for (k_action, (row, start)) in rows.iter_mut().zip(&shared.starts).enumerate() {
+        if shared.same[k_action] != k_action {
+            continue;
+        }
         engine.restore(start);
         let fed = samples
             .iter()
@@ -558,6 +602,9 @@ fn run_member(
                 })?;
         }
         *row = engine.peaks().all_values();
+    }
+    for k_action in 0..rows.len() {
+        rows[k_action] = rows[shared.same[k_action]];
     }
     Ok(Some(rows))
 }

@@ -183,13 +183,24 @@ pub fn upper_bound(k: usize, n: usize, alpha: f64) -> f64 {
     0.5 * (lo + hi)
 }
 
-/// Which stronger action each action is the same run as (its own index
-/// when distinct): equal peaks of every indicator in every member.
+/// Which action each action is the same run as (its own index when
+/// distinct): equal peaks of every indicator in every member. An action
+/// the same as Continue is Continue (a Caution of a train already slower
+/// than its target does nothing); otherwise the stronger names both (a
+/// Caution whose slow-down outlasts the horizon is a service brake).
 pub fn same_runs(peaks: &[Vec<[f64; LIMIT_COUNT]>; 4]) -> [usize; 4] {
     let mut same = [0, 1, 2, 3];
-    for k in (0..3).rev() {
-        if let Some(j) = (k + 1..4).find(|&j| !peaks[k].is_empty() && peaks[k] == peaks[j]) {
-            same[k] = same[j];
+    let equal = |a: usize, b: usize| !peaks[a].is_empty() && peaks[a] == peaks[b];
+    for k in 1..4 {
+        if equal(k, 0) {
+            same[k] = 0;
+        }
+    }
+    for k in (1..3).rev() {
+        if same[k] == k {
+            if let Some(j) = (k + 1..4).find(|&j| same[j] != 0 && equal(k, j)) {
+                same[k] = same[j];
+            }
         }
     }
     same
