@@ -27,7 +27,7 @@ use railquake_core::forecast::{Forecast, LogNormal};
 use railquake_core::package::{Limits, LIMIT_COUNT};
 use railquake_core::records::Sample;
 use railquake_runtime::lookahead::LookaheadConfig;
-use railquake_runtime::predictive::{Predictive, TableSetup};
+use railquake_runtime::predictive::{Answer, Predictive, TableSetup};
 
 use serde_json::{json, Value};
 
@@ -90,6 +90,8 @@ pub struct Braked {
     /// the train, or the forecast lacks the measure): the advisory was
     /// degraded to at least Caution instead.
     pub table_missed: bool,
+    /// The table's answer to the forecast, for a forecast decider.
+    pub answer: Option<Answer>,
 }
 
 /// The forecast deciders at one lead and σ.
@@ -150,11 +152,12 @@ impl Shared<'_> {
                 Some(f),
             )
         });
-        let (mut strongest, mut acted_s) = (Level::Clear, None);
+        let (mut strongest, mut acted_s, mut answer) = (Level::Clear, None, None);
         for &(t, a) in &sc.feed {
             if let Some((p, pending)) = &mut join {
                 if let Some(f) = pending.take_if(|f| t >= f.issued) {
                     p.on_forecast(f, engine.train_state());
+                    answer = p.status().1.copied();
                 }
             }
             engine
@@ -197,6 +200,7 @@ impl Shared<'_> {
             peaks,
             danger: self.cfg.limits.exceeded_by(&peaks),
             table_missed: join.as_ref().is_some_and(|(p, _)| p.stats.table_misses > 0),
+            answer,
         })
     }
 
@@ -401,4 +405,44 @@ pub fn summarise(cases: &[PublishedCase], limits: &Limits, cost_ratios: &[f64]) 
         })
         .collect();
     Value::Array(rows)
+}
+
+/// published.csv: one row per case, lead and σ — the case, whether some
+/// action at t_d was safe, the table's P per action and action, and per
+/// decider when it first acted, its strongest level and whether its own
+/// run exceeded a limit.
+pub fn csv(cases: &[PublishedCase], names: &[String]) -> String {
+    let mut out = String::from(
+        "record,case,lead_s,sigma,t40_s,danger_continue,avertable,table_p_continue,table_p_caution,table_p_service,table_p_emergency,table_action",
+    );
+    for d in Decider::ALL {
+        let n = d.name().replace(' ', "_");
+        out.push_str(&format!(",{n}_acted_s,{n}_level,{n}_danger"));
+    }
+    out.push('\n');
+    let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:.3}"));
+    for c in cases {
+        let record = names.get(c.record).map_or("", String::as_str);
+        for a in &c.at {
+            let p = a.runs[1].answer;
+            let ps = p.map_or_else(|| ",,,".to_string(), |p| {
+                p.p_danger.map(|v| format!("{v:.4}")).join(",")
+            });
+            let action = p.map_or("", |p| crate::predict::action_name(p.action));
+            out.push_str(&format!(
+                "{record},{},{},{},{:.3},{},{},{ps},{action}",
+                c.case, a.lead_s, a.sigma, c.t40_s, c.continuing.danger, a.avertable
+            ));
+            for run in a.runs.iter().chain(&c.fixed) {
+                out.push_str(&format!(
+                    ",{},{},{}",
+                    opt(run.acted_s),
+                    run.strongest.name(),
+                    run.danger
+                ));
+            }
+            out.push('\n');
+        }
+    }
+    out
 }

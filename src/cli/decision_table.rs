@@ -155,6 +155,11 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
         let closed = run_published(args, &options, (&records, &model, brakes), (&tc, best))?;
         let summary = railquake_eval::published::summarise(&closed, &limits, &args.cost_ratios);
         print_published(&summary);
+        let names: Vec<String> = records.iter().map(|(n, _)| n.clone()).collect();
+        let out = &args.out;
+        std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+        std::fs::write(out.join("published.csv"), railquake_eval::published::csv(&closed, &names))
+            .with_context(|| format!("cannot write {}", out.join("published.csv").display()))?;
         evaluation["published"] = summary;
     }
     evaluation["wall_time_s"] = json!(started.elapsed().as_secs_f64());
