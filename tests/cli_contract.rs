@@ -1079,28 +1079,35 @@ fn decision_table_build_writes_a_table_the_runtime_reads() {
     );
     let bridge = r.join("reduced-models/models/bridges/viaduct-10x32.toml");
     let train = r.join("reduced-models/models/trains/crh380a-8.toml");
-    let o = railquake(&[
-        "decision-table",
-        "build",
-        "--bridge",
-        &bridge.display().to_string(),
-        "--train",
-        &train.display().to_string(),
-        "--records",
-        &rec_a,
-        &rec_b,
-        "--speeds",
-        "300",
-        "--pga",
-        "0.3",
-        "--across",
-        "h1",
-        "--leads",
-        "5",
-        "--published",
-        "--out",
-        &out.display().to_string(),
-    ]);
+    let (bridge_arg, train_arg) = (bridge.display().to_string(), train.display().to_string());
+    // Two records at 300 km/h, 0.3 g, h1 across, L = 5 s, and `extra`.
+    let build = |extra: &[&str], out: &std::path::Path| {
+        let out = out.display().to_string();
+        let mut args = vec![
+            "decision-table",
+            "build",
+            "--bridge",
+            &bridge_arg,
+            "--train",
+            &train_arg,
+            "--records",
+            &rec_a,
+            &rec_b,
+            "--speeds",
+            "300",
+            "--pga",
+            "0.3",
+            "--across",
+            "h1",
+            "--leads",
+            "5",
+            "--out",
+            &out,
+        ];
+        args.extend_from_slice(extra);
+        railquake(&args)
+    };
+    let o = build(&["--published"], &out);
     assert_ok(&o);
     let table = railquake_runtime::decision_table_file::read(&out.join("table.json"))
         .unwrap_or_else(|e| panic!("{e}"));
@@ -1142,58 +1149,11 @@ fn decision_table_build_writes_a_table_the_runtime_reads() {
     let mut dirs = Vec::new();
     for k in ["1/2", "2/2"] {
         let dir = tempdir(&format!("decision-table-shard-{}", &k[..1]));
-        let o = railquake(&[
-            "decision-table",
-            "build",
-            "--bridge",
-            &bridge.display().to_string(),
-            "--train",
-            &train.display().to_string(),
-            "--records",
-            &rec_a,
-            &rec_b,
-            "--speeds",
-            "300",
-            "--pga",
-            "0.3",
-            "--across",
-            "h1",
-            "--leads",
-            "5",
-            "--shard",
-            k,
-            "--out",
-            &dir.display().to_string(),
-        ]);
-        assert_ok(&o);
+        assert_ok(&build(&["--shard", k], &dir));
         dirs.push(dir.display().to_string());
     }
     let merged = tempdir("decision-table-merged");
-    let o = railquake(&[
-        "decision-table",
-        "build",
-        "--bridge",
-        &bridge.display().to_string(),
-        "--train",
-        &train.display().to_string(),
-        "--records",
-        &rec_a,
-        &rec_b,
-        "--speeds",
-        "300",
-        "--pga",
-        "0.3",
-        "--across",
-        "h1",
-        "--leads",
-        "5",
-        "--cases",
-        &dirs[0],
-        &dirs[1],
-        "--out",
-        &merged.display().to_string(),
-    ]);
-    assert_ok(&o);
+    assert_ok(&build(&["--cases", &dirs[0], &dirs[1]], &merged));
     assert_eq!(
         std::fs::read_to_string(merged.join("cases.csv")).unwrap(),
         std::fs::read_to_string(out.join("cases.csv")).unwrap()

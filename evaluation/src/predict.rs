@@ -367,12 +367,15 @@ impl Shared<'_> {
 }
 
 /// A look-ahead on the calling thread, without a budget (an evaluation's
-/// cases run in parallel already).
+/// cases run in parallel already), at the caller's priority: under the
+/// service's SCHED_IDLE an offline run starved behind any other work (a
+/// test of 10 s took 683 s beside a campaign).
 fn single_thread() -> LookaheadConfig {
     LookaheadConfig {
         budget: None,
         threads: 1,
         nice: 0,
+        idle_policy: false,
         ..LookaheadConfig::default()
     }
 }

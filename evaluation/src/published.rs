@@ -425,9 +425,10 @@ pub fn csv(cases: &[PublishedCase], names: &[String]) -> String {
         let record = names.get(c.record).map_or("", String::as_str);
         for a in &c.at {
             let p = a.runs[1].answer;
-            let ps = p.map_or_else(|| ",,,".to_string(), |p| {
-                p.p_danger.map(|v| format!("{v:.4}")).join(",")
-            });
+            let ps = p.map_or_else(
+                || ",,,".to_string(),
+                |p| p.p_danger.map(|v| format!("{v:.4}")).join(","),
+            );
             let action = p.map_or("", |p| crate::predict::action_name(p.action));
             out.push_str(&format!(
                 "{record},{},{},{},{:.3},{},{},{ps},{action}",

@@ -158,8 +158,11 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
         let names: Vec<String> = records.iter().map(|(n, _)| n.clone()).collect();
         let out = &args.out;
         std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-        std::fs::write(out.join("published.csv"), railquake_eval::published::csv(&closed, &names))
-            .with_context(|| format!("cannot write {}", out.join("published.csv").display()))?;
+        std::fs::write(
+            out.join("published.csv"),
+            railquake_eval::published::csv(&closed, &names),
+        )
+        .with_context(|| format!("cannot write {}", out.join("published.csv").display()))?;
         evaluation["published"] = summary;
     }
     evaluation["wall_time_s"] = json!(started.elapsed().as_secs_f64());
@@ -248,6 +251,28 @@ fn read_cases(paths: &[PathBuf]) -> anyhow::Result<Vec<TableCase>> {
     Ok(tc)
 }
 
+/// What every case of the build shares.
+fn shared<'p>(
+    args: &BuildArgs,
+    options: &'p Options,
+    (model, pkg, consist): (
+        &super::matrix::ReducedModel,
+        railquake_core::package::ModelPackage<'p>,
+        &'p [&'p str],
+    ),
+    brakes: railquake_core::engine::Brakes,
+) -> Shared<'p> {
+    Shared {
+        pkg,
+        consist,
+        cfg: EngineConfig::for_package(&pkg),
+        brakes,
+        train_length: model.train.length(),
+        vertical_ratio: args.matrix.vertical_ratio,
+        predict: options,
+    }
+}
+
 /// The records, the model and the train's brakes.
 type Inputs<'a> = (
     &'a [(String, Vec<railquake_core::records::Sample>)],
@@ -278,15 +303,7 @@ fn run_cases(
         cases.len(),
         options.leads.len()
     );
-    let ctx = Shared {
-        pkg,
-        consist: &consist,
-        cfg: EngineConfig::for_package(&pkg),
-        brakes,
-        train_length: model.train.length(),
-        vertical_ratio: m.vertical_ratio,
-        predict: options,
-    };
+    let ctx = shared(args, options, (model, pkg, &consist), brakes);
     let mut done = Vec::with_capacity(cases.len());
     for (c, r) in cases.iter().zip(run_parallel(&cases, m.jobs, |c| {
         ctx.run_case(c, &records[c.base.record])
@@ -351,15 +368,7 @@ fn run_published(
         options.leads.len(),
         args.sigmas.len()
     );
-    let ctx = Shared {
-        pkg,
-        consist: &consist,
-        cfg: EngineConfig::for_package(&pkg),
-        brakes,
-        train_length: model.train.length(),
-        vertical_ratio: mx.vertical_ratio,
-        predict: options,
-    };
+    let ctx = shared(args, options, (model, pkg, &consist), brakes);
     // The service's own logs (a forecast the table cannot answer, each
     // refusal) would flood a campaign: its counts are in the output.
     let level = log::max_level();
