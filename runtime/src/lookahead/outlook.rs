@@ -191,9 +191,9 @@ pub fn upper_bound(k: usize, n: usize, alpha: f64) -> f64 {
 pub fn same_runs(peaks: &[Vec<[f64; LIMIT_COUNT]>; 4]) -> [usize; 4] {
     let mut same = [0, 1, 2, 3];
     let equal = |a: usize, b: usize| !peaks[a].is_empty() && peaks[a] == peaks[b];
-    for k in 1..4 {
+    for (k, s) in same.iter_mut().enumerate().skip(1) {
         if equal(k, 0) {
-            same[k] = 0;
+            *s = 0;
         }
     }
     for k in (1..3).rev() {
