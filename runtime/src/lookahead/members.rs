@@ -17,12 +17,19 @@
 //! - it is spliced onto the record measured so far: the difference between
 //!   the last measured sample and the member's value at that instant is
 //!   added back with a cos² taper over `splice` seconds, so that the
-//!   ground acceleration the engine sees is continuous at the fork.
+//!   ground acceleration the engine sees is continuous at the fork;
+//! - when the forecast gives spectral accelerations, the spectrum is
+//!   matched to them ([`matched_to`]): the ground frequency ω_g is the one
+//!   whose members' mean ln(PSA(T)/PGA) is nearest, in least squares over
+//!   the forecast's periods, the forecast's own ln(PSA(T)/PGA). The fixed
+//!   firm-soil spectrum gave PSA(1 s)/PGA ≈ 0.97 whatever the forecast,
+//!   where the FEMA far-field records span 0.58–1.85.
 //!
 //! Axes are the track's (x along, y across, z up) \[m/s²\].
 
-use railquake_core::forecast::Forecast;
+use railquake_core::forecast::{Forecast, LogNormal};
 use railquake_core::stochastic::{Envelope, FilteredNoise, GroundFilter, SplitMix64};
+use railquake_core::triggers::SdofStep;
 
 /// How members are drawn.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -182,6 +189,100 @@ pub fn forecast_member(
         .collect()
 }
 
+/// Candidate ground frequencies of the spectrum match: log-spaced from
+/// [`MATCH_FROM_HZ`] to [`MATCH_TO_HZ`].
+const MATCH_CANDIDATES: usize = 25;
+/// Lowest candidate ground frequency \[Hz\].
+const MATCH_FROM_HZ: f64 = 0.4;
+/// Highest candidate ground frequency \[Hz\].
+const MATCH_TO_HZ: f64 = 12.0;
+/// Unscaled members drawn per candidate to estimate its mean ln ratio
+/// (its standard error ≈ 0.3/√16 = 0.08).
+const MATCH_DRAWS: u64 = 16;
+/// Seed of the match's own members (not the ensemble's).
+const MATCH_SEED: u64 = 0x5EC7_0A11;
+/// Damping of a forecast's PSA.
+const PSA_DAMPING: f64 = 0.05;
+
+/// `shape` with its ground frequency matched to `f`'s spectral
+/// accelerations (the high-pass and the damping kept); `shape` itself
+/// when the forecast gives none. For each candidate ω_g, [`MATCH_DRAWS`]
+/// members with σ = 0 give the mean of ln(PSA_y(T, 5 %)/PGA) at each of
+/// the forecast's periods (PGA the horizontal vector peak, as members are
+/// scaled); the candidate of least squared distance to the forecast's
+/// ln(PSA/PGA) is taken. It draws 400 members of the envelope's length
+/// (tens of milliseconds for ten seconds of strong motion, not yet
+/// benched), counted in the look-ahead's budget.
+pub fn matched_to(shape: &MemberShape, f: &Forecast) -> MemberShape {
+    let targets: Vec<(f64, f64)> = f
+        .psa
+        .iter()
+        .flatten()
+        .map(|(t, p)| (*t, (p.median / f.pga.median).ln()))
+        .collect();
+    if targets.is_empty() {
+        return *shape;
+    }
+    let still = Forecast {
+        pga: LogNormal {
+            median: f.pga.median,
+            sigma_ln: 0.0,
+        },
+        ..*f
+    };
+    let (_, origin, env_end) = shape.envelope(f);
+    let (lo, hi) = (MATCH_FROM_HZ.ln(), MATCH_TO_HZ.ln());
+    let mut best: Option<(f64, GroundFilter)> = None;
+    for i in 0..MATCH_CANDIDATES {
+        let hz = (lo + (hi - lo) * i as f64 / (MATCH_CANDIDATES - 1) as f64).exp();
+        let filter = GroundFilter {
+            omega_g: 2.0 * core::f64::consts::PI * hz,
+            ..shape.filter
+        };
+        let candidate = MemberShape { filter, ..*shape };
+        let mut sums = vec![0.0; targets.len()];
+        for k in 0..MATCH_DRAWS {
+            let m = forecast_member(
+                &candidate,
+                &still,
+                (origin - 1.0, [0.0; 3]),
+                env_end,
+                (0.0, f64::INFINITY),
+                (MATCH_SEED, k),
+            );
+            let pga = m.iter().map(|(_, a)| a[0].hypot(a[1])).fold(0.0, f64::max);
+            for (sum, (t, _)) in sums.iter_mut().zip(&targets) {
+                let y = m.iter().map(|(_, a)| a[1]);
+                *sum += (psa(y, shape.dt, *t, PSA_DAMPING) / pga).ln();
+            }
+        }
+        let distance: f64 = sums
+            .iter()
+            .zip(&targets)
+            .map(|(sum, (_, target))| (sum / MATCH_DRAWS as f64 - target).powi(2))
+            .sum();
+        if distance.is_finite() && best.is_none_or(|(d, _)| distance < d) {
+            best = Some((distance, filter));
+        }
+    }
+    best.map_or(*shape, |(_, filter)| MemberShape { filter, ..*shape })
+}
+
+/// PSA(T, ζ) of an acceleration series sampled at `dt` \[m/s²\]: ω² max|u|
+/// of u'' + 2ζωu' + ω²u = −a from rest, exact for the series linear
+/// between its samples (the first reached from 0 over one step).
+pub fn psa(series: impl Iterator<Item = f64>, dt: f64, period: f64, zeta: f64) -> f64 {
+    let omega = 2.0 * core::f64::consts::PI / period;
+    let step = SdofStep::new(omega, zeta, dt);
+    let (mut state, mut prev, mut peak) = ([0.0; 2], 0.0, 0.0f64);
+    for a in series {
+        state = step.advance(state, prev, a);
+        prev = a;
+        peak = peak.max(state[0].abs());
+    }
+    omega * omega * peak
+}
+
 /// The taper that joins a member to the measured record: cos²(πτ/(2T)) for
 /// τ < T, 0 after (1 at the fork, 0 with zero slope at T).
 pub fn splice_weight(tau: f64, length: f64) -> f64 {
@@ -307,6 +408,70 @@ mod tests {
         assert!(before > 300, "{before} shared samples");
         assert_eq!(a[..before], b[..before]);
         assert_ne!(a[before + 300..], b[before + 300..]);
+    }
+
+    /// PSA of a constant acceleration a₀ from rest (the classic step
+    /// response): the peak displacement (a₀/ω²)(1 + e^{−ζπ/√(1−ζ²)}) at
+    /// t = π/ω_d, so PSA = a₀(1 + e^{−ζπ/√(1−ζ²)}). The series reaches a₀
+    /// over its first step instead of at once: at ω·dt = 6e-3 that moves
+    /// the peak by O((ω dt)²) ≈ 4e-5, hence 1e-4.
+    #[test]
+    fn psa_of_a_step_is_the_closed_form() {
+        let (dt, period, zeta, a0) = (0.001, 1.0, 0.05, 2.0);
+        let series = std::iter::repeat_n(a0, 5000);
+        let closed =
+            a0 * (1.0 + (-zeta * core::f64::consts::PI / (1.0 - zeta * zeta).sqrt()).exp());
+        let got = psa(series, dt, period, zeta);
+        assert!((got / closed - 1.0).abs() < 1e-4, "{got} against {closed}");
+    }
+
+    /// Members drawn for a forecast give its PSA(1 s)/PGA, not the fixed
+    /// spectrum's 0.97: for targets 0.5 and 1.5 (the FEMA records' span)
+    /// the median ratio of 64 members is within 0.25 in ln of the target.
+    /// Argued: the candidates are 0.14 apart in ln ω_g, moving the ratio
+    /// by up to ~0.1 (half a step: 0.05); the match's mean of 16 members
+    /// has a standard error ≈ 0.08 and the test's median of 64 ≈ 0.05,
+    /// three of each: 0.05 + 0.24 + 0.15 in the worst case, 0.25 at a
+    /// quadrature sum. Without the match both targets miss by more (0.66
+    /// and 0.44).
+    #[test]
+    fn members_match_the_forecast_spectrum() {
+        let shape = MemberShape::default();
+        for target in [0.5, 1.5] {
+            let mut f = forecast(0.0);
+            f.psa[0] = Some((
+                1.0,
+                LogNormal {
+                    median: target * f.pga.median,
+                    sigma_ln: 0.0,
+                },
+            ));
+            let matched = matched_to(&shape, &f);
+            let mut ln: Vec<f64> = (0..64)
+                .map(|k| {
+                    let m = forecast_member(
+                        &matched,
+                        &f,
+                        (0.0, [0.0; 3]),
+                        40.0,
+                        (0.0, f64::INFINITY),
+                        (21, k),
+                    );
+                    let pga = m.iter().map(|(_, a)| a[0].hypot(a[1])).fold(0.0, f64::max);
+                    (psa(m.iter().map(|(_, a)| a[1]), shape.dt, 1.0, 0.05) / pga).ln()
+                })
+                .collect();
+            ln.sort_by(f64::total_cmp);
+            let median = 0.5 * (ln[31] + ln[32]);
+            assert!(
+                (median - target.ln()).abs() < 0.25,
+                "target {target}: median ratio {} (ω_g {:.2} rad/s)",
+                median.exp(),
+                matched.filter.omega_g
+            );
+        }
+        // No spectrum in the forecast: the shape is left alone.
+        assert_eq!(matched_to(&shape, &forecast(0.3)), shape);
     }
 
     /// A member never has a PGA below what was already measured.

@@ -227,6 +227,9 @@ struct Shared<'s, 'a> {
     /// The action each action's run is the same as within the horizon
     /// (its own index when it is run): see [`same_by_kinematics`].
     same: [usize; 4],
+    /// How members are drawn: the configured shape matched to the
+    /// forecast's spectrum.
+    shape: members::MemberShape,
     /// Time of the last shared sample (the fork itself without a prefix).
     after: f64,
     continuation: Continuation<'s>,
@@ -280,11 +283,15 @@ pub fn look_ahead(
         return Err(LookaheadError::EmptyHorizon { now });
     }
     let started = Instant::now();
+    let shape = match continuation {
+        Continuation::Forecast(f) => members::matched_to(&cfg.shape, f),
+        Continuation::Record(_) => cfg.shape,
+    };
     let prefix = match continuation {
         Continuation::Forecast(f) => {
-            let until = members::shared_until(&cfg.shape, f).min(end);
+            let until = members::shared_until(&shape, f).min(end);
             let mut p = members::forecast_member(
-                &cfg.shape,
+                &shape,
                 f,
                 (now, last),
                 until,
@@ -305,6 +312,7 @@ pub fn look_ahead(
         engine,
         starts,
         same,
+        shape,
         after: prefix.last().map_or(now, |s| s.0),
         continuation,
         last,
@@ -565,7 +573,7 @@ fn run_member(
     let samples: &[(f64, [f64; 3])] = match shared.continuation {
         Continuation::Forecast(f) => {
             drawn = members::forecast_member(
-                &shared.cfg.shape,
+                &shared.shape,
                 f,
                 (now, shared.last),
                 shared.end,
