@@ -183,7 +183,14 @@ fn forecasts_over_iceoryx2_give_published_outlooks() {
         ][usize::from(p.predicted)];
         // The level held is this outlook's or a higher earlier one's.
         assert!(p.level() >= level_of(action), "{p:?}");
-        assert_eq!(p.health, 0);
+        // Healthy while the stream runs; an outlook published at the
+        // deadline after the replay's end is degraded for the stale stream
+        // alone.
+        if p.reasons().any(Reasons::STALE_STREAM) {
+            assert!(!p.reasons().any(Reasons::FORECAST_REFUSED), "{p:?}");
+        } else {
+            assert_eq!(p.health, 0, "{p:?}");
+        }
     }
 }
 
