@@ -288,15 +288,17 @@ impl<'a> Engine<'a> {
     }
 
     /// Applies the brakes: from `command.t_command + command.delay` the
-    /// train decelerates to the command's target speed (docs/engine.md). A
-    /// command that is not finite, or has a negative delay or target or a
-    /// deceleration ≤ 0, is refused and degrades the advisory.
+    /// train decelerates to the command's target speed (docs/engine.md); a
+    /// command after another continues from the present motion
+    /// (`TrainMotion::rebrake`). A command that is not finite, or has a
+    /// negative delay or target or a deceleration ≤ 0, is refused and
+    /// degrades the advisory.
     pub fn apply_brakes(&mut self, command: BrakeCommand) -> Result<(), InputError> {
         if !command.is_valid() {
             self.fault(Reasons::BAD_BRAKE_COMMAND);
             return Err(InputError::BadBrakeCommand);
         }
-        self.state.train.brake = Some(command);
+        self.state.train.rebrake(self.state.t, command);
         Ok(())
     }
 

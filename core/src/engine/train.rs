@@ -179,6 +179,19 @@ impl TrainMotion {
         )
     }
 
+    /// A new brake command at `now` (a stronger action after a milder
+    /// one): the motion continues from the present, the deceleration in
+    /// force carried on until the new command acts after its delay. A brake
+    /// application that has not acted yet by `now` is superseded with its
+    /// build-up (the new one's delay starts again): up to one delay of the
+    /// first's deceleration is not applied.
+    pub fn rebrake(&mut self, now: f64, command: BrakeCommand) {
+        if self.brake.is_some() {
+            self.state = self.state_at(now);
+        }
+        self.brake = Some(command);
+    }
+
     /// The motion as a plain state at time t.
     pub fn state_at(&self, t: f64) -> TrainState {
         let (s_head, speed, acceleration) = self.at(t);
@@ -234,6 +247,37 @@ mod tests {
         assert_eq!(m.at(3.0), (-500.0 + v0 * 3.0, v0, 0.0));
         let (_, v, a) = m.at(2.0 + tau + 10.0);
         assert!((v - (v0 - 8.0)).abs() < 1e-12 && a == -0.8);
+    }
+
+    /// Regression: a second command (an emergency brake 20 s into a
+    /// service brake) restarted the motion from the state before the
+    /// first, as if the train had never braked. It continues from where
+    /// the service brake left it: at 300 km/h, service at t = 1 s (acting
+    /// from 2.3 s at 0.6 m/s²), emergency at 20 s (acting from 21.3 s at
+    /// 0.8 m/s²), the stop is where uniform deceleration in those two
+    /// phases puts it.
+    #[test]
+    fn a_stronger_brake_continues_from_the_present_motion() {
+        let v0 = 300.0 / 3.6;
+        let mut m = cruising(v0);
+        m.brake = BRAKES.command(TrainAction::ServiceBrake, 1.0);
+        let emergency = BRAKES.command(TrainAction::EmergencyBrake, 20.0).unwrap();
+        m.rebrake(20.0, emergency);
+        let (t1, t2) = (2.3, 21.3);
+        let v2 = v0 - 0.6 * (t2 - t1);
+        let s2 = -500.0 + v0 * t1 + v0 * (t2 - t1) - 0.3 * (t2 - t1) * (t2 - t1);
+        let t_stop = t2 + v2 / 0.8;
+        let s_stop = s2 + v2 * v2 / 1.6;
+        let (s, v, _) = m.at(t2);
+        assert!((s - s2).abs() < 1e-9 && (v - v2).abs() < 1e-12, "{s} {s2} {v} {v2}");
+        let (s, v, a) = m.at(t_stop + 1.0);
+        assert!((s - s_stop).abs() < 1e-9 * s_stop.abs(), "{s} {s_stop}");
+        assert!(v == 0.0 && a == 0.0);
+        // Without a brake in force the command is simply applied.
+        let mut c = cruising(v0);
+        c.rebrake(5.0, emergency);
+        assert_eq!(c.brake, Some(emergency));
+        assert_eq!(c.state, cruising(v0).state);
     }
 
     /// A Caution brings the train to its target speed with the service
