@@ -261,7 +261,16 @@ mod tests {
         let v0 = 300.0 / 3.6;
         let mut m = cruising(v0);
         m.brake = BRAKES.command(TrainAction::ServiceBrake, 1.0);
-        let emergency = BRAKES.command(TrainAction::EmergencyBrake, 20.0).unwrap();
+        let emergency = BrakeCommand {
+            t_command: 20.0,
+            delay: BRAKES.build_up_delay,
+            deceleration: BRAKES.emergency_deceleration,
+            target_speed: 0.0,
+        };
+        assert_eq!(
+            BRAKES.command(TrainAction::EmergencyBrake, 20.0),
+            Some(emergency)
+        );
         m.rebrake(20.0, emergency);
         let (t1, t2) = (2.3, 21.3);
         let v2 = v0 - 0.6 * (t2 - t1);
@@ -269,7 +278,10 @@ mod tests {
         let t_stop = t2 + v2 / 0.8;
         let s_stop = s2 + v2 * v2 / 1.6;
         let (s, v, _) = m.at(t2);
-        assert!((s - s2).abs() < 1e-9 && (v - v2).abs() < 1e-12, "{s} {s2} {v} {v2}");
+        assert!(
+            (s - s2).abs() < 1e-9 && (v - v2).abs() < 1e-12,
+            "{s} {s2} {v} {v2}"
+        );
         let (s, v, a) = m.at(t_stop + 1.0);
         assert!((s - s_stop).abs() < 1e-9 * s_stop.abs(), "{s} {s_stop}");
         assert!(v == 0.0 && a == 0.0);
