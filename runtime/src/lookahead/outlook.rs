@@ -20,7 +20,8 @@
 //! Actions whose members' peaks are all equal within the horizon (a
 //! Caution whose slow-down outlasts it is a service brake) are one action,
 //! the stronger; when no action meets the risk rule the rule takes the
-//! action of least risk, not the strongest.
+//! action of least risk (not blindly the strongest), the most protective
+//! of equal risks.
 
 use railquake_core::engine::TrainAction;
 use railquake_core::package::{Limits, LIMIT_COUNT};
@@ -31,9 +32,10 @@ pub const ACTIONS: [TrainAction; 4] = TrainAction::ALL;
 /// How the recommended action is chosen.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum DecisionRule {
-    /// The mildest action whose estimated probability of any safety
-    /// exceedance is at most `max_probability` (the most protective,
-    /// EmergencyBrake, when none is).
+    /// The mildest action whose 95 % upper bound on the probability of
+    /// any safety exceedance is at most `max_probability`; when none is,
+    /// the action of least bound, the stronger of equals (nothing shown
+    /// safe: protect).
     Risk {
         /// Accepted probability (default 0.01).
         max_probability: f64,
@@ -146,7 +148,8 @@ impl ActionOutlook {
     }
 }
 
-/// P(X ≤ k) for X binomial(n, p).
+/// P(X ≤ k) for X binomial(n, p), summed in logarithms (the first term,
+/// (1 − p)ⁿ, underflows for large n at high p).
 fn binomial_cdf(k: usize, n: usize, p: f64) -> f64 {
     if p <= 0.0 {
         return 1.0;
@@ -154,14 +157,17 @@ fn binomial_cdf(k: usize, n: usize, p: f64) -> f64 {
     if p >= 1.0 {
         return if k >= n { 1.0 } else { 0.0 };
     }
-    let ratio = p / (1.0 - p);
-    let mut term = (1.0 - p).powi(n as i32);
-    let mut sum = term;
+    let ln_ratio = (p / (1.0 - p)).ln();
+    let mut ln_term = n as f64 * (-p).ln_1p();
+    let mut ln_terms = Vec::with_capacity(k.min(n) + 1);
+    ln_terms.push(ln_term);
     for j in 0..k.min(n) {
-        term *= (n - j) as f64 / (j + 1) as f64 * ratio;
-        sum += term;
+        ln_term += ((n - j) as f64 / (j + 1) as f64).ln() + ln_ratio;
+        ln_terms.push(ln_term);
     }
-    sum.min(1.0)
+    let top = ln_terms.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let sum: f64 = ln_terms.iter().map(|l| (l - top).exp()).sum();
+    (top + sum.ln()).exp().min(1.0)
 }
 
 /// The Clopper–Pearson one-sided upper bound on a rate after `k` in `n`
@@ -185,9 +191,9 @@ pub fn upper_bound(k: usize, n: usize, alpha: f64) -> f64 {
 
 /// Which action each action is the same run as (its own index when
 /// distinct): equal peaks of every indicator in every member. An action
-/// the same as Continue is Continue (a Caution of a train already slower
-/// than its target does nothing); otherwise the stronger names both (a
-/// Caution whose slow-down outlasts the horizon is a service brake).
+/// whose peaks equal Continue's is Continue (it changed nothing);
+/// otherwise the stronger names both (a Caution whose slow-down outlasts
+/// the horizon is a service brake).
 pub fn same_runs(peaks: &[Vec<[f64; LIMIT_COUNT]>; 4]) -> [usize; 4] {
     let mut same = [0, 1, 2, 3];
     let equal = |a: usize, b: usize| !peaks[a].is_empty() && peaks[a] == peaks[b];
@@ -219,34 +225,41 @@ pub fn recommend(
         .filter(|(k, _)| same[*k] == *k)
         .map(|(_, o)| o)
         .collect();
-    // The first (mildest) of equal values wins.
-    let least = |value: &dyn Fn(&ActionOutlook) -> f64| {
+    // The least value; of equals the mildest, or with `stronger` the
+    // strongest.
+    let least = |value: &dyn Fn(&ActionOutlook) -> f64, stronger: bool| {
         distinct
             .iter()
             .fold(None::<(&ActionOutlook, f64)>, |best, o| match best {
-                Some((_, v)) if v <= value(o) => best,
+                Some((_, v)) if v < value(o) || (v == value(o) && !stronger) => best,
                 _ => Some((o, value(o))),
             })
             .map_or(TrainAction::EmergencyBrake, |(o, _)| o.action)
     };
     match *rule {
+        // Nothing shown safe: the least risk, and of equal risks the most
+        // protective (16 of 16 members dangerous whatever is done is no
+        // reason to continue).
         DecisionRule::Risk { max_probability } => distinct
             .iter()
             .find(|o| o.p_upper() <= max_probability)
-            .map_or_else(|| least(&ActionOutlook::p_upper), |o| o.action),
+            .map_or_else(|| least(&ActionOutlook::p_upper, true), |o| o.action),
         DecisionRule::Cost {
             stop_cost,
             caution_cost,
         } => {
             let safe_if_continuing = 1.0 - outlooks[0].p_mean();
-            least(&|o: &ActionOutlook| {
-                let unneeded = match o.action {
-                    TrainAction::Continue => 0.0,
-                    TrainAction::Caution => caution_cost,
-                    TrainAction::ServiceBrake | TrainAction::EmergencyBrake => stop_cost,
-                };
-                o.p_mean() + unneeded * safe_if_continuing
-            })
+            least(
+                &|o: &ActionOutlook| {
+                    let unneeded = match o.action {
+                        TrainAction::Continue => 0.0,
+                        TrainAction::Caution => caution_cost,
+                        TrainAction::ServiceBrake | TrainAction::EmergencyBrake => stop_cost,
+                    };
+                    o.p_mean() + unneeded * safe_if_continuing
+                },
+                false,
+            )
         }
     }
 }
@@ -346,8 +359,9 @@ mod tests {
     /// Regression: with 8 members "P ≤ 1 %" meant "0 of 8", so the risk
     /// rule continued half the time at a true risk of 8 %. After none in
     /// 8 the 95 % bound is 1 − 0.05^(1/8) = 0.312 (the closed form): not
-    /// within a 1 % risk, so 0 of 8 never reads as safe; a braking action
-    /// dangerous in 0 of 8 against continuing's 1 of 8 is the least risk.
+    /// within a 1 % risk, so 0 of 8 never reads as safe; the brakes,
+    /// dangerous in 0 of 8 against continuing's 1 of 8, are the least risk,
+    /// and of equal risks the rule takes the most protective.
     #[test]
     fn none_dangerous_in_eight_members_is_not_a_one_percent_risk() {
         let closed = 1.0 - 0.05f64.powf(1.0 / 8.0);
@@ -361,7 +375,32 @@ mod tests {
                 DISTINCT,
                 &DecisionRule::default()
             ),
-            TrainAction::ServiceBrake
+            TrainAction::EmergencyBrake
+        );
+        // Every action as dangerous as the others: protect, not continue.
+        assert_eq!(
+            recommend(
+                &outlooks([16, 16, 16, 16], 16),
+                DISTINCT,
+                &DecisionRule::default()
+            ),
+            TrainAction::EmergencyBrake
+        );
+        assert_eq!(
+            recommend(
+                &outlooks([0, 0, 0, 0], 8),
+                DISTINCT,
+                &DecisionRule::default()
+            ),
+            TrainAction::EmergencyBrake
+        );
+        // Regression: the CDF's first term (1 − p)ⁿ underflowed at large n
+        // and high p, and the bound came out low. After 990 of 1000 the
+        // bound lies above the rate and meets its definition.
+        let p = upper_bound(990, 1000, 0.05);
+        assert!(
+            p > 0.99 && (binomial_cdf(990, 1000, p) - 0.05).abs() < 1e-9,
+            "{p}"
         );
         // The bound meets its definition at k > 0: P(X ≤ 3 | 20, p_u) = 0.05.
         let p = upper_bound(3, 20, 0.05);
