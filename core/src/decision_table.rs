@@ -289,12 +289,19 @@ impl Costs {
         }
     }
 
-    fn of(&self, action: usize) -> f64 {
+    /// What taking action `action` (its index in [`ACTIONS`]) costs when
+    /// it was not needed: nothing to continue, a Caution's or a stop's.
+    pub fn of(&self, action: usize) -> f64 {
         match action {
             0 => 0.0,
             1 => self.caution,
             _ => self.stop,
         }
+    }
+
+    /// The expected cost of action `action` whose P(danger) is `p`.
+    pub fn expected(&self, action: usize, p: f64) -> f64 {
+        self.of(action) + self.exceedance * p
     }
 }
 
@@ -492,7 +499,7 @@ pub fn choose(p_danger: [f64; 4], same_as: [u8; 4], rule: Rule) -> TableDecision
         Rule::LeastCost(costs) => {
             let mut cost = [0.0; 4];
             for (k, (c, p)) in cost.iter_mut().zip(p_danger).enumerate() {
-                *c = costs.of(k) + costs.exceedance * p;
+                *c = costs.expected(k, p);
             }
             (least(&cost, distinct), cost, false)
         }

@@ -306,33 +306,12 @@ impl Shared<'_> {
             let eps = SplitMix64::stream(p.forecast_seed, (c.index * 16 + si) as u64).next_normal();
             let factor = (sigma_ln * eps).exp();
             let now = fork.time();
-            let forecast = Forecast {
-                issued: now,
-                // The case has no origin: the look-ahead does not use it.
-                origin_time: now,
-                s_arrival: t40.max(now + 1e-3),
-                pga: LogNormal {
-                    median: pga * factor,
-                    sigma_ln,
-                },
-                pgv: LogNormal {
-                    median: pgv * factor,
-                    sigma_ln,
-                },
-                psa: [
-                    Some((
-                        1.0,
-                        LogNormal {
-                            median: psa1 * factor,
-                            sigma_ln,
-                        },
-                    )),
-                    None,
-                    None,
-                    None,
-                ],
-                duration: d595.max(1.0),
-            };
+            let forecast = case_forecast(
+                (now, t40),
+                (pga, pgv, d595),
+                Some((1.0, psa1)),
+                (factor, sigma_ln),
+            );
             let ensemble = LookaheadConfig {
                 members: p.members,
                 min_members: p.members,
@@ -363,6 +342,35 @@ impl Shared<'_> {
             truth_peaks,
             forecasts,
         })
+    }
+}
+
+/// The forecast a case gets at `now`: the record's PGA, PGV and PSA at
+/// `psa`'s period (each \[m/s²\] or \[m/s\]) times `factor` (its error
+/// exp(σ ε)) with σ_ln `sigma`; the S arrival at the first 40 gal `t40`
+/// (just after `now` at a lead of 0); the record's D5–95 as the duration
+/// (at least 1 s).
+pub fn case_forecast(
+    (now, t40): (f64, f64),
+    (pga, pgv, d595): (f64, f64, f64),
+    psa: Option<(f64, f64)>,
+    (factor, sigma): (f64, f64),
+) -> Forecast {
+    let ln = |median: f64| LogNormal {
+        median: median * factor,
+        sigma_ln: sigma,
+    };
+    let mut spectrum = [None; 4];
+    spectrum[0] = psa.map(|(t, v)| (t, ln(v)));
+    Forecast {
+        issued: now,
+        // A case has no origin: the decisions do not use it.
+        origin_time: now,
+        s_arrival: t40.max(now + 1e-3),
+        pga: ln(pga),
+        pgv: ln(pgv),
+        psa: spectrum,
+        duration: d595.max(1.0),
     }
 }
 

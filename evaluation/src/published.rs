@@ -21,9 +21,9 @@
 //! `Brakes::command`), each applied at once in the engine.
 
 use railquake_core::advisory::{Advisory, Level};
-use railquake_core::decision_table::Measure;
+use railquake_core::decision_table::{Costs, Measure};
 use railquake_core::engine::TrainAction;
-use railquake_core::forecast::{Forecast, LogNormal};
+use railquake_core::forecast::Forecast;
 use railquake_core::package::{Limits, LIMIT_COUNT};
 use railquake_core::records::Sample;
 use railquake_runtime::lookahead::LookaheadConfig;
@@ -33,7 +33,7 @@ use serde_json::{json, Value};
 
 use crate::campaign_summary::median;
 use crate::decision_table::{forecast_of, TableCase};
-use crate::predict::{Case, Shared};
+use crate::predict::{case_forecast, Case, Shared};
 use crate::record::{horizontal_peak, lateral_psa, record_measures};
 use crate::scenario::Scenario;
 
@@ -237,24 +237,7 @@ impl Shared<'_> {
             for (si, &sigma) in sigmas.iter().enumerate() {
                 let draw = forecast_of(tc, m, sigma, seed, (si, 0));
                 let factor = draw.median / tc.measures[m];
-                let ln = |median: f64| LogNormal {
-                    median: median * factor,
-                    sigma_ln: sigma,
-                };
-                let mut psa = [None; 4];
-                if let Some((t, v)) = period {
-                    psa[0] = Some((t, ln(v)));
-                }
-                let forecast = Forecast {
-                    issued: t_d,
-                    // The case has no origin: the decision does not use it.
-                    origin_time: t_d,
-                    s_arrival: t40.max(t_d + 1e-3),
-                    pga: ln(pga),
-                    pgv: ln(pgv),
-                    psa,
-                    duration: d595.max(1.0),
-                };
+                let forecast = case_forecast((t_d, t40), (pga, pgv, d595), period, (factor, sigma));
                 let run = |d| self.closed_loop(&sc, Some(d), Some((table, forecast)));
                 at.push(PublishedAt {
                     lead_s: tc.lead_s,
@@ -329,15 +312,11 @@ impl Tally {
         if self.costs.len() < cost_ratios.len() {
             self.costs.resize(cost_ratios.len(), 0.0);
         }
-        let unneeded = if stop && needless {
-            1.0
-        } else if caution && needless {
-            0.25
-        } else {
-            0.0
-        };
+        // The table's own costs (`Costs::ratio`), with the action taken and
+        // its truth in place of a probability.
+        let taken = if needless { run.strongest as usize } else { 0 };
         for (c, r) in self.costs.iter_mut().zip(cost_ratios) {
-            *c += unneeded + r * f64::from(u8::from(run.danger));
+            *c += Costs::ratio(*r).expected(taken, f64::from(u8::from(run.danger)));
         }
     }
 

@@ -262,10 +262,8 @@ fn table_summary(packets: &[AdvisoryPacket]) {
         return;
     };
     let action = railquake_runtime::lookahead::ACTIONS[usize::from(p.predicted.min(3))];
-    let cost = |k: usize| {
-        let c = railquake_core::decision_table::Costs::ratio(COST_RATIO);
-        [0.0, c.caution, c.stop, c.stop][k] + c.exceedance * p.p_danger[k]
-    };
+    let costs = railquake_core::decision_table::Costs::ratio(COST_RATIO);
+    let cost = |k: usize| costs.expected(k, p.p_danger[k]);
     println!(
         "  decision table at the forecast (published at t = {:.2} s): P(exceedance) continue {:.2}, caution {:.2}, service {:.2}, emergency {:.2}; expected cost (an exceedance = {COST_RATIO} stops, a caution 1/4) {:.2}, {:.2}, {:.2}, {:.2} → {}",
         p.time(),
