@@ -27,6 +27,7 @@ pub const G: f64 = 9.80665;
 
 pub mod advisory;
 mod bounded;
+pub mod contact;
 pub mod crc32;
 pub mod decision_table;
 pub mod engine;

@@ -4,7 +4,7 @@
 //! accessor is a bounds-checked read that cannot fail for an index below the
 //! corresponding count; for an index out of range it returns `None`.
 
-mod bytes;
+pub(crate) mod bytes;
 mod error;
 pub mod format;
 mod irregularity;

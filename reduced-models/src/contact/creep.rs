@@ -39,6 +39,8 @@
 
 use core::f64::consts::PI;
 
+pub use railquake_core::contact::saturated_resultant;
+
 /// Kalker's Table E.3: a/b, then C₁₁, C₂₂, C₂₃ each at ν = 0, 0.25, 0.5.
 // C22 = 3.14 at a/b = 0.6 is the table's value, not an approximation of π.
 #[allow(clippy::approx_constant)]
@@ -134,20 +136,6 @@ pub fn kalker_coefficients(a_over_b: f64, nu: f64) -> Option<[f64; 3]> {
     Some(core::array::from_fn(|i| {
         asym[i] * (1.0 + (table[i] / asym_edge[i] - 1.0) * fade)
     }))
-}
-
-/// Shen–Hedrick–Elkins: the saturated resultant F′ for a linear-theory
-/// resultant `linear` ≥ 0 under the friction limit `limit` = μN ≥ 0 \[N\].
-pub fn saturated_resultant(linear: f64, limit: f64) -> f64 {
-    if limit <= 0.0 {
-        return 0.0;
-    }
-    let beta = linear / limit;
-    if beta >= 3.0 {
-        limit
-    } else {
-        limit * (beta - beta * beta / 3.0 + beta * beta * beta / 27.0)
-    }
 }
 
 /// Creep forces (F_x, F_y) \[N\] of a contact: Kalker's linear law

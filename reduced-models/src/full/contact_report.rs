@@ -11,7 +11,7 @@
 //!   indicators; the report keeps the first step whose index reached 1.
 
 use super::contact_vehicles::{ContactEvent, Derailment, EventKind, Side, StepFindings};
-use super::wheel_rail::WheelForce;
+use railquake_core::contact::WheelForce;
 use crate::contact::climb::nadal_limit;
 use railquake_core::engine::Peak;
 
@@ -130,7 +130,7 @@ impl ContactReport {
     ) {
         for (_, side, w) in wheels {
             if w.vertical > 0.0 && w.normal > 0.0 {
-                let q = w.flange_side_lateral(side);
+                let q = w.flange_side_lateral(side.sign());
                 self.peak_lv = self.peak_lv.max(q / w.vertical);
             }
         }

@@ -34,9 +34,9 @@ use nalgebra::{DMatrix, DVector};
 use railquake_core::indicators::WheelForces;
 
 use super::vehicles::{CarState, VehicleType};
-use super::wheel_rail::{ContactLaw, WheelForce, WheelMotion};
+use railquake_core::contact::{ContactLaw, WheelForce, WheelMotion};
 use crate::contact::spec::{ContactSpec, TrackSupport};
-use crate::contact::table::{TableError, WheelTable};
+use crate::contact::table::{wheel_table, TableError, WheelTable};
 
 /// Row spacing of the wheel's contact table \[m\].
 const TABLE_STEP: f64 = 5e-5;
@@ -95,6 +95,14 @@ impl Side {
         match self {
             Side::Left => "left",
             Side::Right => "right",
+        }
+    }
+
+    /// σ: +1 for the left wheel, −1 for the right.
+    pub fn sign(self) -> f64 {
+        match self {
+            Side::Left => 1.0,
+            Side::Right => -1.0,
         }
     }
 
@@ -277,7 +285,7 @@ impl ContactVehicle {
             .wheel
             .with_radius(ty.wheel_radius)
             .map_err(|e| profile(e.to_string()))?;
-        let table = WheelTable::new(
+        let table = wheel_table(
             &wheel,
             &spec.rail,
             (spec.contact_modulus, spec.poisson),
@@ -288,7 +296,7 @@ impl ContactVehicle {
         let law = ContactLaw {
             shear: spec.shear_modulus,
             friction: spec.friction,
-            r0: table.centre.radius,
+            r0: table.header().centre_radius,
             b: ty.b,
             min_speed: spec.min_creep_speed,
         };
@@ -662,7 +670,9 @@ impl ContactVehicle {
             let j = i / 2;
             let a = |c: usize| self.mw_inv[(3 * j + c, 3 * j + c)].max(0.0).sqrt();
             let wheelset = (a(0) + a(1) + b * a(2)).powi(2);
-            let row = self.table.at(w.shift);
+            let Some(row) = self.table.at(w.shift) else {
+                continue;
+            };
             let candidates = core::iter::once(row.tread).chain(row.flange);
             let (count, widest) = candidates.fold((0.0f64, 0.0f64), |(n, m), c| {
                 (n + 1.0, m.max(c.area_unit * c.kalker[0].max(c.kalker[1])))
@@ -705,7 +715,7 @@ impl ContactVehicle {
             // shift; one on its rail past the climb shift has climbed.
             let mode = if lift > self.flange_height {
                 Some(DerailmentMode::WheelLift)
-            } else if w.shift >= self.table.climb_shift {
+            } else if w.shift >= self.table.header().climb_shift || !w.on_table {
                 Some(DerailmentMode::FlangeClimb)
             } else {
                 None
@@ -748,8 +758,8 @@ impl ContactVehicle {
         let (l, r) = (wheel(0), wheel(1));
         WheelForces {
             lateral: [
-                l.flange_side_lateral(Side::Left),
-                r.flange_side_lateral(Side::Right),
+                l.flange_side_lateral(Side::Left.sign()),
+                r.flange_side_lateral(Side::Right.sign()),
             ],
             vertical: [l.vertical, r.vertical],
         }

@@ -8,7 +8,8 @@
 //! - [`vehicles`]: the package's vehicles integrated directly, their
 //!   wheelsets linked to the rails.
 //! - [`contact_vehicles`]: the same vehicles on free wheelsets and nonlinear
-//!   wheel–rail contact ([`wheel_rail`]), reported by [`contact_report`].
+//!   wheel–rail contact (the core's `contact::law`), reported by
+//!   [`contact_report`].
 //! - [`FullModel`]: the coupled step, with the core's indicators, peaks and
 //!   advisory machine.
 
@@ -20,6 +21,5 @@ pub mod modal_deck;
 mod model;
 pub mod rail_bending;
 pub mod vehicles;
-pub mod wheel_rail;
 
 pub use model::{FullError, FullModel};
