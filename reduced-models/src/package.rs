@@ -35,6 +35,9 @@ pub enum WriteError {
     /// The same vehicle type name appears twice.
     #[error("vehicle type {0} given twice")]
     DuplicateVehicle(String),
+    /// A package to add a section to is not one.
+    #[error("not a model package: {0}")]
+    NotAPackage(String),
 }
 
 /// Track input for the optional irregularity section: samples of the
@@ -529,6 +532,32 @@ fn assemble(sections: &[(SectionId, Vec<u8>)]) -> Vec<u8> {
     let crc = railquake_core::crc32::crc32(&out);
     out.extend_from_slice(&crc.to_le_bytes());
     out
+}
+
+/// The package `bytes` with section `id` set to `section` (added, or in
+/// place of the one it held), its length and checksum rewritten: how an
+/// optional section (the contact's) joins a package built without it.
+pub fn with_section(bytes: &[u8], id: SectionId, section: Vec<u8>) -> Result<Vec<u8>, WriteError> {
+    railquake_core::package::ModelPackage::parse(bytes)
+        .map_err(|e| WriteError::NotAPackage(e.to_string()))?;
+    let word = |at: usize| -> usize {
+        bytes
+            .get(at..at + 4)
+            .and_then(|b| b.try_into().ok())
+            .map_or(0, |b| u32::from_le_bytes(b) as usize)
+    };
+    let count = word(12);
+    let mut sections: Vec<(SectionId, Vec<u8>)> = (0..count)
+        .filter_map(|i| {
+            let e = format::HEADER_LEN + i * format::SECTION_ENTRY_LEN;
+            let kept = SectionId::from_raw(word(e) as u32)?;
+            let (start, len) = (word(e + 4), word(e + 8));
+            Some((kept, bytes.get(start..start + len)?.to_vec()))
+        })
+        .filter(|(kept, _)| *kept != id)
+        .collect();
+    sections.push((id, section));
+    Ok(assemble(&sections))
 }
 
 /// Why a package could not be built.

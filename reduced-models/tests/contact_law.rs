@@ -10,8 +10,7 @@ const E_STAR: f64 = 2.1e11 / (2.0 * (1.0 - 0.09));
 
 fn setup() -> (WheelTable, ContactLaw) {
     let wheel = WheelProfile::new(0.43, 0.05, 0.045, 70f64.to_radians(), 0.028).unwrap();
-    let table =
-        wheel_table(&wheel, &RailProfile::sixty_kg(), (E_STAR, 0.3), 0.03, 1e-4).unwrap();
+    let table = wheel_table(&wheel, &RailProfile::sixty_kg(), (E_STAR, 0.3), 0.03, 1e-4).unwrap();
     let law = ContactLaw {
         shear: 2.1e11 / 2.6,
         friction: 0.3,
@@ -126,4 +125,3 @@ fn small_lateral_creep_follows_kalker() {
         "{got} against {expected}"
     );
 }
-

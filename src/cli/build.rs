@@ -1,5 +1,6 @@
 //! `railquake build BRIDGE.toml --vehicles V.toml... [--modes N]
-//! [--irregularity SPECTRUM --seed N] [--hunting] -o MODEL.rqmp`.
+//! [--irregularity SPECTRUM --seed N] [--hunting]
+//! [--contact nonlinear [--contact-model FILE]] -o MODEL.rqmp`.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -10,6 +11,7 @@ use railquake_rom::vehicle::train::load_vehicle;
 use railquake_rom::vehicle::{Train, VehicleModel};
 
 use super::basis::BasisArgs;
+use super::contact_summary::{self, ContactMode};
 use super::track::TrackArgs;
 
 /// Loads vehicle types from vehicle TOMLs, or all types of a train TOML.
@@ -40,7 +42,7 @@ pub fn run(
     bridge: &Path,
     vehicles: &[PathBuf],
     (basis, dt): (&BasisArgs, f64),
-    track: &TrackArgs,
+    (track, (contact, contact_model)): (&TrackArgs, (ContactMode, Option<&Path>)),
     output: &Path,
 ) -> anyhow::Result<()> {
     anyhow::ensure!(
@@ -63,6 +65,10 @@ pub fn run(
         section.as_ref(),
     )
     .with_context(|| format!("building a package from {}", bridge.display()))?;
+    let bytes = match contact {
+        ContactMode::Linked => bytes,
+        ContactMode::Nonlinear => with_contact(bytes, &types, contact_model)?,
+    };
     // Refuse to write what the core would reject.
     railquake_core::package::ModelPackage::parse(&bytes)
         .map_err(|e| anyhow::anyhow!("the built package fails validation: {e}"))?;
@@ -70,13 +76,38 @@ pub fn run(
     std::fs::write(&tmp, &bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
     std::fs::rename(&tmp, output).with_context(|| format!("cannot write {}", output.display()))?;
     eprintln!(
-        "wrote {} ({} bytes, {}, {} vehicle types, track {}) in {:.2} s",
+        "wrote {} ({} bytes, {}, {} vehicle types, track {}, {} contact) in {:.2} s",
         output.display(),
         bytes.len(),
         basis.label(),
         types.len(),
         track.label(),
+        match contact {
+            ContactMode::Linked => "linked".to_string(),
+            ContactMode::Nonlinear => format!(
+                "nonlinear from {}",
+                contact_summary::contact_file(contact_model)
+            ),
+        },
         started.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// The package with the contact section of `file` (the bundled contact
+/// file by default) for the vehicles' wheel radii.
+fn with_contact(
+    bytes: Vec<u8>,
+    types: &[VehicleModel],
+    file: Option<&Path>,
+) -> anyhow::Result<Vec<u8>> {
+    let spec = contact_summary::contact_spec(file)?;
+    let radii: Vec<f64> = types.iter().map(|t| t.spec.wheel_radius).collect();
+    let section = railquake_rom::contact::section::contact_section(&spec, &radii)
+        .with_context(|| format!("the contact of {}", contact_summary::contact_file(file)))?;
+    Ok(railquake_rom::package::with_section(
+        &bytes,
+        railquake_core::package::format::SectionId::Contact,
+        section,
+    )?)
 }

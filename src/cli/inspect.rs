@@ -45,6 +45,7 @@ pub fn summary(p: &ModelPackage<'_>) -> Value {
         .collect();
     json!({
         "bytes": p.as_bytes().len(),
+        "contact": contact_summary(p),
         "provenance": {"bridge": prov.bridge, "builder": prov.builder, "source_sha256": sha, "dt": prov.dt,
                        "rail_height_m": prov.rail_height},
         "modes": modes,
@@ -53,6 +54,35 @@ pub fn summary(p: &ModelPackage<'_>) -> Value {
         "limits": super::limits::to_json(&p.limits()),
         "vehicles": vehicles,
     })
+}
+
+/// The contact section's summary (`null` for linked wheelsets only).
+fn contact_summary(p: &ModelPackage<'_>) -> Value {
+    let Some(c) = p.contact() else {
+        return Value::Null;
+    };
+    let k = c.constants();
+    let tables: Vec<Value> = (0..c.table_count())
+        .filter_map(|i| c.table(i))
+        .map(|t| {
+            let h = t.header();
+            let (first, last) = h.reach();
+            json!({"tape_radius_m": h.tape_radius, "centre_rolling_radius_m": h.centre_radius,
+                   "rows": h.rows, "row_step_m": h.step, "reach_m": [first, last],
+                   "climb_shift_m": h.climb_shift, "flange_height_m": h.flange_height,
+                   "bytes": t.as_bytes().len()})
+        })
+        .collect();
+    let track = c.track().map(|t| {
+        json!({"rail_mass_kg": [t.rail_mass.0, t.rail_mass.1],
+               "lateral_stiffness_n_per_m": t.lateral.0, "lateral_damping_n_s_per_m": t.lateral.1,
+               "vertical_stiffness_n_per_m": t.vertical.0, "vertical_damping_n_s_per_m": t.vertical.1,
+               "bending_lengths_m": [t.bending_lengths.0, t.bending_lengths.1]})
+    });
+    json!({"shear_modulus_pa": k.shear, "friction": k.friction, "min_creep_speed_m_s": k.min_creep_speed,
+           "yaw_inertia_kg_m2": k.yaw_inertia, "yaw_stiffness_n_m_per_rad": k.yaw_stiffness,
+           "yaw_damping_n_m_s_per_rad": k.yaw_damping, "substep_s": k.substep,
+           "rail_on_pads": track, "tables": tables})
 }
 
 /// Validates a package and prints its summary.
@@ -111,5 +141,36 @@ pub fn run(path: &Path, as_json: bool) -> anyhow::Result<()> {
         );
     }
     println!("  limits: {}", s["limits"]);
+    print_contact(&s["contact"]);
     Ok(())
+}
+
+/// The contact section's lines.
+fn print_contact(c: &Value) {
+    if c.is_null() {
+        println!("  contact: linked wheelsets only (no contact section)");
+        return;
+    }
+    println!(
+        "  contact: nonlinear, μ {}, G {:.3e} Pa, sub-step {} s, rail {}",
+        c["friction"],
+        c["shear_modulus_pa"].as_f64().unwrap_or(0.0),
+        c["substep_s"],
+        if c["rail_on_pads"].is_null() {
+            "follows the deck"
+        } else {
+            "on pads"
+        }
+    );
+    for t in c["tables"].as_array().into_iter().flatten() {
+        println!(
+            "    table for wheel radius {} m: {} rows at {} m over {} m, climb at {:.4} m, {} bytes",
+            t["tape_radius_m"],
+            t["rows"],
+            t["row_step_m"],
+            t["reach_m"],
+            t["climb_shift_m"].as_f64().unwrap_or(0.0),
+            t["bytes"]
+        );
+    }
 }

@@ -93,6 +93,15 @@ enum Command {
         /// Track irregularities and hunting written into the package.
         #[command(flatten)]
         track: track::TrackArgs,
+        /// `nonlinear` writes the contact section (the contact file's
+        /// constants and a contact table per wheel radius), so that the
+        /// core can run its wheelsets on nonlinear contact.
+        #[arg(long, value_enum, default_value_t = contact_summary::ContactMode::Linked)]
+        contact: contact_summary::ContactMode,
+        /// The contact file for `--contact nonlinear` (default: the bundled
+        /// `reduced-models/models/contact/default.toml`).
+        #[arg(long)]
+        contact_model: Option<PathBuf>,
     },
     /// Print the summary of a model package.
     Inspect {
@@ -172,7 +181,15 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             dt,
             output,
             track,
-        } => build::run(&bridge, &vehicles, (&basis, dt), &track, &output),
+            contact,
+            contact_model,
+        } => build::run(
+            &bridge,
+            &vehicles,
+            (&basis, dt),
+            (&track, (contact, contact_model.as_deref())),
+            &output,
+        ),
         Command::Inspect { package, json } => inspect::run(&package, json),
         Command::VehicleModes { vehicle, json } => vehicle_modes::run(&vehicle, json),
         Command::ContactGeometry(args) => contact_geometry::run(&args),

@@ -118,7 +118,11 @@ fn pow_two_thirds(x: f64) -> f64 {
 
 impl ContactLaw {
     /// The forces of `table`'s wheel in motion `m`.
-    pub fn wheel_force<B: AsRef<[u8]>>(&self, table: &ContactTable<B>, m: &WheelMotion) -> WheelForce {
+    pub fn wheel_force<B: AsRef<[u8]>>(
+        &self,
+        table: &ContactTable<B>,
+        m: &WheelMotion,
+    ) -> WheelForce {
         let sigma = m.side;
         let shift = sigma * m.y[0];
         let mut out = WheelForce {

@@ -260,7 +260,12 @@ pub struct TableError {
 
 impl core::fmt::Display for TableError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(f, "contact table: {} at row {}", self.field.name(), self.row)
+        write!(
+            f,
+            "contact table: {} at row {}",
+            self.field.name(),
+            self.row
+        )
     }
 }
 
@@ -282,6 +287,20 @@ impl<B: AsRef<[u8]>> ContactTable<B> {
     /// with the outward shift, the centre row, and a reach past the
     /// flange's climb either way (the other wheel shifts inwards as far).
     pub fn parse(bytes: B) -> Result<Self, TableError> {
+        let table = Self::with_header(bytes)?;
+        table.validate_rows()?;
+        Ok(table)
+    }
+
+    /// A table whose rows were validated by [`Self::parse`] before: the
+    /// header is read and checked again, the rows are not (the package
+    /// validates its tables once, at its own parse).
+    pub(crate) fn revalidated_header(bytes: B) -> Option<Self> {
+        Self::with_header(bytes).ok()
+    }
+
+    /// The header read and checked against the blob's length.
+    fn with_header(bytes: B) -> Result<Self, TableError> {
         let err = |field, row| TableError { field, row };
         let raw = bytes.as_ref();
         let f = |i: usize| f64_at(raw, 8 + 8 * i).unwrap_or(f64::NAN);
@@ -308,12 +327,24 @@ impl<B: AsRef<[u8]>> ContactTable<B> {
         if (0..7).any(|i| !f(i).is_finite()) || positive.iter().any(|v| *v <= 0.0) {
             return Err(err(TableField::Header, 0));
         }
-        let table = Self { bytes, header };
+        Ok(Self { bytes, header })
+    }
+
+    /// The rows' values, monotonicity, centre and reach.
+    fn validate_rows(&self) -> Result<(), TableError> {
+        let err = |field, row| TableError { field, row };
+        let (table, header) = (self, self.header);
         let mut previous: Option<Row> = None;
-        for k in 0..rows {
+        for k in 0..header.rows {
             let row = table.stored_row(k).ok_or(err(TableField::Finite, k))?;
             for c in core::iter::once(row.tread).chain(row.flange) {
-                let constants = [c.stiffness, c.area_unit, c.kalker[0], c.kalker[1], c.kalker[2]];
+                let constants = [
+                    c.stiffness,
+                    c.area_unit,
+                    c.kalker[0],
+                    c.kalker[1],
+                    c.kalker[2],
+                ];
                 if constants.iter().any(|v| *v <= 0.0) {
                     return Err(err(TableField::Positive, k));
                 }
@@ -339,7 +370,7 @@ impl<B: AsRef<[u8]>> ContactTable<B> {
         {
             return Err(err(TableField::Centre, 0));
         }
-        Ok(table)
+        Ok(())
     }
 
     /// The table's scalars.

@@ -1,6 +1,40 @@
 //! Why a model package was rejected.
 
 use super::format::SectionId;
+use crate::contact::TableError;
+
+/// The field of the contact section at fault.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ContactField {
+    /// No tables, or more than one per vehicle type.
+    TableCount,
+    /// Unknown flags.
+    Flags,
+    /// A shear modulus, friction, creep speed, yaw inertia or sub-step not
+    /// positive, or a yaw stiffness or damping negative.
+    Constants,
+    /// A rail mass, pad stiffness or bending length not positive, or a pad
+    /// damping negative.
+    Track,
+    /// A vehicle type with wheels has no table of its wheel radius: the
+    /// tables were built for another wheel (the index is the vehicle type).
+    NoTableForWheel,
+}
+
+impl ContactField {
+    /// Name of the field in messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::TableCount => "table count",
+            Self::Flags => "flags",
+            Self::Constants => "contact constants",
+            Self::Track => "rail support",
+            Self::NoTableForWheel => {
+                "table for the vehicle's wheel radius (none: built for another wheel)"
+            }
+        }
+    }
+}
 
 /// The field of the local-basis section at fault.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -168,6 +202,20 @@ pub enum PackageError {
     },
     /// A package carries both bases, or neither.
     BasisAmbiguous,
+    /// The contact section is inconsistent.
+    Contact {
+        /// The field at fault.
+        field: ContactField,
+        /// The record (table or vehicle type) it concerns.
+        index: usize,
+    },
+    /// A contact table was refused.
+    ContactTable {
+        /// Table index in the section.
+        table: usize,
+        /// What is wrong with it.
+        error: TableError,
+    },
 }
 
 impl core::fmt::Display for PackageError {
@@ -227,6 +275,12 @@ impl core::fmt::Display for PackageError {
             ),
             Self::Local { field, index } => {
                 write!(f, "section Local: {} at record {index} is not valid", field.name())
+            }
+            Self::Contact { field, index } => {
+                write!(f, "section Contact: {} at record {index} is not valid", field.name())
+            }
+            Self::ContactTable { table, error } => {
+                write!(f, "section Contact, table {table}: {error}")
             }
             Self::BasisAmbiguous => write!(
                 f,

@@ -8,7 +8,8 @@
 //! sections at their offsets, in any order, each at most once
 //! trailer  CRC-32 (IEEE) u32 of every byte before it
 //! ```
-//! All integers and floats are little endian; floats are IEEE-754 `f64`.
+//! All integers and floats are little endian; floats are IEEE-754 `f64`,
+//! except the contact tables' rows (`f32`, see `contact::table`).
 //! Fixed-size names are UTF-8, NUL-padded to [`NAME_LEN`] bytes.
 
 /// The four bytes every package starts with.
@@ -53,12 +54,16 @@ pub enum SectionId {
     /// The span-local basis: reduced matrices, Newmark factor and the reduced
     /// coordinates of each track segment's shape columns.
     Local = 9,
+    /// Optional: the nonlinear wheel–rail contact (its constants, the rail
+    /// on its pads, and one contact table per wheel radius).
+    Contact = 10,
 }
 
 impl SectionId {
-    /// Every section a package may carry. `Irregularity` is optional, and
-    /// exactly one of `Modal` (global basis) and `Local` is present.
-    pub const ALL: [SectionId; 9] = [
+    /// Every section a package may carry. `Irregularity` and `Contact` are
+    /// optional, and exactly one of `Modal` (global basis) and `Local` is
+    /// present.
+    pub const ALL: [SectionId; 10] = [
         SectionId::Provenance,
         SectionId::Modal,
         SectionId::Track,
@@ -68,6 +73,7 @@ impl SectionId {
         SectionId::Vehicles,
         SectionId::Irregularity,
         SectionId::Local,
+        SectionId::Contact,
     ];
 
     /// The id for a raw table value, if known.
@@ -125,6 +131,21 @@ pub const LIMITS_LEN: usize = super::limits::LIMITS_LEN;
 pub const IRREGULARITY_HEADER_LEN: usize = 8 + 6 * 8;
 /// Per irregularity sample: z, y, c.
 pub const IRREGULARITY_RECORD_LEN: usize = 24;
+
+/// Contact header: table count u32 | flags u32 ([`CONTACT_HAS_TRACK`]) |
+/// [`CONTACT_CONSTANTS`] f64: shear modulus G \[Pa\], friction μ, smallest
+/// creep speed \[m/s\], wheelset yaw inertia \[kg m²\], yaw stiffness
+/// \[N m/rad\], yaw damping \[N m s/rad\], largest contact sub-step \[s\];
+/// the rail under a wheel: mass lateral, vertical \[kg\], pads' lateral
+/// stiffness \[N/m\] and damping \[N s/m\], vertical stiffness and damping,
+/// the rail's characteristic lengths 1/β lateral, vertical \[m\] (zeros
+/// without the flag). Then per table: blob length u32 | reserved u32 | the
+/// blob of `contact::table` (its rows are f32).
+pub const CONTACT_HEADER_LEN: usize = 8 + 8 * CONTACT_CONSTANTS;
+/// f64 constants in the contact header.
+pub const CONTACT_CONSTANTS: usize = 15;
+/// Contact flag: the rail stands on pads (otherwise it follows the deck).
+pub const CONTACT_HAS_TRACK: u32 = 1;
 
 /// Vehicles header: type count u32 | reserved u32.
 pub const VEHICLES_HEADER_LEN: usize = 8;

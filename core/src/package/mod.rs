@@ -5,6 +5,7 @@
 //! corresponding count; for an index out of range it returns `None`.
 
 pub(crate) mod bytes;
+mod contact;
 mod error;
 pub mod format;
 mod irregularity;
@@ -13,7 +14,8 @@ pub mod local;
 mod shapes;
 mod vehicle;
 
-pub use error::{LocalField, PackageError};
+pub use contact::{ContactConstants, ContactModel, RailSupport};
+pub use error::{ContactField, LocalField, PackageError};
 pub use irregularity::TrackInput;
 pub use limits::{DecisionForm, Limits, StandardLimits, LIMIT_COUNT, LIMIT_NAMES};
 pub use local::{LocalCounts, LocalView, ProfileMatrix};
@@ -60,6 +62,9 @@ pub struct Provenance<'a> {
     pub rail_height: f64,
 }
 
+/// Section slots of the section table (one per known id).
+const SECTIONS: usize = SectionId::ALL.len();
+
 /// A validated model package borrowed from its bytes.
 #[derive(Clone, Copy, Debug)]
 pub struct ModelPackage<'a> {
@@ -77,6 +82,7 @@ pub struct ModelPackage<'a> {
     vehicles: Range,
     irregularity: Option<Range>,
     n_irregularity: usize,
+    contact: Option<Range>,
     n_modes: usize,
     n_segments: usize,
     n_stations: usize,
@@ -85,7 +91,7 @@ pub struct ModelPackage<'a> {
     vehicle_starts: [usize; capacity::MAX_VEHICLE_TYPES],
 }
 
-fn section_of(table: &[Option<Range>; 9], id: SectionId) -> Result<Range, PackageError> {
+fn section_of(table: &[Option<Range>; SECTIONS], id: SectionId) -> Result<Range, PackageError> {
     table
         .get(id as usize - 1)
         .copied()
@@ -180,6 +186,10 @@ impl<'a> ModelPackage<'a> {
                 .copied()
                 .flatten(),
             n_irregularity: 0,
+            contact: table
+                .get(SectionId::Contact as usize - 1)
+                .copied()
+                .flatten(),
             n_modes: 0,
             n_segments: 0,
             n_stations: 0,
@@ -204,13 +214,14 @@ impl<'a> ModelPackage<'a> {
         pkg.limits = pkg.validate_limits()?;
         pkg.validate_vehicles()?;
         pkg.validate_irregularity()?;
+        pkg.validate_contact()?;
         Ok(pkg)
     }
 
     fn read_section_table(
         bytes: &[u8],
         body_len: usize,
-    ) -> Result<[Option<Range>; 9], PackageError> {
+    ) -> Result<[Option<Range>; SECTIONS], PackageError> {
         let too_short = PackageError::TooShort { len: bytes.len() };
         let count = u32_at(bytes, 12).ok_or(too_short)? as usize;
         check_capacity(SectionId::Provenance, count, SectionId::ALL.len())
@@ -219,7 +230,7 @@ impl<'a> ModelPackage<'a> {
         if table_end > body_len {
             return Err(too_short);
         }
-        let mut table: [Option<Range>; 9] = [None; 9];
+        let mut table: [Option<Range>; SECTIONS] = [None; SECTIONS];
         for i in 0..count {
             let e = format::HEADER_LEN + i * format::SECTION_ENTRY_LEN;
             let raw = u32_at(bytes, e).ok_or(too_short)?;

@@ -16,8 +16,9 @@
 //! - [`creep`]: Kalker's linear creep coefficients and the Shen–Hedrick–Elkins
 //!   saturation of the creep forces.
 //! - [`spec`]: the contact's parameters as a validated TOML file.
-//! - [`table`]: one wheel's contact candidates tabulated against its shift,
-//!   for the full-order model's time integration.
+//! - [`table`]: one wheel's contact candidates tabulated against its shift
+//!   (the core's table, which the full-order model and the core step on).
+//! - [`section`]: the package's contact section, one table per wheel radius.
 
 pub mod climb;
 pub mod creep;
@@ -25,6 +26,7 @@ pub mod geometry;
 pub mod hertz;
 pub mod normal;
 pub mod profile;
+pub mod section;
 pub mod spec;
 pub mod table;
 pub mod wheelset;

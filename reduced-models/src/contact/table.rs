@@ -17,6 +17,18 @@ use super::profile::{RailProfile, WheelProfile};
 /// One wheel's contact table, owned by the host that built it.
 pub type WheelTable = ContactTable<Vec<u8>>;
 
+/// Row spacing of the tables the models step on \[m\]. Within the
+/// flange's climb the profiles' branches are nearly straight, and the
+/// interpolated contact angle and rolling-radius difference agree with a
+/// direct search to 5e-8 of their values at this or a 4× coarser spacing
+/// (the f32 rows set that floor; `interpolation_stays_within_the_f32_rows`):
+/// the spacing is set by the onset of the flange candidate, which appears
+/// at most one row late (0.05 mm).
+pub const TABLE_STEP: f64 = 5e-5;
+/// Outward shifts the tables cover either way \[m\] (past the flange's
+/// climb on the default profiles, at about 18 mm).
+pub const TABLE_REACH: f64 = 0.035;
+
 /// Why a table could not be formed.
 #[derive(Clone, Copy, Debug, thiserror::Error, PartialEq)]
 pub enum TableError {
@@ -35,7 +47,12 @@ pub enum TableError {
 /// A candidate of rest height `height` for `(modulus, nu)`: E* \[Pa\] and
 /// Poisson's ratio (a flange's thin ellipse, a/b ≈ 18, takes Kalker's
 /// asymptotes beyond his table), its rise taken over `h0`.
-fn candidate(p: &ContactPoint, height: f64, h0: f64, (modulus, nu): (f64, f64)) -> Option<Candidate> {
+fn candidate(
+    p: &ContactPoint,
+    height: f64,
+    h0: f64,
+    (modulus, nu): (f64, f64),
+) -> Option<Candidate> {
     let (a_sum, b_sum) = p.curvature_sums();
     let hertz = HertzContact::new(a_sum, b_sum, modulus).ok()?;
     let (a, b) = hertz.semi_axes(1.0);
@@ -191,5 +208,101 @@ mod tests {
             ),
             "{e}"
         );
+    }
+
+    /// Half-way between rows and within the climb (where each candidate
+    /// follows one surface), the table's contact angle and rolling-radius
+    /// difference r − r₀ agree with a direct search to 1e-6 of their
+    /// values (floored at 1 % of their largest, where a relative error is
+    /// meaningless): the f32 rows hold each value to 6e-8, and the
+    /// branches' curvature over half a row adds less (measured 5e-8); the
+    /// acceptance asks for 1 %.
+    #[test]
+    fn interpolation_stays_within_the_f32_rows() {
+        let rail = RailProfile::sixty_kg();
+        let material = (E_STAR, 0.3);
+        let t = wheel_table(&wheel(), &rail, material, TABLE_REACH, TABLE_STEP).unwrap();
+        let h = t.header();
+        let mut pairs = Vec::new();
+        let mut s = h.first_shift + 0.5 * h.step;
+        while s < h.climb_shift - h.step {
+            let (lo, hi) = (
+                t.at(s - 0.5 * h.step).unwrap(),
+                t.at(s + 0.5 * h.step).unwrap(),
+            );
+            let direct = row_at(&wheel(), &rail, s, h.centre_height, material).unwrap();
+            let row = t.at(s).unwrap();
+            if s.abs() < h.climb_shift - h.step
+                && lo.flange.is_some() == hi.flange.is_some()
+                && direct.flange.is_some() == lo.flange.is_some()
+            {
+                pairs.push((row.tread, direct.tread));
+                pairs.extend(row.flange.zip(direct.flange));
+            }
+            s += h.step;
+        }
+        let largest = |f: &dyn Fn(&Candidate) -> f64| {
+            pairs.iter().map(|(_, d)| f(d).abs()).fold(0.0, f64::max)
+        };
+        let angle = |c: &Candidate| c.angle;
+        let radius = |c: &Candidate| c.radius - h.centre_radius;
+        for (name, f) in [
+            ("angle", &angle as &dyn Fn(&Candidate) -> f64),
+            ("r - r0", &radius),
+        ] {
+            let floor = 0.01 * largest(f);
+            let worst = pairs
+                .iter()
+                .map(|(a, d)| (f(a) - f(d)).abs() / f(d).abs().max(floor))
+                .fold(0.0, f64::max);
+            assert!(
+                worst < 1e-6,
+                "{name}: {worst:e} over {} candidates",
+                pairs.len()
+            );
+        }
+    }
+
+    /// The f32 rows against the f64 geometry at the rows themselves: rise
+    /// and r − r₀ (each within ±30 mm) to half an f32 ulp of 30 mm,
+    /// 1.8e-9 m; the other values to half an ulp relative, 2⁻²⁴ = 6e-8.
+    /// At a static interference of some 8e-5 m the rise's error moves the
+    /// normal force by 1.5 × 1.8e-9 / 8e-5 = 3e-5 of itself.
+    #[test]
+    fn the_f32_rows_hold_the_geometry_to_half_an_ulp() {
+        let rail = RailProfile::sixty_kg();
+        let material = (E_STAR, 0.3);
+        let t = wheel_table(&wheel(), &rail, material, TABLE_REACH, 2e-4).unwrap();
+        let h = t.header();
+        let half_ulp = 0.5f64.powi(24);
+        for k in 0..h.rows {
+            let s = h.first_shift + h.step * k as f64;
+            let (stored, exact) = (
+                t.at(s).unwrap(),
+                row_at(&wheel(), &rail, s, h.centre_height, material).unwrap(),
+            );
+            for (a, e) in [(stored.tread, exact.tread)]
+                .into_iter()
+                .chain(stored.flange.zip(exact.flange))
+            {
+                assert!(
+                    (a.rise - e.rise).abs() <= 0.03 * half_ulp,
+                    "{s}: {a:?} {e:?}"
+                );
+                assert!(
+                    (a.radius - e.radius).abs() <= 0.03 * half_ulp + 1e-15,
+                    "{s}"
+                );
+                let relative = |x: f64, y: f64| (x - y).abs() <= y.abs() * half_ulp * (1.0 + 1e-9);
+                assert!(
+                    relative(a.angle, e.angle) && relative(a.stiffness, e.stiffness),
+                    "{s}"
+                );
+                assert!(
+                    relative(a.area_unit, e.area_unit) && relative(a.kalker[2], e.kalker[2]),
+                    "{s}"
+                );
+            }
+        }
     }
 }

@@ -11,8 +11,8 @@
 //!   indicators; the report keeps the first step whose index reached 1.
 
 use super::contact_vehicles::{ContactEvent, Derailment, EventKind, Side, StepFindings};
-use railquake_core::contact::WheelForce;
 use crate::contact::climb::nadal_limit;
+use railquake_core::contact::WheelForce;
 use railquake_core::engine::Peak;
 
 /// Events kept in the list; later ones are counted only.

@@ -34,15 +34,10 @@ use nalgebra::{DMatrix, DVector};
 use railquake_core::indicators::WheelForces;
 
 use super::vehicles::{CarState, VehicleType};
-use railquake_core::contact::{ContactLaw, WheelForce, WheelMotion};
 use crate::contact::spec::{ContactSpec, TrackSupport};
-use crate::contact::table::{wheel_table, TableError, WheelTable};
+use crate::contact::table::{wheel_table, TableError, WheelTable, TABLE_REACH, TABLE_STEP};
+use railquake_core::contact::{ContactLaw, WheelForce, WheelMotion};
 
-/// Row spacing of the wheel's contact table \[m\].
-const TABLE_STEP: f64 = 5e-5;
-/// Outward shifts the table covers, either way \[m\] (past the flange's
-/// climb on the default profiles, at about 20 mm).
-const TABLE_REACH: f64 = 0.035;
 /// The speed at which the static interference balances the spin creep's
 /// vertical part \[m/s\] (that part does not depend on the speed above
 /// the smallest creep speed).

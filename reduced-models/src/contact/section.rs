@@ -1,0 +1,86 @@
+//! The package's contact section (layout in `railquake_core::package::format`):
+//! a contact file's constants, the rail on its pads, and one contact table
+//! per wheel radius of the package's vehicles, so that the core's engine
+//! can step free wheelsets on the same contact as the full-order model.
+
+use railquake_core::package::format::{CONTACT_CONSTANTS, CONTACT_HAS_TRACK};
+
+use super::spec::ContactSpec;
+use super::table::{wheel_table, TableError, TABLE_REACH, TABLE_STEP};
+
+/// Why a contact section could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum SectionError {
+    /// No vehicle type has wheels (all are moving forces or tyres).
+    #[error("no vehicle type has wheels (wheel_radius > 0): nonlinear contact needs wheelsets")]
+    NoWheels,
+    /// The wheel of this radius does not make a profile or a table.
+    #[error("the wheel of radius {radius} m: {message}")]
+    Wheel {
+        /// Tape-circle radius \[m\].
+        radius: f64,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// The section for `spec` and the vehicles' wheel radii \[m\] (radii of 0,
+/// the moving forces and tyres, take no table; equal radii share one).
+pub fn contact_section(spec: &ContactSpec, wheel_radii: &[f64]) -> Result<Vec<u8>, SectionError> {
+    let mut radii: Vec<f64> = wheel_radii.iter().copied().filter(|r| *r > 0.0).collect();
+    radii.sort_by(f64::total_cmp);
+    radii.dedup();
+    if radii.is_empty() {
+        return Err(SectionError::NoWheels);
+    }
+    let mut out = Vec::new();
+    out.extend_from_slice(&(radii.len() as u32).to_le_bytes());
+    let flags = if spec.track.is_some() {
+        CONTACT_HAS_TRACK
+    } else {
+        0
+    };
+    out.extend_from_slice(&flags.to_le_bytes());
+    let t = spec.track;
+    let track = |f: fn(&super::spec::TrackSupport) -> f64| t.as_ref().map_or(0.0, f);
+    let constants: [f64; CONTACT_CONSTANTS] = [
+        spec.shear_modulus,
+        spec.friction,
+        spec.min_creep_speed,
+        spec.yaw_inertia,
+        spec.yaw_stiffness,
+        spec.yaw_damping,
+        spec.substep,
+        track(|t| t.rail_mass.0),
+        track(|t| t.rail_mass.1),
+        track(|t| t.lateral.0),
+        track(|t| t.lateral.1),
+        track(|t| t.vertical.0),
+        track(|t| t.vertical.1),
+        track(|t| t.bending_lengths.0),
+        track(|t| t.bending_lengths.1),
+    ];
+    for v in constants {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    for radius in radii {
+        let wrong = |message: String| SectionError::Wheel { radius, message };
+        let wheel = spec
+            .wheel
+            .with_radius(radius)
+            .map_err(|e| wrong(e.to_string()))?;
+        let table = wheel_table(
+            &wheel,
+            &spec.rail,
+            (spec.contact_modulus, spec.poisson),
+            TABLE_REACH,
+            TABLE_STEP,
+        )
+        .map_err(|e: TableError| wrong(e.to_string()))?;
+        let blob = table.as_bytes();
+        out.extend_from_slice(&(blob.len() as u32).to_le_bytes());
+        out.extend_from_slice(&0u32.to_le_bytes());
+        out.extend_from_slice(blob);
+    }
+    Ok(out)
+}
