@@ -5,8 +5,9 @@
 //! `ServiceBrake` at or above `service` ×, `Caution` at or above `caution` ×
 //! (defaults 1.0, 0.75, 0.5), else `Clear`; car-body accelerations (comfort,
 //! not safety) raise at most `Caution`; enabled legacy triggers raise
-//! `EmergencyBrake`; any health fault (degraded input or model) raises at least
-//! `Caution`. Escalation is immediate; de-escalation happens only after the
+//! `EmergencyBrake`; a wheel lift or flange climb in progress on nonlinear
+//! contact raises `EmergencyBrake`; any health fault (degraded input or
+//! model) raises at least `Caution`. Escalation is immediate; de-escalation happens only after the
 //! target has stayed below the current level for `hold_s` (default 10 s);
 //! `EmergencyBrake` latches until [`AdvisoryMachine::reset`].
 
@@ -119,13 +120,21 @@ impl Reasons {
     /// A packet whose header the transport refused (a sample count outside
     /// 1–64, a sample rate not positive and finite).
     pub const MALFORMED_PACKET: Self = Self(1 << 22);
+    /// A wheel on nonlinear contact has lifted off its rail past the alarm
+    /// fraction of its flange height, or beyond the flange (derailed).
+    pub const WHEEL_LIFT: Self = Self(1 << 23);
+    /// A loaded flange contact has climbed past the alarm fraction of the
+    /// flange height, or over the flange's top (derailed).
+    pub const FLANGE_CLIMB: Self = Self(1 << 24);
 
     /// Set of the safety indicators.
     pub const INDICATORS: Self = Self::DERAILMENT
         .union(Self::JNR_DURATION)
         .union(Self::OFFLOAD)
         .union(Self::UNLOADING)
-        .union(Self::LATERAL_FORCE);
+        .union(Self::LATERAL_FORCE)
+        .union(Self::WHEEL_LIFT)
+        .union(Self::FLANGE_CLIMB);
     /// Set of the health faults.
     pub const FAULTS: Self = Self::STALE_STREAM
         .union(Self::NON_FINITE_INPUT)
@@ -139,7 +148,7 @@ impl Reasons {
         .union(Self::MALFORMED_PACKET);
 
     /// Every flag with its name, in bit order.
-    pub const NAMED: [(Self, &'static str); 23] = [
+    pub const NAMED: [(Self, &'static str); 25] = [
         (Self::DERAILMENT, "derailment factor"),
         (Self::OFFLOAD, "offload factor"),
         (Self::UNLOADING, "wheel unloading"),
@@ -163,6 +172,8 @@ impl Reasons {
         (Self::BAD_TRAIN_STATE, "bad train state"),
         (Self::BAD_BRAKE_COMMAND, "bad brake command"),
         (Self::MALFORMED_PACKET, "malformed packet"),
+        (Self::WHEEL_LIFT, "wheel lift"),
+        (Self::FLANGE_CLIMB, "flange climb"),
     ];
 
     /// The set carried as `bits` (an advisory packet's word; bits no flag
@@ -264,6 +275,9 @@ pub struct Assessment {
     pub faults: Reasons,
     /// Contact loss somewhere.
     pub contact_loss: bool,
+    /// A wheel lift or flange climb in progress, or a derailment, on
+    /// nonlinear contact ([`Reasons::WHEEL_LIFT`], [`Reasons::FLANGE_CLIMB`]).
+    pub derailing: Reasons,
 }
 
 /// The advisory after one step.
@@ -329,6 +343,10 @@ impl AdvisoryMachine {
         }
         if a.contact_loss {
             reasons |= Reasons::CONTACT_LOSS;
+        }
+        if !a.derailing.is_empty() {
+            level = Level::EmergencyBrake;
+            reasons |= a.derailing;
         }
         (level, reasons)
     }

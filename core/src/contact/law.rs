@@ -95,6 +95,29 @@ pub struct WheelForce {
     /// Whether the shift lies within the table's reach (the wheel is over
     /// its rail head).
     pub on_table: bool,
+    /// Each touching candidate's creep damping (tread first), for an
+    /// integrator that takes the creep implicitly.
+    pub damping: [CreepDamping; 2],
+    /// The flange candidate's normal force \[N\] (0 when it does not touch).
+    pub flange_normal: f64,
+    /// The flange candidate's rise H − H₀ \[m\]: how far up its flange the
+    /// wheel stands while the flange is loaded.
+    pub flange_rise: f64,
+}
+
+/// How one candidate's creep force falls with the slip velocities, its
+/// saturation held at the present state: F_y along the contact's tangent
+/// t = (cos γ, σ sin γ) in (y, w) is −d_t (t · v_rel), and the yaw moment
+/// of F_x is −d_ψ ψ̇. With the saturation's secant s = F′/F_lin:
+/// d_t = s f₂₂/V and d_ψ = s f₁₁ b²/V. Zero for a candidate apart.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CreepDamping {
+    /// d_t \[N s/m\].
+    pub tangent: f64,
+    /// d_ψ \[N m s/rad\].
+    pub yaw: f64,
+    /// sin γ and cos γ of the candidate.
+    pub sin_cos: (f64, f64),
 }
 
 impl WheelForce {
@@ -137,7 +160,8 @@ impl ContactLaw {
         let v = m.speed.max(self.min_speed);
         let rolling = m.speed.max(0.0) / v;
         let w = m.w[0] - m.static_interference;
-        for c in core::iter::once(row.tread).chain(row.flange) {
+        let candidates = core::iter::once(row.tread).chain(row.flange);
+        for (k, (c, damping)) in candidates.zip(out.damping.iter_mut()).enumerate() {
             let interference = c.rise - w;
             out.interference = out.interference.max(interference);
             if interference <= 0.0 {
@@ -145,16 +169,22 @@ impl ContactLaw {
             }
             let (sin, cos) = (libm::sin(c.angle), libm::cos(c.angle));
             let n = c.stiffness * pow_three_halves(interference * cos);
-            let (fx, fy) = self.creep(&c, n, m, (v, rolling), (sin, cos));
+            let (fx, fy, d) = self.creep(&c, n, m, (v, rolling), (sin, cos));
             out.lateral += -sigma * n * sin + fy * cos;
             out.vertical += n * cos + sigma * fy * sin;
             out.longitudinal += fx;
             out.normal += n;
+            *damping = d;
+            if k == 1 {
+                out.flange_normal = n;
+                out.flange_rise = c.rise;
+            }
         }
         out
     }
 
-    /// Saturated creep forces (F_x, F_y) of candidate `c` under normal `n`.
+    /// Saturated creep forces (F_x, F_y) of candidate `c` under normal `n`,
+    /// and their damping.
     fn creep(
         &self,
         c: &Candidate,
@@ -162,7 +192,7 @@ impl ContactLaw {
         m: &WheelMotion,
         (v, rolling): (f64, f64),
         (sin, cos): (f64, f64),
-    ) -> (f64, f64) {
+    ) -> (f64, f64, CreepDamping) {
         let sigma = m.side;
         let xi_x = -sigma * self.b * m.yaw[1] / v - rolling * (c.radius - self.r0) / self.r0;
         let xi_y = (m.y[1] * cos + sigma * m.w[1] * sin) / v - rolling * m.yaw[0] * cos;
@@ -172,11 +202,20 @@ impl ContactLaw {
         let fx = -self.shear * ab * c11 * xi_x;
         let fy = -self.shear * ab * c22 * xi_y - self.shear * ab * libm::sqrt(ab) * c23 * spin;
         let linear = libm::hypot(fx, fy);
-        if linear == 0.0 {
-            return (0.0, 0.0);
-        }
-        let scale = saturated_resultant(linear, self.friction * n) / linear;
-        (scale * fx, scale * fy)
+        // At zero creep the saturation's slope is 1 (0 without friction).
+        let scale = if self.friction * n <= 0.0 {
+            0.0
+        } else if linear == 0.0 {
+            1.0
+        } else {
+            saturated_resultant(linear, self.friction * n) / linear
+        };
+        let damping = CreepDamping {
+            tangent: scale * self.shear * ab * c22 / v,
+            yaw: scale * self.shear * ab * c11 * self.b * self.b / v,
+            sin_cos: (sin, cos),
+        };
+        (scale * fx, scale * fy, damping)
     }
 
     /// Δ₀ for a static vertical wheel load `p0` \[N\] on the centred tread

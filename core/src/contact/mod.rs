@@ -7,5 +7,5 @@
 pub mod law;
 pub mod table;
 
-pub use law::{saturated_resultant, ContactLaw, WheelForce, WheelMotion};
+pub use law::{saturated_resultant, ContactLaw, CreepDamping, WheelForce, WheelMotion};
 pub use table::{Candidate, ContactTable, Row, TableError, TableField, TableHeader};

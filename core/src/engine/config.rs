@@ -28,6 +28,24 @@ pub struct EngineConfig {
     /// Largest plausible ground acceleration component \[m/s²\] (the
     /// sensor's full scale): a sample beyond it is refused as implausible.
     pub max_ground_acceleration: f64,
+    /// The wheel–rail contact the wheelsets run on.
+    pub wheel_rail: WheelRail,
+    /// On nonlinear contact, the fraction of the flange height at which a
+    /// wheel's lift or a loaded flange's climb is a derailment in progress
+    /// (`EmergencyBrake`); the derailment itself is at 1.
+    pub contact_alarm: f64,
+}
+
+/// Which wheel–rail contact an engine runs its wheelsets on.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum WheelRail {
+    /// Nonlinear contact where the package carries its contact section,
+    /// linked wheelsets otherwise.
+    #[default]
+    Package,
+    /// Linked wheelsets whatever the package carries (where the model's
+    /// linearity is the point: ensembles, superposition).
+    Linked,
 }
 
 use crate::G;
@@ -39,7 +57,9 @@ impl EngineConfig {
     /// Defaults (docs/engine.md) with the package's limits: dt = 1 ms, 40 gal,
     /// 18 cm/s, gaps over 0.5 s are time jumps, faults hold 2 s, coupling
     /// tolerance 1e-8 in at most 50 iterations, samples beyond 4 g (a
-    /// strong-motion sensor's common full scale) implausible.
+    /// strong-motion sensor's common full scale) implausible; nonlinear
+    /// contact where the package carries it, a derailment in progress at a
+    /// quarter of the flange height.
     pub fn with_limits(limits: Limits) -> Self {
         Self {
             dt: 1e-3,
@@ -52,6 +72,8 @@ impl EngineConfig {
             coupling_tolerance: 1e-8,
             max_coupling_iterations: 50,
             max_ground_acceleration: 4.0 * G,
+            wheel_rail: WheelRail::Package,
+            contact_alarm: 0.25,
         }
     }
 
@@ -92,6 +114,13 @@ impl EngineConfig {
                 "dt",
                 self.dt,
                 "0 < dt <= 0.0125 s (four steps per period of EN 14363's 20 Hz filter)",
+            );
+        }
+        if !(positive(self.contact_alarm) && self.contact_alarm <= 1.0) {
+            return out(
+                "contact_alarm",
+                self.contact_alarm,
+                "a fraction of the flange height in (0, 1]",
             );
         }
         let l = &self.limits;
@@ -168,6 +197,15 @@ pub enum EngineError {
         /// Index of the car.
         car: usize,
     },
+    /// A car cannot run on the package's nonlinear contact.
+    ContactVehicle {
+        /// Index of the car.
+        car: usize,
+        /// Why.
+        reason: super::contact::ContactTypeError,
+    },
+    /// Nonlinear contact is built for the global modal basis only.
+    ContactNeedsGlobalBasis,
     /// The package's local basis carries its Newmark matrix factored for
     /// another time step.
     TimeStepMismatch {
@@ -198,6 +236,15 @@ impl core::fmt::Display for EngineError {
             Self::VehicleMatrix { car } => write!(
                 f,
                 "car {car}: effective vehicle matrix not positive definite"
+            ),
+            Self::ContactVehicle { car, reason } => write!(
+                f,
+                "car {car} cannot run on the package's nonlinear contact: its vehicle type {}",
+                reason.describe()
+            ),
+            Self::ContactNeedsGlobalBasis => write!(
+                f,
+                "nonlinear contact runs on a global modal basis only (the span-local step on contact is not built): build the package with --modes, or run linked wheelsets"
             ),
             Self::TimeStepMismatch {
                 package_ns,

@@ -191,9 +191,19 @@ pub(super) struct Pass<'m, 's, 'a> {
 impl Pass<'_, '_, '_> {
     /// Rail forces of car c with its wheelsets linked to the deck at trial
     /// coordinates `x` (`None`: on rigid track, moving only with the rail's
-    /// own irregularities and hunting): u = Φx + track, u̇ and ü by the
-    /// convective derivatives with Newmark's q̇ = a1 q − b1, q̈ = a0 q − b0.
+    /// own irregularities and hunting).
     pub(super) fn car_forces(&mut self, c: usize, x: Option<Trial<'_>>) {
+        self.rail_motion(c, x);
+        if let (Some((_, ty)), Some(car)) = (self.model.car(c), self.cars.get_mut(c)) {
+            ty.rail_forces(car);
+        }
+    }
+
+    /// The rails' motion under car c's wheelsets at t_n+1 into its u, u̇,
+    /// ü, for trial coordinates `x` (`None`: rigid track): u = Φx + track,
+    /// u̇ and ü by the convective derivatives with Newmark's q̇ = a1 q − b1,
+    /// q̈ = a0 q − b0. A linked wheelset moves so; a free one rides on it.
+    pub(super) fn rail_motion(&mut self, c: usize, x: Option<Trial<'_>>) {
         let model = self.model;
         let Some((layout, ty)) = model.car(c) else {
             return;
@@ -270,7 +280,6 @@ impl Pass<'_, '_, '_> {
                 }
             }
         }
-        ty.rail_forces(car);
     }
 
     /// Adds car c's wheelset forces on the bridge, Σ_w Φ_wᵀ R_w, to `force`.

@@ -30,6 +30,7 @@
 //! - `peaks.rs`: indicator peaks and the advisory's assessment.
 
 mod config;
+mod contact;
 mod coupling;
 mod dense;
 mod local;
@@ -43,10 +44,11 @@ mod vehicle;
 pub mod wheelset;
 
 pub use crate::input::InputError;
-pub use config::{EngineConfig, EngineError};
+pub use config::{EngineConfig, EngineError, WheelRail};
+pub use contact::{ContactTypeError, DerailmentMode};
 pub use peaks::{
-    assessment, indicator_of, Gathered, Peak, Peaks, StandardPeaks, StepGather, StepIndicators,
-    WheelsetMemory, REASON_OF_INDICATOR, SATURATED,
+    assessment, indicator_of, ContactPeaks, Derailment, Gathered, Peak, Peaks, StandardPeaks,
+    StepGather, StepIndicators, WheelsetMemory, REASON_OF_INDICATOR, SATURATED,
 };
 pub use placement::unbalanced_acceleration;
 pub use train::{BrakeCommand, Brakes, TrainAction, TrainMotion, TrainState};
@@ -160,6 +162,11 @@ impl input::SampleModel for Engine<'_> {
 
     fn hold_at(&mut self, t: f64) {
         self.state.t = t;
+        // Wheelsets on contact are put on their rails again rather than
+        // swept across the rails' change over one step.
+        for cc in self.state.contact.iter_mut() {
+            cc.restart();
+        }
     }
 
     fn assess_only(&mut self) {
@@ -429,13 +436,21 @@ impl<'a> Engine<'a> {
             accel,
             on_count,
         };
+        let on_contact = self.model.on_contact();
+        let t0 = self.state.t;
         let outcome = match &self.model.bridge {
+            // `Engine::new` refused contact on a local basis.
+            BridgeBasis::Modal(mb) if on_contact => {
+                modal::step_on_contact(&self.model, mb, &mut self.state, input, t0)
+            }
             BridgeBasis::Modal(mb) => modal::step(&self.model, mb, &mut self.state, input),
             BridgeBasis::Local(lb) => local::step(&self.model, lb, &mut self.state, input),
         };
         let moved_by_track = self.model.track_input;
         for c in 0..self.model.n_cars() {
-            if let (Some((_, ty)), Some(car)) = (self.model.car(c), self.state.cars.get_mut(c)) {
+            if let (Some((_, ty)), Some(car), false) =
+                (self.model.car(c), self.state.cars.get_mut(c), on_contact)
+            {
                 let moved = car.on_bridge || moved_by_track;
                 ty.finish(car, &self.model.nm, moved);
             }
@@ -479,18 +494,29 @@ impl<'a> Engine<'a> {
             let (Some((_, ty)), Some(car)) = (self.model.car(c), self.state.cars.get(c)) else {
                 continue;
             };
+            let on_contact = self.model.contact_type(c).zip(self.state.contact.get(c));
             for j in 0..ty.nt {
-                let r = [
-                    nth(&car.r, 3 * j),
-                    nth(&car.r, 3 * j + 1),
-                    nth(&car.r, 3 * j + 2),
-                ];
                 debug_assert!(
                     j < ty.statics_w.len(),
                     "nt validated against MAX_TRACK_BODIES"
                 );
                 let statics = ty.statics_w.get(j).copied().unwrap_or_default();
-                gather.wheelset(&WheelForces::linked(r, &statics), &statics, t, c, j);
+                let forces = match on_contact {
+                    // The wheels' own forces: Y towards the track centre.
+                    Some((_, cc)) => cc.wheel_forces(j),
+                    None => WheelForces::linked(
+                        [
+                            nth(&car.r, 3 * j),
+                            nth(&car.r, 3 * j + 1),
+                            nth(&car.r, 3 * j + 2),
+                        ],
+                        &statics,
+                    ),
+                };
+                gather.wheelset(&forces, &statics, t, c, j);
+            }
+            if let Some((cty, cc)) = on_contact {
+                gather.contact(&cc.peaks(cty, c));
             }
             let nf = ty.nf;
             if nf > 0 {

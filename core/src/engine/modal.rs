@@ -134,6 +134,90 @@ pub(super) fn step(
     }
 }
 
+/// One step on the modal basis with the cars on nonlinear contact
+/// (docs/engine.md, "nonlinear contact"), partitioned: the deck's rails at
+/// t_n+1 are those of the predicted q⁰ (the wheelset force extrapolated
+/// from the last two steps), each car steps on them (its wheelsets in
+/// sub-steps), and the deck then takes the mean loads the cars put on it,
+/// q = (rhs − F)/D: a wheelset weighs a few per cent of a mode's mass, so
+/// the deck's rails move by O(dt³) between the predicted and the solved q.
+#[inline(never)]
+pub(super) fn step_on_contact(
+    model: &EngineModel<'_>,
+    mb: &ModalBridge,
+    state: &mut EngineState,
+    input: StepInput,
+    t0: f64,
+) -> Outcome {
+    let EngineState {
+        bridge: br,
+        cars,
+        ws,
+        contact,
+        ..
+    } = state;
+    let mut p = Predicted {
+        pred1: [0.0; MAX_MODES],
+        pred0: [0.0; MAX_MODES],
+        rhs: [0.0; MAX_MODES],
+        q: [0.0; MAX_MODES],
+    };
+    predict(model, mb, br, input.a, &mut p);
+    let mut pass = Pass {
+        model,
+        cars,
+        ws,
+        predictors: Predictors::Arrays {
+            b1: &p.pred1,
+            b0: &p.pred0,
+        },
+        speed: input.speed,
+        accel: input.accel,
+    };
+    let mut force = [0.0; MAX_MODES];
+    let mut finite = true;
+    for c in 0..model.n_cars() {
+        let on_bridge = pass.cars.get(c).is_some_and(|car| car.on_bridge);
+        pass.rail_motion(c, on_bridge.then_some(Trial::of(&p.q)));
+        let (Some((_, ty)), Some(cty), Some(car), Some(cc)) = (
+            model.car(c),
+            model.contact_type(c),
+            pass.cars.get_mut(c),
+            contact.get_mut(c),
+        ) else {
+            continue;
+        };
+        let unbalanced = car.acc[1] - input.a[1];
+        super::contact::step(
+            cty,
+            ty,
+            &model.nm,
+            car,
+            cc,
+            (unbalanced, input.speed),
+            (t0, model.cfg.dt),
+        );
+        finite &= cc.findings.finite;
+        if on_bridge {
+            pass.scatter_car(c, &mut force);
+        }
+    }
+    for ((q, r), (f, d)) in
+        p.q.iter_mut()
+            .zip(p.rhs.iter())
+            .zip(force.iter().zip(mb.diag.iter()))
+            .take(mb.n)
+    {
+        *q = (r - f) / d;
+    }
+    let bridge_finite = commit(model, mb, br, &p, &mut force);
+    Outcome {
+        iterations: 1,
+        converged: true,
+        finite: finite && bridge_finite,
+    }
+}
+
 /// The predictors b1, b0 of each mode, the right-hand side
 /// b0 + c b1 − Γ·a, and the first guess q⁰ = (rhs − F̃)/D with the coupling
 /// force extrapolated linearly, F̃ = 2F_n − F_n−1, into `p`.

@@ -3,6 +3,7 @@
 //! state that steps (and that a fail-safe reset or a look-ahead fork copies)
 //! lives in `state.rs`.
 
+use super::contact::ContactType;
 use super::vehicle::{CarLayout, TypeData};
 use super::{EngineConfig, EngineError, MAX_CARS, MAX_FREE_DOFS, MAX_TYPES};
 use crate::newmark::Newmark;
@@ -71,6 +72,9 @@ pub(super) struct EngineModel<'a> {
     pub(super) bridge: BridgeBasis<'a>,
     /// The consist's distinct vehicle types, condensed once each.
     pub(super) types: heapless::Vec<TypeData<'a>, MAX_TYPES>,
+    /// On nonlinear contact, each type's contact constants (in the order
+    /// of `types`); empty on linked wheelsets.
+    pub(super) contact_types: heapless::Vec<ContactType<'a>, MAX_TYPES>,
     /// The cars front to back, each naming its type in `types`.
     pub(super) cars: heapless::Vec<CarLayout, MAX_CARS>,
     /// Some station has curvature or cant (else a_u = 0 everywhere).
@@ -130,6 +134,7 @@ impl<'a> EngineModel<'a> {
             nm,
             bridge,
             types: heapless::Vec::new(),
+            contact_types: heapless::Vec::new(),
             cars: heapless::Vec::new(),
             track_input: pkg.has_track_input(),
             curved: (0..pkg.station_count())
@@ -139,6 +144,23 @@ impl<'a> EngineModel<'a> {
         };
         model.add_consist(consist)?;
         Ok(model)
+    }
+
+    /// Whether the wheelsets run on nonlinear contact.
+    pub(super) fn on_contact(&self) -> bool {
+        !self.contact_types.is_empty()
+    }
+
+    /// The package's contact section, if the engine runs on it.
+    fn contact_model(&self) -> Result<Option<crate::package::ContactModel<'a>>, EngineError> {
+        let contact = match self.cfg.wheel_rail {
+            super::WheelRail::Linked => None,
+            super::WheelRail::Package => self.pkg.contact(),
+        };
+        if contact.is_some() && matches!(self.bridge, BridgeBasis::Local(_)) {
+            return Err(EngineError::ContactNeedsGlobalBasis);
+        }
+        Ok(contact)
     }
 
     fn modal(pkg: &ModelPackage<'_>, nm: &Newmark) -> Result<ModalBridge, EngineError> {
@@ -169,6 +191,7 @@ impl<'a> EngineModel<'a> {
     }
 
     fn add_consist(&mut self, consist: &[&str]) -> Result<(), EngineError> {
+        let contact = self.contact_model()?;
         let mut front = 0.0;
         let mut first_ws = 0;
         for (car, name) in consist.iter().enumerate() {
@@ -188,6 +211,13 @@ impl<'a> EngineModel<'a> {
                     self.types
                         .push(data)
                         .map_err(|_| EngineError::ConsistTooLarge)?;
+                    if let Some(contact) = &contact {
+                        let on_contact = ContactType::new(&view, contact)
+                            .map_err(|reason| EngineError::ContactVehicle { car, reason })?;
+                        self.contact_types
+                            .push(on_contact)
+                            .map_err(|_| EngineError::ConsistTooLarge)?;
+                    }
                     self.types.len() - 1
                 }
             };
@@ -215,6 +245,11 @@ impl<'a> EngineModel<'a> {
         let layout = self.cars.get(c)?;
         let ty = self.types.get(layout.ty)?;
         Some((layout, ty))
+    }
+
+    /// Car `c`'s type on contact (`None` on linked wheelsets).
+    pub(super) fn contact_type(&self, c: usize) -> Option<&ContactType<'a>> {
+        self.contact_types.get(self.cars.get(c)?.ty)
     }
 }
 

@@ -91,6 +91,83 @@ pub struct Peaks {
     pub standard: StandardPeaks,
     /// Transitions into contact loss.
     pub contact_loss_events: u32,
+    /// What the wheels on nonlinear contact did (zero when linked).
+    pub contact: ContactPeaks,
+}
+
+/// The first wheel to leave its rail.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Derailment {
+    /// Time \[s\].
+    pub t: f64,
+    /// Car index (0 = front).
+    pub car: usize,
+    /// Wheelset index within the car.
+    pub wheelset: usize,
+    /// 0 for the left wheel, 1 for the right.
+    pub side: usize,
+    /// How.
+    pub mode: super::DerailmentMode,
+}
+
+/// What the wheels on nonlinear contact did (docs/engine.md, "nonlinear
+/// contact").
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactPeaks {
+    /// Largest lift of a wheel off its rail \[m\].
+    pub wheel_lift: Peak,
+    /// Largest rise of a loaded flange contact over the centred wheel \[m\]:
+    /// how far up its flange a wheel has climbed.
+    pub flange_climb: Peak,
+    /// The wheels' flange height \[m\] (0 when linked).
+    pub flange_height: f64,
+    /// Detachments of a wheel from its rail.
+    pub detachments: u32,
+    /// Transitions into flange contact.
+    pub flange_contacts: u32,
+    /// The first derailment.
+    pub derailment: Option<Derailment>,
+}
+
+impl ContactPeaks {
+    /// Keeps `step`'s larger values, adds its counts, keeps the first
+    /// derailment.
+    pub fn absorb(&mut self, step: &ContactPeaks) {
+        for (peak, now) in [
+            (&mut self.wheel_lift, step.wheel_lift),
+            (&mut self.flange_climb, step.flange_climb),
+        ] {
+            if now.value > peak.value {
+                *peak = now;
+            }
+        }
+        self.flange_height = self.flange_height.max(step.flange_height);
+        self.detachments += step.detachments;
+        self.flange_contacts += step.flange_contacts;
+        if self.derailment.is_none() {
+            self.derailment = step.derailment;
+        }
+    }
+
+    /// The derailment reasons at alarm fraction `alarm` of the flange
+    /// height: a lift or a loaded flange's climb past it is in progress;
+    /// a derailment is its mode's reason.
+    pub fn derailing(&self, alarm: f64) -> Reasons {
+        let mut r = Reasons::NONE;
+        let limit = alarm * self.flange_height;
+        if self.flange_height > 0.0 && self.wheel_lift.value >= limit {
+            r |= Reasons::WHEEL_LIFT;
+        }
+        if self.flange_height > 0.0 && self.flange_climb.value >= limit {
+            r |= Reasons::FLANGE_CLIMB;
+        }
+        match self.derailment.map(|d| d.mode) {
+            Some(super::DerailmentMode::WheelLift) => r |= Reasons::WHEEL_LIFT,
+            Some(super::DerailmentMode::FlangeClimb) => r |= Reasons::FLANGE_CLIMB,
+            None => {}
+        }
+        r
+    }
 }
 
 impl Peaks {
@@ -175,6 +252,7 @@ impl Peaks {
         }
         self.standard.absorb(&step.standard);
         self.contact_loss_events += step.contact_loss_events;
+        self.contact.absorb(&step.contact);
     }
 }
 
@@ -259,6 +337,7 @@ pub fn assessment(w: &Peaks, cfg: &EngineConfig, triggers: &GroundTriggers) -> A
         legacy,
         faults: Reasons::NONE,
         contact_loss: w.contact_loss_events > 0,
+        derailing: w.contact.derailing(cfg.contact_alarm),
     }
 }
 
@@ -373,6 +452,12 @@ impl<'c> StepGather<'c> {
             self.finite &= self.worst.standard.offer(&si, t, car, ws);
         }
         self.next += 1;
+    }
+
+    /// What a car's wheels on nonlinear contact did in the step.
+    pub fn contact(&mut self, step: &ContactPeaks) {
+        self.worst.contact.absorb(step);
+        self.finite &= step.wheel_lift.value.is_finite() && step.flange_climb.value.is_finite();
     }
 
     /// Car-body output point `point` of car `car`: its absolute lateral and

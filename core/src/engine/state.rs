@@ -3,6 +3,7 @@
 //! size (see `engine_state_fits_its_budget`): resetting it to rest is one
 //! assignment, and a copy of it is a fork of the simulation.
 
+use super::contact::ContactCar;
 use super::peaks::{Peaks, StepIndicators, WheelsetMemory};
 use super::vehicle::CarState;
 use super::wheelset::{StepConstants, TablePosition};
@@ -89,6 +90,8 @@ pub(super) struct EngineState {
     pub(super) bridge: BridgeState,
     pub(super) scratch: StepScratch,
     pub(super) cars: [CarState; MAX_CARS],
+    /// Each car's free wheelsets on nonlinear contact (unused when linked).
+    pub(super) contact: [ContactCar; MAX_CARS],
     pub(super) ws: [WheelsetStep; MAX_WHEELSETS],
     /// Each wheelset's contact state and standard forms, consist order.
     pub(super) memory: [WheelsetMemory; MAX_WHEELSETS],
@@ -118,6 +121,7 @@ impl EngineState {
                 corr: [0.0; MAX_COORDINATES],
             },
             cars: [CarState::REST; MAX_CARS],
+            contact: [ContactCar::REST; MAX_CARS],
             ws: [WheelsetStep::default(); MAX_WHEELSETS],
             memory: [WheelsetMemory::default(); MAX_WHEELSETS],
             s_head_last: None,
@@ -135,9 +139,11 @@ impl EngineState {
     }
 
     /// Fail-safe restart after a numerical divergence: the bridge and every
-    /// car back at rest; clock, faults, triggers, advisory and peaks kept.
+    /// car back at rest (wheelsets on contact put on their rails again);
+    /// clock, faults, triggers, advisory and peaks kept.
     pub(super) fn reset_motion(&mut self) {
         self.bridge = BridgeState::REST;
         self.cars = [CarState::REST; MAX_CARS];
+        self.contact = [ContactCar::REST; MAX_CARS];
     }
 }

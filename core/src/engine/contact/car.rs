@@ -1,0 +1,640 @@
+//! One car's step on nonlinear contact (docs/engine.md, "nonlinear
+//! contact"), partitioned: the car's free DOFs take the engine's Newmark
+//! step, its wheelsets (and the rails under them) take sub-steps.
+//!
+//! 1. The car steps to t_n+1 with its wheelsets' motion predicted
+//!    (q* = q + dt q̇ + dt²/2 q̈), by the condensed Newmark step of the linked
+//!    engine (`TypeData::finish`); its suspension force on each wheelset is
+//!    then linear between t_n and t_n+1.
+//! 2. Each wheelset, independently, takes sub-steps h ≤ the package's
+//!    sub-step over the step, the deck's rails between their states at t_n
+//!    and at t_n+1 as the cubic Hermite of their (u, u̇), the ground linear.
+//!    The integrator is velocity Verlet (kick, drift, kick: symplectic and
+//!    of second order for the position forces, the Hertz springs among
+//!    them) with each kick implicit in the dampers and the creep,
+//!    (M + h/2 D) Δv = h/2 F: the creep's decay rate, some 10⁵ s⁻¹ on a
+//!    standing train's rail masses, then damps where an explicit kick would
+//!    diverge, so h is set by accuracy alone. The kick that ends a sub-step
+//!    and the one that begins the next share one evaluation, the force
+//!    moved to the new velocity through D.
+//! 3. The car's step is finished again with the wheelsets' actual motion
+//!    at t_n+1; the deck takes the trapezoidal mean of the load it carried
+//!    over the sub-steps.
+//!
+//! Contact events are found at sub-step ends and timed by linear
+//! interpolation of the interference, as in the full-order model.
+
+use super::dense::SmallCholesky;
+use super::dynamics::{Dofs, Evaluation, Surroundings, DOFS, RAIL};
+use super::model::ContactType;
+use crate::engine::peaks::{ContactPeaks, Derailment, Peak};
+use crate::engine::vehicle::{CarState, TypeData};
+use crate::indicators::WheelForces;
+use crate::newmark::Newmark;
+use crate::package::format::capacity::MAX_TRACK_BODIES;
+
+use super::super::MAX_FREE_DOFS as MAX_N;
+
+/// How a wheel left its rail.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DerailmentMode {
+    /// Its flange's contact reached the flange's tip (or the wheel left the
+    /// contact table's reach).
+    FlangeClimb,
+    /// It lifted higher than its flange.
+    WheelLift,
+}
+
+impl DerailmentMode {
+    /// "flange climb" or "wheel lift".
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::FlangeClimb => "flange climb",
+            Self::WheelLift => "wheel lift",
+        }
+    }
+}
+
+/// A wheel's forces at a step's end, as the indicators take them.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(in crate::engine) struct WheelEnd {
+    /// Lateral force of the rail on the wheel, +y \[N\].
+    pub(in crate::engine) lateral: f64,
+    /// Vertical force \[N\].
+    pub(in crate::engine) vertical: f64,
+    /// Largest interference of its candidates (negative: the gap) \[m\].
+    pub(in crate::engine) interference: f64,
+    /// The loaded flange contact's rise over the centred wheel \[m\] (0
+    /// without flange contact).
+    pub(in crate::engine) flange_rise: f64,
+}
+
+/// What one car's step found.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(in crate::engine) struct StepFindings {
+    /// Largest wheel lift \[m\] and its wheelset.
+    pub(in crate::engine) lift: (f64, usize),
+    /// Largest rise of a loaded flange contact over the centred wheel's
+    /// \[m\], and its wheelset.
+    pub(in crate::engine) climb: (f64, usize),
+    /// Detachments and transitions into flange contact.
+    pub(in crate::engine) detachments: u32,
+    pub(in crate::engine) flange_contacts: u32,
+    /// The first derailment: time, wheelset, side (0 left), mode.
+    pub(in crate::engine) derailment: Option<(f64, usize, usize, DerailmentMode)>,
+    /// The step's end \[s\].
+    pub(in crate::engine) t_end: f64,
+    /// Whether every sub-step stayed finite.
+    pub(in crate::engine) finite: bool,
+}
+
+/// A car's free wheelsets between steps.
+#[derive(Clone, Copy, Debug)]
+pub(in crate::engine) struct ContactCar {
+    /// Each wheelset's DOFs and their rates at t_n.
+    pos: [Dofs; MAX_TRACK_BODIES],
+    vel: [Dofs; MAX_TRACK_BODIES],
+    /// q̈ of (Y, Z, Θ) at t_n (the predictor's).
+    acc: [[f64; 3]; MAX_TRACK_BODIES],
+    /// The deck's rails under each wheelset at t_n: (u, u̇).
+    rails: [[[f64; 3]; 2]; MAX_TRACK_BODIES],
+    /// The suspension's force on each wheelset at t_n.
+    suspension: [[f64; 3]; MAX_TRACK_BODIES],
+    /// What the deck carried under each wheelset at t_n.
+    deck: [[f64; 3]; MAX_TRACK_BODIES],
+    /// The vehicle's ground acceleration and a_u at t_n.
+    ground: [f64; 3],
+    unbalanced: f64,
+    /// Each wheel's forces at the last step's end.
+    pub(in crate::engine) wheels: [WheelEnd; 2 * MAX_TRACK_BODIES],
+    /// What the last step found.
+    pub(in crate::engine) findings: StepFindings,
+    /// Whether the wheelsets have been put on their rails.
+    started: bool,
+}
+
+impl ContactCar {
+    /// Before its first step: the wheelsets are put on the rails where the
+    /// first step begins.
+    pub(in crate::engine) const REST: Self = Self {
+        pos: [[0.0; DOFS]; MAX_TRACK_BODIES],
+        vel: [[0.0; DOFS]; MAX_TRACK_BODIES],
+        acc: [[0.0; 3]; MAX_TRACK_BODIES],
+        rails: [[[0.0; 3]; 2]; MAX_TRACK_BODIES],
+        suspension: [[0.0; 3]; MAX_TRACK_BODIES],
+        deck: [[0.0; 3]; MAX_TRACK_BODIES],
+        ground: [0.0; 3],
+        unbalanced: 0.0,
+        wheels: [WheelEnd {
+            lateral: 0.0,
+            vertical: 0.0,
+            interference: 0.0,
+            flange_rise: 0.0,
+        }; 2 * MAX_TRACK_BODIES],
+        findings: StepFindings {
+            lift: (0.0, 0),
+            climb: (0.0, 0),
+            detachments: 0,
+            flange_contacts: 0,
+            derailment: None,
+            t_end: 0.0,
+            finite: true,
+        },
+        started: false,
+    };
+
+    /// After a jump in time: put on the rails again at the next step.
+    pub(in crate::engine) fn restart(&mut self) {
+        self.started = false;
+    }
+
+    /// Wheelset j's wheel forces as the indicators take them: each wheel's
+    /// Y towards the track centre (−σ times its lateral force) and its Q.
+    pub(in crate::engine) fn wheel_forces(&self, j: usize) -> WheelForces {
+        let wheel = |k: usize| self.wheels.get(2 * j + k).copied().unwrap_or_default();
+        let (l, r) = (wheel(0), wheel(1));
+        WheelForces {
+            lateral: [-l.lateral, r.lateral],
+            vertical: [l.vertical, r.vertical],
+        }
+    }
+
+    /// The last step's findings as car `car`'s contact peaks.
+    pub(in crate::engine) fn peaks(&self, ty: &ContactType<'_>, car: usize) -> ContactPeaks {
+        let f = &self.findings;
+        let t = f.t_end;
+        let peak = |(value, wheelset): (f64, usize)| Peak {
+            value,
+            t,
+            car,
+            wheelset,
+        };
+        ContactPeaks {
+            wheel_lift: peak(f.lift),
+            flange_climb: peak(f.climb),
+            flange_height: ty.table.header().flange_height,
+            detachments: f.detachments,
+            flange_contacts: f.flange_contacts,
+            derailment: f.derailment.map(|(t, wheelset, side, mode)| Derailment {
+                t,
+                car,
+                wheelset,
+                side,
+                mode,
+            }),
+        }
+    }
+}
+
+/// The suspension's force on wheelset j, K_vwᵀ x + C_vwᵀ ẋ.
+fn suspension(ty: &ContactType<'_>, j: usize, x: &[f64; MAX_N], xd: &[f64; MAX_N]) -> [f64; 3] {
+    let (Some(kt), Some(ct)) = (ty.kvw_t.get(j), ty.cvw_t.get(j)) else {
+        return [0.0; 3];
+    };
+    core::array::from_fn(|c| {
+        let (Some(k), Some(d)) = (kt.get(c), ct.get(c)) else {
+            return 0.0;
+        };
+        k.iter().zip(x).take(ty.nf).map(|(a, b)| a * b).sum::<f64>()
+            + d.iter()
+                .zip(xd)
+                .take(ty.nf)
+                .map(|(a, b)| a * b)
+                .sum::<f64>()
+    })
+}
+
+/// The deck's rails under wheelset j at t_n+1, from the pass that linked
+/// them (car.u and car.ud hold them).
+fn rails_at_end(car: &CarState, j: usize) -> [[f64; 3]; 2] {
+    let at = |v: &[f64], c: usize| v.get(3 * j + c).copied().unwrap_or(0.0);
+    [
+        core::array::from_fn(|c| at(&car.u, c)),
+        core::array::from_fn(|c| at(&car.ud, c)),
+    ]
+}
+
+/// The cubic Hermite of (u, u̇) from `a` to `b` over `dt` at τ ∈ [0, 1]:
+/// the value and its rate.
+fn hermite(a: &[[f64; 3]; 2], b: &[[f64; 3]; 2], dt: f64, tau: f64) -> [[f64; 3]; 2] {
+    let (t2, t3) = (tau * tau, tau * tau * tau);
+    let (h00, h10, h01, h11) = (
+        2.0 * t3 - 3.0 * t2 + 1.0,
+        t3 - 2.0 * t2 + tau,
+        -2.0 * t3 + 3.0 * t2,
+        t3 - t2,
+    );
+    let (d00, d10, d01, d11) = (
+        (6.0 * t2 - 6.0 * tau) / dt,
+        3.0 * t2 - 4.0 * tau + 1.0,
+        (6.0 * tau - 6.0 * t2) / dt,
+        3.0 * t2 - 2.0 * tau,
+    );
+    let ([u0, v0], [u1, v1]) = (a, b);
+    let (mut values, mut rates) = ([0.0; 3], [0.0; 3]);
+    for (((u0, v0), (u1, v1)), (value, rate)) in u0
+        .iter()
+        .zip(v0)
+        .zip(u1.iter().zip(v1))
+        .zip(values.iter_mut().zip(rates.iter_mut()))
+    {
+        *value = h00 * u0 + h10 * dt * v0 + h01 * u1 + h11 * dt * v1;
+        *rate = d00 * u0 + d10 * v0 + d01 * u1 + d11 * v1;
+    }
+    [values, rates]
+}
+
+fn lerp3(a: &[f64; 3], b: &[f64; 3], f: f64) -> [f64; 3] {
+    let mut out = *a;
+    for (o, (x, y)) in out.iter_mut().zip(a.iter().zip(b)) {
+        *o = x + f * (y - x);
+    }
+    out
+}
+
+/// The step's two ends of what a car's wheelsets feel.
+struct StepEnds<'s> {
+    cc: &'s ContactCar,
+    rails_end: [[[f64; 3]; 2]; MAX_TRACK_BODIES],
+    suspension_end: [[f64; 3]; MAX_TRACK_BODIES],
+    ground_end: [f64; 3],
+    unbalanced_end: f64,
+    speed: f64,
+    dt: f64,
+}
+
+impl StepEnds<'_> {
+    /// Wheelset j's surroundings at τ ∈ [0, 1] of the step.
+    fn at(&self, j: usize, tau: f64) -> Surroundings {
+        let none = [[0.0; 3]; 2];
+        let (r0, r1) = (
+            self.cc.rails.get(j).unwrap_or(&none),
+            self.rails_end.get(j).unwrap_or(&none),
+        );
+        let (s0, s1) = (
+            self.cc.suspension.get(j).copied().unwrap_or_default(),
+            self.suspension_end.get(j).copied().unwrap_or_default(),
+        );
+        Surroundings {
+            rails: hermite(r0, r1, self.dt, tau),
+            suspension: lerp3(&s0, &s1, tau),
+            ground: lerp3(&self.cc.ground, &self.ground_end, tau),
+            unbalanced: self.cc.unbalanced + tau * (self.unbalanced_end - self.cc.unbalanced),
+            speed: self.speed,
+        }
+    }
+}
+
+/// M + h/2 D over the first n DOFs, factored.
+fn kick_matrix(
+    m: &[Dofs; DOFS],
+    e: &Evaluation,
+    half_h: f64,
+    n: usize,
+) -> Option<SmallCholesky<DOFS>> {
+    let mut a = *m;
+    for (row, drow) in a.iter_mut().zip(e.damping.iter()) {
+        for (x, d) in row.iter_mut().zip(drow) {
+            *x += half_h * d;
+        }
+    }
+    SmallCholesky::leading(&a, n)
+}
+
+/// v += (M + h/2 D)⁻¹ h/2 f.
+fn kick(v: &mut Dofs, factor: &SmallCholesky<DOFS>, f: &Dofs, half_h: f64) {
+    let mut dv = f.map(|x| half_h * x);
+    factor.solve(&mut dv);
+    for (x, d) in v.iter_mut().zip(dv) {
+        *x += d;
+    }
+}
+
+/// f − D (v − v_eval): the force of an evaluation moved to velocity v.
+fn moved_force(e: &Evaluation, v: &Dofs, v_eval: &Dofs) -> Dofs {
+    core::array::from_fn(|i| {
+        let d = e.damping.get(i).copied().unwrap_or([0.0; DOFS]);
+        let shift: f64 = d
+            .iter()
+            .zip(v.iter().zip(v_eval))
+            .map(|(dik, (a, b))| dik * (a - b))
+            .sum();
+        e.force.get(i).copied().unwrap_or(0.0) - shift
+    })
+}
+
+/// The car's step to t_n+1 (module docs). `car` holds the car's state at
+/// t_n, its step constants (`TypeData::prepare` done) and, in u and u̇,
+/// the deck's rails under its wheelsets at t_n+1; `unbalanced` is the part
+/// of car.acc's lateral that is the curve's. On return car.x1.. is the
+/// car's state at t_n+1, car.r the deck's load per wheelset (its mean over
+/// the step), and `cc` the wheelsets at t_n+1.
+#[allow(clippy::too_many_arguments)]
+pub(in crate::engine) fn step(
+    ty: &ContactType<'_>,
+    data: &TypeData<'_>,
+    nm: &Newmark,
+    car: &mut CarState,
+    cc: &mut ContactCar,
+    (unbalanced, speed): (f64, f64),
+    (t0, dt): (f64, f64),
+) {
+    let nt = ty.nt;
+    let mut rails_end = [[[0.0; 3]; 2]; MAX_TRACK_BODIES];
+    for (j, r) in rails_end.iter_mut().enumerate().take(nt) {
+        *r = rails_at_end(car, j);
+    }
+    if !cc.started {
+        place_on_rails(ty, car, cc, &rails_end, (car.acc, unbalanced), speed);
+    }
+    // 1. The car with its wheelsets predicted.
+    for j in 0..nt {
+        let (q, qd, qdd) = (
+            cc.pos.get(j).copied().unwrap_or_default(),
+            cc.vel.get(j).copied().unwrap_or_default(),
+            cc.acc.get(j).copied().unwrap_or_default(),
+        );
+        for (c, ((x, v), a)) in q.iter().zip(qd).zip(qdd).enumerate() {
+            let k = 3 * j + c;
+            if let (Some(u), Some(ud)) = (car.u.get_mut(k), car.ud.get_mut(k)) {
+                *u = x + dt * v + 0.5 * dt * dt * a;
+                *ud = v + dt * a;
+            }
+        }
+    }
+    data.finish(car, nm, true);
+    let mut suspension_end = [[0.0; 3]; MAX_TRACK_BODIES];
+    for (j, s) in suspension_end.iter_mut().enumerate().take(nt) {
+        *s = suspension(ty, j, &car.x1, &car.xd1);
+    }
+    // 2. The wheelsets' sub-steps.
+    let ends = StepEnds {
+        cc,
+        rails_end,
+        suspension_end,
+        ground_end: car.acc,
+        unbalanced_end: unbalanced,
+        speed,
+        dt,
+    };
+    let substeps = libm::ceil(dt / ty.substep).clamp(1.0, 1e4) as usize;
+    let h = dt / substeps as f64;
+    let mut out = WheelsetsAfter::default();
+    let mut findings = StepFindings {
+        finite: true,
+        t_end: t0 + dt,
+        ..StepFindings::default()
+    };
+    for j in 0..nt {
+        let after = substep_wheelset(ty, j, &ends, (substeps, h), (t0, &mut findings));
+        out.set(j, after);
+    }
+    // 3. The car finished with the wheelsets' motion, and what carries over.
+    for j in 0..nt {
+        let w = out.get(j);
+        for (c, ((x, v), load)) in w.pos.iter().zip(w.vel).zip(w.mean_deck).enumerate() {
+            let k = 3 * j + c;
+            if let (Some(u), Some(ud), Some(r)) =
+                (car.u.get_mut(k), car.ud.get_mut(k), car.r.get_mut(k))
+            {
+                *u = *x;
+                *ud = v;
+                *r = load;
+            }
+        }
+    }
+    data.finish(car, nm, true);
+    for j in 0..nt {
+        let w = out.get(j);
+        let s = suspension(ty, j, &car.x1, &car.xd1);
+        if let (Some(p), Some(v), Some(a), Some(r), Some(sp), Some(d)) = (
+            cc.pos.get_mut(j),
+            cc.vel.get_mut(j),
+            cc.acc.get_mut(j),
+            cc.rails.get_mut(j),
+            cc.suspension.get_mut(j),
+            cc.deck.get_mut(j),
+        ) {
+            *p = w.pos;
+            *v = w.vel;
+            *a = w.acc;
+            *r = rails_end.get(j).copied().unwrap_or_default();
+            *sp = s;
+            *d = w.deck;
+        }
+        for k in 0..2 {
+            if let (Some(slot), Some(end)) = (cc.wheels.get_mut(2 * j + k), w.wheels.get(k)) {
+                *slot = *end;
+            }
+        }
+    }
+    cc.ground = car.acc;
+    cc.unbalanced = unbalanced;
+    cc.findings = findings;
+}
+
+/// One wheelset at a step's end.
+#[derive(Clone, Copy, Debug, Default)]
+struct WheelsetAfter {
+    pos: Dofs,
+    vel: Dofs,
+    acc: [f64; 3],
+    deck: [f64; 3],
+    mean_deck: [f64; 3],
+    wheels: [WheelEnd; 2],
+}
+
+/// The wheelsets of a car at a step's end.
+#[derive(Default)]
+struct WheelsetsAfter([Option<WheelsetAfter>; MAX_TRACK_BODIES]);
+
+impl WheelsetsAfter {
+    fn set(&mut self, j: usize, w: WheelsetAfter) {
+        if let Some(slot) = self.0.get_mut(j) {
+            *slot = Some(w);
+        }
+    }
+
+    fn get(&self, j: usize) -> WheelsetAfter {
+        self.0.get(j).copied().flatten().unwrap_or_default()
+    }
+}
+
+/// A wheel's end forces from an evaluation.
+fn wheel_ends(e: &Evaluation) -> [WheelEnd; 2] {
+    e.wheels.map(|w| WheelEnd {
+        lateral: w.lateral,
+        vertical: w.vertical,
+        interference: if w.on_table {
+            w.interference
+        } else {
+            f64::NEG_INFINITY
+        },
+        flange_rise: if w.flange_normal > 0.0 {
+            w.flange_rise
+        } else {
+            0.0
+        },
+    })
+}
+
+/// Wheelset j's sub-steps over the step (module docs).
+fn substep_wheelset(
+    ty: &ContactType<'_>,
+    j: usize,
+    ends: &StepEnds<'_>,
+    (substeps, h): (usize, f64),
+    (t0, findings): (f64, &mut StepFindings),
+) -> WheelsetAfter {
+    let n = ty.dofs();
+    let m = ty.mass_matrix(j);
+    let half_h = 0.5 * h;
+    let mut x = ends.cc.pos.get(j).copied().unwrap_or_default();
+    let mut v = ends.cc.vel.get(j).copied().unwrap_or_default();
+    let mut e = ty.evaluate(j, (&x, &v), &ends.at(j, 0.0));
+    let mut v_eval = v;
+    let mut deck_before = e.deck;
+    let mut mean = [0.0; 3];
+    let mut before = wheel_ends(&e);
+    let mut factor = kick_matrix(&m, &e, half_h, n);
+    for k in 0..substeps {
+        let Some(f0) = factor else {
+            findings.finite = false;
+            break;
+        };
+        let f = moved_force(&e, &v, &v_eval);
+        kick(&mut v, &f0, &f, half_h);
+        for (xi, vi) in x.iter_mut().zip(v.iter()).take(n) {
+            *xi += h * vi;
+        }
+        let tau = (k + 1) as f64 / substeps as f64;
+        e = ty.evaluate(j, (&x, &v), &ends.at(j, tau));
+        v_eval = v;
+        factor = kick_matrix(&m, &e, half_h, n);
+        let Some(f1) = factor else {
+            findings.finite = false;
+            break;
+        };
+        kick(&mut v, &f1, &e.force, half_h);
+        for (acc, (d0, d1)) in mean.iter_mut().zip(deck_before.iter().zip(e.deck)) {
+            *acc += 0.5 * (d0 + d1) / substeps as f64;
+        }
+        deck_before = e.deck;
+        let now = wheel_ends(&e);
+        observe(ty, j, (&before, &now), (t0 + h * k as f64, h), findings);
+        before = now;
+    }
+    if !x.iter().chain(v.iter()).all(|z| z.is_finite()) {
+        findings.finite = false;
+    }
+    // q̈ at the end, for the next predictor: M_ww⁻¹ of the force moved to
+    // the end velocity (the ground's inertia is in it).
+    let f = moved_force(&e, &v, &v_eval);
+    let acc = super::dense::Cholesky3::new(&ty.mass.get(j).copied().unwrap_or_default()).map_or(
+        [0.0; 3],
+        |c| {
+            let mut a = [f[0], f[1], f[2]];
+            c.solve(&mut a);
+            a
+        },
+    );
+    WheelsetAfter {
+        pos: x,
+        vel: v,
+        acc,
+        deck: e.deck,
+        mean_deck: mean,
+        wheels: before,
+    }
+}
+
+/// Events, lift, climb and derailment at a sub-step's end (the sub-step
+/// from `t` over `h`), against each wheel's state `before`.
+fn observe(
+    ty: &ContactType<'_>,
+    j: usize,
+    (before, now): (&[WheelEnd; 2], &[WheelEnd; 2]),
+    (t, h): (f64, f64),
+    out: &mut StepFindings,
+) {
+    let header = ty.table.header();
+    for (side, (was, is)) in before.iter().zip(now).enumerate() {
+        let (touching, touched) = (is.interference > 0.0, was.interference > 0.0);
+        if touched && !touching {
+            out.detachments += 1;
+        }
+        if is.flange_rise > 0.0 && was.flange_rise <= 0.0 {
+            out.flange_contacts += 1;
+        }
+        let lift = (-is.interference).max(0.0);
+        if lift > out.lift.0 {
+            out.lift = (lift, j);
+        }
+        let climb = is.flange_rise;
+        if climb > out.climb.0 {
+            out.climb = (climb, j);
+        }
+        let mode = if !is.interference.is_finite() {
+            Some(DerailmentMode::FlangeClimb)
+        } else if lift > header.flange_height {
+            Some(DerailmentMode::WheelLift)
+        } else {
+            None
+        };
+        if let (Some(mode), None) = (mode, out.derailment) {
+            out.derailment = Some((t + h, j, side, mode));
+        }
+    }
+}
+
+/// Before the first step: each wheelset at rest on the rails where it
+/// stands, the rails on their pads at the deck's rail line.
+fn place_on_rails(
+    ty: &ContactType<'_>,
+    car: &CarState,
+    cc: &mut ContactCar,
+    rails: &[[[f64; 3]; 2]; MAX_TRACK_BODIES],
+    (ground, unbalanced): ([f64; 3], f64),
+    speed: f64,
+) {
+    let b = ty.law.b;
+    for j in 0..ty.nt {
+        let [u, ud] = rails.get(j).copied().unwrap_or_default();
+        let [uy, uz, ut] = u;
+        let [vy, vz, vt] = ud;
+        let (mut p, mut v) = ([0.0; DOFS], [0.0; DOFS]);
+        (p[0], p[1], p[2], v[0], v[1], v[2]) = (uy, uz, ut, vy, vz, vt);
+        if ty.rail.is_some() {
+            // Left rail then right: (y, z) each, at the deck's rail line.
+            (p[RAIL], p[RAIL + 1], p[RAIL + 2], p[RAIL + 3]) = (uy, uz + b * ut, uy, uz - b * ut);
+            (v[RAIL], v[RAIL + 1], v[RAIL + 2], v[RAIL + 3]) = (vy, vz + b * vt, vy, vz - b * vt);
+        }
+        let s = suspension(ty, j, &car.x, &car.xd);
+        let around = Surroundings {
+            rails: [u, ud],
+            suspension: s,
+            ground,
+            unbalanced,
+            speed,
+        };
+        let e = ty.evaluate(j, (&p, &v), &around);
+        if let (Some(pp), Some(vv), Some(a), Some(r), Some(sp), Some(d)) = (
+            cc.pos.get_mut(j),
+            cc.vel.get_mut(j),
+            cc.acc.get_mut(j),
+            cc.rails.get_mut(j),
+            cc.suspension.get_mut(j),
+            cc.deck.get_mut(j),
+        ) {
+            *pp = p;
+            *vv = v;
+            *a = [0.0; 3];
+            *r = [u, ud];
+            *sp = s;
+            *d = e.deck;
+        }
+    }
+    cc.ground = ground;
+    cc.unbalanced = unbalanced;
+    cc.started = true;
+}
