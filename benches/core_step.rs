@@ -6,6 +6,8 @@
 //!   (32 wheelsets) on the bridge, under a 0.3 g-class shaking;
 //! - `step/off_bridge/{local,global-60}`: one step with the train on the
 //!   approach embankment;
+//! - `step/loaded_contact/global-60`: the loaded step with every wheelset
+//!   free on nonlinear contact (the bundled contact file; its sub-steps);
 //! - `scaling/loaded/local-{10,40,100}`: the loaded step over 10-, 40- and
 //!   100-span versions of the viaduct (`bridge::generate::viaduct`), and
 //!   `scaling/build/local-{10,40,100}`: building each package;
@@ -228,6 +230,26 @@ fn bench(c: &mut Criterion) {
     step_bench(
         &mut group,
         ("loaded_hunting", "global-60".into()),
+        pkg,
+        &consist,
+        250.0,
+    );
+    // The loaded step on nonlinear contact: the package's contact section
+    // (the bundled contact file), every wheelset free on it.
+    let on_contact = railquake_rom::contact::section::with_contact_section(
+        &bases[1].1,
+        &railquake_rom::contact::spec::ContactSpec::bundled(),
+        &train
+            .vehicles
+            .iter()
+            .map(|v| v.spec.wheel_radius)
+            .collect::<Vec<_>>(),
+    )
+    .unwrap();
+    let pkg = ModelPackage::parse(&on_contact).unwrap();
+    step_bench(
+        &mut group,
+        ("loaded_contact", "global-60".into()),
         pkg,
         &consist,
         250.0,

@@ -693,45 +693,64 @@ fn forecast_reads_a_shakealert_message_for_a_site() {
     );
 }
 
-/// The reference scenario (README, "Worked example") ends in the same
-/// state, bit for bit, in two fresh processes, and that state is the
-/// golden one: a change of the engine's arithmetic (or of the package
-/// builder's) changes this hash, and the commit that makes it says why and
-/// updates it. Two runs in one process could share a cache or a static;
-/// two processes share nothing but the files.
+/// The final state's hash (`summary.json`'s `state_sha256`) of the
+/// reference scenario (README, "Worked example") run in a fresh process
+/// in `dir_name`, with `extra` arguments.
+fn reference_state_hash(dir_name: &str, extra: &[&str]) -> Value {
+    let dir = tempdir(dir_name);
+    let mut args = vec![
+        "simulate",
+        "--bridge",
+        "reduced-models/models/bridges/viaduct-10x32.toml",
+        "--train",
+        "reduced-models/models/trains/crh380a-8.toml",
+        "--speed",
+        "300",
+        "--record",
+        "data/ground-motions/fema-p695/farfield-06-RSN174.csv",
+        "--components",
+        "h1=y,h2=x",
+        "--vertical-ratio",
+        "0.6667",
+        "--pga",
+        "0.3",
+        "--modes",
+        "60",
+        "--dt",
+        "0.001",
+        "--out",
+        dir.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let out = railquake(&args);
+    assert_ok(&out);
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    s["state_sha256"].clone()
+}
+
+/// The reference scenario ends in the same state, bit for bit, in two
+/// fresh processes, and that state is the golden one: a change of the
+/// engine's arithmetic (or of the package builder's) changes this hash,
+/// and the commit that makes it says why and updates it. Two runs in one
+/// process could share a cache or a static; two processes share nothing
+/// but the files.
 #[test]
 fn the_reference_scenario_ends_in_its_golden_state() {
     const GOLDEN: &str = "eb28bdd92cb4e539d7f4b8fc7c6b15e3a687e234be1364d632f12420354b0ede";
     for run in ["golden-a", "golden-b"] {
-        let dir = tempdir(run);
-        let out = railquake(&[
-            "simulate",
-            "--bridge",
-            "reduced-models/models/bridges/viaduct-10x32.toml",
-            "--train",
-            "reduced-models/models/trains/crh380a-8.toml",
-            "--speed",
-            "300",
-            "--record",
-            "data/ground-motions/fema-p695/farfield-06-RSN174.csv",
-            "--components",
-            "h1=y,h2=x",
-            "--vertical-ratio",
-            "0.6667",
-            "--pga",
-            "0.3",
-            "--modes",
-            "60",
-            "--dt",
-            "0.001",
-            "--out",
-            dir.to_str().unwrap(),
-        ]);
-        assert_ok(&out);
-        let s: Value =
-            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
-                .unwrap();
-        assert_eq!(s["state_sha256"], GOLDEN, "{run}");
+        assert_eq!(reference_state_hash(run, &[]), GOLDEN, "{run}");
+    }
+}
+
+/// The same on nonlinear contact (the core's free wheelsets, whose motion
+/// the cars' and the bridge's states carry): its own golden state.
+#[test]
+fn the_reference_scenario_on_contact_ends_in_its_golden_state() {
+    const GOLDEN: &str = "242be56b2986f2e6561e247a60dd9ed7b9525481a5c4770d7050a9c3b305c5fd";
+    for run in ["golden-contact-a", "golden-contact-b"] {
+        let hash = reference_state_hash(run, &["--contact", "nonlinear"]);
+        assert_eq!(hash, GOLDEN, "{run}");
     }
 }
 

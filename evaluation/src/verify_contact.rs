@@ -1,6 +1,8 @@
 //! The linear reduced model (the core engine, its wheelsets linked to the
-//! rails) against the full-order model on free wheelsets and nonlinear
-//! contact (docs/verification.md): per case the peaks of every indicator,
+//! rails) and the core engine on nonlinear contact against the full-order
+//! model on free wheelsets and nonlinear contact (docs/verification.md):
+//! the core on contact against the full model is the model reduction's
+//! error alone, like with like; per case the peaks of every indicator,
 //! instantaneous and standard form (docs/indicators.md); per indicator,
 //! record and speed the PGA up to which the two agree within 10 % and, where
 //! they part, on which side the linear model is; per record and speed the
@@ -18,6 +20,8 @@ use crate::verify::{peak_values, Case, Records, PEAK_NAMES};
 pub struct CaseResult {
     /// On the linear reduced model (the core engine).
     pub linear: Outcome,
+    /// On the core engine with the package's nonlinear contact.
+    pub core_contact: Outcome,
     /// On the full model with nonlinear contact.
     pub nonlinear: Outcome,
     /// The nonlinear model's contact events.
@@ -27,14 +31,17 @@ pub struct CaseResult {
 /// One case's comparison.
 pub fn case_report(case: &Case, record: &str, res: &CaseResult) -> Value {
     let (l, n) = (compared(&res.linear), compared(&res.nonlinear));
+    let c = compared(&res.core_contact);
     let mut peaks = serde_json::Map::new();
     for (k, (name, form)) in compared_names().into_iter().enumerate() {
         peaks.insert(
             name.into(),
-            json!({"form": form, "linear": l[k], "nonlinear": n[k], "relative": relative(l[k], n[k]),
-                   "agree": indicator_agrees(l[k], n[k]).0}),
+            json!({"form": form, "linear": l[k], "core_contact": c[k], "nonlinear": n[k],
+                   "relative": relative(l[k], n[k]), "agree": indicator_agrees(l[k], n[k]).0,
+                   "core_contact_relative": relative(c[k], n[k])}),
         );
     }
+    let core = &res.core_contact.peaks.contact;
     // The JNR verdict takes its peak index from the case's standard forms.
     let mut contact = json!({"standard": {"jnr_index": res.nonlinear.peaks.standard.jnr.value}});
     contact_summary::add_fields(&mut contact, Some(&res.contact));
@@ -49,7 +56,18 @@ pub fn case_report(case: &Case, record: &str, res: &CaseResult) -> Value {
         "speed_kmh": case.speed_kmh,
         "pga_g": case.pga_g,
         "peaks": peaks,
-        "max_advisory": {"linear": res.linear.max_level().name(), "nonlinear": res.nonlinear.max_level().name()},
+        "max_advisory": {"linear": res.linear.max_level().name(),
+                         "core_contact": res.core_contact.max_level().name(),
+                         "nonlinear": res.nonlinear.max_level().name()},
+        "core_contact": {
+            "derailed": core.derailment.is_some(),
+            "derailment": core.derailment.map(|d| json!({"t_s": d.t, "car": d.car, "wheelset": d.wheelset,
+                                                         "side": d.side, "mode": d.mode.name()})),
+            "peak_wheel_lift_m": core.wheel_lift.value,
+            "peak_flange_climb_m": core.flange_climb.value,
+            "detachments": core.detachments,
+            "flange_contacts": core.flange_contacts,
+        },
         "wheel_lift": res.contact.peak_wheel_lift > 0.0,
         "first_detach_s": first_detach.is_finite().then_some(first_detach),
         "contact": {
@@ -60,7 +78,8 @@ pub fn case_report(case: &Case, record: &str, res: &CaseResult) -> Value {
             "contact_events_total": contact["contact_events_total"],
             "nadal": contact["nadal"], "jnr": contact["jnr"],
         },
-        "wall_time_s": {"linear": res.linear.wall, "nonlinear": res.nonlinear.wall},
+        "wall_time_s": {"linear": res.linear.wall, "core_contact": res.core_contact.wall,
+                        "nonlinear": res.nonlinear.wall},
     })
 }
 

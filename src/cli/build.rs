@@ -67,7 +67,10 @@ pub fn run(
     .with_context(|| format!("building a package from {}", bridge.display()))?;
     let bytes = match contact {
         ContactMode::Linked => bytes,
-        ContactMode::Nonlinear => with_contact(bytes, &types, contact_model)?,
+        ContactMode::Nonlinear => {
+            let radii: Vec<f64> = types.iter().map(|t| t.spec.wheel_radius).collect();
+            contact_summary::with_contact_section(&bytes, &radii, contact_model)?
+        }
     };
     // Refuse to write what the core would reject.
     railquake_core::package::ModelPackage::parse(&bytes)
@@ -92,22 +95,4 @@ pub fn run(
         started.elapsed().as_secs_f64()
     );
     Ok(())
-}
-
-/// The package with the contact section of `file` (the bundled contact
-/// file by default) for the vehicles' wheel radii.
-fn with_contact(
-    bytes: Vec<u8>,
-    types: &[VehicleModel],
-    file: Option<&Path>,
-) -> anyhow::Result<Vec<u8>> {
-    let spec = contact_summary::contact_spec(file)?;
-    let radii: Vec<f64> = types.iter().map(|t| t.spec.wheel_radius).collect();
-    let section = railquake_rom::contact::section::contact_section(&spec, &radii)
-        .with_context(|| format!("the contact of {}", contact_summary::contact_file(file)))?;
-    Ok(railquake_rom::package::with_section(
-        &bytes,
-        railquake_core::package::format::SectionId::Contact,
-        section,
-    )?)
 }

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
-use railquake_core::engine::{Engine, EngineConfig};
+use railquake_core::engine::{Engine, EngineConfig, WheelRail};
 use railquake_core::package::ModelPackage;
 use railquake_core::G;
 use railquake_rom::bridge::BridgeModel;
@@ -78,9 +78,11 @@ pub struct SimulateArgs {
     /// Use the full-order solver instead of the reduced model.
     #[arg(long)]
     pub full: bool,
-    /// The full model's wheel–rail contact: `linked` (the wheelsets follow
-    /// the rails, as in the reduced model) or `nonlinear` (free wheelsets on
-    /// Hertz and creep contact, with lift, flange contact and derailment).
+    /// The wheel–rail contact: `linked` (the wheelsets follow the rails) or
+    /// `nonlinear` (free wheelsets on Hertz and creep contact, with lift,
+    /// flange contact and derailment): on the full model with --full, else
+    /// on the core (on the package's contact section, or, with --bridge,
+    /// one built from --contact-model).
     #[arg(long, value_enum, default_value_t = ContactMode::Linked)]
     pub contact: ContactMode,
     /// The contact file for `--contact nonlinear` (default: the bundled
@@ -214,6 +216,17 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let train = Train::load(&args.train)?;
     super::check_speeds(&train, &[args.speed])?;
     let (bridge_toml, bytes) = load_package(args, &train)?;
+    let core_on_contact = args.contact == ContactMode::Nonlinear && !args.full;
+    let bytes = if core_on_contact {
+        with_contact(
+            bytes,
+            &train,
+            bridge_toml.is_some(),
+            args.contact_model.as_deref(),
+        )?
+    } else {
+        bytes
+    };
     let pkg =
         ModelPackage::parse(&bytes).map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
     let consist = train.consist();
@@ -239,13 +252,15 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     // factored for it): by default the engine runs at it.
     let cfg = EngineConfig {
         dt: args.dt.unwrap_or(pkg.provenance().dt),
+        wheel_rail: if core_on_contact {
+            WheelRail::Package
+        } else {
+            WheelRail::Linked
+        },
         ..EngineConfig::for_package(&pkg)
     };
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
-    if args.contact == ContactMode::Nonlinear && !args.full {
-        bail!("--contact nonlinear needs --full (the reduced model's wheelsets follow the rails)")
-    }
     let (outcome, model, state_hash, contact) = if args.full {
         let (outcome, contact) = run_full(args, bridge_toml, (pkg, &consist, cfg), &sc)?;
         (outcome, "full", None, contact)
@@ -260,7 +275,26 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         super::basis::add_fields(&mut summary, &pkg);
         summary["state_sha256"] = json!(state_hash);
     }
-    contact_summary::add_fields(&mut summary, contact.as_ref());
+    if core_on_contact {
+        // The core's own contact figures (the full model's report is
+        // `contact_summary`'s).
+        let c = &outcome.peaks.contact;
+        summary["contact"] = json!("nonlinear");
+        summary["derailed"] = json!(c.derailment.is_some());
+        summary["peak_wheel_lift_m"] = json!(c.wheel_lift.value);
+        summary["core_contact"] = json!({
+            "derailed": c.derailment.is_some(),
+            "derailment": c.derailment.map(|d| json!({"t_s": d.t, "car": d.car, "wheelset": d.wheelset,
+                                                      "side": if d.side == 0 { "left" } else { "right" },
+                                                      "mode": d.mode.name()})),
+            "peak_wheel_lift_m": c.wheel_lift.value,
+            "peak_flange_climb_m": c.flange_climb.value,
+            "detachments": c.detachments,
+            "flange_contacts": c.flange_contacts,
+        });
+    } else {
+        contact_summary::add_fields(&mut summary, contact.as_ref());
+    }
     summary["record"] = json!(args.record.as_ref().map(|p| p.display().to_string()));
     let write = |name: &str, text: &str| -> anyhow::Result<()> {
         let path: PathBuf = args.out.join(name);
@@ -270,6 +304,26 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     write("timeseries.csv", &outcome.timeseries_csv(&sc))?;
     print_summary(&summary, &args.out);
     Ok(())
+}
+
+/// The package with a contact section for the core on nonlinear contact:
+/// as it is if it has one; built from the contact file if the package was
+/// built here from a bridge TOML; refused for a package file without one.
+fn with_contact(
+    bytes: Vec<u8>,
+    train: &Train,
+    built_here: bool,
+    file: Option<&Path>,
+) -> anyhow::Result<Vec<u8>> {
+    let has_section = ModelPackage::parse(&bytes).is_ok_and(|p| p.contact().is_some());
+    if has_section {
+        return Ok(bytes);
+    }
+    if !built_here {
+        bail!("--contact nonlinear on the core needs a package with its contact section: build it with `railquake build ... --contact nonlinear`, or pass --bridge")
+    }
+    let radii: Vec<f64> = train.vehicles.iter().map(|v| v.spec.wheel_radius).collect();
+    contact_summary::with_contact_section(&bytes, &radii, file)
 }
 
 /// The scenario on the full-order model of the bridge TOML, with linked

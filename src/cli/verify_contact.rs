@@ -41,6 +41,12 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
     let (train, bridge) = (&model.train, &model.bridge);
     let consist = train.consist();
     let pkg = model.package()?;
+    // The same package with the contact's section: the core on contact.
+    let radii: Vec<f64> = train.vehicles.iter().map(|v| v.spec.wheel_radius).collect();
+    let on_contact =
+        railquake_rom::contact::section::with_contact_section(pkg.as_bytes(), &spec, &radii)?;
+    let pkg_contact = railquake_core::package::ModelPackage::parse(&on_contact)
+        .map_err(|e| anyhow::anyhow!("the package with its contact section: {e}"))?;
     let m = &args.matrix;
     let matrix = Matrix::new(&m.records, (&m.speeds, &m.pga), &pkg)?;
     let components = (parse_components(&args.components)?, m.vertical_ratio);
@@ -50,6 +56,9 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
         let mut engine =
             Engine::new(pkg, &consist, cfg, sc.start()).map_err(|e| anyhow::anyhow!("{e}"))?;
         let linear = scenario::run(&mut engine, &sc, &cfg, |_| ())?;
+        let mut engine = Engine::new(pkg_contact, &consist, cfg, sc.start())
+            .map_err(|e| anyhow::anyhow!("the core on contact: {e}"))?;
+        let core_contact = scenario::run(&mut engine, &sc, &cfg, |_| ())?;
         let mut full = FullModel::new(bridge, pkg, &consist, cfg, sc.start())?
             .with_nonlinear_contact(&spec)
             .with_context(|| {
@@ -65,6 +74,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
             .context("the nonlinear model keeps a contact report")?;
         Ok(CaseResult {
             linear,
+            core_contact,
             nonlinear,
             contact,
         })
@@ -95,6 +105,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<()> {
         "bridge": bridge_path.display().to_string(),
         "train": train_path.display().to_string(),
         "linear_model": "core engine (wheelsets linked to the rails)",
+        "core_contact_model": "core engine on the package's nonlinear contact (free wheelsets, sub-stepped)",
         "nonlinear_model": "full-order FE model, free wheelsets on Hertz and creep contact",
         "contact_friction": spec.friction,
         "contact_track": spec.track.is_some(),
@@ -161,8 +172,16 @@ const STANDARD_TITLES: [&str; 5] = [
 
 fn print_table(report: &Value) {
     println!(
-        "{:<30} {:>5} {:>4}  {:>13} {:>13} {:>13} {:>9} {:>7}",
-        "record", "km/h", "g", "D lin/nonlin", "U lin/nonlin", "H lin/nonlin", "lift mm", "derail"
+        "{:<30} {:>5} {:>4}  {:>19} {:>19} {:>19} {:>19} {:>9} {:>7}",
+        "record",
+        "km/h",
+        "g",
+        "D lin/core/full",
+        "U lin/core/full",
+        "H lin/core/full",
+        "(SumY)2m lin/core/full",
+        "lift mm",
+        "derail"
     );
     for c in report["cases"].as_array().into_iter().flatten() {
         let name = c["record"].as_str().unwrap_or("");
@@ -172,19 +191,21 @@ fn print_table(report: &Value) {
         let pair = |k: &str| {
             let p = &c["peaks"][k];
             format!(
-                "{:.3}/{:.3}",
+                "{:.3}/{:.3}/{:.3}",
                 p["linear"].as_f64().unwrap_or(f64::NAN),
+                p["core_contact"].as_f64().unwrap_or(f64::NAN),
                 p["nonlinear"].as_f64().unwrap_or(f64::NAN)
             )
         };
         println!(
-            "{:<30} {:>5} {:>4}  {:>13} {:>13} {:>13} {:>9.3} {:>7}",
+            "{:<30} {:>5} {:>4}  {:>19} {:>19} {:>19} {:>19} {:>9.3} {:>7}",
             short,
             c["speed_kmh"],
             c["pga_g"],
             pair("derailment_factor"),
             pair("unloading_rate"),
             pair("lateral_axle_force_ratio"),
+            pair("lateral_force_ratio_2m"),
             1e3 * c["contact"]["peak_wheel_lift_m"]
                 .as_f64()
                 .unwrap_or(f64::NAN),

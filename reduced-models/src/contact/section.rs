@@ -22,6 +22,24 @@ pub enum SectionError {
         /// What is wrong.
         message: String,
     },
+    /// The package the section joins.
+    #[error(transparent)]
+    Package(#[from] crate::package::WriteError),
+}
+
+/// `package` with the contact section of `spec` for `wheel_radii` (in
+/// place of any it held).
+pub fn with_contact_section(
+    package: &[u8],
+    spec: &ContactSpec,
+    wheel_radii: &[f64],
+) -> Result<Vec<u8>, SectionError> {
+    let section = contact_section(spec, wheel_radii)?;
+    Ok(crate::package::with_section(
+        package,
+        railquake_core::package::format::SectionId::Contact,
+        section,
+    )?)
 }
 
 /// The section for `spec` and the vehicles' wheel radii \[m\] (radii of 0,

@@ -638,3 +638,189 @@ fn place_on_rails(
     cc.unbalanced = unbalanced;
     cc.started = true;
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::indexing_slicing, clippy::unwrap_used)]
+    use std::vec::Vec;
+
+    use super::*;
+    use crate::contact::table::{row_bytes, TableHeader};
+    use crate::contact::{Candidate, ContactLaw, ContactTable, Row};
+    use crate::package::RailSupport;
+
+    const CONICITY: f64 = 0.05;
+    const STIFFNESS: f64 = 1.0e11;
+    const WHEELSET_MASS: f64 = 2000.0;
+    const LOAD: f64 = 70e3;
+
+    /// A cone on a flat head: the tread's rise λ s, its angle atan λ, its
+    /// rolling radius r₀ + λ s, one Hertz constant; no flange.
+    fn cone_table() -> Vec<u8> {
+        let rows = 81;
+        let header = TableHeader {
+            rows,
+            tape_radius: 0.43,
+            centre_radius: 0.43,
+            first_shift: -0.04,
+            step: 1e-3,
+            centre_height: 0.43,
+            climb_shift: 0.03,
+            flange_height: 0.028,
+        };
+        let mut blob = header.to_bytes().to_vec();
+        for k in 0..rows {
+            let s = -0.04 + 1e-3 * k as f64;
+            let tread = Candidate {
+                rise: CONICITY * s,
+                angle: libm::atan(CONICITY),
+                radius: 0.43 + CONICITY * s,
+                wheel_s: -s,
+                stiffness: STIFFNESS,
+                area_unit: 1e-9,
+                kalker: [4.0, 3.5, 1.5],
+            };
+            let row = Row {
+                shift: s,
+                tread,
+                flange: None,
+            };
+            blob.extend_from_slice(&row_bytes(&row, 0.43));
+        }
+        blob
+    }
+
+    /// A wheelset of mass m (roll inertia 1000 kg m²) carrying 2 × 70 kN
+    /// on rails of 100 kg on undamped pads of 85 MN/m, without friction
+    /// (no creep), suspension or damping.
+    fn frictionless<'t>(table: ContactTable<&'t [u8]>) -> ContactType<'t> {
+        let law = ContactLaw {
+            shear: 8e10,
+            friction: 0.0,
+            r0: 0.43,
+            b: 0.7465,
+            min_speed: 1.0,
+        };
+        let mut ty = ContactType {
+            table,
+            law,
+            nf: 0,
+            nt: 1,
+            mass: [[[0.0; 3]; 3]; MAX_TRACK_BODIES],
+            damping: [[[0.0; 3]; 3]; MAX_TRACK_BODIES],
+            stiffness: [[[0.0; 3]; 3]; MAX_TRACK_BODIES],
+            kvw_t: [[[0.0; MAX_N]; 3]; MAX_TRACK_BODIES],
+            cvw_t: [[[0.0; MAX_N]; 3]; MAX_TRACK_BODIES],
+            statics: [[0.0; 3]; MAX_TRACK_BODIES],
+            wheel_loads: [0.0; 2 * MAX_TRACK_BODIES],
+            static_interference: [0.0; 2 * MAX_TRACK_BODIES],
+            yaw: (967.0, 0.0, 0.0),
+            rail: Some(RailSupport {
+                rail_mass: (80.0, 100.0),
+                lateral: (2.7e7, 0.0),
+                vertical: (8.5e7, 0.0),
+                bending_lengths: (0.68, 0.85),
+            }),
+            substep: 1e-4,
+        };
+        ty.mass[0] = [
+            [WHEELSET_MASS, 0.0, 0.0],
+            [0.0, WHEELSET_MASS, 0.0],
+            [0.0, 0.0, 1000.0],
+        ];
+        ty.statics[0] = [0.0, 2.0 * LOAD, 0.0];
+        for i in 0..2 {
+            ty.wheel_loads[i] = LOAD;
+            ty.static_interference[i] = law.static_interference(&ty.table, LOAD, 0.0);
+        }
+        ty
+    }
+
+    /// The energy: kinetic, the statics' W_N Z (the weight, q being
+    /// measured from static equilibrium), the pads' ½ k ρ² − P₀ ρ_z and
+    /// each wheel's Hertz energy (2/5) C_H cos^{5/2}γ Δ^{5/2} with
+    /// Δ = λ σ (Y − y_r) + Δ₀ − (Z + σ b Θ − z_r): with tan γ = λ the
+    /// contact's normal force is −∂/∂q of it, lateral part included.
+    fn energy(ty: &ContactType<'_>, x: &Dofs, v: &Dofs) -> f64 {
+        let pads = ty.rail.unwrap();
+        let cos = libm::cos(libm::atan(CONICITY));
+        let m = ty.mass_matrix(0);
+        let mut e = 2.0 * LOAD * x[1];
+        for i in 0..DOFS {
+            for k in 0..DOFS {
+                e += 0.5 * v[i] * m[i][k] * v[k];
+            }
+        }
+        for (k, side) in [1.0, -1.0].into_iter().enumerate() {
+            let (y, z) = (x[RAIL + 2 * k], x[RAIL + 2 * k + 1]);
+            e += 0.5 * pads.lateral.0 * y * y + 0.5 * pads.vertical.0 * z * z - LOAD * z;
+            let wheel = x[1] + side * ty.law.b * x[2];
+            let delta: f64 = CONICITY * side * (x[0] - y) + ty.static_interference[k] - (wheel - z);
+            if delta > 0.0 {
+                e += 0.4 * STIFFNESS * cos.powf(2.5) * delta.powf(2.5);
+            }
+        }
+        e
+    }
+
+    /// A wheelset let fall from 1 mm above its static place, without
+    /// damping or creep, over 0.5 s in `n` sub-steps per 1 ms step: the
+    /// worst energy error, the drift of its mean (last 0.1 s against the
+    /// first), the fall's energy and the detachments.
+    fn fall(n: usize) -> (f64, f64, f64, u32) {
+        let blob = cone_table();
+        let table = ContactTable::parse(blob.as_slice()).unwrap();
+        let ty = frictionless(table);
+        let mut cc = ContactCar::REST;
+        cc.pos[0][1] = 1e-3;
+        cc.started = true;
+        let e0 = energy(&ty, &cc.pos[0], &cc.vel[0]);
+        let (mut series, mut detachments) = (Vec::new(), 0);
+        for step in 0..500 {
+            let mut findings = StepFindings::default();
+            let snapshot = cc;
+            let ends = StepEnds {
+                cc: &snapshot,
+                rails_end: [[[0.0; 3]; 2]; MAX_TRACK_BODIES],
+                suspension_end: [[0.0; 3]; MAX_TRACK_BODIES],
+                ground_end: [0.0; 3],
+                unbalanced_end: 0.0,
+                speed: 0.0,
+                dt: 1e-3,
+            };
+            let t = step as f64 * 1e-3;
+            let h = 1e-3 / n as f64;
+            let after = substep_wheelset(&ty, 0, &ends, (n, h), (t, &mut findings));
+            cc.pos[0] = after.pos;
+            cc.vel[0] = after.vel;
+            detachments += findings.detachments;
+            series.push(energy(&ty, &cc.pos[0], &cc.vel[0]) - e0);
+        }
+        let worst = series.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+        let mean = |s: &[f64]| s.iter().sum::<f64>() / s.len() as f64;
+        let drift = (mean(&series[400..]) - mean(&series[..100])).abs();
+        (worst, drift, 2.0 * LOAD * 1e-3, detachments)
+    }
+
+    /// Without damping and creep the sub-steps conserve energy to second
+    /// order: a wheelset let fall 1 mm onto rails on undamped pads lands,
+    /// and wheel and rails then chatter (some 300 detachments in 0.5 s,
+    /// nothing to damp them); the energy error falls by 16 from 0.1 ms to
+    /// 25 µs sub-steps for a second-order scheme (measured 25: 13.9 J and
+    /// 0.55 J of the fall's 140 J), at least 10 asserted, and at 25 µs it
+    /// stays within 1 % of the fall with its mean drifting less than
+    /// 0.5 %. At the bundled 0.1 ms the error is 10 % of the fall here: the
+    /// 100 kg rail mass on its 1.3 GN/m Hertz spring has ωh = 0.37, and
+    /// each of the undamped impacts adds Verlet's O((ωh)²) error
+    /// (docs/engine.md, "Nonlinear contact").
+    #[test]
+    fn without_damping_and_creep_the_sub_steps_conserve_energy() {
+        let (coarse, _, fall_energy, bounces) = fall(10);
+        let (fine, drift, _, _) = fall(40);
+        std::eprintln!("worst {coarse} J at 0.1 ms, {fine} J at 25 µs (drift {drift} J) of {fall_energy} J; {bounces} detachments");
+        assert!(bounces >= 2, "the wheelset must bounce: {bounces}");
+        assert!(fine < coarse / 10.0, "{fine} J against {coarse} J");
+        assert!(fine < 0.01 * fall_energy, "{fine} J of {fall_energy} J");
+        assert!(drift < 0.005 * fall_energy, "{drift} J of {fall_energy} J");
+    }
+}

@@ -19,55 +19,51 @@ impl<const N: usize> SmallCholesky<N> {
         Self::leading(a, N)
     }
 
-    /// Factors the leading `n` × `n` part of `a`.
+    /// Factors the leading `n` × `n` part of `a` (row by row: L_ij for
+    /// j < i from the rows above, then the pivot).
     pub(in crate::engine) fn leading(a: &[[f64; N]; N], n: usize) -> Option<Self> {
         let n = n.min(N);
         let mut l = [[0.0; N]; N];
-        for i in 0..n {
-            for j in 0..=i {
-                let mut s = a.get(i)?.get(j).copied()?;
-                for k in 0..j {
-                    s -= l.get(i)?.get(k)? * l.get(j)?.get(k)?;
-                }
-                if i == j {
-                    // Not positive, or NaN.
-                    if s.is_nan() || s <= 0.0 {
-                        return None;
-                    }
-                    *l.get_mut(i)?.get_mut(j)? = libm::sqrt(s);
-                } else {
-                    let d = *l.get(j)?.get(j)?;
-                    *l.get_mut(i)?.get_mut(j)? = s / d;
-                }
+        for (i, arow) in a.iter().enumerate().take(n) {
+            let (above, below) = l.split_at_mut(i);
+            let row = below.first_mut()?;
+            for (j, lj) in above.iter().enumerate() {
+                let s: f64 = row.iter().zip(lj.iter()).take(j).map(|(p, q)| p * q).sum();
+                let (aij, ljj) = (arow.get(j)?, lj.get(j)?);
+                *row.get_mut(j)? = (aij - s) / ljj;
             }
+            let s: f64 = row.iter().take(i).map(|p| p * p).sum();
+            let pivot = arow.get(i)? - s;
+            // Not positive, or NaN.
+            if pivot.is_nan() || pivot <= 0.0 {
+                return None;
+            }
+            *row.get_mut(i)? = libm::sqrt(pivot);
         }
         Some(Self { n, l })
     }
 
-    /// Solves A x = b in place (the first n entries).
+    /// Solves A x = b in place (the first n entries): L y = b forwards,
+    /// then Lᵀ x = y backwards by the columns of L.
     pub(in crate::engine) fn solve(&self, b: &mut [f64; N]) {
         let n = self.n;
-        for i in 0..n {
-            let (Some(row), Some(&bi)) = (self.l.get(i), b.get(i)) else {
+        for (i, row) in self.l.iter().enumerate().take(n) {
+            let (done, rest) = b.split_at_mut(i);
+            let Some(x) = rest.first_mut() else {
                 return;
             };
-            let mut s = bi;
-            for (k, lik) in row.iter().enumerate().take(i) {
-                s -= lik * b.get(k).copied().unwrap_or(0.0);
-            }
-            if let (Some(x), Some(d)) = (b.get_mut(i), row.get(i)) {
-                *x = s / d;
-            }
+            let s: f64 = row.iter().zip(done.iter()).map(|(l, y)| l * y).sum();
+            *x = (*x - s) / row.get(i).copied().unwrap_or(1.0);
         }
-        for i in (0..n).rev() {
-            let mut s = b.get(i).copied().unwrap_or(0.0);
-            for k in i + 1..n {
-                let lki = self.l.get(k).and_then(|r| r.get(i)).copied().unwrap_or(0.0);
-                s -= lki * b.get(k).copied().unwrap_or(0.0);
-            }
-            let d = self.l.get(i).and_then(|r| r.get(i)).copied().unwrap_or(1.0);
-            if let Some(x) = b.get_mut(i) {
-                *x = s / d;
+        for (i, row) in self.l.iter().enumerate().take(n).rev() {
+            let (head, rest) = b.split_at_mut(i);
+            let Some(x) = rest.first_mut() else {
+                return;
+            };
+            *x /= row.get(i).copied().unwrap_or(1.0);
+            let xi = *x;
+            for (bk, lik) in head.iter_mut().zip(row.iter()) {
+                *bk -= lik * xi;
             }
         }
     }
