@@ -747,7 +747,7 @@ fn the_reference_scenario_ends_in_its_golden_state() {
 /// the cars' and the bridge's states carry): its own golden state.
 #[test]
 fn the_reference_scenario_on_contact_ends_in_its_golden_state() {
-    const GOLDEN: &str = "242be56b2986f2e6561e247a60dd9ed7b9525481a5c4770d7050a9c3b305c5fd";
+    const GOLDEN: &str = "2d7828c92323f0fba01d61dcd8a7ed7fe90643b92e3b0767bc267b1a12353b99";
     for run in ["golden-contact-a", "golden-contact-b"] {
         let hash = reference_state_hash(run, &["--contact", "nonlinear"]);
         assert_eq!(hash, GOLDEN, "{run}");

@@ -97,13 +97,16 @@ fn standing_and_braking_cars_on_contact_stay_quiet() {
     assert!(core.contact.derailment.is_none());
 }
 
-/// The reference scenario (FEMA far-field 01, 0.1 g, h1 lateral, the 8-car
-/// CRH380A at 300 km/h over viaduct-10x32, 60 modes): the core on contact
+/// FEMA far-field 01 at 0.1 g (h1 lateral, vertical 2/3 of h1), the 8-car
+/// CRH380A at 300 km/h over viaduct-10x32, 60 modes: the core on contact
 /// gives the full model's standard indicators within the acceptance's 5 %
-/// (measured 0.1–1.8 %: the same contact, its sub-steps integrated
-/// otherwise, and the modal bridge), and the same verdict (no derailment).
+/// (the same contact, its sub-steps integrated otherwise, and the modal
+/// bridge; docs/verification.md's matrix has far-field 01 within 4.6 %),
+/// and the same verdict (no derailment).
+/// On the worked example's far-field 06 at 0.3 g, with flange contact,
+/// (ΣY)₂ₘ reads 5.7 % high (docs/verification.md): not held here.
 #[test]
-fn on_the_reference_scenario_the_core_on_contact_gives_the_full_models_standard_indicators() {
+fn on_far_field_01_the_core_on_contact_gives_the_full_models_standard_indicators() {
     let text = common::bridge_text("viaduct-10x32");
     let bridge = BridgeModel::from_toml(&text).unwrap();
     let train = common::train("crh380a-8");

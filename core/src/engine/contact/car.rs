@@ -9,14 +9,16 @@
 //! 2. Each wheelset, independently, takes sub-steps h ≤ the package's
 //!    sub-step over the step, the deck's rails between their states at t_n
 //!    and at t_n+1 as the cubic Hermite of their (u, u̇), the ground linear.
-//!    The integrator is velocity Verlet (kick, drift, kick: symplectic and
-//!    of second order for the position forces, the Hertz springs among
-//!    them) with each kick implicit in the dampers and the creep,
-//!    (M + h/2 D) Δv = h/2 F: the creep's decay rate, some 10⁵ s⁻¹ on a
-//!    standing train's rail masses, then damps where an explicit kick would
-//!    diverge, so h is set by accuracy alone. The kick that ends a sub-step
-//!    and the one that begins the next share one evaluation, the force
-//!    moved to the new velocity through D.
+//!    The integrator is leapfrog (a half kick, then per sub-step a drift
+//!    and a kick, the last one half: symplectic and of second order for the
+//!    position forces, the Hertz springs among them) with each kick
+//!    implicit in the dampers and the creep, (M + κ D) Δv = κ F for a kick
+//!    of length κ, F at the positions after the drift and the velocities
+//!    before the kick: for a damper alone the velocity falls by 1/(1 + hλ)
+//!    a sub-step, monotonically at any hλ, so the creep's decay rate (some
+//!    10⁵ s⁻¹ on a standing train's rail masses, where an explicit kick
+//!    would diverge) never sets h: accuracy does. One evaluation and one
+//!    factor per sub-step.
 //! 3. The car's step is finished again with the wheelsets' actual motion
 //!    at t_n+1; the deck takes the trapezoidal mean of the load it carried
 //!    over the sub-steps.
@@ -285,25 +287,26 @@ impl StepEnds<'_> {
     }
 }
 
-/// M + h/2 D over the first n DOFs, factored.
+/// M + κ D over the first n DOFs, factored, for a kick of length κ.
 fn kick_matrix(
     m: &[Dofs; DOFS],
     e: &Evaluation,
-    half_h: f64,
+    kappa: f64,
     n: usize,
 ) -> Option<SmallCholesky<DOFS>> {
     let mut a = *m;
     for (row, drow) in a.iter_mut().zip(e.damping.iter()) {
         for (x, d) in row.iter_mut().zip(drow) {
-            *x += half_h * d;
+            *x += kappa * d;
         }
     }
     SmallCholesky::leading(&a, n)
 }
 
-/// v += (M + h/2 D)⁻¹ h/2 f.
-fn kick(v: &mut Dofs, factor: &SmallCholesky<DOFS>, f: &Dofs, half_h: f64) {
-    let mut dv = f.map(|x| half_h * x);
+/// A kick of length κ: v += (M + κ D)⁻¹ κ f, implicit in the dampers (the
+/// force taken at the kick's end velocity, linearly through D).
+fn kick(v: &mut Dofs, factor: &SmallCholesky<DOFS>, f: &Dofs, kappa: f64) {
+    let mut dv = f.map(|x| kappa * x);
     factor.solve(&mut dv);
     for (x, d) in v.iter_mut().zip(dv) {
         *x += d;
@@ -492,30 +495,25 @@ fn substep_wheelset(
     let mut x = ends.cc.pos.get(j).copied().unwrap_or_default();
     let mut v = ends.cc.vel.get(j).copied().unwrap_or_default();
     let mut e = ty.evaluate(j, (&x, &v), &ends.at(j, 0.0));
-    let mut v_eval = v;
     let mut deck_before = e.deck;
     let mut mean = [0.0; 3];
     let mut before = wheel_ends(&e);
-    let mut factor = kick_matrix(&m, &e, half_h, n);
+    // Half a kick to v_1/2; then per sub-step a drift, an evaluation at
+    // (x_k+1, v_k+1/2) and a whole kick to v_k+3/2, the last one half.
+    let mut kick_length = half_h;
+    let mut v_eval = v;
     for k in 0..substeps {
-        let Some(f0) = factor else {
+        let Some(factor) = kick_matrix(&m, &e, kick_length, n) else {
             findings.finite = false;
             break;
         };
-        let f = moved_force(&e, &v, &v_eval);
-        kick(&mut v, &f0, &f, half_h);
+        kick(&mut v, &factor, &e.force, kick_length);
         for (xi, vi) in x.iter_mut().zip(v.iter()).take(n) {
             *xi += h * vi;
         }
         let tau = (k + 1) as f64 / substeps as f64;
         e = ty.evaluate(j, (&x, &v), &ends.at(j, tau));
         v_eval = v;
-        factor = kick_matrix(&m, &e, half_h, n);
-        let Some(f1) = factor else {
-            findings.finite = false;
-            break;
-        };
-        kick(&mut v, &f1, &e.force, half_h);
         for (acc, (d0, d1)) in mean.iter_mut().zip(deck_before.iter().zip(e.deck)) {
             *acc += 0.5 * (d0 + d1) / substeps as f64;
         }
@@ -523,6 +521,12 @@ fn substep_wheelset(
         let now = wheel_ends(&e);
         observe(ty, j, (&before, &now), (t0 + h * k as f64, h), findings);
         before = now;
+        kick_length = h;
+    }
+    // The last half kick: the velocities at t_n+1.
+    match kick_matrix(&m, &e, half_h, n) {
+        Some(factor) => kick(&mut v, &factor, &e.force, half_h),
+        None => findings.finite = false,
     }
     if !x.iter().chain(v.iter()).all(|z| z.is_finite()) {
         findings.finite = false;
@@ -806,7 +810,7 @@ mod tests {
     /// order: a wheelset let fall 1 mm onto rails on undamped pads lands,
     /// and wheel and rails then chatter (some 300 detachments in 0.5 s,
     /// nothing to damp them); the energy error falls by 16 from 0.1 ms to
-    /// 25 µs sub-steps for a second-order scheme (measured 25: 13.9 J and
+    /// 25 µs sub-steps for a second-order scheme (measured 26: 14.2 J and
     /// 0.55 J of the fall's 140 J), at least 10 asserted, and at 25 µs it
     /// stays within 1 % of the fall with its mean drifting less than
     /// 0.5 %. At the bundled 0.1 ms the error is 10 % of the fall here: the
