@@ -1,6 +1,7 @@
 //! Small dense kernels: decoding little-endian `f64` read in place from
-//! package bytes, and a Cholesky factor of up to [`MAX_N`] unknowns (used when
-//! the engine condenses a vehicle type).
+//! package bytes, and a Cholesky factor of up to N unknowns on the stack
+//! (N = [`MAX_N`] when the engine condenses a vehicle type, 8 for a free
+//! wheelset's sub-steps on nonlinear contact).
 
 /// Largest system a [`Cholesky`] factor holds.
 pub const MAX_N: usize = crate::package::format::capacity::MAX_VEHICLE_FREE_DOFS;
@@ -15,23 +16,33 @@ pub fn values(bytes: &[u8]) -> impl Iterator<Item = f64> + '_ {
 }
 
 /// A Cholesky factor L (A = L Lᵀ) of a symmetric positive definite matrix of
-/// order n ≤ [`MAX_N`], lower triangle row-major.
-#[derive(Clone, Debug)]
-pub struct Cholesky {
+/// order n ≤ N, lower triangle row-major.
+#[derive(Clone, Copy, Debug)]
+pub struct Cholesky<const N: usize = MAX_N> {
     n: usize,
-    l: [[f64; MAX_N]; MAX_N],
+    l: [[f64; N]; N],
 }
 
 /// The matrix was not positive definite (pivot index).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct NotPositiveDefinite(pub usize);
 
-impl Cholesky {
+impl<const N: usize> Cholesky<N> {
+    /// Factors the leading n × n part of `a`.
+    pub fn leading(a: &[[f64; N]; N], n: usize) -> Result<Self, NotPositiveDefinite> {
+        Self::new(n, |i, j| {
+            a.get(i)
+                .and_then(|row| row.get(j))
+                .copied()
+                .unwrap_or(f64::NAN)
+        })
+    }
+
     /// Factors the n × n matrix `a(i, j)`.
     pub fn new(n: usize, a: impl Fn(usize, usize) -> f64) -> Result<Self, NotPositiveDefinite> {
-        let mut l = [[0.0; MAX_N]; MAX_N];
-        if n > MAX_N {
-            return Err(NotPositiveDefinite(MAX_N));
+        let mut l = [[0.0; N]; N];
+        if n > N {
+            return Err(NotPositiveDefinite(N));
         }
         for i in 0..n {
             for j in 0..=i {
@@ -100,7 +111,7 @@ mod tests {
                 1.0 / (1.0 + (i + j) as f64)
             }
         };
-        let c = Cholesky::new(n, a).unwrap();
+        let c: Cholesky = Cholesky::new(n, a).unwrap();
         let x = [1.0, -2.0, 0.5, 3.0, -1.0];
         let mut b = [0.0; 5];
         for (i, bi) in b.iter_mut().enumerate() {
@@ -110,6 +121,14 @@ mod tests {
         for i in 0..n {
             assert!((b[i] - x[i]).abs() < 1e-13);
         }
-        assert!(Cholesky::new(2, |i, j| if i == j { -1.0 } else { 0.0 }).is_err());
+        assert!(Cholesky::<2>::new(2, |i, j| if i == j { -1.0 } else { 0.0 }).is_err());
+        // A fixed-size factor of a full matrix.
+        let small = [[4.0, 1.0], [1.0, 3.0]];
+        let mut b = [6.0, 7.0];
+        Cholesky::leading(&small, 2).unwrap().solve(&mut b);
+        assert!(
+            (b[0] - 1.0).abs() < 1e-14 && (b[1] - 2.0).abs() < 1e-14,
+            "{b:?}"
+        );
     }
 }

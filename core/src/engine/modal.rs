@@ -66,6 +66,40 @@ struct Predicted {
     q: [f64; MAX_MODES],
 }
 
+impl Predicted {
+    /// The step's predictors, right-hand side and first guess (`predict`).
+    fn for_step(model: &EngineModel<'_>, mb: &ModalBridge, br: &BridgeState, a: [f64; 3]) -> Self {
+        let mut p = Self {
+            pred1: [0.0; MAX_MODES],
+            pred0: [0.0; MAX_MODES],
+            rhs: [0.0; MAX_MODES],
+            q: [0.0; MAX_MODES],
+        };
+        predict(model, mb, br, a, &mut p);
+        p
+    }
+}
+
+/// A coupled pass over the train with the step's predictors `(b1, b0)`.
+fn pass_of<'m, 's, 'a>(
+    model: &'m EngineModel<'a>,
+    (cars, ws): (
+        &'s mut [super::vehicle::CarState; super::MAX_CARS],
+        &'s mut [super::state::WheelsetStep; super::MAX_WHEELSETS],
+    ),
+    (b1, b0): (&'s [f64], &'s [f64]),
+    input: &StepInput,
+) -> Pass<'m, 's, 'a> {
+    Pass {
+        model,
+        cars,
+        ws,
+        predictors: Predictors::Arrays { b1, b0 },
+        speed: input.speed,
+        accel: input.accel,
+    }
+}
+
 /// One coupled step on the modal basis with ground acceleration `a` at
 /// t_n+1: predict, iterate the wheelset force to convergence, commit the
 /// bridge if the result is finite.
@@ -93,24 +127,8 @@ pub(super) fn step(
         ws,
         ..
     } = state;
-    let mut p = Predicted {
-        pred1: [0.0; MAX_MODES],
-        pred0: [0.0; MAX_MODES],
-        rhs: [0.0; MAX_MODES],
-        q: [0.0; MAX_MODES],
-    };
-    predict(model, mb, br, input.a, &mut p);
-    let mut pass = Pass {
-        model,
-        cars,
-        ws,
-        predictors: Predictors::Arrays {
-            b1: &p.pred1,
-            b0: &p.pred0,
-        },
-        speed: input.speed,
-        accel: input.accel,
-    };
+    let mut p = Predicted::for_step(model, mb, br, input.a);
+    let mut pass = pass_of(model, (cars, ws), (&p.pred1, &p.pred0), &input);
     pass.rigid_track_forces();
     let mut force = [0.0; MAX_MODES];
     let (iterations, converged) = if on_count > 0 {
@@ -156,24 +174,8 @@ pub(super) fn step_on_contact(
         contact,
         ..
     } = state;
-    let mut p = Predicted {
-        pred1: [0.0; MAX_MODES],
-        pred0: [0.0; MAX_MODES],
-        rhs: [0.0; MAX_MODES],
-        q: [0.0; MAX_MODES],
-    };
-    predict(model, mb, br, input.a, &mut p);
-    let mut pass = Pass {
-        model,
-        cars,
-        ws,
-        predictors: Predictors::Arrays {
-            b1: &p.pred1,
-            b0: &p.pred0,
-        },
-        speed: input.speed,
-        accel: input.accel,
-    };
+    let mut p = Predicted::for_step(model, mb, br, input.a);
+    let mut pass = pass_of(model, (cars, ws), (&p.pred1, &p.pred0), &input);
     let mut force = [0.0; MAX_MODES];
     let mut finite = true;
     for c in 0..model.n_cars() {

@@ -6,7 +6,6 @@
 use railquake_core::package::format::{CONTACT_CONSTANTS, CONTACT_HAS_TRACK};
 
 use super::spec::ContactSpec;
-use super::table::{wheel_table, TableError, TABLE_REACH, TABLE_STEP};
 
 /// Why a contact section could not be built.
 #[derive(Debug, thiserror::Error)]
@@ -82,19 +81,9 @@ pub fn contact_section(spec: &ContactSpec, wheel_radii: &[f64]) -> Result<Vec<u8
         out.extend_from_slice(&v.to_le_bytes());
     }
     for radius in radii {
-        let wrong = |message: String| SectionError::Wheel { radius, message };
-        let wheel = spec
-            .wheel
-            .with_radius(radius)
-            .map_err(|e| wrong(e.to_string()))?;
-        let table = wheel_table(
-            &wheel,
-            &spec.rail,
-            (spec.contact_modulus, spec.poisson),
-            TABLE_REACH,
-            TABLE_STEP,
-        )
-        .map_err(|e: TableError| wrong(e.to_string()))?;
+        let table = spec
+            .wheel_table(radius)
+            .map_err(|message| SectionError::Wheel { radius, message })?;
         let blob = table.as_bytes();
         out.extend_from_slice(&(blob.len() as u32).to_le_bytes());
         out.extend_from_slice(&0u32.to_le_bytes());

@@ -102,6 +102,10 @@ struct SpecToml {
     integration: IntegrationToml,
 }
 
+/// The rail under each wheel on its pads (the core's type: the package
+/// carries it).
+pub use railquake_core::package::RailSupport as TrackSupport;
+
 /// The rail under each wheel on its pads: a lumped mass on a lateral and a
 /// vertical spring and damper to the deck's rail position, derived from
 /// the same rail and fastening data as the rail's bending between deck and
@@ -111,38 +115,22 @@ struct SpecToml {
 /// it deflects by P β/(2k) (Hetényi), so its point stiffness is 2k/β, and
 /// the lumped rail mass is that of the same length 2/β of rail, 2m′/β, so
 /// that the lumped oscillator keeps the beam's cut-off frequency √(k/m′).
-/// Lateral and vertical each take their own EI and k.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TrackSupport {
-    /// Rail mass taking part under one wheel, laterally and vertically
-    /// \[kg\].
-    pub rail_mass: (f64, f64),
-    /// Lateral stiffness \[N/m\] and damping \[N s/m\].
-    pub lateral: (f64, f64),
-    /// Vertical stiffness \[N/m\] and damping \[N s/m\].
-    pub vertical: (f64, f64),
-    /// The rail's characteristic lengths 1/β, lateral and vertical \[m\]
-    /// (`full::rail_bending`).
-    pub bending_lengths: (f64, f64),
-}
-
-impl TrackSupport {
-    /// The lumped track of a rail of `mass_per_length` m′ \[kg/m\] with
-    /// (EI \[N m²\], k \[N/m²\]) laterally and vertically, and the
-    /// fastenings' damping at a wheel (lateral, vertical) \[N s/m\].
-    pub fn winkler(
-        mass_per_length: f64,
-        (lateral, vertical): ((f64, f64), (f64, f64)),
-        damping: (f64, f64),
-    ) -> Self {
-        let length = |(ei, k): (f64, f64)| (4.0 * ei / k).powf(0.25);
-        let (ll, lv) = (length(lateral), length(vertical));
-        Self {
-            rail_mass: (2.0 * mass_per_length * ll, 2.0 * mass_per_length * lv),
-            lateral: (2.0 * lateral.1 * ll, damping.0),
-            vertical: (2.0 * vertical.1 * lv, damping.1),
-            bending_lengths: (ll, lv),
-        }
+/// Lateral and vertical each take their own EI and k: for a rail of
+/// `mass_per_length` m′ \[kg/m\] with (EI \[N m²\], k \[N/m²\]) laterally
+/// and vertically, and the fastenings' damping at a wheel (lateral,
+/// vertical) \[N s/m\].
+pub fn winkler_track(
+    mass_per_length: f64,
+    (lateral, vertical): ((f64, f64), (f64, f64)),
+    damping: (f64, f64),
+) -> TrackSupport {
+    let length = |(ei, k): (f64, f64)| (4.0 * ei / k).powf(0.25);
+    let (ll, lv) = (length(lateral), length(vertical));
+    TrackSupport {
+        rail_mass: (2.0 * mass_per_length * ll, 2.0 * mass_per_length * lv),
+        lateral: (2.0 * lateral.1 * ll, damping.0),
+        vertical: (2.0 * vertical.1 * lv, damping.1),
+        bending_lengths: (ll, lv),
     }
 }
 
@@ -203,6 +191,21 @@ pub struct ContactSpec {
 }
 
 impl ContactSpec {
+    /// The contact table of this contact's wheel at tape radius `radius`
+    /// \[m\], at the models' row spacing and reach; what is wrong, if the
+    /// wheel makes no profile or no table.
+    pub fn wheel_table(&self, radius: f64) -> Result<super::table::WheelTable, String> {
+        let wheel = self.wheel.with_radius(radius).map_err(|e| e.to_string())?;
+        super::table::wheel_table(
+            &wheel,
+            &self.rail,
+            (self.contact_modulus, self.poisson),
+            super::table::TABLE_REACH,
+            super::table::TABLE_STEP,
+        )
+        .map_err(|e| e.to_string())
+    }
+
     /// The bundled description (`models/contact/default.toml`).
     pub fn bundled() -> Self {
         let text = include_str!("../../models/contact/default.toml");
@@ -417,7 +420,7 @@ fn track_support(t: &TrackToml, file: &str) -> Result<TrackSupport, SpecError> {
             damping("vertical_damping", t.vertical_damping),
         ],
     )?;
-    let support = TrackSupport::winkler(
+    let support = winkler_track(
         t.rail_mass_per_length,
         (
             (t.lateral_bending_stiffness, t.lateral_foundation_modulus),

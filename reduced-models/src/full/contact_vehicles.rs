@@ -35,7 +35,7 @@ use railquake_core::indicators::WheelForces;
 
 use super::vehicles::{CarState, VehicleType};
 use crate::contact::spec::{ContactSpec, TrackSupport};
-use crate::contact::table::{wheel_table, TableError, WheelTable, TABLE_REACH, TABLE_STEP};
+use crate::contact::table::WheelTable;
 use railquake_core::contact::{ContactLaw, WheelForce, WheelMotion};
 
 /// The speed at which the static interference balances the spin creep's
@@ -137,24 +137,9 @@ pub struct ContactEvent {
     pub duration: Option<f64>,
 }
 
-/// How a wheel left the track.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum DerailmentMode {
-    /// Its flange's contact reached the flange's tip.
-    FlangeClimb,
-    /// It lifted higher than its flange.
-    WheelLift,
-}
-
-impl DerailmentMode {
-    /// "flange_climb" or "wheel_lift".
-    pub fn name(self) -> &'static str {
-        match self {
-            DerailmentMode::FlangeClimb => "flange_climb",
-            DerailmentMode::WheelLift => "wheel_lift",
-        }
-    }
-}
+/// How a wheel left the track: the core's (its engine on contact and this
+/// model judge derailment alike).
+pub use railquake_core::engine::DerailmentMode;
 
 /// The first wheel to leave the track.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -276,18 +261,7 @@ impl ContactVehicle {
             vehicle: vehicle.clone(),
             message,
         };
-        let wheel = spec
-            .wheel
-            .with_radius(ty.wheel_radius)
-            .map_err(|e| profile(e.to_string()))?;
-        let table = wheel_table(
-            &wheel,
-            &spec.rail,
-            (spec.contact_modulus, spec.poisson),
-            TABLE_REACH,
-            TABLE_STEP,
-        )
-        .map_err(|e: TableError| profile(e.to_string()))?;
+        let table = spec.wheel_table(ty.wheel_radius).map_err(profile)?;
         let law = ContactLaw {
             shear: spec.shear_modulus,
             friction: spec.friction,
@@ -538,32 +512,10 @@ impl ContactVehicle {
         car.rails_next.copy_from_slice(rails_end);
         car.ground_next = g_end;
         let rails_at = |tau: f64| -> Vec<RailMotion> {
-            let (t2, t3) = (tau * tau, tau * tau * tau);
-            let (h00, h10, h01, h11) = (
-                2.0 * t3 - 3.0 * t2 + 1.0,
-                t3 - 2.0 * t2 + tau,
-                -2.0 * t3 + 3.0 * t2,
-                t3 - t2,
-            );
-            let (d00, d10, d01, d11) = (
-                (6.0 * t2 - 6.0 * tau) / dt,
-                3.0 * t2 - 4.0 * tau + 1.0,
-                (6.0 * tau - 6.0 * t2) / dt,
-                3.0 * t2 - 2.0 * tau,
-            );
             car.rails
                 .iter()
                 .zip(rails_end)
-                .map(|([u0, v0], [u1, v1])| {
-                    [
-                        core::array::from_fn(|c| {
-                            h00 * u0[c] + h10 * dt * v0[c] + h01 * u1[c] + h11 * dt * v1[c]
-                        }),
-                        core::array::from_fn(|c| {
-                            d00 * u0[c] + d10 * v0[c] + d01 * u1[c] + d11 * v1[c]
-                        }),
-                    ]
-                })
+                .map(|(a, b)| railquake_core::contact::rail_motion_between(a, b, dt, tau))
                 .collect()
         };
         let ground_at = |tau: f64| -> [f64; 3] {

@@ -26,12 +26,12 @@
 //! Contact events are found at sub-step ends and timed by linear
 //! interpolation of the interference, as in the full-order model.
 
-use super::dense::SmallCholesky;
 use super::dynamics::{Dofs, Evaluation, Surroundings, DOFS, RAIL};
 use super::model::ContactType;
 use crate::engine::peaks::{ContactPeaks, Derailment, Peak};
 use crate::engine::vehicle::{CarState, TypeData};
 use crate::indicators::WheelForces;
+use crate::linalg::Cholesky;
 use crate::newmark::Newmark;
 use crate::package::format::capacity::MAX_TRACK_BODIES;
 
@@ -48,11 +48,11 @@ pub enum DerailmentMode {
 }
 
 impl DerailmentMode {
-    /// "flange climb" or "wheel lift".
+    /// "flange_climb" or "wheel_lift".
     pub fn name(self) -> &'static str {
         match self {
-            Self::FlangeClimb => "flange climb",
-            Self::WheelLift => "wheel lift",
+            Self::FlangeClimb => "flange_climb",
+            Self::WheelLift => "wheel_lift",
         }
     }
 }
@@ -145,6 +145,20 @@ impl ContactCar {
         started: false,
     };
 
+    /// Keeps wheelset j's state at t_n.
+    fn keep(&mut self, j: usize, k: Kept) {
+        if let (Some(p), Some(v), Some(a), Some(r), Some(s), Some(d)) = (
+            self.pos.get_mut(j),
+            self.vel.get_mut(j),
+            self.acc.get_mut(j),
+            self.rails.get_mut(j),
+            self.suspension.get_mut(j),
+            self.deck.get_mut(j),
+        ) {
+            (*p, *v, *a, *r, *s, *d) = (k.pos, k.vel, k.acc, k.rails, k.suspension, k.deck);
+        }
+    }
+
     /// After a jump in time: put on the rails again at the next step.
     pub(in crate::engine) fn restart(&mut self) {
         self.started = false;
@@ -188,6 +202,16 @@ impl ContactCar {
     }
 }
 
+/// What a wheelset carries into the next step.
+struct Kept {
+    pos: Dofs,
+    vel: Dofs,
+    acc: [f64; 3],
+    rails: [[f64; 3]; 2],
+    suspension: [f64; 3],
+    deck: [f64; 3],
+}
+
 /// The suspension's force on wheelset j, K_vwᵀ x + C_vwᵀ ẋ.
 fn suspension(ty: &ContactType<'_>, j: usize, x: &[f64; MAX_N], xd: &[f64; MAX_N]) -> [f64; 3] {
     let (Some(kt), Some(ct)) = (ty.kvw_t.get(j), ty.cvw_t.get(j)) else {
@@ -214,36 +238,6 @@ fn rails_at_end(car: &CarState, j: usize) -> [[f64; 3]; 2] {
         core::array::from_fn(|c| at(&car.u, c)),
         core::array::from_fn(|c| at(&car.ud, c)),
     ]
-}
-
-/// The cubic Hermite of (u, u̇) from `a` to `b` over `dt` at τ ∈ [0, 1]:
-/// the value and its rate.
-fn hermite(a: &[[f64; 3]; 2], b: &[[f64; 3]; 2], dt: f64, tau: f64) -> [[f64; 3]; 2] {
-    let (t2, t3) = (tau * tau, tau * tau * tau);
-    let (h00, h10, h01, h11) = (
-        2.0 * t3 - 3.0 * t2 + 1.0,
-        t3 - 2.0 * t2 + tau,
-        -2.0 * t3 + 3.0 * t2,
-        t3 - t2,
-    );
-    let (d00, d10, d01, d11) = (
-        (6.0 * t2 - 6.0 * tau) / dt,
-        3.0 * t2 - 4.0 * tau + 1.0,
-        (6.0 * tau - 6.0 * t2) / dt,
-        3.0 * t2 - 2.0 * tau,
-    );
-    let ([u0, v0], [u1, v1]) = (a, b);
-    let (mut values, mut rates) = ([0.0; 3], [0.0; 3]);
-    for (((u0, v0), (u1, v1)), (value, rate)) in u0
-        .iter()
-        .zip(v0)
-        .zip(u1.iter().zip(v1))
-        .zip(values.iter_mut().zip(rates.iter_mut()))
-    {
-        *value = h00 * u0 + h10 * dt * v0 + h01 * u1 + h11 * dt * v1;
-        *rate = d00 * u0 + d10 * v0 + d01 * u1 + d11 * v1;
-    }
-    [values, rates]
 }
 
 fn lerp3(a: &[f64; 3], b: &[f64; 3], f: f64) -> [f64; 3] {
@@ -278,7 +272,7 @@ impl StepEnds<'_> {
             self.suspension_end.get(j).copied().unwrap_or_default(),
         );
         Surroundings {
-            rails: hermite(r0, r1, self.dt, tau),
+            rails: crate::contact::rail_motion_between(r0, r1, self.dt, tau),
             suspension: lerp3(&s0, &s1, tau),
             ground: lerp3(&self.cc.ground, &self.ground_end, tau),
             unbalanced: self.cc.unbalanced + tau * (self.unbalanced_end - self.cc.unbalanced),
@@ -288,24 +282,19 @@ impl StepEnds<'_> {
 }
 
 /// M + κ D over the first n DOFs, factored, for a kick of length κ.
-fn kick_matrix(
-    m: &[Dofs; DOFS],
-    e: &Evaluation,
-    kappa: f64,
-    n: usize,
-) -> Option<SmallCholesky<DOFS>> {
+fn kick_matrix(m: &[Dofs; DOFS], e: &Evaluation, kappa: f64, n: usize) -> Option<Cholesky<DOFS>> {
     let mut a = *m;
     for (row, drow) in a.iter_mut().zip(e.damping.iter()) {
         for (x, d) in row.iter_mut().zip(drow) {
             *x += kappa * d;
         }
     }
-    SmallCholesky::leading(&a, n)
+    Cholesky::leading(&a, n).ok()
 }
 
 /// A kick of length κ: v += (M + κ D)⁻¹ κ f, implicit in the dampers (the
 /// force taken at the kick's end velocity, linearly through D).
-fn kick(v: &mut Dofs, factor: &SmallCholesky<DOFS>, f: &Dofs, kappa: f64) {
+fn kick(v: &mut Dofs, factor: &Cholesky<DOFS>, f: &Dofs, kappa: f64) {
     let mut dv = f.map(|x| kappa * x);
     factor.solve(&mut dv);
     for (x, d) in v.iter_mut().zip(dv) {
@@ -409,22 +398,17 @@ pub(in crate::engine) fn step(
     data.finish(car, nm, true);
     for j in 0..nt {
         let w = out.get(j);
-        let s = suspension(ty, j, &car.x1, &car.xd1);
-        if let (Some(p), Some(v), Some(a), Some(r), Some(sp), Some(d)) = (
-            cc.pos.get_mut(j),
-            cc.vel.get_mut(j),
-            cc.acc.get_mut(j),
-            cc.rails.get_mut(j),
-            cc.suspension.get_mut(j),
-            cc.deck.get_mut(j),
-        ) {
-            *p = w.pos;
-            *v = w.vel;
-            *a = w.acc;
-            *r = rails_end.get(j).copied().unwrap_or_default();
-            *sp = s;
-            *d = w.deck;
-        }
+        cc.keep(
+            j,
+            Kept {
+                pos: w.pos,
+                vel: w.vel,
+                acc: w.acc,
+                rails: rails_end.get(j).copied().unwrap_or_default(),
+                suspension: suspension(ty, j, &car.x1, &car.xd1),
+                deck: w.deck,
+            },
+        );
         for k in 0..2 {
             if let (Some(slot), Some(end)) = (cc.wheels.get_mut(2 * j + k), w.wheels.get(k)) {
                 *slot = *end;
@@ -534,14 +518,12 @@ fn substep_wheelset(
     // q̈ at the end, for the next predictor: M_ww⁻¹ of the force moved to
     // the end velocity (the ground's inertia is in it).
     let f = moved_force(&e, &v, &v_eval);
-    let acc = super::dense::Cholesky3::new(&ty.mass.get(j).copied().unwrap_or_default()).map_or(
-        [0.0; 3],
-        |c| {
-            let mut a = [f[0], f[1], f[2]];
-            c.solve(&mut a);
-            a
-        },
-    );
+    let mass = ty.mass.get(j).copied().unwrap_or_default();
+    let acc = Cholesky::<3>::leading(&mass, 3).map_or([0.0; 3], |c| {
+        let mut a = [f[0], f[1], f[2]];
+        c.solve(&mut a);
+        a
+    });
     WheelsetAfter {
         pos: x,
         vel: v,
@@ -622,21 +604,17 @@ fn place_on_rails(
             speed,
         };
         let e = ty.evaluate(j, (&p, &v), &around);
-        if let (Some(pp), Some(vv), Some(a), Some(r), Some(sp), Some(d)) = (
-            cc.pos.get_mut(j),
-            cc.vel.get_mut(j),
-            cc.acc.get_mut(j),
-            cc.rails.get_mut(j),
-            cc.suspension.get_mut(j),
-            cc.deck.get_mut(j),
-        ) {
-            *pp = p;
-            *vv = v;
-            *a = [0.0; 3];
-            *r = [u, ud];
-            *sp = s;
-            *d = e.deck;
-        }
+        cc.keep(
+            j,
+            Kept {
+                pos: p,
+                vel: v,
+                acc: [0.0; 3],
+                rails: [u, ud],
+                suspension: s,
+                deck: e.deck,
+            },
+        );
     }
     cc.ground = ground;
     cc.unbalanced = unbalanced;

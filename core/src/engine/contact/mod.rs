@@ -7,11 +7,9 @@
 //! - `model.rs`: a vehicle type's constants on contact, validated once;
 //! - `dynamics.rs`: one wheelset's equations at one instant;
 //! - `car.rs`: a car's partitioned step (the car at the engine's step, the
-//!   wheelsets in implicit–explicit sub-steps) and its contact events;
-//! - `dense.rs`: the small Cholesky factor the sub-steps solve with.
+//!   wheelsets in implicit–explicit sub-steps) and its contact events.
 
 mod car;
-mod dense;
 mod dynamics;
 mod model;
 

@@ -140,7 +140,7 @@ impl<'a> ContactType<'a> {
             .zip(out.statics.iter_mut());
         for (j, ((((m, c), k), (kt, ct)), w)) in slots.enumerate().take(nt) {
             *m = block_of(VehicleBlock::Mww, j);
-            if super::dense::Cholesky3::new(m).is_none() {
+            if crate::linalg::Cholesky::<3>::leading(m, 3).is_err() {
                 return Err(ContactTypeError::MasslessWheelset);
             }
             *c = block_of(VehicleBlock::Cww, j);
