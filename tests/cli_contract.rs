@@ -863,8 +863,9 @@ fn contact_geometry_writes_its_table() {
 /// `simulate --full --contact nonlinear` adds the contact's summary keys:
 /// the contact, its event list (each event with its time, car, wheelset,
 /// side, kind and duration), whether and how the train derailed, the
-/// largest wheel lift; linked runs say `"contact": "linked"`. Asking the
-/// reduced model for it, or giving a bad contact file, is refused by name.
+/// largest wheel lift; linked runs say `"contact": "linked"`. Without
+/// --full the core runs on the same contact and reports its own figures; a
+/// bad contact file is refused by name.
 #[test]
 fn simulate_on_nonlinear_contact_reports_its_events() {
     let dir = tempdir("simulate-contact");
@@ -920,9 +921,38 @@ fn simulate_on_nonlinear_contact_reports_its_events() {
             );
         }
     }
-    let refused = simulate_ss32(&dir.join("reduced"), &["--contact", "nonlinear"]);
-    assert!(!refused.status.success());
-    assert!(String::from_utf8_lossy(&refused.stderr).contains("--contact nonlinear needs --full"));
+    // The core on the same contact (no --full): its own contact figures.
+    let core_out = dir.join("core");
+    let core_args = [
+        "--record",
+        record.to_str().unwrap(),
+        "--entry-time",
+        "0",
+        "--contact",
+        "nonlinear",
+    ];
+    assert_ok(&simulate_ss32(&core_out, &core_args));
+    let c: Value =
+        serde_json::from_str(&std::fs::read_to_string(core_out.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(c["contact"], "nonlinear");
+    assert!(
+        c["peak_wheel_lift_m"].as_f64().is_some_and(|v| v > 0.0),
+        "{}",
+        c["peak_wheel_lift_m"]
+    );
+    for key in [
+        "derailed",
+        "peak_flange_climb_m",
+        "detachments",
+        "flange_contacts",
+    ] {
+        assert!(
+            c["core_contact"].get(key).is_some(),
+            "{key} missing in {}",
+            c["core_contact"]
+        );
+    }
     let bad = dir.join("bad.toml");
     let text = std::fs::read_to_string(root().join("reduced-models/models/contact/default.toml"))
         .unwrap()

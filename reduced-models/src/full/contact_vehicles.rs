@@ -645,7 +645,13 @@ impl ContactVehicle {
             let (j, side) = (i / 2, Side::of(i));
             let (touching, touched) = (w.interference > 0.0, *was > 0.0);
             if touching != touched {
-                let f = *was / (*was - w.interference);
+                // Linear in the interference; at the sub-step's end when a
+                // side of it is off the table (no finite gap).
+                let f = if was.is_finite() && w.interference.is_finite() {
+                    *was / (*was - w.interference)
+                } else {
+                    1.0
+                };
                 let kind = if touched {
                     EventKind::Detach
                 } else {
@@ -654,7 +660,13 @@ impl ContactVehicle {
                 out.events.push((j, side, kind, t + f * h));
             }
             *was = w.interference;
-            let lift = (-w.interference).max(0.0);
+            // Off the table's reach the wheel is off its rail head: no gap
+            // to measure (its derailment is the climb's, below).
+            let lift = if w.on_table {
+                (-w.interference).max(0.0)
+            } else {
+                0.0
+            };
             out.peak_lift = out.peak_lift.max(lift);
             out.peak_normal = out.peak_normal.max(w.normal);
             out.peak_shift = out.peak_shift.max(w.shift);

@@ -552,7 +552,13 @@ fn observe(
         if is.flange_rise > 0.0 && was.flange_rise <= 0.0 {
             out.flange_contacts += 1;
         }
-        let lift = (-is.interference).max(0.0);
+        // Off the table's reach (interference −∞) the wheel is off its rail
+        // head: no gap to measure, and its derailment is the climb's.
+        let lift = if is.interference.is_finite() {
+            (-is.interference).max(0.0)
+        } else {
+            0.0
+        };
         if lift > out.lift.0 {
             out.lift = (lift, j);
         }
