@@ -416,6 +416,25 @@ mod tests {
         }
     }
 
+    /// A wheel lift or a flange climb in progress is EmergencyBrake, named,
+    /// whatever the indicators' ratios, and it latches.
+    #[test]
+    fn a_derailment_in_progress_is_an_emergency_brake() {
+        let mut m = AdvisoryMachine::new(AdvisoryConfig::default());
+        let climbing = Assessment {
+            derailing: Reasons::FLANGE_CLIMB,
+            ..ratio(0.1)
+        };
+        let a = m.update(0.0, &climbing);
+        assert_eq!(a.level, Level::EmergencyBrake);
+        assert!(
+            a.reasons.any(Reasons::FLANGE_CLIMB),
+            "{:#x}",
+            a.reasons.bits()
+        );
+        assert_eq!(m.update(100.0, &ratio(0.0)).level, Level::EmergencyBrake);
+    }
+
     #[test]
     fn escalates_at_once_and_steps_down_after_the_hold() {
         let mut m = AdvisoryMachine::new(AdvisoryConfig::default());

@@ -482,3 +482,33 @@ impl<'c> StepGather<'c> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::DerailmentMode;
+
+    /// The contact's peaks name a derailment in progress at the alarm
+    /// fraction of the flange height, and a derailment by its mode.
+    #[test]
+    fn contact_peaks_name_a_derailment_in_progress() {
+        let mut c = ContactPeaks {
+            flange_height: 0.028,
+            ..ContactPeaks::default()
+        };
+        assert_eq!(c.derailing(0.25), Reasons::NONE);
+        c.wheel_lift.value = 0.25 * 0.028;
+        assert_eq!(c.derailing(0.25), Reasons::WHEEL_LIFT);
+        c.wheel_lift.value = 0.0;
+        c.flange_climb.value = 0.2 * 0.028;
+        assert_eq!(c.derailing(0.25), Reasons::NONE);
+        c.derailment = Some(Derailment {
+            t: 1.0,
+            car: 0,
+            wheelset: 0,
+            side: 1,
+            mode: DerailmentMode::FlangeClimb,
+        });
+        assert_eq!(c.derailing(0.25), Reasons::FLANGE_CLIMB);
+    }
+}

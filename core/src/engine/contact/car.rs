@@ -811,4 +811,38 @@ mod tests {
         assert!(fine < 0.01 * fall_energy, "{fine} J of {fall_energy} J");
         assert!(drift < 0.005 * fall_energy, "{drift} J of {fall_energy} J");
     }
+
+    /// A wheel beyond the table's reach has left its rail head: a flange
+    /// climb derailment, named, with no lift measured and nothing
+    /// non-finite (the table is never extrapolated).
+    #[test]
+    fn a_wheel_beyond_the_tables_reach_is_a_flange_climb() {
+        let blob = cone_table();
+        let table = ContactTable::parse(blob.as_slice()).unwrap();
+        let ty = frictionless(table);
+        let mut cc = ContactCar::REST;
+        // 45 mm to the left: each wheel 45 mm from centre, the table
+        // reaches 40.
+        cc.pos[0][0] = 0.045;
+        cc.started = true;
+        let snapshot = cc;
+        let ends = StepEnds {
+            cc: &snapshot,
+            rails_end: [[[0.0; 3]; 2]; MAX_TRACK_BODIES],
+            suspension_end: [[0.0; 3]; MAX_TRACK_BODIES],
+            ground_end: [0.0; 3],
+            unbalanced_end: 0.0,
+            speed: 0.0,
+            dt: 1e-3,
+        };
+        let mut findings = StepFindings {
+            finite: true,
+            ..StepFindings::default()
+        };
+        let after = substep_wheelset(&ty, 0, &ends, (10, 1e-4), (0.0, &mut findings));
+        let (_, wheelset, side, mode) = findings.derailment.unwrap();
+        assert_eq!((wheelset, side, mode), (0, 0, DerailmentMode::FlangeClimb));
+        assert_eq!(findings.lift.0, 0.0);
+        assert!(findings.finite && after.pos.iter().chain(&after.vel).all(|x| x.is_finite()));
+    }
 }
