@@ -27,7 +27,10 @@
 //! - `modal.rs` / `local.rs`: the coupled solve and bridge commit of the
 //!   global modal basis (diagonal, fixed-point iteration) and of the
 //!   span-local basis (banded, factored Newmark matrix);
-//! - `peaks.rs`: indicator peaks and the advisory's assessment.
+//! - `peaks.rs`: indicator peaks and the advisory's assessment;
+//! - `contact/`: the cars on nonlinear wheel–rail contact, when the package
+//!   carries it (free wheelsets in sub-steps, the deck on their mean load;
+//!   docs/engine.md, "Nonlinear contact").
 
 mod config;
 mod contact;
@@ -446,11 +449,10 @@ impl<'a> Engine<'a> {
             BridgeBasis::Modal(mb) => modal::step(&self.model, mb, &mut self.state, input),
             BridgeBasis::Local(lb) => local::step(&self.model, lb, &mut self.state, input),
         };
+        // On contact each car's step was finished with its wheelsets'.
         let moved_by_track = self.model.track_input;
-        for c in 0..self.model.n_cars() {
-            if let (Some((_, ty)), Some(car), false) =
-                (self.model.car(c), self.state.cars.get_mut(c), on_contact)
-            {
+        for c in (0..self.model.n_cars()).filter(|_| !on_contact) {
+            if let (Some((_, ty)), Some(car)) = (self.model.car(c), self.state.cars.get_mut(c)) {
                 let moved = car.on_bridge || moved_by_track;
                 ty.finish(car, &self.model.nm, moved);
             }
