@@ -60,9 +60,10 @@ impl DerailmentMode {
 /// A wheel's forces at a step's end, as the indicators take them.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(in crate::engine) struct WheelEnd {
-    /// Lateral force of the rail on the wheel, +y \[N\].
-    pub(in crate::engine) lateral: f64,
-    /// Vertical force \[N\].
+    /// Y: the rail's lateral force on the wheel towards the track centre
+    /// (`WheelForce::flange_side_lateral`) \[N\].
+    pub(in crate::engine) flange_lateral: f64,
+    /// Q: the vertical force \[N\].
     pub(in crate::engine) vertical: f64,
     /// Largest interference of its candidates (negative: the gap) \[m\].
     pub(in crate::engine) interference: f64,
@@ -90,20 +91,35 @@ pub(in crate::engine) struct StepFindings {
     pub(in crate::engine) finite: bool,
 }
 
+/// One free wheelset at t_n.
+#[derive(Clone, Copy, Debug, Default)]
+struct WheelsetState {
+    /// Its DOFs and their rates.
+    pos: Dofs,
+    vel: Dofs,
+    /// q̈ of (Y, Z, Θ) (the predictor's).
+    acc: [f64; 3],
+    /// The deck's rails under it: (u, u̇).
+    rails: [[f64; 3]; 2],
+    /// The suspension's force on it.
+    suspension: [f64; 3],
+}
+
+impl WheelsetState {
+    const REST: Self = Self {
+        pos: [0.0; DOFS],
+        vel: [0.0; DOFS],
+        acc: [0.0; 3],
+        rails: [[0.0; 3]; 2],
+        suspension: [0.0; 3],
+    };
+}
+
 /// A car's free wheelsets between steps.
 #[derive(Clone, Copy, Debug)]
 pub(in crate::engine) struct ContactCar {
-    /// Each wheelset's DOFs and their rates at t_n.
-    pos: [Dofs; MAX_TRACK_BODIES],
-    vel: [Dofs; MAX_TRACK_BODIES],
-    /// q̈ of (Y, Z, Θ) at t_n (the predictor's).
-    acc: [[f64; 3]; MAX_TRACK_BODIES],
-    /// The deck's rails under each wheelset at t_n: (u, u̇).
-    rails: [[[f64; 3]; 2]; MAX_TRACK_BODIES],
-    /// The suspension's force on each wheelset at t_n.
-    suspension: [[f64; 3]; MAX_TRACK_BODIES],
-    /// What the deck carried under each wheelset at t_n.
-    deck: [[f64; 3]; MAX_TRACK_BODIES],
+    /// Each wheelset at t_n.
+    wheelsets: [WheelsetState; MAX_TRACK_BODIES],
     /// The vehicle's ground acceleration and a_u at t_n.
     ground: [f64; 3],
     unbalanced: f64,
@@ -119,16 +135,11 @@ impl ContactCar {
     /// Before its first step: the wheelsets are put on the rails where the
     /// first step begins.
     pub(in crate::engine) const REST: Self = Self {
-        pos: [[0.0; DOFS]; MAX_TRACK_BODIES],
-        vel: [[0.0; DOFS]; MAX_TRACK_BODIES],
-        acc: [[0.0; 3]; MAX_TRACK_BODIES],
-        rails: [[[0.0; 3]; 2]; MAX_TRACK_BODIES],
-        suspension: [[0.0; 3]; MAX_TRACK_BODIES],
-        deck: [[0.0; 3]; MAX_TRACK_BODIES],
+        wheelsets: [WheelsetState::REST; MAX_TRACK_BODIES],
         ground: [0.0; 3],
         unbalanced: 0.0,
         wheels: [WheelEnd {
-            lateral: 0.0,
+            flange_lateral: 0.0,
             vertical: 0.0,
             interference: 0.0,
             flange_rise: 0.0,
@@ -146,17 +157,15 @@ impl ContactCar {
     };
 
     /// Keeps wheelset j's state at t_n.
-    fn keep(&mut self, j: usize, k: Kept) {
-        if let (Some(p), Some(v), Some(a), Some(r), Some(s), Some(d)) = (
-            self.pos.get_mut(j),
-            self.vel.get_mut(j),
-            self.acc.get_mut(j),
-            self.rails.get_mut(j),
-            self.suspension.get_mut(j),
-            self.deck.get_mut(j),
-        ) {
-            (*p, *v, *a, *r, *s, *d) = (k.pos, k.vel, k.acc, k.rails, k.suspension, k.deck);
+    fn keep(&mut self, j: usize, state: WheelsetState) {
+        if let Some(w) = self.wheelsets.get_mut(j) {
+            *w = state;
         }
+    }
+
+    /// Wheelset j at t_n.
+    fn wheelset(&self, j: usize) -> WheelsetState {
+        self.wheelsets.get(j).copied().unwrap_or_default()
     }
 
     /// After a jump in time: put on the rails again at the next step.
@@ -165,12 +174,12 @@ impl ContactCar {
     }
 
     /// Wheelset j's wheel forces as the indicators take them: each wheel's
-    /// Y towards the track centre (−σ times its lateral force) and its Q.
+    /// Y towards the track centre and its Q.
     pub(in crate::engine) fn wheel_forces(&self, j: usize) -> WheelForces {
         let wheel = |k: usize| self.wheels.get(2 * j + k).copied().unwrap_or_default();
         let (l, r) = (wheel(0), wheel(1));
         WheelForces {
-            lateral: [-l.lateral, r.lateral],
+            lateral: [l.flange_lateral, r.flange_lateral],
             vertical: [l.vertical, r.vertical],
         }
     }
@@ -200,16 +209,6 @@ impl ContactCar {
             }),
         }
     }
-}
-
-/// What a wheelset carries into the next step.
-struct Kept {
-    pos: Dofs,
-    vel: Dofs,
-    acc: [f64; 3],
-    rails: [[f64; 3]; 2],
-    suspension: [f64; 3],
-    deck: [f64; 3],
 }
 
 /// The suspension's force on wheelset j, K_vwᵀ x + C_vwᵀ ẋ.
@@ -262,18 +261,12 @@ struct StepEnds<'s> {
 impl StepEnds<'_> {
     /// Wheelset j's surroundings at τ ∈ [0, 1] of the step.
     fn at(&self, j: usize, tau: f64) -> Surroundings {
-        let none = [[0.0; 3]; 2];
-        let (r0, r1) = (
-            self.cc.rails.get(j).unwrap_or(&none),
-            self.rails_end.get(j).unwrap_or(&none),
-        );
-        let (s0, s1) = (
-            self.cc.suspension.get(j).copied().unwrap_or_default(),
-            self.suspension_end.get(j).copied().unwrap_or_default(),
-        );
+        let start = self.cc.wheelset(j);
+        let r1 = self.rails_end.get(j).copied().unwrap_or_default();
+        let s1 = self.suspension_end.get(j).copied().unwrap_or_default();
         Surroundings {
-            rails: crate::contact::rail_motion_between(r0, r1, self.dt, tau),
-            suspension: lerp3(&s0, &s1, tau),
+            rails: crate::contact::rail_motion_between(&start.rails, &r1, self.dt, tau),
+            suspension: lerp3(&start.suspension, &s1, tau),
             ground: lerp3(&self.cc.ground, &self.ground_end, tau),
             unbalanced: self.cc.unbalanced + tau * (self.unbalanced_end - self.cc.unbalanced),
             speed: self.speed,
@@ -337,15 +330,16 @@ pub(in crate::engine) fn step(
         *r = rails_at_end(car, j);
     }
     if !cc.started {
-        place_on_rails(ty, car, cc, &rails_end, (car.acc, unbalanced), speed);
+        place_on_rails(ty, car, cc, &rails_end, (car.acc, unbalanced));
     }
     // 1. The car with its wheelsets predicted.
     for j in 0..nt {
-        let (q, qd, qdd) = (
-            cc.pos.get(j).copied().unwrap_or_default(),
-            cc.vel.get(j).copied().unwrap_or_default(),
-            cc.acc.get(j).copied().unwrap_or_default(),
-        );
+        let WheelsetState {
+            pos: q,
+            vel: qd,
+            acc: qdd,
+            ..
+        } = cc.wheelset(j);
         for (c, ((x, v), a)) in q.iter().zip(qd).zip(qdd).enumerate() {
             let k = 3 * j + c;
             if let (Some(u), Some(ud)) = (car.u.get_mut(k), car.ud.get_mut(k)) {
@@ -400,13 +394,12 @@ pub(in crate::engine) fn step(
         let w = out.get(j);
         cc.keep(
             j,
-            Kept {
+            WheelsetState {
                 pos: w.pos,
                 vel: w.vel,
                 acc: w.acc,
                 rails: rails_end.get(j).copied().unwrap_or_default(),
                 suspension: suspension(ty, j, &car.x1, &car.xd1),
-                deck: w.deck,
             },
         );
         for k in 0..2 {
@@ -426,7 +419,6 @@ struct WheelsetAfter {
     pos: Dofs,
     vel: Dofs,
     acc: [f64; 3],
-    deck: [f64; 3],
     mean_deck: [f64; 3],
     wheels: [WheelEnd; 2],
 }
@@ -449,8 +441,9 @@ impl WheelsetsAfter {
 
 /// A wheel's end forces from an evaluation.
 fn wheel_ends(e: &Evaluation) -> [WheelEnd; 2] {
-    e.wheels.map(|w| WheelEnd {
-        lateral: w.lateral,
+    let [left, right] = e.wheels;
+    [(left, 1.0), (right, -1.0)].map(|(w, side)| WheelEnd {
+        flange_lateral: w.flange_side_lateral(side),
         vertical: w.vertical,
         interference: if w.on_table {
             w.interference
@@ -476,8 +469,11 @@ fn substep_wheelset(
     let n = ty.dofs();
     let m = ty.mass_matrix(j);
     let half_h = 0.5 * h;
-    let mut x = ends.cc.pos.get(j).copied().unwrap_or_default();
-    let mut v = ends.cc.vel.get(j).copied().unwrap_or_default();
+    let WheelsetState {
+        pos: mut x,
+        vel: mut v,
+        ..
+    } = ends.cc.wheelset(j);
     let mut e = ty.evaluate(j, (&x, &v), &ends.at(j, 0.0));
     let mut deck_before = e.deck;
     let mut mean = [0.0; 3];
@@ -528,7 +524,6 @@ fn substep_wheelset(
         pos: x,
         vel: v,
         acc,
-        deck: e.deck,
         mean_deck: mean,
         wheels: before,
     }
@@ -587,7 +582,6 @@ fn place_on_rails(
     cc: &mut ContactCar,
     rails: &[[[f64; 3]; 2]; MAX_TRACK_BODIES],
     (ground, unbalanced): ([f64; 3], f64),
-    speed: f64,
 ) {
     let b = ty.law.b;
     for j in 0..ty.nt {
@@ -601,24 +595,14 @@ fn place_on_rails(
             (p[RAIL], p[RAIL + 1], p[RAIL + 2], p[RAIL + 3]) = (uy, uz + b * ut, uy, uz - b * ut);
             (v[RAIL], v[RAIL + 1], v[RAIL + 2], v[RAIL + 3]) = (vy, vz + b * vt, vy, vz - b * vt);
         }
-        let s = suspension(ty, j, &car.x, &car.xd);
-        let around = Surroundings {
-            rails: [u, ud],
-            suspension: s,
-            ground,
-            unbalanced,
-            speed,
-        };
-        let e = ty.evaluate(j, (&p, &v), &around);
         cc.keep(
             j,
-            Kept {
+            WheelsetState {
                 pos: p,
                 vel: v,
                 acc: [0.0; 3],
                 rails: [u, ud],
-                suspension: s,
-                deck: e.deck,
+                suspension: suspension(ty, j, &car.x, &car.xd),
             },
         );
     }
@@ -689,28 +673,14 @@ mod tests {
             b: 0.7465,
             min_speed: 1.0,
         };
-        let mut ty = ContactType {
-            table,
-            law,
-            nf: 0,
-            nt: 1,
-            mass: [[[0.0; 3]; 3]; MAX_TRACK_BODIES],
-            damping: [[[0.0; 3]; 3]; MAX_TRACK_BODIES],
-            stiffness: [[[0.0; 3]; 3]; MAX_TRACK_BODIES],
-            kvw_t: [[[0.0; MAX_N]; 3]; MAX_TRACK_BODIES],
-            cvw_t: [[[0.0; MAX_N]; 3]; MAX_TRACK_BODIES],
-            statics: [[0.0; 3]; MAX_TRACK_BODIES],
-            wheel_loads: [0.0; 2 * MAX_TRACK_BODIES],
-            static_interference: [0.0; 2 * MAX_TRACK_BODIES],
-            yaw: (967.0, 0.0, 0.0),
-            rail: Some(RailSupport {
-                rail_mass: (80.0, 100.0),
-                lateral: (2.7e7, 0.0),
-                vertical: (8.5e7, 0.0),
-                bending_lengths: (0.68, 0.85),
-            }),
-            substep: 1e-4,
+        let rail = RailSupport {
+            rail_mass: (80.0, 100.0),
+            lateral: (2.7e7, 0.0),
+            vertical: (8.5e7, 0.0),
+            bending_lengths: (0.68, 0.85),
         };
+        let mut ty =
+            ContactType::unfilled((table, law), (0, 1), ((967.0, 0.0, 0.0), Some(rail), 1e-4));
         ty.mass[0] = [
             [WHEELSET_MASS, 0.0, 0.0],
             [0.0, WHEELSET_MASS, 0.0],
@@ -722,6 +692,20 @@ mod tests {
             ty.static_interference[i] = law.static_interference(&ty.table, LOAD, 0.0);
         }
         ty
+    }
+
+    /// A 1 ms step of a standing wheelset on still rails and ground,
+    /// without suspension.
+    fn still(cc: &ContactCar) -> StepEnds<'_> {
+        StepEnds {
+            cc,
+            rails_end: [[[0.0; 3]; 2]; MAX_TRACK_BODIES],
+            suspension_end: [[0.0; 3]; MAX_TRACK_BODIES],
+            ground_end: [0.0; 3],
+            unbalanced_end: 0.0,
+            speed: 0.0,
+            dt: 1e-3,
+        }
     }
 
     /// The energy: kinetic, the statics' W_N Z (the weight, q being
@@ -760,29 +744,21 @@ mod tests {
         let table = ContactTable::parse(blob.as_slice()).unwrap();
         let ty = frictionless(table);
         let mut cc = ContactCar::REST;
-        cc.pos[0][1] = 1e-3;
+        cc.wheelsets[0].pos[1] = 1e-3;
         cc.started = true;
-        let e0 = energy(&ty, &cc.pos[0], &cc.vel[0]);
+        let e0 = energy(&ty, &cc.wheelsets[0].pos, &cc.wheelsets[0].vel);
         let (mut series, mut detachments) = (Vec::new(), 0);
         for step in 0..500 {
             let mut findings = StepFindings::default();
             let snapshot = cc;
-            let ends = StepEnds {
-                cc: &snapshot,
-                rails_end: [[[0.0; 3]; 2]; MAX_TRACK_BODIES],
-                suspension_end: [[0.0; 3]; MAX_TRACK_BODIES],
-                ground_end: [0.0; 3],
-                unbalanced_end: 0.0,
-                speed: 0.0,
-                dt: 1e-3,
-            };
+            let ends = still(&snapshot);
             let t = step as f64 * 1e-3;
             let h = 1e-3 / n as f64;
             let after = substep_wheelset(&ty, 0, &ends, (n, h), (t, &mut findings));
-            cc.pos[0] = after.pos;
-            cc.vel[0] = after.vel;
+            cc.wheelsets[0].pos = after.pos;
+            cc.wheelsets[0].vel = after.vel;
             detachments += findings.detachments;
-            series.push(energy(&ty, &cc.pos[0], &cc.vel[0]) - e0);
+            series.push(energy(&ty, &cc.wheelsets[0].pos, &cc.wheelsets[0].vel) - e0);
         }
         let worst = series.iter().fold(0.0f64, |m, e| m.max(e.abs()));
         let mean = |s: &[f64]| s.iter().sum::<f64>() / s.len() as f64;
@@ -823,18 +799,10 @@ mod tests {
         let mut cc = ContactCar::REST;
         // 45 mm to the left: each wheel 45 mm from centre, the table
         // reaches 40.
-        cc.pos[0][0] = 0.045;
+        cc.wheelsets[0].pos[0] = 0.045;
         cc.started = true;
         let snapshot = cc;
-        let ends = StepEnds {
-            cc: &snapshot,
-            rails_end: [[[0.0; 3]; 2]; MAX_TRACK_BODIES],
-            suspension_end: [[0.0; 3]; MAX_TRACK_BODIES],
-            ground_end: [0.0; 3],
-            unbalanced_end: 0.0,
-            speed: 0.0,
-            dt: 1e-3,
-        };
+        let ends = still(&snapshot);
         let mut findings = StepFindings {
             finite: true,
             ..StepFindings::default()

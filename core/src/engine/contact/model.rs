@@ -73,6 +73,33 @@ pub(in crate::engine) struct ContactType<'a> {
 }
 
 impl<'a> ContactType<'a> {
+    /// A type of `nf` free DOFs and `nt` wheelsets on `table` and `law`,
+    /// with the wheelsets' yaw (inertia, stiffness, damping), rail support
+    /// and sub-step, its blocks, suspension rows and statics still zero.
+    pub(in crate::engine) fn unfilled(
+        (table, law): (ContactTable<&'a [u8]>, ContactLaw),
+        (nf, nt): (usize, usize),
+        (yaw, rail, substep): ((f64, f64, f64), Option<RailSupport>, f64),
+    ) -> Self {
+        Self {
+            table,
+            law,
+            nf,
+            nt,
+            mass: [[[0.0; 3]; 3]; MAX_TRACK_BODIES],
+            damping: [[[0.0; 3]; 3]; MAX_TRACK_BODIES],
+            stiffness: [[[0.0; 3]; 3]; MAX_TRACK_BODIES],
+            kvw_t: [[[0.0; MAX_N]; 3]; MAX_TRACK_BODIES],
+            cvw_t: [[[0.0; MAX_N]; 3]; MAX_TRACK_BODIES],
+            statics: [[0.0; 3]; MAX_TRACK_BODIES],
+            wheel_loads: [0.0; 2 * MAX_TRACK_BODIES],
+            static_interference: [0.0; 2 * MAX_TRACK_BODIES],
+            yaw,
+            rail,
+            substep,
+        }
+    }
+
     /// The contact constants of `view` on `contact`.
     pub(in crate::engine) fn new(
         view: &VehicleView<'a>,
@@ -110,27 +137,16 @@ impl<'a> ContactType<'a> {
         let block_of = |block, j: usize| -> Block {
             core::array::from_fn(|r| core::array::from_fn(|c| at(block, 3 * j + r, 3 * j + c)))
         };
-        let mut out = Self {
-            table,
-            law,
-            nf,
-            nt,
-            mass: [[[0.0; 3]; 3]; MAX_TRACK_BODIES],
-            damping: [[[0.0; 3]; 3]; MAX_TRACK_BODIES],
-            stiffness: [[[0.0; 3]; 3]; MAX_TRACK_BODIES],
-            kvw_t: [[[0.0; MAX_N]; 3]; MAX_TRACK_BODIES],
-            cvw_t: [[[0.0; MAX_N]; 3]; MAX_TRACK_BODIES],
-            statics: [[0.0; 3]; MAX_TRACK_BODIES],
-            wheel_loads: [0.0; 2 * MAX_TRACK_BODIES],
-            static_interference: [0.0; 2 * MAX_TRACK_BODIES],
-            yaw: (
-                constants.yaw_inertia,
-                constants.yaw_stiffness,
-                constants.yaw_damping,
-            ),
-            rail: contact.track(),
-            substep: constants.substep,
-        };
+        let yaw = (
+            constants.yaw_inertia,
+            constants.yaw_stiffness,
+            constants.yaw_damping,
+        );
+        let mut out = Self::unfilled(
+            (table, law),
+            (nf, nt),
+            (yaw, contact.track(), constants.substep),
+        );
         let slots = out
             .mass
             .iter_mut()
