@@ -67,9 +67,16 @@ pub fn case_report(case: &Case, record: &str, res: &CaseResult) -> Value {
             "peak_flange_climb_m": core.flange_climb.value,
             "detachments": core.detachments,
             "flange_contacts": core.flange_contacts,
+            "first_detach_s": core.first_detachment.map(|e| e.t),
         },
         "wheel_lift": res.contact.peak_wheel_lift > 0.0,
         "first_detach_s": first_detach.is_finite().then_some(first_detach),
+        // The core's first detachment after the full model's [ms] (both
+        // timed by the interference's zero crossing within a sub-step).
+        "first_detach_core_minus_full_ms": core
+            .first_detachment
+            .filter(|_| first_detach.is_finite())
+            .map(|e| 1e3 * (e.t - first_detach)),
         "contact": {
             "derailed": contact["derailed"], "derailment": contact["derailment"],
             "peak_wheel_lift_m": contact["peak_wheel_lift_m"],

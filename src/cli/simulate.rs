@@ -291,6 +291,8 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
             "peak_flange_climb_m": c.flange_climb.value,
             "detachments": c.detachments,
             "flange_contacts": c.flange_contacts,
+            "first_detach": c.first_detachment.map(|e| json!({"t_s": e.t, "car": e.car, "wheelset": e.wheelset,
+                                                            "side": if e.side == 0 { "left" } else { "right" }})),
         });
     } else {
         contact_summary::add_fields(&mut summary, contact.as_ref());

@@ -110,6 +110,19 @@ pub struct Derailment {
     pub mode: super::DerailmentMode,
 }
 
+/// Where and when something happened to one wheel.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WheelEvent {
+    /// Time \[s\].
+    pub t: f64,
+    /// Car index (0 = front).
+    pub car: usize,
+    /// Wheelset index within the car.
+    pub wheelset: usize,
+    /// 0 for the left wheel, 1 for the right.
+    pub side: usize,
+}
+
 /// What the wheels on nonlinear contact did (docs/engine.md, "nonlinear
 /// contact").
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -125,6 +138,8 @@ pub struct ContactPeaks {
     pub detachments: u32,
     /// Transitions into flange contact.
     pub flange_contacts: u32,
+    /// The first detachment of a wheel from its rail.
+    pub first_detachment: Option<WheelEvent>,
     /// The first derailment.
     pub derailment: Option<Derailment>,
 }
@@ -146,6 +161,10 @@ impl ContactPeaks {
         self.flange_contacts += step.flange_contacts;
         if self.derailment.is_none() {
             self.derailment = step.derailment;
+        }
+        let earlier = |e: WheelEvent| self.first_detachment.is_none_or(|f| e.t < f.t);
+        if let Some(e) = step.first_detachment.filter(|e| earlier(*e)) {
+            self.first_detachment = Some(e);
         }
     }
 

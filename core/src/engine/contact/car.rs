@@ -28,7 +28,7 @@
 
 use super::dynamics::{Dofs, Evaluation, Surroundings, DOFS, RAIL};
 use super::model::ContactType;
-use crate::engine::peaks::{ContactPeaks, Derailment, Peak};
+use crate::engine::peaks::{ContactPeaks, Derailment, Peak, WheelEvent};
 use crate::engine::vehicle::{CarState, TypeData};
 use crate::indicators::WheelForces;
 use crate::linalg::Cholesky;
@@ -83,6 +83,8 @@ pub(in crate::engine) struct StepFindings {
     /// Detachments and transitions into flange contact.
     pub(in crate::engine) detachments: u32,
     pub(in crate::engine) flange_contacts: u32,
+    /// The step's first detachment: time, wheelset, side (0 left).
+    pub(in crate::engine) first_detachment: Option<(f64, usize, usize)>,
     /// The first derailment: time, wheelset, side (0 left), mode.
     pub(in crate::engine) derailment: Option<(f64, usize, usize, DerailmentMode)>,
     /// The step's end \[s\].
@@ -149,6 +151,7 @@ impl ContactCar {
             climb: (0.0, 0),
             detachments: 0,
             flange_contacts: 0,
+            first_detachment: None,
             derailment: None,
             t_end: 0.0,
             finite: true,
@@ -200,6 +203,12 @@ impl ContactCar {
             flange_height: ty.table.header().flange_height,
             detachments: f.detachments,
             flange_contacts: f.flange_contacts,
+            first_detachment: f.first_detachment.map(|(t, wheelset, side)| WheelEvent {
+                t,
+                car,
+                wheelset,
+                side,
+            }),
             derailment: f.derailment.map(|(t, wheelset, side, mode)| Derailment {
                 t,
                 car,
@@ -543,6 +552,19 @@ fn observe(
         let (touching, touched) = (is.interference > 0.0, was.interference > 0.0);
         if touched && !touching {
             out.detachments += 1;
+            // Timed where the interference, linear over the sub-step,
+            // crosses zero (at the sub-step's end when it left the table's
+            // reach: no finite gap); the earliest of the car's wheelsets,
+            // which take their sub-steps one after another.
+            let f = if is.interference.is_finite() {
+                was.interference / (was.interference - is.interference)
+            } else {
+                1.0
+            };
+            let at = t + f * h;
+            if out.first_detachment.is_none_or(|(first, _, _)| at < first) {
+                out.first_detachment = Some((at, j, side));
+            }
         }
         if is.flange_rise > 0.0 && was.flange_rise <= 0.0 {
             out.flange_contacts += 1;
@@ -568,7 +590,9 @@ fn observe(
         } else {
             None
         };
-        if let (Some(mode), None) = (mode, out.derailment) {
+        // The earliest of the car's wheelsets (as the detachment's).
+        let earlier = out.derailment.is_none_or(|(first, ..)| t + h < first);
+        if let (Some(mode), true) = (mode, earlier) {
             out.derailment = Some((t + h, j, side, mode));
         }
     }
