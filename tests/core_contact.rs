@@ -102,7 +102,7 @@ fn standing_and_braking_cars_on_contact_stay_quiet() {
 /// gives the full model's standard indicators within the acceptance's 5 %
 /// (the same contact, its sub-steps integrated otherwise, and the modal
 /// bridge; docs/verification.md's matrix has far-field 01 within 4.6 %),
-/// and the same verdict (no derailment).
+/// the same verdict (no derailment) and the same first contact event.
 /// On the worked example's far-field 06 at 0.3 g, with flange contact,
 /// (ΣY)₂ₘ reads 5.7 % high (docs/verification.md): not held here.
 #[test]
@@ -155,10 +155,21 @@ fn on_far_field_01_the_core_on_contact_gives_the_full_models_standard_indicators
             f[k]
         );
     }
-    let full_derailed = full
-        .contact_report()
-        .is_some_and(|r| r.derailment.is_some());
-    assert_eq!(core.peaks.contact.derailment.is_some(), full_derailed);
+    let report = full.contact_report().unwrap();
+    assert_eq!(
+        core.peaks.contact.derailment.is_some(),
+        report.derailment.is_some()
+    );
+    // The first contact event, a wheel's detachment, within the
+    // acceptance's 1 ms (both timed by the interference's zero crossing in
+    // a 0.1 ms sub-step), or none in either.
+    let core_first = core.peaks.contact.first_detachment.map(|e| e.t);
+    let full_first = report.events.first().map(|e| e.t);
+    eprintln!("first detachment: core {core_first:?} s, full {full_first:?} s");
+    match (core_first, full_first) {
+        (Some(c), Some(f)) => assert!((c - f).abs() < 1e-3, "core {c} s, full {f} s"),
+        (c, f) => assert_eq!(c.is_some(), f.is_some(), "core {c:?}, full {f:?}"),
+    }
 }
 
 /// What cannot run on the core's contact is refused by name: a car without
@@ -224,4 +235,61 @@ fn what_the_contact_cannot_take_is_refused_and_linked_stays_linked() {
     }
     assert_eq!(a.modal_state(), b.modal_state());
     assert_eq!(a.car_state(0), b.car_state(0));
+}
+
+/// An engine on contact hands a look-ahead a linked copy
+/// (`Engine::linked`): after the fork its wheelsets follow the rails. A
+/// car standing on still ground sits in static equilibrium on either
+/// contact (the wheelsets' DOFs are measured from it), so a linked copy
+/// forked there and then shaken (0.5 m/s² lateral at 1 Hz, 1 s) reads the
+/// car body and the wheel forces of an engine linked from the start, to
+/// what the free wheelsets' settling left at the fork; and a linked
+/// engine's own linked copy is its clone, to the bit.
+#[test]
+fn a_linked_copy_of_an_engine_on_contact_steps_as_a_linked_engine() {
+    let text = common::bridge_text("ss32");
+    let train = common::train("crh380a-8");
+    let bytes = on_contact(&common::package(&text, &train, 12), &train);
+    let pkg = ModelPackage::parse(&bytes).unwrap();
+    let start = common::cruising(28.5, 0.0);
+    let on_contact_cfg = EngineConfig::with_limits(pkg.limits());
+    let linked_cfg = EngineConfig {
+        wheel_rail: WheelRail::Linked,
+        ..on_contact_cfg
+    };
+    let mut on_contact = Engine::new(pkg, &["crh380a"], on_contact_cfg, start).unwrap();
+    let mut linked = Engine::new(pkg, &["crh380a"], linked_cfg, start).unwrap();
+    let shake = sine([0.0, 0.5, 0.0], 1.0);
+    let feed = |e: &mut Engine<'_>, from: usize, to: usize, ground: &dyn Fn(f64) -> [f64; 3]| {
+        for k in from..to {
+            let t = k as f64 * 1e-3;
+            e.push_ground(t, ground(t)).unwrap();
+        }
+    };
+    feed(&mut on_contact, 0, 500, &|_| [0.0; 3]);
+    feed(&mut linked, 0, 500, &|_| [0.0; 3]);
+    let mut copy = on_contact.linked();
+    let mut twin = linked.linked();
+    copy.reset_peaks();
+    linked.reset_peaks();
+    twin.reset_peaks();
+    let shaken = |t: f64| shake(t - 0.5);
+    feed(&mut copy, 500, 1500, &shaken);
+    feed(&mut linked, 500, 1500, &shaken);
+    feed(&mut twin, 500, 1500, &shaken);
+    let (c, l) = (copy.peaks(), linked.peaks());
+    eprintln!("copy {:?}\nlinked {:?}", c.values(), l.values());
+    assert_eq!(twin.peaks(), l);
+    assert_eq!(c.contact.detachments, 0);
+    // The settling's residue moves each peak by under 0.1 % of its limit
+    // (measured: a_z by 9e-4 m/s², D by 8e-7), where a fork from another
+    // state would move them by the shaking's own share.
+    let names = ["D", "O", "U", "H/H_lim", "a_z", "a_y"];
+    for ((name, limit), (a, b)) in names
+        .iter()
+        .zip(pkg.limits().values())
+        .zip(c.values().into_iter().zip(l.values()))
+    {
+        assert!((a - b).abs() < 1e-3 * limit, "{name}: {a} against {b}");
+    }
 }

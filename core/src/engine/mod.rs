@@ -51,7 +51,7 @@ pub use config::{EngineConfig, EngineError, WheelRail};
 pub use contact::{ContactTypeError, DerailmentMode};
 pub use peaks::{
     assessment, indicator_of, ContactPeaks, Derailment, Gathered, Peak, Peaks, StandardPeaks,
-    StepGather, StepIndicators, WheelsetMemory, REASON_OF_INDICATOR, SATURATED,
+    StepGather, StepIndicators, WheelEvent, WheelsetMemory, REASON_OF_INDICATOR, SATURATED,
 };
 pub use placement::unbalanced_acceleration;
 pub use train::{BrakeCommand, Brakes, TrainAction, TrainMotion, TrainState};
@@ -272,6 +272,20 @@ impl<'a> Engine<'a> {
     /// Number of cars.
     pub fn car_count(&self) -> usize {
         self.model.n_cars()
+    }
+
+    /// A copy of this engine whose wheelsets are linked to their rails from
+    /// here on, whatever the package carries (docs/engine.md, "Nonlinear
+    /// contact"): what an ensemble steps, where the linked model's
+    /// linearity and speed are the point. Wheelsets on contact give up
+    /// their motion over the rails (micrometres on the tread, the flange's
+    /// clearance at most): the copy's first step takes its suspension
+    /// forces from the rails' line. The copy of a linked engine is a clone.
+    pub fn linked(&self) -> Self {
+        let mut e = self.clone();
+        e.model.cfg.wheel_rail = WheelRail::Linked;
+        e.model.contact_types.clear();
+        e
     }
 
     /// A copy of the state, to resume from later with [`Engine::restore`].

@@ -247,7 +247,9 @@ struct Shared<'s, 'a> {
 
 /// Runs the look-ahead from the engine's present state; forecast members
 /// are spliced onto the last ground sample it took (still ground before
-/// any).
+/// any). The members run on linked wheelsets ([`Engine::linked`]): an
+/// engine on nonlinear contact forks a linked copy, some 6× cheaper per
+/// member (docs/engine.md, "Nonlinear contact").
 pub fn look_ahead(
     engine: &Engine<'_>,
     brakes: &Brakes,
@@ -258,6 +260,8 @@ pub fn look_ahead(
     if !brakes.is_valid() {
         return Err(LookaheadError::Brakes);
     }
+    let linked = engine.linked();
+    let engine = &linked;
     let now = engine.time();
     let last = engine.last_sample().map_or([0.0; 3], |s| s.1);
     let (end, requested) = match continuation {
