@@ -5,8 +5,9 @@
 //! core. In the same run it measures the service's compute time per packet
 //! and a bare iceoryx2 publish → receive hop between two threads.
 //!
-//! Case: crh380a-8 standing across viaduct-10x32 (all 32 wheelsets linked:
-//! the most expensive step), 60 modes, fed FEMA far-field record 06 at 0.3 g
+//! Case: crh380a-8 standing across viaduct-10x32 (all 32 wheelsets on the
+//! bridge: the most expensive step; linked, or with `--contact nonlinear`
+//! free on the bundled contact file's section), 60 modes, fed FEMA far-field record 06 at 0.3 g
 //! in a loop. Packets of K samples are published at `rate` packets per
 //! second; the samples are consecutive, so the stream's sample rate is
 //! K × rate and a packet lasts 1 / rate (the record is resampled to that
@@ -31,6 +32,7 @@ use serde_json::json;
 use railquake_runtime::seismic::station::Station;
 
 use super::bundled;
+use super::contact_summary::{with_contact_section, ContactMode};
 use railquake_eval::record::{read_station, GroundMotion};
 use railquake_runtime::ingest::pump::{pump, station_ingest, Outputs};
 use railquake_runtime::seedlink::{self, LinkConfig};
@@ -81,6 +83,11 @@ pub struct LatencyArgs {
     /// Run the service under SCHED_FIFO at this priority.
     #[arg(long)]
     pub fifo: Option<i32>,
+    /// The wheel–rail contact of the service's engine: `nonlinear` adds the
+    /// bundled contact file's section to the package, and the engine runs
+    /// its wheelsets free on it.
+    #[arg(long, value_enum, default_value_t = ContactMode::Linked)]
+    pub contact: ContactMode,
 }
 
 fn percentile(sorted: &[u64], q: f64) -> f64 {
@@ -270,7 +277,11 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
     );
     anyhow::ensure!(args.packets > 0, "--packets must be positive");
     let k = args.samples_per_packet;
-    let (train, bytes) = bundled::model(args.basis.basis()?)?;
+    let (train, mut bytes) = bundled::model(args.basis.basis()?)?;
+    if args.contact == ContactMode::Nonlinear {
+        let radii: Vec<f64> = train.vehicles.iter().map(|v| v.spec.wheel_radius).collect();
+        bytes = with_contact_section(&bytes, &radii, None)?;
+    }
     let pkg = ModelPackage::parse(&bytes).map_err(|e| anyhow::anyhow!("{e}"))?;
     let cfg = EngineConfig::for_package(&pkg);
     // Standing with the head at the far abutment: every wheelset on the bridge.
@@ -378,6 +389,10 @@ fn report(
         "load": args.load,
         "seedlink": args.seedlink,
         "lookahead": args.lookahead,
+        "contact": match args.contact {
+            ContactMode::Linked => "linked",
+            ContactMode::Nonlinear => "nonlinear",
+        },
         "lookaheads": stats.prediction.launched,
         "outlooks": stats.prediction.outlooks,
         "lookaheads_failed": stats.prediction.failed,
@@ -386,9 +401,13 @@ fn report(
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         println!(
-            "{} packets of {k} sample(s) at {} Hz{}{}: end to end p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; compute p50 {:.1} µs, p99 {:.1} µs; bare hop p50 {:.1} µs",
+            "{} packets of {k} sample(s) at {} Hz{}{}{}: end to end p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; compute p50 {:.1} µs, p99 {:.1} µs; bare hop p50 {:.1} µs",
             e2e.len(),
             args.rate,
+            match args.contact {
+                ContactMode::Linked => "",
+                ContactMode::Nonlinear => " on nonlinear contact",
+            },
             if args.seedlink {
                 " through SeedLink and the ingest"
             } else {
