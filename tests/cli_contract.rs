@@ -860,6 +860,20 @@ fn contact_geometry_writes_its_table() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("flange_angle"));
 }
 
+/// Lateral rocking of 1.2 g at 1 Hz for 2 s, written into `dir`: a wheel
+/// of manchester-8 lifts within it on nonlinear contact.
+fn rocking_record(dir: &Path) -> PathBuf {
+    let record = dir.join("rocking.csv");
+    let mut text = String::from("# units: g\n# columns: time_s,h1_g,h2_g\n");
+    for k in 0..=400 {
+        let t = k as f64 * 0.005;
+        let a = 1.2 * (2.0 * std::f64::consts::PI * t).sin();
+        text.push_str(&format!("{t:.4},{a:.6e},0.0\n"));
+    }
+    std::fs::write(&record, text).unwrap();
+    record
+}
+
 /// `simulate --full --contact nonlinear` adds the contact's summary keys:
 /// the contact, its event list (each event with its time, car, wheelset,
 /// side, kind and duration), whether and how the train derailed, the
@@ -869,15 +883,7 @@ fn contact_geometry_writes_its_table() {
 #[test]
 fn simulate_on_nonlinear_contact_reports_its_events() {
     let dir = tempdir("simulate-contact");
-    // Lateral rocking of 1.2 g at 1 Hz for 2 s: a wheel lifts within it.
-    let record = dir.join("rocking.csv");
-    let mut text = String::from("# units: g\n# columns: time_s,h1_g,h2_g\n");
-    for k in 0..=400 {
-        let t = k as f64 * 0.005;
-        let a = 1.2 * (2.0 * std::f64::consts::PI * t).sin();
-        text.push_str(&format!("{t:.4},{a:.6e},0.0\n"));
-    }
-    std::fs::write(&record, text).unwrap();
+    let record = rocking_record(&dir);
     let base = [
         "--record",
         record.to_str().unwrap(),
@@ -1226,5 +1232,113 @@ fn decision_table_build_writes_a_table_the_runtime_reads() {
     assert_eq!(
         table.check_for(&pkg, "other-train"),
         Err(railquake_core::decision_table::TableError::OtherTrain)
+    );
+}
+
+/// `serve` runs a package built on nonlinear contact (`build --contact
+/// nonlinear`) with its wheelsets free, and its decisions reach a monitor:
+/// manchester-8 standing with its first car on ss32, the rocking record
+/// replayed at real time, lifts a wheel, and the published advisory is
+/// EmergencyBrake for the wheel lift (a derailment in progress).
+#[test]
+fn serve_decides_on_a_contact_package() {
+    let dir = tempdir("serve-contact");
+    let pkg = dir.join("ss32-contact.rqmp");
+    assert_ok(&railquake(&[
+        "build",
+        "reduced-models/models/bridges/ss32.toml",
+        "--vehicles",
+        "reduced-models/models/vehicles/manchester.toml",
+        "--modes",
+        "12",
+        "--contact",
+        "nonlinear",
+        "-o",
+        pkg.to_str().unwrap(),
+    ]));
+    let record = rocking_record(&dir);
+    let config = dir.join("service.toml");
+    std::fs::write(
+        &config,
+        format!(
+            "deadline_ms = 1000\n[[bridges]]\nname = \"ss32-contact\"\npackage = \"{}\"\ntrain = \"{}\"\nstation = 1\ntrack = \"up\"\ns_head = 30.0\nspeed_kmh = 0.0\n",
+            pkg.display(),
+            root()
+                .join("reduced-models/models/trains/manchester-8.toml")
+                .display()
+        ),
+    )
+    .unwrap();
+    let run = format!("serve-contact-{}", std::process::id());
+    let part = |name: &str, args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_railquake"))
+            .args(args)
+            .current_dir(root())
+            .stderr(std::fs::File::create(dir.join(format!("{name}.err"))).unwrap())
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .unwrap()
+    };
+    let read = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap_or_default();
+    let mut serve = part(
+        "serve",
+        &[
+            "serve",
+            "--config",
+            config.to_str().unwrap(),
+            "--run",
+            &run,
+            "--duration",
+            "10",
+        ],
+    );
+    let started = std::time::Instant::now();
+    while !read("serve.err").contains("serving 1 bridge(s)") {
+        assert!(
+            started.elapsed().as_secs() < 60,
+            "serve: {}",
+            read("serve.err")
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert!(
+        read("serve.err")
+            .contains("ss32-contact: wheelsets free on the package's nonlinear contact"),
+        "{}",
+        read("serve.err")
+    );
+    let csv = dir.join("advisories.csv");
+    let mut monitor = part(
+        "monitor",
+        &[
+            "monitor",
+            "--bridge",
+            "ss32-contact",
+            "--run",
+            &run,
+            "--duration",
+            "8",
+            "--csv",
+            csv.to_str().unwrap(),
+        ],
+    );
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    assert_ok(&railquake(&[
+        "replay",
+        record.to_str().unwrap(),
+        "--run",
+        &run,
+        "--realtime",
+    ]));
+    for (name, child) in [("monitor", &mut monitor), ("serve", &mut serve)] {
+        let status = child.wait().unwrap();
+        assert!(status.success(), "{name}: {}", read(&format!("{name}.err")));
+    }
+    let advisories = std::fs::read_to_string(&csv).unwrap();
+    assert!(
+        advisories
+            .lines()
+            .any(|row| row.contains("EmergencyBrake") && row.contains("wheel lift")),
+        "{advisories}"
     );
 }

@@ -133,7 +133,17 @@ pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
             consist.as_slice(),
             trains[k].brakes,
         );
-        bridges.push(b.bridge(k as u32 + 1, pkg, train, (cfg.full_scale_g, &base))?);
+        let bridge = b.bridge(k as u32 + 1, pkg, train, (cfg.full_scale_g, &base))?;
+        eprintln!(
+            "bridge {}: wheelsets {}",
+            b.name,
+            if bridge.engine.on_contact() {
+                "free on the package's nonlinear contact"
+            } else {
+                "linked to the rails"
+            }
+        );
+        bridges.push(bridge);
     }
     let flags = ServiceFlags::default();
     let setup = ServiceSetup {

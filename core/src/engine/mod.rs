@@ -274,6 +274,12 @@ impl<'a> Engine<'a> {
         self.model.n_cars()
     }
 
+    /// Whether its wheelsets run free on the package's nonlinear contact
+    /// (else they are linked to the rails).
+    pub fn on_contact(&self) -> bool {
+        self.model.on_contact()
+    }
+
     /// A copy of this engine whose wheelsets are linked to their rails from
     /// here on, whatever the package carries (docs/engine.md, "Nonlinear
     /// contact"): what an ensemble steps, where the linked model's
