@@ -1,4 +1,7 @@
-//! `railquake campaign`: the case rows, the shard split and the merge.
+//! `railquake campaign`: the case rows, the shard split and the merge, and
+//! a campaign on nonlinear contact.
+
+mod common;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -375,4 +378,98 @@ fn plans_name_the_same_matrix_for_both_schedulers() {
     let o = railquake(&args);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("without --shard and --out"));
+}
+
+/// `campaign --contact nonlinear` runs each case's core on the contact
+/// section: manchester-8 at 200 km/h over ss32 (12 modes), the rocking
+/// record at 0.6 g, gives `simulate --contact nonlinear`'s peaks for the
+/// same crossing (the same engine on the same package: equal to the CSV's
+/// printed digits), not the linked campaign's.
+#[test]
+fn a_campaign_on_contact_runs_the_core_on_contact() {
+    let out = dir("campaign-contact");
+    std::fs::create_dir_all(&out).unwrap();
+    let record = common::rocking_record(&out);
+    let run = |name: &str, extra: &[&str]| -> Vec<String> {
+        let d = out.join(name);
+        let mut args = vec![
+            "campaign",
+            "--bridge",
+            "reduced-models/models/bridges/ss32.toml",
+            "--train",
+            "reduced-models/models/trains/manchester-8.toml",
+            "--records",
+            record.to_str().unwrap(),
+            "--speeds",
+            "200",
+            "--pga",
+            "0.6",
+            "--modes",
+            "12",
+            "--across",
+            "h1",
+            "--out",
+            d.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        ok(railquake(&args));
+        let meta = std::fs::read_to_string(d.join("meta.json")).unwrap();
+        let contact = if extra.is_empty() {
+            "linked"
+        } else {
+            "nonlinear"
+        };
+        assert!(
+            meta.contains(&format!("\"contact\": \"{contact}\"")),
+            "{meta}"
+        );
+        rows(&d.join("cases.csv"))
+    };
+    let on_contact = run("nonlinear", &["--contact", "nonlinear"]);
+    let linked = run("linked", &[]);
+    let header: Vec<&str> = on_contact[0].split(',').collect();
+    let field = |row: &str, name: &str| -> f64 {
+        let k = header.iter().position(|h| *h == name).unwrap();
+        row.split(',').nth(k).unwrap().parse().unwrap()
+    };
+    let (row, linked_row) = (&on_contact[1], &linked[1]);
+    let entry = format!("--entry-time={}", field(row, "entry_time_s"));
+    let sim = out.join("simulate");
+    ok(railquake(&[
+        "simulate",
+        "--bridge",
+        "reduced-models/models/bridges/ss32.toml",
+        "--train",
+        "reduced-models/models/trains/manchester-8.toml",
+        "--speed",
+        "200",
+        "--modes",
+        "12",
+        "--record",
+        record.to_str().unwrap(),
+        "--pga",
+        "0.6",
+        &entry,
+        // The campaign's vertical: 2/3 of h1.
+        "--vertical-ratio",
+        &(2.0f64 / 3.0).to_string(),
+        "--contact",
+        "nonlinear",
+        "--out",
+        sim.to_str().unwrap(),
+    ]));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(sim.join("summary.json")).unwrap()).unwrap();
+    let d = field(row, "peak_D");
+    let simulated = summary["peak_derailment_factor"].as_f64().unwrap();
+    // The CSV prints 7 significant digits.
+    assert!(
+        (d / simulated - 1.0).abs() < 1e-6,
+        "campaign D {d}, simulate {simulated}"
+    );
+    assert_ne!(
+        field(linked_row, "peak_D"),
+        d,
+        "the linked campaign's D is another"
+    );
 }

@@ -2,6 +2,8 @@
 //! external checks rely on, the closed form through the whole pipeline, and
 //! clear errors for bad input.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -860,20 +862,6 @@ fn contact_geometry_writes_its_table() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("flange_angle"));
 }
 
-/// Lateral rocking of 1.2 g at 1 Hz for 2 s, written into `dir`: a wheel
-/// of manchester-8 lifts within it on nonlinear contact.
-fn rocking_record(dir: &Path) -> PathBuf {
-    let record = dir.join("rocking.csv");
-    let mut text = String::from("# units: g\n# columns: time_s,h1_g,h2_g\n");
-    for k in 0..=400 {
-        let t = k as f64 * 0.005;
-        let a = 1.2 * (2.0 * std::f64::consts::PI * t).sin();
-        text.push_str(&format!("{t:.4},{a:.6e},0.0\n"));
-    }
-    std::fs::write(&record, text).unwrap();
-    record
-}
-
 /// `simulate --full --contact nonlinear` adds the contact's summary keys:
 /// the contact, its event list (each event with its time, car, wheelset,
 /// side, kind and duration), whether and how the train derailed, the
@@ -883,7 +871,7 @@ fn rocking_record(dir: &Path) -> PathBuf {
 #[test]
 fn simulate_on_nonlinear_contact_reports_its_events() {
     let dir = tempdir("simulate-contact");
-    let record = rocking_record(&dir);
+    let record = common::rocking_record(&dir);
     let base = [
         "--record",
         record.to_str().unwrap(),
@@ -1256,7 +1244,7 @@ fn serve_decides_on_a_contact_package() {
         "-o",
         pkg.to_str().unwrap(),
     ]));
-    let record = rocking_record(&dir);
+    let record = common::rocking_record(&dir);
     let config = dir.join("service.toml");
     std::fs::write(
         &config,

@@ -23,6 +23,7 @@ use railquake_core::engine::EngineConfig;
 use railquake_core::package::ModelPackage;
 use serde_json::{json, Value};
 
+use super::contact_summary::{with_contact_section, ContactMode};
 use super::matrix::{run_parallel, MatrixArgs};
 use railquake_eval::campaign::{load_records, matrix, orientations, Bench, Case, ACROSS};
 use railquake_eval::rows::{self, CaseRow};
@@ -80,6 +81,15 @@ pub struct RunArgs {
     /// `--predict` and its options.
     #[command(flatten)]
     pub predict: predict::PredictArgs,
+    /// The wheel–rail contact of every case's core: `nonlinear` runs the
+    /// wheelsets free on a contact section built from --contact-model
+    /// (docs/engine.md, "Nonlinear contact").
+    #[arg(long, value_enum, default_value_t = ContactMode::Linked)]
+    pub contact: ContactMode,
+    /// The contact file for `--contact nonlinear` (default: the bundled
+    /// `reduced-models/models/contact/default.toml`).
+    #[arg(long)]
+    pub contact_model: Option<PathBuf>,
 }
 
 /// Runs the command.
@@ -87,7 +97,13 @@ pub fn run(args: &CampaignArgs) -> anyhow::Result<()> {
     match &args.command {
         Some(CampaignCommand::Merge { shards, out }) => merge(shards, out),
         Some(CampaignCommand::Plan(p)) => plan::run(p),
-        None if args.run.predict.predict => predict::run(&args.run),
+        None if args.run.predict.predict => {
+            anyhow::ensure!(
+                args.run.contact == ContactMode::Linked,
+                "--predict runs its truths and look-aheads on linked wheelsets: drop --contact nonlinear"
+            );
+            predict::run(&args.run)
+        }
         None => run_matrix(&args.run),
     }
 }
@@ -113,8 +129,20 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
     // Read every record before building anything: a bad file fails at once.
     let records = load_records(&m.records)?;
     let model = m.reduced_model()?;
-    let pkg = ModelPackage::parse(&model.bytes)
-        .map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
+    let bytes = match args.contact {
+        ContactMode::Linked => model.bytes.clone(),
+        ContactMode::Nonlinear => {
+            let radii: Vec<f64> = model
+                .train
+                .vehicles
+                .iter()
+                .map(|v| v.spec.wheel_radius)
+                .collect();
+            with_contact_section(&model.bytes, &radii, args.contact_model.as_deref())?
+        }
+    };
+    let pkg =
+        ModelPackage::parse(&bytes).map_err(|e| anyhow::anyhow!("model package rejected: {e}"))?;
     let consist = model.train.consist();
     let cfg = EngineConfig::for_package(&pkg);
     let mut cases = matrix(&records, orientations, &m.speeds, &m.pga);
@@ -171,6 +199,7 @@ fn run_matrix(args: &RunArgs) -> anyhow::Result<()> {
         "total_cases": total,
         "limits": super::limits::to_json(&pkg.limits()),
         "shard": shard.map(|s| json!([s.index + 1, s.count])),
+        "contact": if pkg.contact().is_some() { "nonlinear" } else { "linked" },
     });
     super::basis::add_fields(&mut meta, &pkg);
     let wall = Wall::Run(started.elapsed().as_secs_f64());
