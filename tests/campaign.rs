@@ -435,29 +435,23 @@ fn a_campaign_on_contact_runs_the_core_on_contact() {
     let (row, linked_row) = (&on_contact[1], &linked[1]);
     let entry = format!("--entry-time={}", field(row, "entry_time_s"));
     let sim = out.join("simulate");
-    ok(railquake(&[
-        "simulate",
-        "--bridge",
-        "reduced-models/models/bridges/ss32.toml",
-        "--train",
-        "reduced-models/models/trains/manchester-8.toml",
-        "--speed",
-        "200",
-        "--modes",
-        "12",
+    // The campaign's vertical: 2/3 of h1.
+    let vertical = (2.0f64 / 3.0).to_string();
+    let mut args = common::SIMULATE_SS32.to_vec();
+    args.extend_from_slice(&[
         "--record",
         record.to_str().unwrap(),
         "--pga",
         "0.6",
         &entry,
-        // The campaign's vertical: 2/3 of h1.
         "--vertical-ratio",
-        &(2.0f64 / 3.0).to_string(),
+        &vertical,
         "--contact",
         "nonlinear",
         "--out",
         sim.to_str().unwrap(),
-    ]));
+    ]);
+    ok(railquake(&args));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(sim.join("summary.json")).unwrap()).unwrap();
     let d = field(row, "peak_D");

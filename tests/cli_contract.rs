@@ -200,19 +200,8 @@ fn tempdir(name: &str) -> PathBuf {
 /// `simulate` of manchester-8 at 200 km/h over ss32 (12 modes) into `out`,
 /// with the case's own options.
 fn simulate_ss32(out: &Path, extra: &[&str]) -> Output {
-    let mut args = vec![
-        "simulate",
-        "--bridge",
-        "reduced-models/models/bridges/ss32.toml",
-        "--train",
-        "reduced-models/models/trains/manchester-8.toml",
-        "--speed",
-        "200",
-        "--modes",
-        "12",
-        "--out",
-        out.to_str().unwrap(),
-    ];
+    let mut args = common::SIMULATE_SS32.to_vec();
+    args.extend_from_slice(&["--out", out.to_str().unwrap()]);
     args.extend_from_slice(extra);
     railquake(&args)
 }

@@ -6,6 +6,8 @@
 //! through the same offset filter; faults over the real server each give
 //! their named health state and the service keeps running.
 
+mod common;
+
 use std::io::{Read, Write};
 use std::net::{Shutdown, TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
@@ -202,16 +204,8 @@ fn max_level(dir: &Path) -> &'static str {
 fn simulate(dir: &Path) -> Value {
     let out = dir.join("simulate");
     let status = Command::new(env!("CARGO_BIN_EXE_railquake"))
+        .args(common::SIMULATE_SS32)
         .args([
-            "simulate",
-            "--bridge",
-            "reduced-models/models/bridges/ss32.toml",
-            "--train",
-            "reduced-models/models/trains/manchester-8.toml",
-            "--speed",
-            "200",
-            "--modes",
-            "12",
             "--entry-time",
             "5",
             "--record",

@@ -127,3 +127,17 @@ pub fn rocking_record(dir: &std::path::Path) -> PathBuf {
     std::fs::write(&record, text).unwrap();
     record
 }
+
+/// The arguments of `railquake simulate` for manchester-8 at 200 km/h over
+/// ss32 (12 modes), the case's own options to follow.
+pub const SIMULATE_SS32: [&str; 9] = [
+    "simulate",
+    "--bridge",
+    "reduced-models/models/bridges/ss32.toml",
+    "--train",
+    "reduced-models/models/trains/manchester-8.toml",
+    "--speed",
+    "200",
+    "--modes",
+    "12",
+];
