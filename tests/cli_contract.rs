@@ -738,7 +738,7 @@ fn the_reference_scenario_ends_in_its_golden_state() {
 /// the cars' and the bridge's states carry): its own golden state.
 #[test]
 fn the_reference_scenario_on_contact_ends_in_its_golden_state() {
-    const GOLDEN: &str = "2d7828c92323f0fba01d61dcd8a7ed7fe90643b92e3b0767bc267b1a12353b99";
+    const GOLDEN: &str = "81aee04599b5608bbc9bc96be112deceae011beb5ed8e302537d958102ac29c6";
     for run in ["golden-contact-a", "golden-contact-b"] {
         let hash = reference_state_hash(run, &["--contact", "nonlinear"]);
         assert_eq!(hash, GOLDEN, "{run}");

@@ -187,3 +187,134 @@ fn the_contact_section_survives_bit_flips() {
         }
     }
 }
+
+/// The core's rail-level shapes (`ModelPackage::at_rail_level`, written by
+/// `with_contact_section` on pads) against a second implementation: the
+/// full-order model's rail line (`RailLine`, the same Hetényi taps applied
+/// to the FE shape functions on a 0.05 m grid) projected on each mode's
+/// FE vector. viaduct-10x32, 12 modes, every 0.1 m along the deck, the
+/// lateral, vertical and roll values. The package's own deck shapes match
+/// the FE projection to round-off (the same modes, checked first). The
+/// rail's line parts from the deck's where it rounds a span joint's kink
+/// over ±2/β; the rail-level shapes are stored at the package's 2 m
+/// stations and read by their cubic Hermite, whose error on that rounding
+/// is of order (βh)⁴/384 ≈ 8 % of it (h = 2 m, 1/β = 0.85 m): held to
+/// 15 % of the parting (measured 2–8 %) and 0.2 % of each mode's largest
+/// value (measured 0.13 %), so the test tells a rail level from a deck
+/// level.
+#[test]
+fn the_rail_level_shapes_are_the_full_models_rail_line() {
+    use railquake_rom::bridge::BridgeModel;
+    use railquake_rom::full::deck::FeDeck;
+    use railquake_rom::full::rail_bending::{RailBending, RailLine};
+
+    let text = std::fs::read_to_string(models_dir().join("bridges/viaduct-10x32.toml")).unwrap();
+    let bridge = BridgeModel::from_toml(&text).unwrap();
+    let train = Train::load(&models_dir().join("trains/crh380a-8.toml")).unwrap();
+    let n = 12;
+    let linked = railquake_rom::package::build(&text, &train.vehicles, n, 1e-3).unwrap();
+    let spec = ContactSpec::bundled();
+    let bytes =
+        railquake_rom::contact::section::with_contact_section(&linked, &spec, &[0.43]).unwrap();
+    let pkg = ModelPackage::parse(&bytes).unwrap();
+    let rail = pkg.at_rail_level();
+    let track = spec.track.unwrap();
+    let modes = bridge.modes(n).unwrap();
+    let line = RailLine::new(
+        RailBending {
+            lateral: track.bending_lengths.0,
+            vertical: track.bending_lengths.1,
+        },
+        (0.0, bridge.spec.length()),
+        bridge.assembled.dofs.count,
+        |s| FeDeck::point(&bridge, s),
+    );
+    // Value rows of y, z, θ in a DeckPoint's nine.
+    let project = |p: &railquake_rom::full::deck::DeckPoint, mode: usize| -> [f64; 3] {
+        let phi = &modes.modes[mode].shape;
+        [0, 3, 6].map(|r| {
+            p.eqs
+                .iter()
+                .zip(&p.rows)
+                .map(|(e, row)| row[r] * phi[*e])
+                .sum()
+        })
+    };
+    let values = |a: railquake_core::package::ShapeAt| [a.y[0], a.z[0], a.theta[0]];
+    let length = bridge.spec.length();
+    for mode in 0..n {
+        let samples: Vec<f64> = (1..(length / 0.1) as usize)
+            .map(|k| k as f64 * 0.1)
+            .collect();
+        let largest = samples
+            .iter()
+            .flat_map(|&s| values(pkg.shape_at(s, mode).unwrap()))
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let (mut deck_error, mut rail_error, mut parted) = (0.0f64, 0.0f64, 0.0f64);
+        for &s in &samples {
+            let deck = values(pkg.shape_at(s, mode).unwrap());
+            let fe = project(&FeDeck::point(&bridge, s).unwrap(), mode);
+            let full_rail = project(&line.at(s).unwrap(), mode);
+            let core_rail = values(rail.shape_at(s, mode).unwrap());
+            for c in 0..3 {
+                deck_error = deck_error.max((deck[c] - fe[c]).abs());
+                rail_error = rail_error.max((core_rail[c] - full_rail[c]).abs());
+                parted = parted.max((full_rail[c] - fe[c]).abs());
+            }
+        }
+        eprintln!(
+            "mode {mode}: deck {:.2e}, rail {:.2e}, rail parted from deck {:.2e} of {largest:.3e}",
+            deck_error / largest,
+            rail_error / largest,
+            parted / largest
+        );
+        assert!(
+            deck_error < 1e-9 * largest,
+            "mode {mode}: the package's shapes are not the FE modes'"
+        );
+        assert!(
+            rail_error < 0.15 * parted && rail_error < 2e-3 * largest,
+            "mode {mode}: {rail_error} against a parting of {parted} (largest {largest})"
+        );
+    }
+}
+
+/// Rail-level shapes the core cannot read as the package's are refused by
+/// field: a value not finite, a block cut short, another station count,
+/// and shapes without the pads they belong to.
+#[test]
+fn rail_level_shapes_that_are_not_the_packages_are_refused() {
+    use railquake_rom::contact::rail_shapes::rail_level_shapes;
+    use railquake_rom::full::rail_bending::RailBending;
+
+    let track = ContactSpec::bundled().track.unwrap();
+    let good = rail_level_shapes(
+        &ModelPackage::parse(linked()).unwrap(),
+        RailBending {
+            lateral: track.bending_lengths.0,
+            vertical: track.bending_lengths.1,
+        },
+    );
+    let with_block = |block: &[u8], flags: u32| {
+        let mut s = section().to_vec();
+        s[4..8].copy_from_slice(&flags.to_le_bytes());
+        s.extend_from_slice(&(block.len() as u32).to_le_bytes());
+        s.extend_from_slice(&0u32.to_le_bytes());
+        s.extend_from_slice(block);
+        with(s)
+    };
+    let refused = Err(PackageError::Contact {
+        field: ContactField::RailShapes,
+        index: 0,
+    });
+    assert_eq!(with_block(&good, 3), Ok(()));
+    let mut nan = good.clone();
+    nan[8..16].copy_from_slice(&f64::NAN.to_le_bytes());
+    assert_eq!(with_block(&nan, 3), refused);
+    assert_eq!(with_block(&good[..good.len() - 8], 3), refused);
+    let mut other = good.clone();
+    let stations = u32::from_le_bytes(other[0..4].try_into().unwrap());
+    other[0..4].copy_from_slice(&(stations + 1).to_le_bytes());
+    assert_eq!(with_block(&other, 3), refused);
+    assert_eq!(with_block(&good, 2), refused);
+}

@@ -82,7 +82,8 @@ fn contact_summary(p: &ModelPackage<'_>) -> Value {
     json!({"shear_modulus_pa": k.shear, "friction": k.friction, "min_creep_speed_m_s": k.min_creep_speed,
            "yaw_inertia_kg_m2": k.yaw_inertia, "yaw_stiffness_n_m_per_rad": k.yaw_stiffness,
            "yaw_damping_n_m_s_per_rad": k.yaw_damping, "substep_s": k.substep,
-           "rail_on_pads": track, "tables": tables})
+           "rail_on_pads": track, "tables": tables,
+           "rail_level_shapes_bytes": c.rail_shapes_bytes()})
 }
 
 /// Validates a package and prints its summary.
@@ -156,10 +157,14 @@ fn print_contact(c: &Value) {
         c["friction"],
         c["shear_modulus_pa"].as_f64().unwrap_or(0.0),
         c["substep_s"],
-        if c["rail_on_pads"].is_null() {
-            "follows the deck"
-        } else {
-            "on pads"
+        match (
+            c["rail_on_pads"].is_null(),
+            c["rail_level_shapes_bytes"].as_u64()
+        ) {
+            (true, _) => "follows the deck".to_string(),
+            (false, Some(0) | None) => "on pads".to_string(),
+            (false, Some(b)) =>
+                format!("on pads, bent between deck and wheel ({b} bytes of rail-level shapes)"),
         }
     );
     for t in c["tables"].as_array().into_iter().flatten() {

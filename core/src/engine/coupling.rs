@@ -84,7 +84,7 @@ pub(super) fn scatter(model: &EngineModel<'_>, at: &TablePosition, r: [f64; 3], 
     match column_list(model, at.segment) {
         None => {
             let n = model.bridge.coordinates();
-            wheelset::scatter(&model.pkg, at, r, head_mut(f, n));
+            wheelset::scatter(&model.wheel_shapes, at, r, head_mut(f, n));
         }
         Some(cols) => {
             let list = cols.as_chunks::<4>().0;
@@ -93,7 +93,7 @@ pub(super) fn scatter(model: &EngineModel<'_>, at: &TablePosition, r: [f64; 3], 
             let f_cols = head_mut(&mut local, w);
             match kernel_of(model, at) {
                 Some(kernel) => wheelset::kernel_scatter(kernel, at, r, f_cols),
-                None => wheelset::scatter(&model.pkg, at, r, f_cols),
+                None => wheelset::scatter(&model.wheel_shapes, at, r, f_cols),
             }
             for (c, v) in list.iter().zip(local) {
                 let c = u32::from_le_bytes(*c);
@@ -241,7 +241,7 @@ impl Pass<'_, '_, '_> {
             let qs = gather(model, &at, x, &mut buf);
             let kernel = kernel_of(model, &at);
             let (p, constants) = match (step.constants, kernel) {
-                (Some(k), None) => (wheelset::products(&model.pkg, &at, qs), k),
+                (Some(k), None) => (wheelset::products(&model.wheel_shapes, &at, qs), k),
                 (Some(k), Some(kernel)) => {
                     let [s] = wheelset::kernel_sums(kernel, [qs]);
                     (wheelset::kernel_products(&at, &s), k)
@@ -249,7 +249,9 @@ impl Pass<'_, '_, '_> {
                 (None, kernel) => {
                     let (b1, b0) = self.predictors.gather(model, &at, &mut buf1, &mut buf0);
                     let (p, k) = match kernel {
-                        None => wheelset::products_with_constants(&model.pkg, &at, qs, b1, b0),
+                        None => {
+                            wheelset::products_with_constants(&model.wheel_shapes, &at, qs, b1, b0)
+                        }
                         Some(kernel) => {
                             let [s, s1, s0] = wheelset::kernel_sums(kernel, [qs, b1, b0]);
                             (

@@ -291,6 +291,7 @@ impl<'a> Engine<'a> {
         let mut e = self.clone();
         e.model.cfg.wheel_rail = WheelRail::Linked;
         e.model.contact_types.clear();
+        e.model.wheel_shapes = e.model.pkg;
         e
     }
 

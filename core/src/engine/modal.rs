@@ -36,7 +36,7 @@ fn refresh_coupling_diagonal(model: &EngineModel<'_>, n: usize, state: &mut Engi
             let Some(Some(at)) = state.ws.get(layout.first_ws + j).map(|w| w.at) else {
                 continue;
             };
-            let phi = wheelset::shapes_of_all_modes(&model.pkg, &at);
+            let phi = wheelset::shapes_of_all_modes(&model.wheel_shapes, &at);
             let m = |r: usize, k: usize| entry(&ty.mww, 3 * j + r, 3 * j + k);
             for (d, (py, (pz, pt))) in dc
                 .iter_mut()

@@ -67,6 +67,10 @@ impl BridgeBasis<'_> {
 #[derive(Clone)]
 pub(super) struct EngineModel<'a> {
     pub(super) pkg: ModelPackage<'a>,
+    /// The package whose shapes the wheelsets ride on and load: on
+    /// nonlinear contact with pads, at the rail's level
+    /// ([`ModelPackage::at_rail_level`]); else `pkg` itself.
+    pub(super) wheel_shapes: ModelPackage<'a>,
     pub(super) cfg: EngineConfig,
     pub(super) nm: Newmark,
     pub(super) bridge: BridgeBasis<'a>,
@@ -130,6 +134,7 @@ impl<'a> EngineModel<'a> {
         };
         let mut model = Self {
             pkg,
+            wheel_shapes: pkg,
             cfg,
             nm,
             bridge,
@@ -143,6 +148,9 @@ impl<'a> EngineModel<'a> {
             standards,
         };
         model.add_consist(consist)?;
+        if model.on_contact() {
+            model.wheel_shapes = pkg.at_rail_level();
+        }
         Ok(model)
     }
 

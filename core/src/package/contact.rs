@@ -5,8 +5,8 @@
 
 use super::bytes::{f64_at, u32_at};
 use super::format::{
-    capacity::MAX_VEHICLE_TYPES, SectionId, CONTACT_CONSTANTS, CONTACT_HAS_TRACK,
-    CONTACT_HEADER_LEN,
+    capacity::MAX_VEHICLE_TYPES, SectionId, CONTACT_CONSTANTS, CONTACT_HAS_RAIL_SHAPES,
+    CONTACT_HAS_TRACK, CONTACT_HEADER_LEN, SHAPES_HEADER_LEN, SHAPE_VALUES,
 };
 use super::{ContactField, ModelPackage, PackageError, Range};
 use crate::contact::ContactTable;
@@ -88,6 +88,32 @@ impl<'a> ContactModel<'a> {
         })
     }
 
+    fn flags(&self) -> u32 {
+        u32_at(self.bytes, self.range.start + 4).unwrap_or(0)
+    }
+
+    /// The block after the tables (the rail-level shapes), `None` without
+    /// its flag or past the section.
+    fn rail_shapes_block(&self) -> Option<Range> {
+        if self.flags() & CONTACT_HAS_RAIL_SHAPES == 0 {
+            return None;
+        }
+        let end = self.range.start + self.range.len;
+        let mut at = self.range.start + CONTACT_HEADER_LEN;
+        for _ in 0..self.table_count() {
+            at = at.checked_add(8 + u32_at(self.bytes, at)? as usize)?;
+        }
+        let len = u32_at(self.bytes, at)? as usize;
+        let start = at + 8;
+        (start.checked_add(len)? <= end).then_some(Range { start, len })
+    }
+
+    /// Whether the section carries the shapes at the rail's level (bytes
+    /// of the block, 0 without it).
+    pub fn rail_shapes_bytes(&self) -> usize {
+        self.rail_shapes_block().map_or(0, |b| b.len)
+    }
+
     /// Number of tables.
     pub fn table_count(&self) -> usize {
         u32_at(self.bytes, self.range.start).map_or(0, |n| n as usize)
@@ -132,6 +158,50 @@ impl<'a> ModelPackage<'a> {
         })
     }
 
+    /// The package as a wheel on contact sees the bridge: its shapes those
+    /// of the rail's line on its pads (the deck's blended by the rail's
+    /// bending) where the contact section carries them, else itself.
+    pub fn at_rail_level(&self) -> ModelPackage<'a> {
+        let mut view = *self;
+        if let Some(block) = self.contact().and_then(|c| c.rail_shapes_block()) {
+            view.shapes = block;
+        }
+        view
+    }
+
+    /// Checks the rail-level shapes against the package's Shapes: same
+    /// station count and columns, the whole block present, finite.
+    fn validate_rail_shapes(&self, model: &ContactModel<'a>) -> Result<(), PackageError> {
+        let bad = PackageError::Contact {
+            field: ContactField::RailShapes,
+            index: 0,
+        };
+        if model.flags() & CONTACT_HAS_RAIL_SHAPES == 0 {
+            return Ok(());
+        }
+        let block = match (model.track(), model.rail_shapes_block()) {
+            (Some(_), Some(block)) => block,
+            _ => return Err(bad),
+        };
+        let stations = u32_at(self.bytes, block.start).map(|n| n as usize);
+        let columns = u32_at(self.bytes, block.start + 4).map(|n| n as usize);
+        let values = self.n_stations * SHAPE_VALUES * self.n_columns;
+        if stations != Some(self.n_stations)
+            || columns != Some(self.n_columns)
+            || block.len != SHAPES_HEADER_LEN + 8 * values
+        {
+            return Err(bad);
+        }
+        let finite = (0..values).all(|i| {
+            f64_at(self.bytes, block.start + SHAPES_HEADER_LEN + 8 * i).is_some_and(f64::is_finite)
+        });
+        if finite {
+            Ok(())
+        } else {
+            Err(bad)
+        }
+    }
+
     /// Checks the contact section: constants finite and in range, every
     /// table valid ([`ContactTable::parse`]), and a table for every
     /// vehicle type that has wheels.
@@ -147,7 +217,7 @@ impl<'a> ModelPackage<'a> {
             return Err(field(ContactField::TableCount, n));
         }
         let flags = u32_at(self.bytes, r.start + 4).ok_or(PackageError::SectionBounds(id))?;
-        if flags & !CONTACT_HAS_TRACK != 0 {
+        if flags & !(CONTACT_HAS_TRACK | CONTACT_HAS_RAIL_SHAPES) != 0 {
             return Err(field(ContactField::Flags, 0));
         }
         for i in 0..CONTACT_CONSTANTS {
@@ -183,6 +253,7 @@ impl<'a> ModelPackage<'a> {
             ContactTable::parse(bytes)
                 .map_err(|error| PackageError::ContactTable { table: k, error })?;
         }
+        self.validate_rail_shapes(&model)?;
         for v in 0..self.vehicle_count() {
             let radius = self.vehicle(v).map_or(0.0, |view| view.wheel_radius());
             if radius > 0.0 && model.table_for(radius).is_none() {

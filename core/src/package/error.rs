@@ -19,6 +19,9 @@ pub enum ContactField {
     /// A vehicle type with wheels has no table of its wheel radius: the
     /// tables were built for another wheel (the index is the vehicle type).
     NoTableForWheel,
+    /// Rail-level shapes without pads, of other stations or columns than
+    /// the package's Shapes, cut short, or not finite.
+    RailShapes,
 }
 
 impl ContactField {
@@ -32,6 +35,7 @@ impl ContactField {
             Self::NoTableForWheel => {
                 "table for the vehicle's wheel radius (none: built for another wheel)"
             }
+            Self::RailShapes => "rail-level shapes",
         }
     }
 }

@@ -140,12 +140,19 @@ pub const IRREGULARITY_RECORD_LEN: usize = 24;
 /// stiffness \[N/m\] and damping \[N s/m\], vertical stiffness and damping,
 /// the rail's characteristic lengths 1/β lateral, vertical \[m\] (zeros
 /// without the flag). Then per table: blob length u32 | reserved u32 | the
-/// blob of `contact::table` (its rows are f32).
+/// blob of `contact::table` (its rows are f32). Then, with
+/// [`CONTACT_HAS_RAIL_SHAPES`], the rail-level shapes: length u32 |
+/// reserved u32 | a block laid out as the Shapes section (its header and
+/// rows, the same stations and columns), each row the deck's blended by the
+/// rail's bending (docs/engine.md, "Nonlinear contact").
 pub const CONTACT_HEADER_LEN: usize = 8 + 8 * CONTACT_CONSTANTS;
 /// f64 constants in the contact header.
 pub const CONTACT_CONSTANTS: usize = 15;
 /// Contact flag: the rail stands on pads (otherwise it follows the deck).
 pub const CONTACT_HAS_TRACK: u32 = 1;
+/// Contact flag: the section ends with the rail-level shapes (with
+/// [`CONTACT_HAS_TRACK`] only).
+pub const CONTACT_HAS_RAIL_SHAPES: u32 = 2;
 
 /// Vehicles header: type count u32 | reserved u32.
 pub const VEHICLES_HEADER_LEN: usize = 8;

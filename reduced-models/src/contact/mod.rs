@@ -26,6 +26,7 @@ pub mod geometry;
 pub mod hertz;
 pub mod normal;
 pub mod profile;
+pub mod rail_shapes;
 pub mod section;
 pub mod spec;
 pub mod table;

@@ -3,9 +3,14 @@
 //! per wheel radius of the package's vehicles, so that the core's engine
 //! can step free wheelsets on the same contact as the full-order model.
 
-use railquake_core::package::format::{CONTACT_CONSTANTS, CONTACT_HAS_TRACK};
+use railquake_core::package::format::{
+    CONTACT_CONSTANTS, CONTACT_HAS_RAIL_SHAPES, CONTACT_HAS_TRACK,
+};
+use railquake_core::package::ModelPackage;
 
+use super::rail_shapes::rail_level_shapes;
 use super::spec::ContactSpec;
+use crate::full::rail_bending::RailBending;
 
 /// Why a contact section could not be built.
 #[derive(Debug, thiserror::Error)]
@@ -27,13 +32,29 @@ pub enum SectionError {
 }
 
 /// `package` with the contact section of `spec` for `wheel_radii` (in
-/// place of any it held).
+/// place of any it held); on pads and a global basis the section ends with
+/// the package's shapes at the rail's level ([`rail_level_shapes`]).
 pub fn with_contact_section(
     package: &[u8],
     spec: &ContactSpec,
     wheel_radii: &[f64],
 ) -> Result<Vec<u8>, SectionError> {
-    let section = contact_section(spec, wheel_radii)?;
+    let mut section = contact_section(spec, wheel_radii)?;
+    let pkg = ModelPackage::parse(package).map_err(|e| {
+        SectionError::Package(crate::package::WriteError::NotAPackage(e.to_string()))
+    })?;
+    if let (Some(track), None) = (spec.track, pkg.local()) {
+        let bending = RailBending {
+            lateral: track.bending_lengths.0,
+            vertical: track.bending_lengths.1,
+        };
+        let block = rail_level_shapes(&pkg, bending);
+        let flags = CONTACT_HAS_TRACK | CONTACT_HAS_RAIL_SHAPES;
+        section[4..8].copy_from_slice(&flags.to_le_bytes());
+        section.extend_from_slice(&(block.len() as u32).to_le_bytes());
+        section.extend_from_slice(&0u32.to_le_bytes());
+        section.extend_from_slice(&block);
+    }
     Ok(crate::package::with_section(
         package,
         railquake_core::package::format::SectionId::Contact,
