@@ -97,16 +97,17 @@ fn standing_and_braking_cars_on_contact_stay_quiet() {
     assert!(core.contact.derailment.is_none());
 }
 
-/// FEMA far-field 01 at 0.1 g (h1 lateral, vertical 2/3 of h1), the 8-car
-/// CRH380A at 300 km/h over viaduct-10x32, 60 modes: the core on contact
-/// gives the full model's standard indicators within the acceptance's 5 %
-/// (the same contact, its sub-steps integrated otherwise, and the modal
-/// bridge; docs/verification.md's matrix has far-field 01 within 4.6 %),
-/// the same verdict (no derailment) and the same first contact event.
-/// On the worked example's far-field 06 at 0.3 g, with flange contact,
-/// (ΣY)₂ₘ reads 5.7 % high (docs/verification.md): not held here.
-#[test]
-fn on_far_field_01_the_core_on_contact_gives_the_full_models_standard_indicators() {
+/// The core on contact against the full model on the same contact: FEMA
+/// far-field `record` at `pga` g (h1 lateral, vertical 2/3 of h1), the
+/// 8-car CRH380A at 300 km/h over viaduct-10x32, 60 modes, the crossing
+/// centred on the peak. Held to the acceptance: every standard form within
+/// 5 %, the peak wheel lift within 10 % where the full model lifts (and
+/// under 0.05 mm where it does not: the core's measured worst is 17 µm),
+/// the first contact event (a wheel's detachment, both timed by the
+/// interference's zero crossing in a 0.1 ms sub-step) within 1 ms, the
+/// same derailment verdict. Over 24 cases the worst standard form is
+/// 1.8 % off (docs/verification.md): 5 % is the acceptance's, not a fit.
+fn core_agrees_with_the_full_model(record: &str, pga: f64) {
     let text = common::bridge_text("viaduct-10x32");
     let bridge = BridgeModel::from_toml(&text).unwrap();
     let train = common::train("crh380a-8");
@@ -116,13 +117,14 @@ fn on_far_field_01_the_core_on_contact_gives_the_full_models_standard_indicators
     let cfg = EngineConfig::for_package(&pkg);
     let record = railquake_eval::record::read_samples(
         &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("data/ground-motions/fema-p695/farfield-01-RSN953.csv"),
+            .join("data/ground-motions/fema-p695")
+            .join(record),
     )
     .unwrap();
     let ground = railquake_eval::record::ground_motion(
         &record,
         [Some(1), Some(0), None],
-        Some(0.1),
+        Some(pga),
         Some(2.0 / 3.0),
     )
     .unwrap();
@@ -160,16 +162,44 @@ fn on_far_field_01_the_core_on_contact_gives_the_full_models_standard_indicators
         core.peaks.contact.derailment.is_some(),
         report.derailment.is_some()
     );
-    // The first contact event, a wheel's detachment, within the
-    // acceptance's 1 ms (both timed by the interference's zero crossing in
-    // a 0.1 ms sub-step), or none in either.
+    let (lift, full_lift) = (core.peaks.contact.wheel_lift.value, report.peak_wheel_lift);
+    eprintln!("wheel lift: core {lift} m, full {full_lift} m");
+    if full_lift > 0.0 {
+        assert!(
+            (lift / full_lift - 1.0).abs() < 0.1,
+            "lift {lift} against {full_lift}"
+        );
+    } else {
+        assert!(
+            lift < 5e-5,
+            "the core lifts {lift} m where the full model does not"
+        );
+    }
     let core_first = core.peaks.contact.first_detachment.map(|e| e.t);
     let full_first = report.events.first().map(|e| e.t);
     eprintln!("first detachment: core {core_first:?} s, full {full_first:?} s");
     match (core_first, full_first) {
         (Some(c), Some(f)) => assert!((c - f).abs() < 1e-3, "core {c} s, full {f} s"),
+        // A core wheel that rises a few micrometres off its tread where
+        // the full model's stays down is held by the lift's bound above.
+        (Some(_), None) => {}
         (c, f) => assert_eq!(c.is_some(), f.is_some(), "core {c:?}, full {f:?}"),
     }
+}
+
+/// The reference scenario (far-field 06 at 0.3 g): flange contact, an
+/// 11 mm shift; (ΣY)₂ₘ 1.051 against 1.052 once the core's rail bends as
+/// the full model's (1.112 before).
+#[test]
+fn on_the_reference_scenario_the_core_on_contact_gives_the_full_models_indicators() {
+    core_agrees_with_the_full_model("farfield-06-RSN174.csv", 0.3);
+}
+
+/// Far-field 07 at 0.6 g: wheels lift (0.94 mm in the full model) and
+/// detach, so the lift and the event time are held too.
+#[test]
+fn where_wheels_lift_the_core_on_contact_lifts_them_as_the_full_model() {
+    core_agrees_with_the_full_model("farfield-07-RSN1111.csv", 0.6);
 }
 
 /// What cannot run on the core's contact is refused by name: a car without
