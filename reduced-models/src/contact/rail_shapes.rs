@@ -17,19 +17,18 @@
 use railquake_core::package::format::{SHAPES_HEADER_LEN, SHAPE_VALUES};
 use railquake_core::package::ModelPackage;
 
-use crate::full::rail_bending::{taps, RailBending, SPACING};
+use crate::full::rail_bending::{BendingTaps, RailBending, SPACING};
 
 /// The rail-level shapes block of `pkg` (a global basis) for the rail's
 /// characteristic lengths `bending`: station count u32 | columns u32 | per
 /// station its nine rows of one f64 per mode.
 pub fn rail_level_shapes(pkg: &ModelPackage<'_>, bending: RailBending) -> Vec<u8> {
     let h = SPACING;
-    let longest = bending.lateral.max(bending.vertical);
-    let half = (2.0 * std::f64::consts::PI * longest / h).ceil() as usize;
-    let (lateral, vertical) = (
-        taps(bending.lateral, h, half),
-        taps(bending.vertical, h, half),
-    );
+    let BendingTaps {
+        half,
+        lateral,
+        vertical,
+    } = bending.taps();
     let (stations, columns) = (pkg.station_count(), pkg.shape_columns());
     let mut rows = vec![0.0f64; stations * SHAPE_VALUES * columns];
     for k in 0..pkg.segment_count() {

@@ -59,6 +59,30 @@ pub fn taps(length: f64, h: f64, half: usize) -> Vec<f64> {
     w
 }
 
+/// The lateral and vertical taps of a rail's bending on the [`SPACING`]
+/// grid, both over the longer reach: offsets k·h, k = −half..=half.
+pub struct BendingTaps {
+    /// Taps each side of the centre.
+    pub half: usize,
+    /// The lateral rail's taps.
+    pub lateral: Vec<f64>,
+    /// The vertical rail's taps (the vertical and roll rows).
+    pub vertical: Vec<f64>,
+}
+
+impl RailBending {
+    /// Its taps on the [`SPACING`] grid over ±2π/β of the longer length.
+    pub fn taps(&self) -> BendingTaps {
+        let longest = self.lateral.max(self.vertical);
+        let half = (2.0 * std::f64::consts::PI * longest / SPACING).ceil() as usize;
+        BendingTaps {
+            half,
+            lateral: taps(self.lateral, SPACING, half),
+            vertical: taps(self.vertical, SPACING, half),
+        }
+    }
+}
+
 /// The rail's line along the whole track: at each node s_j = s₀ + j h, the
 /// deck point Σ_k w_k N(s_j + k h), lateral rows with the lateral taps,
 /// vertical and roll rows with the vertical ones.
@@ -78,12 +102,11 @@ impl RailLine {
         point: impl Fn(f64) -> Option<DeckPoint>,
     ) -> Self {
         let h = SPACING;
-        let longest = bending.lateral.max(bending.vertical);
-        let half = (2.0 * std::f64::consts::PI * longest / h).ceil() as usize;
-        let (lat, ver) = (
-            taps(bending.lateral, h, half),
-            taps(bending.vertical, h, half),
-        );
+        let BendingTaps {
+            half,
+            lateral: lat,
+            vertical: ver,
+        } = bending.taps();
         let start = s_min - half as f64 * h;
         let count = ((s_max - s_min) / h).ceil() as usize + 2 * half + 1;
         let deck: Vec<Option<DeckPoint>> =
