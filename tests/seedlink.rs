@@ -32,6 +32,18 @@ const STATION: &str = "runtime/tests/data/station-brg1.toml";
 /// Record seconds per wall second: the 39 s record in under 5 s.
 const SPEEDUP: &str = "8";
 
+/// `--start` for a source whose first sample is `seconds` from now: its
+/// first record falls due after the ingest is streaming, which, as a
+/// SeedLink client's `DATA` without a sequence number should, starts at the
+/// next packet (the buffer before it is not replayed).
+fn start_in(seconds: f64) -> String {
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_secs_f64();
+    format!("{:.3}", now + seconds)
+}
+
 /// A part of the chain, its stdout and stderr in `dir/<name>.out|err`.
 fn spawn(dir: &Path, name: &str, args: &[&str]) -> Child {
     let file = |ext: &str| std::fs::File::create(dir.join(format!("{name}.{ext}"))).unwrap();
@@ -293,10 +305,11 @@ fn a_streamed_record_survives_a_cut_and_a_server_restart_and_advises_like_simula
         "",
         &[("ingest", &["--seedlink", &proxy])],
     );
+    let start = start_in(2.0);
     let mut source = spawn(
         &dir,
         "source",
-        &source_args(&listen, &["--journal", &journal_arg]),
+        &source_args(&listen, &["--journal", &journal_arg, "--start", &start]),
     );
     // Once the ingest is streaming again after the cut, the server is
     // killed (a crash, no clean shutdown) and restarted on the same port and
@@ -419,12 +432,7 @@ fn a_standby_station_takes_over_when_the_one_in_use_fails() {
     let brg1 = std::fs::read_to_string(root().join(STATION)).unwrap();
     std::fs::write(&brg2, brg1.replace("BRG1", "BRG2")).unwrap();
     let brg2 = brg2.to_str().unwrap().to_string();
-    let start = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .unwrap()
-        .as_secs_f64()
-        + 4.0;
-    let start = format!("{start:.3}");
+    let start = start_in(4.0);
     let (p1, p2) = (free_port(), free_port());
     let (l1, l2) = (format!("127.0.0.1:{p1}"), format!("127.0.0.1:{p2}"));
     let parts = chain(

@@ -21,6 +21,8 @@
 //! - [`predictive`]: a bridge's forecast, its background look-ahead and how
 //!   the outlook joins the reactive advisory;
 //! - [`seedlink`]: a station's SeedLink connection on its own thread;
+//! - [`seedlink_front`]: the SeedLink protocol as the field's clients
+//!   speak it, in front of the `seedlink-rs-server` crate's server;
 //! - [`seedlink_source`]: a SeedLink server that streams a record as a
 //!   station would (tests, demos, latency);
 //! - [`seismic`]: miniSEED records and station metadata (StationXML or
@@ -42,6 +44,7 @@ pub mod placement;
 pub mod predictive;
 pub mod replay;
 pub mod seedlink;
+pub mod seedlink_front;
 pub mod seedlink_source;
 pub mod seismic;
 pub mod service_thread;

@@ -2,7 +2,10 @@
 //! each channel in counts by the station file, with the digitiser's
 //! offsets, as 512-byte Steim-2 miniSEED v2 records, paced at real time
 //! (or faster) and stamped from the wall clock, so that a record's latency
-//! is real. The server is the `seedlink-rs-server` crate's.
+//! is real. The server is the `seedlink-rs-server` crate's, behind the
+//! project's front (`seedlink_front`), which speaks the protocol where the
+//! crate does not: CR-ended commands, INFO packets, `DATA` from the next
+//! packet.
 //!
 //! With a journal directory the server's ring buffer lives on disk and the
 //! source's progress beside it: restarted on the same directory it resumes
@@ -238,21 +241,33 @@ pub fn serve(
         .enable_all()
         .build()
         .map_err(io("cannot start the server's runtime".into()))?;
+    // The crate's server listens on a loopback port of its own; clients
+    // reach it through the front (`seedlink_front`) on the configured one.
     let server = runtime
         .block_on(SeedLinkServer::bind_with_config(
-            &cfg.listen,
+            "127.0.0.1:0",
             ServerConfig {
                 persist_dir: cfg.journal.clone(),
                 ..ServerConfig::default()
             },
         ))
+        .map_err(|e| SourceError::Server(format!("cannot start the SeedLink server: {e}")))?;
+    let front = runtime
+        .block_on(tokio::net::TcpListener::bind(&cfg.listen))
         .map_err(|e| SourceError::Server(format!("cannot listen on {}: {e}", cfg.listen)))?;
-    let address = server
+    let address = front
         .local_addr()
         .map_err(|e| SourceError::Server(format!("the server's address: {e}")))?;
     let store = server.store().clone();
+    let connector = server.local_connector();
     let shutdown = server.shutdown_handle();
+    let (stop_front, front_stopped) = tokio::sync::watch::channel(false);
     runtime.spawn(server.run());
+    runtime.spawn(crate::seedlink_front::serve(
+        front,
+        connector,
+        front_stopped,
+    ));
     listening(address, done);
     let result = stream(cfg, (&store, &counts), (start_ns, done, dt), stop);
     if result.is_ok() {
@@ -260,6 +275,7 @@ pub fn serve(
             std::thread::sleep(Duration::from_millis(50));
         }
     }
+    let _ = stop_front.send(true);
     shutdown.shutdown();
     runtime.shutdown_timeout(Duration::from_secs(1));
     result
