@@ -142,7 +142,11 @@ fn now_s() -> f64 {
 /// `xml` as INFO packets: `SLINFO *` before every record but the last,
 /// `SLINFO  ` before the last, each record on channel `channel`.
 fn info_packets(xml: &str, channel: &str) -> Vec<u8> {
-    let chunks: Vec<&[u8]> = xml.as_bytes().chunks(PAYLOAD - TEXT_AT).collect();
+    let mut chunks: Vec<&[u8]> = xml.as_bytes().chunks(PAYLOAD - TEXT_AT).collect();
+    // An empty answer is still one (last) packet.
+    if chunks.is_empty() {
+        chunks.push(&[]);
+    }
     let t = now_s();
     let mut out = Vec::with_capacity(chunks.len() * (HEADER + PAYLOAD));
     for (k, chunk) in chunks.iter().enumerate() {
@@ -245,30 +249,13 @@ impl Replies {
                 continue;
             }
             // An INFO is awaited: before it come the replies to the
-            // commands sent earlier, text lines.
+            // commands sent earlier, text lines (an ERROR among them is an
+            // earlier command's: the crate answers every level forwarded).
             if self.buf.len() < 2 {
                 return out;
             }
             if self.buf.starts_with(b"SL") {
                 self.reading = Some(CrateInfo::default());
-                continue;
-            }
-            if self.buf.starts_with(b"ERROR") {
-                // The crate refused the INFO (it never does for the levels
-                // forwarded): an error INFO packet in its place.
-                let Some(end) = self.buf.windows(2).position(|w| w == b"\r\n") else {
-                    return out;
-                };
-                self.buf.drain(..end + 2);
-                let level = pending
-                    .lock()
-                    .ok()
-                    .and_then(|mut p| p.pop_front())
-                    .map_or_else(String::new, |r| match r {
-                        InfoReply::Error(l) => l,
-                        _ => "?".into(),
-                    });
-                out.extend(info_packets(&error_xml(&level), "ERR"));
                 continue;
             }
             let Some(end) = self.buf.windows(2).position(|w| w == b"\r\n") else {
@@ -433,6 +420,25 @@ mod tests {
         assert_eq!(u16::from_be_bytes([b[2], b[3]]), 61);
         assert_eq!((b[4], b[5], b[6]), (12, 34, 56));
         assert_eq!(u16::from_be_bytes([b[8], b[9]]), 7890);
+    }
+
+    /// Regression: an earlier command's ERROR, arriving while an INFO was
+    /// awaited, was taken for the INFO's and answered as an error INFO
+    /// packet, and the INFO's own frames then passed raw. It passes as the
+    /// text line it is, and the INFO that follows is repacked, into one
+    /// packet even when its text is empty (none was sent before).
+    #[test]
+    fn an_earlier_commands_error_is_not_the_infos() {
+        let pending = Mutex::new(VecDeque::from([InfoReply::Repack]));
+        let mut replies = Replies::default();
+        let mut crate_bytes = b"ERROR\r\n".to_vec();
+        crate_bytes.extend_from_slice(b"SL000000");
+        crate_bytes.extend_from_slice(&[0u8; PAYLOAD]);
+        crate_bytes.extend_from_slice(b"END\r\n");
+        let out = replies.push(&crate_bytes, &pending);
+        assert_eq!(&out[..7], b"ERROR\r\n");
+        assert_eq!(&out[7..15], b"SLINFO  ");
+        assert_eq!(out.len(), 7 + HEADER + PAYLOAD);
     }
 
     /// The crate's INFO reply (SL000000 frames, then END) becomes INFO
