@@ -221,10 +221,7 @@ fn the_rail_level_shapes_are_the_full_models_rail_line() {
     let track = spec.track.unwrap();
     let modes = bridge.modes(n).unwrap();
     let line = RailLine::new(
-        RailBending {
-            lateral: track.bending_lengths.0,
-            vertical: track.bending_lengths.1,
-        },
+        RailBending::from(track),
         (0.0, bridge.spec.length()),
         bridge.assembled.dofs.count,
         |s| FeDeck::point(&bridge, s),
@@ -290,10 +287,7 @@ fn rail_level_shapes_that_are_not_the_packages_are_refused() {
     let track = ContactSpec::bundled().track.unwrap();
     let good = rail_level_shapes(
         &ModelPackage::parse(linked()).unwrap(),
-        RailBending {
-            lateral: track.bending_lengths.0,
-            vertical: track.bending_lengths.1,
-        },
+        RailBending::from(track),
     );
     let with_block = |block: &[u8], flags: u32| {
         let mut s = section().to_vec();

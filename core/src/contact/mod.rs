@@ -10,6 +10,18 @@ pub mod table;
 pub use law::{saturated_resultant, ContactLaw, CreepDamping, WheelForce, WheelMotion};
 pub use table::{Candidate, ContactTable, Row, TableError, TableField, TableHeader};
 
+/// Where in a sub-step a wheel's contact changed (detach or recontact):
+/// the fraction at which its interference, linear from `before` to
+/// `after` over the sub-step, crosses zero; the sub-step's end (1) when
+/// either side is off the table's reach (no finite gap).
+pub fn crossing_fraction(before: f64, after: f64) -> f64 {
+    if before.is_finite() && after.is_finite() {
+        before / (before - after)
+    } else {
+        1.0
+    }
+}
+
 /// The rails' motion (u, u̇ of Y, Z, Θ) at τ ∈ [0, 1] of a step of `dt`
 /// from `a` to `b`: the cubic Hermite of the values and rates at the step's
 /// ends, and its derivative — what a wheelset's sub-steps ride on between

@@ -44,11 +44,7 @@ pub fn with_contact_section(
         SectionError::Package(crate::package::WriteError::NotAPackage(e.to_string()))
     })?;
     if let (Some(track), None) = (spec.track, pkg.local()) {
-        let bending = RailBending {
-            lateral: track.bending_lengths.0,
-            vertical: track.bending_lengths.1,
-        };
-        let block = rail_level_shapes(&pkg, bending);
+        let block = rail_level_shapes(&pkg, RailBending::from(track));
         let flags = CONTACT_HAS_TRACK | CONTACT_HAS_RAIL_SHAPES;
         section[4..8].copy_from_slice(&flags.to_le_bytes());
         section.extend_from_slice(&(block.len() as u32).to_le_bytes());

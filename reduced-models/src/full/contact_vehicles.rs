@@ -645,13 +645,7 @@ impl ContactVehicle {
             let (j, side) = (i / 2, Side::of(i));
             let (touching, touched) = (w.interference > 0.0, *was > 0.0);
             if touching != touched {
-                // Linear in the interference; at the sub-step's end when a
-                // side of it is off the table (no finite gap).
-                let f = if was.is_finite() && w.interference.is_finite() {
-                    *was / (*was - w.interference)
-                } else {
-                    1.0
-                };
+                let f = railquake_core::contact::crossing_fraction(*was, w.interference);
                 let kind = if touched {
                     EventKind::Detach
                 } else {

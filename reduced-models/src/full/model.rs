@@ -268,13 +268,9 @@ impl<'a, D: Deck> FullModel<'a, D> {
             cars,
             report: ContactReport::new(&wheels, spec.wheel.flange_angle, spec.friction),
             rail_line: spec.track.map(|t| {
-                let bending = RailBending {
-                    lateral: t.bending_lengths.0,
-                    vertical: t.bending_lengths.1,
-                };
                 let bridge = self.bridge;
                 RailLine::new(
-                    bending,
+                    RailBending::from(t),
                     (0.0, bridge.spec.length()),
                     bridge.assembled.dofs.count,
                     |s| FeDeck::point(bridge, s),

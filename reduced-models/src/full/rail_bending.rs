@@ -70,6 +70,16 @@ pub struct BendingTaps {
     pub vertical: Vec<f64>,
 }
 
+impl From<railquake_core::package::RailSupport> for RailBending {
+    /// The rail support's characteristic lengths (lateral, vertical).
+    fn from(support: railquake_core::package::RailSupport) -> Self {
+        Self {
+            lateral: support.bending_lengths.0,
+            vertical: support.bending_lengths.1,
+        }
+    }
+}
+
 impl RailBending {
     /// Its taps on the [`SPACING`] grid over ±2π/β of the longer length.
     pub fn taps(&self) -> BendingTaps {

@@ -552,16 +552,9 @@ fn observe(
         let (touching, touched) = (is.interference > 0.0, was.interference > 0.0);
         if touched && !touching {
             out.detachments += 1;
-            // Timed where the interference, linear over the sub-step,
-            // crosses zero (at the sub-step's end when it left the table's
-            // reach: no finite gap); the earliest of the car's wheelsets,
-            // which take their sub-steps one after another.
-            let f = if is.interference.is_finite() {
-                was.interference / (was.interference - is.interference)
-            } else {
-                1.0
-            };
-            let at = t + f * h;
+            // The earliest of the car's wheelsets, which take their
+            // sub-steps one after another.
+            let at = t + crate::contact::crossing_fraction(was.interference, is.interference) * h;
             if out.first_detachment.is_none_or(|(first, _, _)| at < first) {
                 out.first_detachment = Some((at, j, side));
             }
