@@ -13,13 +13,15 @@
 //! stop the service: bad input is counted and answered, never unwrapped.
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
+use std::sync::Arc;
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use iceoryx2::prelude::*;
 use railquake_core::advisory::{Advisory, Reasons};
 use railquake_core::engine::{Brakes, Engine, TrainState};
 
 use crate::ingest::health::flag_text;
+use crate::live::telemetry::{Observation, StationView, Telemetry, MAX_STATIONS};
 use crate::lookahead::LookaheadConfig;
 use crate::payload::{
     AdvisoryPacket, ForecastPacket, GroundPacket, StationHealthPacket, TrainStatePacket,
@@ -117,6 +119,8 @@ struct Running<'a> {
     stations: StationSet,
     published: u64,
     predictive: Option<Predictive>,
+    /// The service's telemetry and this bridge's index in it.
+    live: Option<(Arc<Telemetry>, usize)>,
 }
 
 impl Running<'_> {
@@ -159,7 +163,26 @@ impl Running<'_> {
         out.send(packet)?;
         self.published += 1;
         stats.advisories += 1;
+        if let Some((live, k)) = &self.live {
+            live.observe(self.observation(*k, packet));
+        }
         Ok(())
+    }
+
+    /// What the observers are shown of a published advisory.
+    fn observation(&self, bridge: usize, advisory: AdvisoryPacket) -> Observation {
+        let e = &self.bridge.engine;
+        let (s_head, speed, _) = e.train_motion().at(e.time());
+        let mut stations = [StationView::default(); MAX_STATIONS];
+        let n_stations = self.stations.views(&mut stations);
+        Observation {
+            bridge,
+            advisory,
+            ground: e.last_sample().map_or([f64::NAN; 3], |(_, a)| a),
+            train: [s_head, speed],
+            stations,
+            n_stations,
+        }
     }
 
     /// Validates, orders and feeds one ground packet of the station in use
@@ -372,15 +395,18 @@ struct Guards<'w, 'a> {
 
 /// Runs the service until `stop` is set: `deadline` is how long a ground
 /// stream may stay silent before it is stale. `ready` is set once every
-/// stream is open (a publisher started after it loses nothing).
+/// stream is open (a publisher started after it loses nothing). With
+/// `live`, the service keeps its counts there and hands it every advisory
+/// it publishes (`live::telemetry`: never waiting for an observer).
 pub fn serve(
     node: &Node<ipc::Service>,
     names: &Names,
     bridges: Vec<Bridge<'_>>,
     deadline: Duration,
     (ready, stop): (&AtomicBool, &AtomicBool),
+    live: Option<Arc<Telemetry>>,
 ) -> Result<ServiceStats, TransportError> {
-    let (streams, mut running) = open_streams(node, names, bridges)?;
+    let (streams, mut running) = open_streams(node, names, bridges, live.as_ref())?;
     let waitset = WaitSetBuilder::new()
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
@@ -422,6 +448,14 @@ pub fn serve(
                 for (s, r) in streams.iter().zip(running.iter_mut()) {
                     r.predict(scope, &s.out, &mut stats)?;
                 }
+                if let Some(live) = &live {
+                    live.beat(&stats);
+                    for (k, r) in running.iter().enumerate() {
+                        if let Some(p) = &r.predictive {
+                            live.prediction(k, &p.stats);
+                        }
+                    }
+                }
             }
             Ok(())
         };
@@ -446,10 +480,11 @@ fn open_streams<'a>(
     node: &Node<ipc::Service>,
     names: &Names,
     bridges: Vec<Bridge<'a>>,
+    live: Option<&Arc<Telemetry>>,
 ) -> Result<(Vec<Streams>, Vec<Running<'a>>), TransportError> {
     let mut streams = Vec::with_capacity(bridges.len());
     let mut running = Vec::with_capacity(bridges.len());
-    for bridge in bridges {
+    for (k, bridge) in bridges.into_iter().enumerate() {
         let forecast = match &bridge.prediction {
             Some(setup) => Some(Receiver::open(node, &names.forecast(&setup.site))?),
             None => None,
@@ -478,6 +513,7 @@ fn open_streams<'a>(
             stations,
             published: 0,
             predictive,
+            live: live.map(|t| (Arc::clone(t), k)),
         });
     }
     Ok((streams, running))
@@ -562,8 +598,15 @@ impl Running<'_> {
                     }
                     let started = std::time::Instant::now();
                     self.ground_packet(&p, None, &s.out, stats)?;
+                    let compute_ns = started.elapsed().as_nanos() as u64;
                     if stats.compute_ns.len() < MAX_TIMINGS {
-                        stats.compute_ns.push(started.elapsed().as_nanos() as u64);
+                        stats.compute_ns.push(compute_ns);
+                    }
+                    if let Some((live, _)) = &self.live {
+                        live.compute.observe_ns(compute_ns);
+                        if let Some(age) = utc_age_ns(&p) {
+                            live.packet_age.observe_ns(age);
+                        }
                     }
                 }
             }
@@ -615,6 +658,24 @@ impl Running<'_> {
             }
         }
     }
+}
+
+/// Records dated before this are not on the UTC clock (a replay's clock
+/// starts at the record's zero) \[ns since 1970, 2000-01-01\].
+const UTC_CLOCK_FROM_NS: i64 = 946_684_800_000_000_000;
+
+/// How long after its last sample a packet's advisory went out \[ns\], for
+/// a stream on the UTC clock (None otherwise, or for a packet dated ahead).
+fn utc_age_ns(p: &GroundPacket) -> Option<u64> {
+    let last_ns = p.t0_ns + (f64::from(p.n.saturating_sub(1)) / p.sample_rate_hz * 1e9) as i64;
+    if p.t0_ns < UTC_CLOCK_FROM_NS {
+        return None;
+    }
+    let now_ns = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .ok()?
+        .as_nanos() as i64;
+    u64::try_from(now_ns - last_ns).ok()
 }
 
 /// Why the WaitSet woke for a bridge.

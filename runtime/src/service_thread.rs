@@ -5,10 +5,12 @@
 //! until its ports are open, publishes, and stops it for its counts.
 
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::thread::{Scope, ScopedJoinHandle};
 use std::time::{Duration, Instant};
 
 use crate::decision::{serve, Bridge, ServiceStats};
+use crate::live::telemetry::Telemetry;
 use crate::placement::{fifo_priority, pin_current_thread};
 use crate::services::{node, Names, TransportError};
 
@@ -81,6 +83,8 @@ pub struct ServiceSetup<'a> {
     pub deadline: Duration,
     /// Where its thread runs.
     pub placement: Placement,
+    /// Telemetry for the operators' page and the metrics, if served.
+    pub live: Option<Arc<Telemetry>>,
 }
 
 /// Starts `setup` on a thread of `scope`.
@@ -98,6 +102,7 @@ pub fn spawn_service<'scope, 'env>(
             setup.bridges,
             setup.deadline,
             (&flags.ready, &flags.stop),
+            setup.live,
         );
         // An early failure must not leave a caller waiting for `ready`, nor
         // one waiting for the stop (a duration, a signal) after a failure.

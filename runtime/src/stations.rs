@@ -12,6 +12,7 @@
 
 use std::collections::VecDeque;
 
+use crate::live::telemetry::StationView;
 use crate::payload::GroundPacket;
 
 /// Packets kept per standby (with 10-sample packets at 200 Hz, 12.8 s:
@@ -110,6 +111,21 @@ impl StationSet {
         if let Some(f) = self.feeds.get_mut(j) {
             f.stale = true;
         }
+    }
+
+    /// Every station's state, in configuration order, into `out` (as many
+    /// as fit); how many were written.
+    pub fn views(&self, out: &mut [StationView]) -> usize {
+        for ((k, f), o) in self.feeds.iter().enumerate().zip(out.iter_mut()) {
+            *o = StationView {
+                id: f.id,
+                flags: f.flags,
+                stale: f.stale,
+                seen: f.seen,
+                active: k == self.active,
+            };
+        }
+        self.feeds.len().min(out.len())
     }
 
     /// Station `j`'s last health flags.

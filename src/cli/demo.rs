@@ -177,6 +177,7 @@ fn run_case(
         )],
         deadline: Duration::from_millis(500),
         placement: Placement::default(),
+        live: None,
     };
     let (packets, stats, sent) = run_parts(setup, &names, &sc, &forecast)?;
     let csv = out.join(format!("advisories{}.csv", case.suffix));

@@ -321,6 +321,7 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
             fifo_priority: args.fifo,
             strict: true,
         },
+        live: None,
     };
     let (e2e, stats) = std::thread::scope(|s| -> anyhow::Result<_> {
         if args.load {

@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::Context;
@@ -11,6 +12,9 @@ use railquake_core::package::ModelPackage;
 use railquake_rom::vehicle::Train;
 use railquake_runtime::config::{BridgeEntry, ModelSource, ServiceConfig};
 use railquake_runtime::ingest::health::flag_text;
+use railquake_runtime::live::board::BridgeInfo;
+use railquake_runtime::live::http::{HttpConfig, LiveServer};
+use railquake_runtime::live::telemetry::Telemetry;
 use railquake_runtime::monitor::{timeline_line, to_csv, watch};
 use railquake_runtime::payload::GroundPacket;
 use railquake_runtime::replay::{replay, Fault, ReplayOptions};
@@ -85,6 +89,19 @@ pub struct ServeArgs {
     /// Stop after this many seconds (default: until Ctrl-C or SIGTERM).
     #[arg(long)]
     pub duration: Option<f64>,
+    /// Serve the operators' page, /metrics and /healthz at this address
+    /// (e.g. 127.0.0.1:8080; port 0: any free port, printed).
+    #[arg(long, value_name = "ADDR:PORT")]
+    pub http: Option<std::net::SocketAddr>,
+    /// Token every HTTP request must carry (`?token=` or `Authorization:
+    /// Bearer`); needed for an address other than the loopback.
+    #[arg(
+        long,
+        env = "RAILQUAKE_HTTP_TOKEN",
+        hide_env_values = true,
+        requires = "http"
+    )]
+    pub http_token: Option<String>,
     #[command(flatten)]
     pub run: RunArgs,
 }
@@ -145,6 +162,42 @@ pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
         );
         bridges.push(bridge);
     }
+    // The page's server first: an address in use is named before anything
+    // runs.
+    let (live, _server) = match args.http {
+        Some(addr) => {
+            let infos = bridges
+                .iter()
+                .zip(&trains)
+                .map(|(b, t)| {
+                    let e = &b.engine;
+                    BridgeInfo::new(
+                        &b.name,
+                        e.package().track_length(),
+                        t.length(),
+                        e.config().limits.all_values(),
+                    )
+                })
+                .collect();
+            let (telemetry, feed) = Telemetry::new(bridges.len());
+            let cfg = HttpConfig {
+                addr,
+                token: args.http_token.clone(),
+            };
+            let server = LiveServer::start(cfg, Arc::clone(&telemetry), feed, infos)?;
+            eprintln!(
+                "operators' page on http://{}/ (metrics /metrics, health /healthz{})",
+                server.addr(),
+                if args.http_token.is_some() {
+                    "; token required"
+                } else {
+                    ""
+                }
+            );
+            (Some(telemetry), Some(server))
+        }
+        None => (None, None),
+    };
     let flags = ServiceFlags::default();
     let setup = ServiceSetup {
         node: "railquake-serve".into(),
@@ -156,6 +209,7 @@ pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
             fifo_priority: cfg.fifo_priority,
             strict: false,
         },
+        live,
     };
     let stats = std::thread::scope(|s| -> anyhow::Result<_> {
         let service = spawn_service(s, &flags, setup).wait_ready(Duration::from_secs(10))?;
