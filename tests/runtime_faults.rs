@@ -293,6 +293,7 @@ fn a_restarted_service_takes_the_stream_over() {
                 }],
                 deadline: Duration::from_secs(1),
                 placement: Placement::default(),
+                live: None,
             };
             let (ground, packets) = (&ground, &packets);
             let stats = std::thread::scope(|inner| {

@@ -234,3 +234,52 @@ fn the_event_stream_gives_a_snapshot_then_updates() {
         .collect();
     assert_eq!(changes, ["Clear", "Caution"]);
 }
+
+/// The Grafana dashboard in the repository plots only what the service
+/// exposes: every `railquake_…` name in its queries is a family of
+/// `/metrics` (a histogram's `_bucket` its family's), and every family is
+/// plotted somewhere.
+#[test]
+fn the_grafana_dashboard_names_only_exposed_metrics() {
+    let (srv, t) = server(None);
+    t.beat(&ServiceStats::default());
+    t.observe(observation(0.0, 0, false));
+    std::thread::sleep(Duration::from_millis(300));
+    let (_, m) = get(srv.addr(), "/metrics");
+    let families: std::collections::BTreeSet<&str> = m
+        .lines()
+        .filter_map(|l| l.strip_prefix("# TYPE "))
+        .filter_map(|l| l.split(' ').next())
+        .collect();
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../config/grafana/railquake.json"
+    );
+    let dashboard: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let mut plotted = std::collections::BTreeSet::new();
+    for panel in dashboard["panels"].as_array().unwrap() {
+        for target in panel["targets"].as_array().unwrap() {
+            let expr = target["expr"].as_str().unwrap();
+            let mut rest = expr;
+            while let Some(at) = rest.find("railquake_") {
+                let name: String = rest[at..]
+                    .chars()
+                    .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+                    .collect();
+                rest = &rest[at + name.len()..];
+                let family = name.strip_suffix("_bucket").unwrap_or(&name).to_string();
+                assert!(
+                    families.contains(family.as_str()),
+                    "{expr}: {family} is not exposed"
+                );
+                plotted.insert(family);
+            }
+        }
+    }
+    let unplotted: Vec<_> = families.iter().filter(|f| !plotted.contains(**f)).collect();
+    assert!(
+        unplotted.is_empty(),
+        "exposed, never plotted: {unplotted:?}"
+    );
+}

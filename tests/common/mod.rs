@@ -1,6 +1,10 @@
 //! Shared helpers of the integration tests: reference models and packages.
 #![allow(dead_code)]
 
+pub mod http;
+pub mod live;
+pub mod webdriver;
+
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
@@ -111,6 +115,7 @@ pub fn ss32_service<'a>(
         }],
         deadline,
         placement: Placement::default(),
+        live: None,
     }
 }
 

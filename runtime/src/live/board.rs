@@ -472,6 +472,23 @@ mod tests {
         assert!(b.update()[0].changes.is_empty());
     }
 
+    /// Several bridges on one board: an advisory of the second shows on
+    /// the second only.
+    #[test]
+    fn each_bridge_keeps_its_own_state() {
+        let info = |n: &str| BridgeInfo::new(n, 100.0, 200.0, [1.0; LIMIT_COUNT]);
+        let mut b = Board::new(vec![info("a"), info("b")]);
+        let mut o = observation(0.0, 0.3, 2, 0.0);
+        o.bridge = 1;
+        b.apply(&o);
+        o.bridge = 7;
+        b.apply(&o);
+        let u = b.update();
+        assert!(u[0].state.is_none());
+        assert_eq!(u[1].state.map(|s| s.level), Some("ServiceBrake"));
+        assert_eq!(u.len(), 2);
+    }
+
     /// A stale station and one never heard from are named as such.
     #[test]
     fn a_station_fault_is_named() {

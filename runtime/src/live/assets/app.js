@@ -104,11 +104,14 @@ function drawChart(b, ch) {
   x.clearRect(0, 0, w, h);
   const pts = b.points;
   c.dataset.points = String(pts.length);
-  const t1 = pts.length ? pts[pts.length - 1].t : 0, t0 = t1 - WINDOW_S;
+  // The last minute, or from the first bin while there is less.
+  const t1 = pts.length ? pts[pts.length - 1].t : 0;
+  const t0 = pts.length ? Math.max(pts[0].t, t1 - WINDOW_S) : -WINDOW_S;
+  const span = Math.max(t1 - t0, 1);
   let lo = 0, hi = ch.limit ? ch.limit * 1.1 : 0.1;
   for (const p of pts) for (const f of ch.series) { const v = f(p); if (v !== null) { hi = Math.max(hi, v); lo = Math.min(lo, v); } }
   const L = 44, R = 6, T = 16, B = 16;
-  const X = t => L + (t - t0) / WINDOW_S * (w - L - R);
+  const X = t => L + (t - t0) / span * (w - L - R);
   const Y = v => h - B - (v - lo) / (hi - lo || 1) * (h - T - B);
   x.font = "11px system-ui"; x.fillStyle = "#1b1f24";
   x.fillText(ch.title, L, 11);

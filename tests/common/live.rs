@@ -1,0 +1,123 @@
+//! A decision service with its operators' server, as a user starts it
+//! (`railquake serve --http 127.0.0.1:0`), for the tests of the page and
+//! the metrics: manchester-8 on ss32 (12 modes), station 1, deadline
+//! 500 ms, and a record to replay into it.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A running `serve --http`.
+pub struct LiveService {
+    pub child: Child,
+    /// `127.0.0.1:PORT` of its page.
+    pub addr: String,
+    /// Its run id (`--run`).
+    pub run: String,
+    pub dir: PathBuf,
+}
+
+impl Drop for LiveService {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Starts the service for `seconds` under run `name`, and waits for its
+/// page's address.
+pub fn serve(dir: &Path, name: &str, seconds: u32) -> LiveService {
+    std::fs::create_dir_all(dir).unwrap();
+    let config = dir.join("service.toml");
+    std::fs::write(
+        &config,
+        format!(
+            "deadline_ms = 500\n[[bridges]]\nname = \"ss32\"\nbridge = \"{}\"\ntrain = \"{}\"\nmodes = 12\nstation = 1\ntrack = \"up\"\ns_head = 30.0\nspeed_kmh = 0.0\n",
+            root().join("reduced-models/models/bridges/ss32.toml").display(),
+            root().join("reduced-models/models/trains/manchester-8.toml").display()
+        ),
+    )
+    .unwrap();
+    let run = format!("{name}-{}", std::process::id());
+    let err = dir.join("serve.err");
+    let child = Command::new(env!("CARGO_BIN_EXE_railquake"))
+        .args(["serve", "--config", config.to_str().unwrap(), "--run", &run])
+        .args(["--duration", &seconds.to_string(), "--http", "127.0.0.1:0"])
+        .current_dir(root())
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&err).unwrap())
+        .spawn()
+        .unwrap();
+    let mut service = LiveService {
+        child,
+        addr: String::new(),
+        run,
+        dir: dir.to_path_buf(),
+    };
+    let started = Instant::now();
+    loop {
+        let text = std::fs::read_to_string(&err).unwrap_or_default();
+        if text.contains("serving 1 bridge(s)") {
+            let at = text
+                .find("operators' page on http://")
+                .expect("no page address");
+            let rest = &text[at + "operators' page on http://".len()..];
+            service.addr = rest[..rest.find('/').unwrap()].to_string();
+            return service;
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(120),
+            "serve: {text}"
+        );
+        assert!(
+            service.child.try_wait().unwrap().is_none(),
+            "serve ended: {text}"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// A record: `quiet_s` of still ground, then 2 s of a 1 Hz lateral
+/// rocking at 1.2 g (past every limit: EmergencyBrake).
+pub fn quiet_then_rocking(dir: &Path, quiet_s: f64) -> PathBuf {
+    let record = dir.join("quiet-then-rocking.csv");
+    let mut text = String::from("# units: g\n# columns: time_s,h1_g,h2_g\n");
+    let n = ((quiet_s + 2.0) / 0.005).round() as usize;
+    for k in 0..=n {
+        let t = k as f64 * 0.005;
+        let a = if t < quiet_s {
+            0.0
+        } else {
+            1.2 * (2.0 * std::f64::consts::PI * (t - quiet_s)).sin()
+        };
+        let _ = writeln!(text, "{t:.4},{a:.6e},0.0");
+    }
+    std::fs::write(&record, text).unwrap();
+    record
+}
+
+impl LiveService {
+    /// `railquake replay RECORD --run RUN ARGS…`, started.
+    pub fn replay(&self, record: &Path, args: &[&str]) -> Child {
+        Command::new(env!("CARGO_BIN_EXE_railquake"))
+            .arg("replay")
+            .arg(record)
+            .args(["--run", &self.run])
+            .args(args)
+            .current_dir(root())
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(self.dir.join("replay.err")).unwrap())
+            .spawn()
+            .unwrap()
+    }
+
+    /// What the service printed so far.
+    pub fn stderr(&self) -> String {
+        std::fs::read_to_string(self.dir.join("serve.err")).unwrap_or_default()
+    }
+}
