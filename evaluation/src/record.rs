@@ -10,6 +10,7 @@ use railquake_core::records::{Format, RecordReader, Sample, Units};
 use railquake_core::G;
 use railquake_runtime::seismic::miniseed;
 use railquake_runtime::seismic::station::Station;
+use railquake_runtime::seismic::station_xml::Choice;
 
 /// The records named on a command line: files as given, directories expanded
 /// to their .csv / .at2 / .v2 files, sorted; a directory's `INDEX.csv` (the
@@ -132,11 +133,40 @@ fn is_miniseed(bytes: &[u8]) -> bool {
     }
 }
 
-/// A station file, read and validated.
+/// A station file, read and validated (of a StationXML document, the
+/// accelerometer in force now).
 pub fn read_station(path: &Path) -> anyhow::Result<Station> {
+    read_station_choosing(path, &Choice::now())
+}
+
+/// A station file, read and validated; of a StationXML document, the
+/// accelerometer `choice` picks (by streams and time).
+pub fn read_station_choosing(path: &Path, choice: &Choice) -> anyhow::Result<Station> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read station {}", path.display()))?;
-    Ok(Station::from_text(&text, &path.display().to_string())?)
+    Ok(Station::from_text_choosing(
+        &text,
+        &path.display().to_string(),
+        choice,
+    )?)
+}
+
+/// The station of a record: for miniSEED, the accelerometer of the
+/// record's own streams at its start; for other formats, as
+/// [`read_station`].
+pub fn read_record_station(record: &Path, station: &Path) -> anyhow::Result<Station> {
+    let bytes = std::fs::read(record)
+        .with_context(|| format!("cannot read record {}", record.display()))?;
+    station_of(&bytes, record, station)
+}
+
+fn station_of(bytes: &[u8], record: &Path, station: &Path) -> anyhow::Result<Station> {
+    if !is_miniseed(bytes) {
+        return read_station(station);
+    }
+    let choice =
+        miniseed::data_choice(bytes).map_err(|e| anyhow::anyhow!("{}: {e}", record.display()))?;
+    read_station_choosing(station, &choice)
 }
 
 /// Reads a record (format detected from its first bytes; CSV without units
@@ -159,7 +189,7 @@ pub fn read_samples_with(
                 path.display()
             )
         };
-        let station = read_station(station)?;
+        let station = station_of(&bytes, path, station)?;
         let (_, dt, a) = miniseed::ground(&bytes, &station)
             .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         let samples = a

@@ -18,7 +18,8 @@ use railquake_runtime::seedlink::{self, LinkConfig};
 use railquake_runtime::services::{node, quiet_logs, Sender};
 
 use super::parts::{bridge_station, stop_after, stop_on_signals, RunArgs};
-use railquake_eval::record::read_station;
+use railquake_eval::record::read_station_choosing;
+use railquake_runtime::seismic::station_xml::Choice;
 
 /// Options of `ingest`.
 #[derive(Debug, clap::Args)]
@@ -27,7 +28,9 @@ pub struct IngestArgs {
     #[arg(long)]
     pub seedlink: String,
     /// Streams to take, NET.STA.LOC.CHA (default: the station file's
-    /// three channels); each must be one of the station file's.
+    /// three channels; of a StationXML document with several
+    /// accelerometers, these choose one); each must be one of the station
+    /// file's.
     #[arg(long, value_delimiter = ',')]
     pub select: Vec<String>,
     /// Station file (TOML or StationXML): sensitivities, orientations.
@@ -81,7 +84,13 @@ pub struct IngestArgs {
 pub fn run(args: &IngestArgs) -> anyhow::Result<()> {
     quiet_logs();
     stop_on_signals();
-    let station = read_station(&args.station)?;
+    // Of a StationXML document, the accelerometer of the selected streams
+    // (or the only one) in force now.
+    let choice = Choice {
+        streams: args.select.clone(),
+        ..Choice::now()
+    };
+    let station = read_station_choosing(&args.station, &choice)?;
     let (ids, azimuth) = bridge_station(&args.config, &args.bridge)?;
     let id = args.station_id.unwrap_or(ids[0]);
     anyhow::ensure!(

@@ -20,7 +20,7 @@ use super::contact_summary::{self, contact_spec, ContactMode};
 use super::progress::progress_bar;
 use super::track::TrackArgs;
 use railquake_eval::record::{
-    ground_motion, parse_components, read_samples_with, read_station, GroundMotion, Offset,
+    ground_motion, parse_components, read_record_station, read_samples_with, GroundMotion, Offset,
 };
 use railquake_eval::scenario::{self, Outcome, Scenario};
 
@@ -169,7 +169,11 @@ fn record_ground(args: &SimulateArgs) -> anyhow::Result<GroundMotion> {
             let samples =
                 read_samples_with(path, args.offset, Offset::Online, args.station.as_deref())?;
             // A station's record: (h1, h2, up), its azimuths the station's.
-            let station = args.station.as_deref().map(read_station).transpose()?;
+            let station = args
+                .station
+                .as_deref()
+                .map(|s| read_record_station(path, s))
+                .transpose()?;
             let azimuths: Vec<f64> = match (&station, args.azimuths.is_empty()) {
                 (Some(s), true) => s.horizontals.iter().map(|c| c.azimuth_deg).collect(),
                 _ => args.azimuths.clone(),

@@ -15,6 +15,7 @@ use miniseed_rs::{
 };
 
 use super::station::{Channel, Station};
+use super::station_xml::Choice;
 
 /// Why a miniSEED file could not be read into ground motion.
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -399,6 +400,26 @@ pub fn trace(
         });
     }
     Ok(out)
+}
+
+/// What a station's channels are chosen by for the records of `bytes`
+/// (`station_xml`): their streams, NET.STA.LOC.CHA, and the first record's
+/// start.
+pub fn data_choice(bytes: &[u8]) -> Result<Choice, MseedError> {
+    let all = records(bytes)?;
+    let mut streams: Vec<String> = Vec::new();
+    let mut first = f64::INFINITY;
+    for r in &all {
+        let id = format!("{}.{}.{}.{}", r.network, r.station, r.location, r.channel);
+        if !streams.contains(&id) {
+            streams.push(id);
+        }
+        first = first.min(epoch_seconds(&r.start_time));
+    }
+    Ok(Choice {
+        streams,
+        at_s: first.is_finite().then_some(first),
+    })
 }
 
 /// Ground acceleration from a station's three channels in `bytes`: the

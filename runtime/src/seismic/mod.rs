@@ -2,6 +2,9 @@
 //! (docs/ground-motion-input.md):
 //! - [`station`]: a station's metadata (TOML or FDSN StationXML): each
 //!   channel's sensitivity, units, orientation and location;
+//! - [`station_xml`]: StationXML as networks publish it (several
+//!   locations, epochs and instruments), the accelerometer chosen by the
+//!   data's streams and time;
 //! - [`miniseed`]: miniSEED records decoded and merged by a station's
 //!   metadata into three-component ground acceleration.
 //!
@@ -10,3 +13,4 @@
 
 pub mod miniseed;
 pub mod station;
+pub mod station_xml;

@@ -8,6 +8,8 @@
 
 use serde::Deserialize;
 
+use super::station_xml::{self, Choice};
+
 /// Why a station file was refused.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum StationError {
@@ -80,6 +82,27 @@ pub enum StationError {
         /// Its dip.
         dip: f64,
     },
+    /// A StationXML document in which the choice leaves several
+    /// accelerometers.
+    #[error("{file}: several accelerometers{when}: {candidates}; choose one with --select NET.STA.LOC.CHA,... (its three channels)")]
+    Ambiguous {
+        /// The file.
+        file: String,
+        /// The time chosen at, as words (empty: any).
+        when: String,
+        /// The candidates, NET.STA.LOC.XX?.
+        candidates: String,
+    },
+    /// A StationXML document in which the choice leaves no accelerometer.
+    #[error("{file}: no accelerometer (two horizontals and a vertical of one location and instrument, in acceleration units){when}; the document has {found}")]
+    NoAccelerometer {
+        /// The file.
+        file: String,
+        /// The time chosen at, as words (empty: any).
+        when: String,
+        /// Its channel epochs, NET.STA.LOC.CHA (units).
+        found: String,
+    },
     /// Not two horizontals and one vertical.
     #[error("{file}: station {station} needs two horizontal channels and one vertical; it has {horizontal} horizontal and {vertical} vertical")]
     Channels {
@@ -94,27 +117,29 @@ pub enum StationError {
     },
 }
 
+/// A channel as a station file gives it, before validation.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct ChannelToml {
-    code: String,
+pub(crate) struct ChannelToml {
+    pub(crate) code: String,
     #[serde(default)]
-    location: String,
-    sensitivity: f64,
-    units: String,
-    azimuth_deg: f64,
-    dip_deg: f64,
+    pub(crate) location: String,
+    pub(crate) sensitivity: f64,
+    pub(crate) units: String,
+    pub(crate) azimuth_deg: f64,
+    pub(crate) dip_deg: f64,
     /// The digitiser's full scale \[counts\] (optional).
     #[serde(default)]
-    full_scale_counts: Option<f64>,
+    pub(crate) full_scale_counts: Option<f64>,
 }
 
+/// A station as a station file gives it, before validation.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct StationToml {
-    network: String,
-    station: String,
-    channels: Vec<ChannelToml>,
+pub(crate) struct StationToml {
+    pub(crate) network: String,
+    pub(crate) station: String,
+    pub(crate) channels: Vec<ChannelToml>,
 }
 
 /// One channel, validated.
@@ -206,10 +231,23 @@ impl Station {
     }
 
     /// Reads and validates a station file's text, TOML or StationXML (by
-    /// its first element); `file` names it in errors.
+    /// its first element; of a StationXML document the accelerometer in
+    /// force now, see [`Station::from_text_choosing`]); `file` names it in
+    /// errors.
     pub fn from_text(text: &str, file: &str) -> Result<Self, StationError> {
+        Self::from_text_choosing(text, file, &Choice::now())
+    }
+
+    /// As [`Station::from_text`], a StationXML document's channels chosen
+    /// by `choice` (`station_xml`: the data's streams and time). A TOML
+    /// station file is one station: `choice` does not apply.
+    pub fn from_text_choosing(
+        text: &str,
+        file: &str,
+        choice: &Choice,
+    ) -> Result<Self, StationError> {
         if text.trim_start().starts_with('<') {
-            Self::from_station_xml(text, file)
+            Self::validated(station_xml::choose(text, file, choice)?, file)
         } else {
             Self::from_toml(text, file)
         }
@@ -222,69 +260,6 @@ impl Station {
             message: e.to_string(),
         })?;
         Self::validated(raw, file)
-    }
-
-    /// The first station of a FDSN StationXML document: per channel its
-    /// `code` and `locationCode`, `Azimuth`, `Dip`, and the response's
-    /// `InstrumentSensitivity` (`Value`, `InputUnits/Name`).
-    pub fn from_station_xml(text: &str, file: &str) -> Result<Self, StationError> {
-        let fail = |message: String| StationError::Xml {
-            file: file.to_string(),
-            message,
-        };
-        let doc = roxmltree::Document::parse(text).map_err(|e| fail(e.to_string()))?;
-        fn named<'a, 'i>(n: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
-            n.children()
-                .find(|c| c.is_element() && c.tag_name().name() == tag)
-        }
-        let network = doc
-            .descendants()
-            .find(|n| n.tag_name().name() == "Network")
-            .ok_or_else(|| fail("no <Network>".into()))?;
-        let station = named(network, "Station").ok_or_else(|| fail("no <Station>".into()))?;
-        let mut channels = Vec::new();
-        for ch in station
-            .children()
-            .filter(|c| c.is_element() && c.tag_name().name() == "Channel")
-        {
-            let code = ch.attribute("code").unwrap_or("").to_string();
-            let number = |tag: &str| -> Result<f64, StationError> {
-                named(ch, tag)
-                    .and_then(|n| n.text())
-                    .and_then(|t| t.trim().parse().ok())
-                    .ok_or_else(|| fail(format!("channel {code} has no numeric <{tag}>")))
-            };
-            let sensitivity = named(ch, "Response").and_then(|r| named(r, "InstrumentSensitivity"));
-            let value = sensitivity
-                .and_then(|s| named(s, "Value"))
-                .and_then(|n| n.text())
-                .and_then(|t| t.trim().parse().ok())
-                .unwrap_or(f64::NAN);
-            let units = sensitivity
-                .and_then(|s| named(s, "InputUnits"))
-                .and_then(|u| named(u, "Name"))
-                .and_then(|n| n.text())
-                .unwrap_or("")
-                .trim()
-                .to_string();
-            channels.push(ChannelToml {
-                location: ch.attribute("locationCode").unwrap_or("").to_string(),
-                sensitivity: value,
-                units,
-                azimuth_deg: number("Azimuth")?,
-                dip_deg: number("Dip")?,
-                full_scale_counts: None,
-                code,
-            });
-        }
-        Self::validated(
-            StationToml {
-                network: network.attribute("code").unwrap_or("").to_string(),
-                station: station.attribute("code").unwrap_or("").to_string(),
-                channels,
-            },
-            file,
-        )
     }
 
     /// The station of `raw`'s channels, each checked.
