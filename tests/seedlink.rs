@@ -171,6 +171,11 @@ fn chain(dir: &Path, run: &str, extra: &str, ingests: &[(&str, &[&str])]) -> Vec
             run,
             "--duration",
             "14",
+            // The source at 8× real time dates its records ahead of the
+            // wall clock by 7/8 of the time streamed: the refusal of
+            // future-dated records is not what these tests are about.
+            "--max-ahead",
+            "3600",
         ];
         if !own.contains(&"--station") {
             args.extend_from_slice(&["--station", STATION]);
@@ -485,4 +490,100 @@ fn a_standby_station_takes_over_when_the_one_in_use_fails() {
     assert!(serve.contains("station 2 takes over"), "{serve}");
     assert!(text(&dir, "ingest1.err").contains("station 1 DISCONNECTED"));
     advises_like_simulate(&dir);
+}
+
+/// Time against the wall clock, over the real server. At 8× real time the
+/// source dates its records ahead of the wall clock (7/8 of the time
+/// streamed): an ingest with the default 1 s bound takes the first (0.56 s
+/// ahead) and refuses the later ones by name (`FUTURE_RECORD`, counted
+/// refused). At real time with 512-sample chunks (2.56 s at 200 Hz), longer
+/// than the service's 1 s deadline, the ingest says so at its first
+/// record, naming both.
+#[test]
+fn future_dated_records_and_records_longer_than_the_deadline_are_named() {
+    let dir = tempdir("seedlink-time");
+    let config = service(&dir, "");
+    let config = config.to_str().unwrap();
+    for (case, speedup, record_samples) in [("future", SPEEDUP, "128"), ("long", "1", "512")] {
+        let listen = format!("127.0.0.1:{}", free_port());
+        let source = spawn(
+            &dir,
+            &format!("{case}-source"),
+            &[
+                "seedlink-source",
+                "--listen",
+                &listen,
+                "--record",
+                RECORD,
+                "--station",
+                STATION,
+                "--speedup",
+                speedup,
+                "--record-samples",
+                record_samples,
+                "--start",
+                &start_in(1.0),
+                "--duration",
+                "8",
+            ],
+        );
+        wait_for_count(&dir, &format!("{case}-source.out"), "listening on", 1);
+        let run = format!("seedlink-time-{case}-{}", std::process::id());
+        let ingest = spawn(
+            &dir,
+            &format!("{case}-ingest"),
+            &[
+                "ingest",
+                "--seedlink",
+                &listen,
+                "--config",
+                config,
+                "--bridge",
+                "ss32",
+                "--station",
+                STATION,
+                "--run",
+                &run,
+                "--duration",
+                "6",
+            ],
+        );
+        wait_all(
+            vec![("source".into(), source), ("ingest".into(), ingest)],
+            &dir,
+        );
+        let said = text(&dir, &format!("{case}-ingest.err"));
+        if case == "future" {
+            assert!(said.contains("FUTURE_RECORD"), "{said}");
+            assert!(
+                said.contains("dated") && said.contains("ahead of the wall clock (bound 1 s)"),
+                "{said}"
+            );
+            // The last status line counts the refusals.
+            let status = said
+                .lines()
+                .rev()
+                .find(|l| l.contains(" records, "))
+                .unwrap_or("");
+            assert!(
+                !status.contains("refused 0;") && status.contains("refused "),
+                "{said}"
+            );
+        } else {
+            assert!(!said.contains("FUTURE_RECORD"), "{said}");
+            // A 512-sample chunk goes as two full 512-byte records of 256
+            // samples (1.28 s each), sent together when the chunk is due:
+            // 2.56 s from one arrival to the next.
+            let warning = said
+                .lines()
+                .find(|l| l.contains("between records"))
+                .unwrap_or("");
+            assert!(
+                warning.contains("1.280 s to fill")
+                    && warning.contains(" 2.56")
+                    && warning.contains("deadline of 1.000 s (deadline_ms)"),
+                "{said}"
+            );
+        }
+    }
 }

@@ -12,7 +12,7 @@ use std::time::Duration;
 use anyhow::Context;
 use indicatif::ProgressBar;
 use railquake_runtime::ingest::pump::{
-    pump, seconds, selectors, station_ingest, status_line, Outputs, PumpEvent,
+    pump, seconds, selectors, station_ingest, status_line, Outputs, PumpEvent, StreamBounds,
 };
 use railquake_runtime::seedlink::{self, LinkConfig};
 use railquake_runtime::services::{node, quiet_logs, Sender};
@@ -66,6 +66,12 @@ pub struct IngestArgs {
     /// CHANNEL_MISSING \[s\] (longer than a record lasts).
     #[arg(long, default_value_t = 10.0)]
     pub max_skew: f64,
+    /// A record whose last sample is dated more than this ahead of the wall
+    /// clock is refused (FUTURE_RECORD) \[s\]. A source faster than real
+    /// time (`seedlink-source --speedup X`) dates its records ahead by
+    /// (1 − 1/X) of the time streamed: give it more than that.
+    #[arg(long, default_value_t = 1.0)]
+    pub max_ahead: f64,
     /// A connection silent this long is dropped and made again \[s\].
     #[arg(long, default_value_t = 30.0)]
     pub network_timeout: f64,
@@ -91,7 +97,7 @@ pub fn run(args: &IngestArgs) -> anyhow::Result<()> {
         ..Choice::now()
     };
     let station = read_station_choosing(&args.station, &choice)?;
-    let (ids, azimuth) = bridge_station(&args.config, &args.bridge)?;
+    let (ids, azimuth, deadline_s) = bridge_station(&args.config, &args.bridge)?;
     let id = args.station_id.unwrap_or(ids[0]);
     anyhow::ensure!(
         ids.contains(&id),
@@ -115,7 +121,13 @@ pub fn run(args: &IngestArgs) -> anyhow::Result<()> {
         &station,
         id,
         track,
-        (args.samples_per_packet, args.late_after, args.max_skew),
+        StreamBounds {
+            samples_per_packet: args.samples_per_packet,
+            late_after_s: args.late_after,
+            max_skew_s: args.max_skew,
+            max_ahead_s: args.max_ahead,
+            deadline_s: Some(deadline_s),
+        },
         args.origin,
     )
     .with_context(|| format!("with {}", args.station.display()))?;

@@ -34,7 +34,7 @@ use railquake_runtime::seismic::station::Station;
 use super::bundled;
 use super::contact_summary::{with_contact_section, ContactMode};
 use railquake_eval::record::{read_station, GroundMotion};
-use railquake_runtime::ingest::pump::{pump, station_ingest, Outputs};
+use railquake_runtime::ingest::pump::{pump, station_ingest, Outputs, StreamBounds};
 use railquake_runtime::seedlink::{self, LinkConfig};
 use railquake_runtime::seismic::miniseed::encode_steim2;
 
@@ -249,7 +249,19 @@ fn run_ingest(
     stop: &AtomicBool,
 ) -> anyhow::Result<()> {
     let station = feed.station.clone();
-    let mut ingest = station_ingest(&station, 1, 0.0, (samples_per_packet, 2.0, 10.0), None)?;
+    let mut ingest = station_ingest(
+        &station,
+        1,
+        0.0,
+        StreamBounds {
+            samples_per_packet,
+            late_after_s: 2.0,
+            max_skew_s: 10.0,
+            max_ahead_s: 1.0,
+            deadline_s: None,
+        },
+        None,
+    )?;
     let link =
         LinkConfig::for_station(&feed.address, &station, Vec::new(), Duration::from_secs(30));
     let (tx, rx) = std::sync::mpsc::channel();

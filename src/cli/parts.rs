@@ -41,16 +41,20 @@ impl RunArgs {
     }
 }
 
-/// The station ids (the one in use first, then the standbys) and the
-/// track azimuth (if given) of bridge `name` in the service configuration
-/// `path`.
+/// What an ingest needs of its bridge in the service configuration `path`:
+/// the station ids (the one in use first, then the standbys), the track
+/// azimuth (if given) and the service's deadline \[s\].
 pub fn bridge_station(
     path: &std::path::Path,
     name: &str,
-) -> anyhow::Result<(Vec<u32>, Option<f64>)> {
+) -> anyhow::Result<(Vec<u32>, Option<f64>, f64)> {
     let cfg = ServiceConfig::read(path)?;
     let b = cfg.bridge_named(path, name)?;
-    Ok((b.stations(), b.track_azimuth_deg))
+    Ok((
+        b.stations(),
+        b.track_azimuth_deg,
+        cfg.deadline().as_secs_f64(),
+    ))
 }
 
 /// Sets `stop` after `duration` seconds (never without one) or at Ctrl-C /

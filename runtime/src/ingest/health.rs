@@ -24,11 +24,15 @@ pub const BAD_RATE: u32 = 1 << 6;
 /// Samples the stream had already delivered came again (dropped).
 pub const DUPLICATE: u32 = 1 << 7;
 
+/// A record dated ahead of the wall clock beyond the bound was refused (a
+/// datalogger's clock gone wrong).
+pub const FUTURE_RECORD: u32 = 1 << 8;
+
 /// The bits that are events (cleared once reported).
-pub const EVENTS: u32 = GAP | CORRUPT_RECORD | OVER_RANGE | BAD_RATE | DUPLICATE;
+pub const EVENTS: u32 = GAP | CORRUPT_RECORD | OVER_RANGE | BAD_RATE | DUPLICATE | FUTURE_RECORD;
 
 /// The names of the bits, in bit order.
-pub const NAMES: [(u32, &str); 8] = [
+pub const NAMES: [(u32, &str); 9] = [
     (DISCONNECTED, "DISCONNECTED"),
     (GAP, "GAP"),
     (LATE, "LATE"),
@@ -37,6 +41,7 @@ pub const NAMES: [(u32, &str); 8] = [
     (OVER_RANGE, "OVER_RANGE"),
     (BAD_RATE, "BAD_RATE"),
     (DUPLICATE, "DUPLICATE"),
+    (FUTURE_RECORD, "FUTURE_RECORD"),
 ];
 
 /// The flags as names joined by `|`, or `OK` when none is set.

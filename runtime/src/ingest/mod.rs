@@ -35,6 +35,14 @@ pub struct IngestConfig {
     pub late_after_s: f64,
     /// A channel silent this long while the others run on is missing \[s\].
     pub max_skew_s: f64,
+    /// A record whose last sample is dated more than this ahead of its
+    /// arrival on the wall clock is refused (`FUTURE_RECORD`) \[s\]: a
+    /// datalogger's clock gone wrong, or a source faster than real time.
+    pub max_ahead_s: f64,
+    /// The decision service's deadline for this station's stream \[s\], if
+    /// known: the first record's fill and transit time is checked against
+    /// it ([`Ingest::deadline_warning`]).
+    pub deadline_s: Option<f64>,
     /// The offset filter's corner \[Hz\] (see `railquake_core::offset`).
     pub offset_corner_hz: f64,
     /// Time 0 of the ground packets \[s since 1970\]; `None`: the
@@ -73,6 +81,12 @@ impl IngestConfig {
         if !positive(self.max_skew_s) {
             return Err(IngestError::Bound("the channel skew bound"));
         }
+        if !positive(self.max_ahead_s) {
+            return Err(IngestError::Bound("the bound on records dated ahead"));
+        }
+        if self.deadline_s.is_some_and(|d| !positive(d)) {
+            return Err(IngestError::Bound("the service's deadline"));
+        }
         if !positive(self.offset_corner_hz) {
             return Err(IngestError::Corner);
         }
@@ -100,8 +114,23 @@ pub struct IngestCounters {
     pub duplicate_samples: u64,
     /// Records with counts beyond full scale.
     pub over_range_records: u64,
-    /// Records refused for their rate or channel.
+    /// Records refused for their rate or channel, or dated ahead of the
+    /// wall clock.
     pub refused_records: u64,
+}
+
+/// The warning when a station's records, `fill_s` long and arriving
+/// `latency_s` after their last sample, reach the service later than its
+/// `deadline_s` after the previous one: the stream would be stale between
+/// records.
+fn deadline_warning(station: u32, fill_s: f64, latency_s: f64, deadline_s: f64) -> Option<String> {
+    let gap = fill_s + latency_s.max(0.0);
+    (gap > deadline_s).then(|| {
+        format!(
+            "station {station}: its records take {fill_s:.3} s to fill and arrive {:.3} s after their last sample, {gap:.3} s between records, more than the decision service's deadline of {deadline_s:.3} s (deadline_ms): the service will mark every advisory between two records `stale stream`; raise deadline_ms above {gap:.3} s, or have the datalogger send shorter records",
+            latency_s.max(0.0)
+        )
+    })
 }
 
 /// A station stream being ingested.
@@ -120,6 +149,9 @@ pub struct Ingest {
     health_sequence: u64,
     merged: Vec<(i64, [f64; 3])>,
     notes: Vec<Note>,
+    /// The deadline check's warning, until taken; `Some(None)` once the
+    /// check is done.
+    deadline_check: Option<Option<String>>,
 }
 
 impl Ingest {
@@ -143,6 +175,7 @@ impl Ingest {
             health_sequence: 0,
             merged: Vec::new(),
             notes: Vec::new(),
+            deadline_check: None,
         })
     }
 
@@ -153,6 +186,14 @@ impl Ingest {
         }
         self.connected_once |= up;
         self.flags.set_condition(health::DISCONNECTED, !up);
+    }
+
+    /// The first record's check against the service's deadline: a warning
+    /// when the records take longer to fill and arrive than the deadline
+    /// (every advisory between two records would be `stale stream`);
+    /// given once.
+    pub fn deadline_warning(&mut self) -> Option<String> {
+        self.deadline_check.as_mut().and_then(Option::take)
     }
 
     /// A record that did not decode; `why` is logged.
@@ -177,8 +218,30 @@ impl Ingest {
             self.flags.event(health::OVER_RANGE);
         }
         if r.rate_hz.is_finite() && r.rate_hz > 0.0 {
-            let end = r.start_s + r.values.len() as f64 / r.rate_hz;
+            let fill_s = r.values.len() as f64 / r.rate_hz;
+            let end = r.start_s + fill_s;
+            if end - arrival_s > self.cfg.max_ahead_s {
+                // Named once per health report, not once per record.
+                if self.flags.peek() & health::FUTURE_RECORD == 0 {
+                    log::warn!(
+                        "station {}: record refused (channel {} of 3): its last sample is dated {:.3} s ahead of the wall clock (bound {} s)",
+                        self.cfg.station,
+                        r.channel + 1,
+                        end - arrival_s,
+                        self.cfg.max_ahead_s
+                    );
+                }
+                self.counters.refused_records += 1;
+                self.flags.event(health::FUTURE_RECORD);
+                return Vec::new();
+            }
             self.latency_s = arrival_s - end;
+            if self.deadline_check.is_none() {
+                self.deadline_check =
+                    Some(self.cfg.deadline_s.and_then(|d| {
+                        deadline_warning(self.cfg.station, fill_s, self.latency_s, d)
+                    }));
+            }
             self.newest_end_s = Some(self.newest_end_s.map_or(end, |e| e.max(end)));
             self.flags
                 .set_condition(health::LATE, self.latency_s > self.cfg.late_after_s);
@@ -329,8 +392,73 @@ mod tests {
             samples_per_packet: 4,
             late_after_s: 2.0,
             max_skew_s: 3.0,
+            max_ahead_s: 1.0,
+            deadline_s: None,
             offset_corner_hz: 0.05,
             origin_s: None,
+        }
+    }
+
+    /// A record whose last sample is dated beyond the bound ahead of its
+    /// arrival is refused by name (`FUTURE_RECORD`, counted refused) and
+    /// makes no packet; one within the bound is taken.
+    #[test]
+    fn a_record_from_the_future_is_refused_by_name() {
+        let mut ingest = Ingest::new(config()).unwrap_or_else(|e| panic!("{e}"));
+        ingest.connection(true);
+        let v = vec![0.0; 100];
+        // 1 s of samples from t = 1000: its last sample ends at 1001.
+        let record = |channel| ChannelRecord {
+            channel,
+            start_s: 1000.0,
+            rate_hz: 100.0,
+            values: &v,
+        };
+        assert!(ingest.record(&record(0), 999.9, false).is_empty());
+        let h = ingest.health(0);
+        assert_eq!(health::flag_text(h.flags), "FUTURE_RECORD");
+        assert_eq!(ingest.counters().refused_records, 1);
+        assert!(h.latency_s.is_nan(), "a refused record sets no latency");
+        // Within the bound (0.5 s ahead): taken.
+        let mut packets = Vec::new();
+        for c in 0..3 {
+            packets.extend(ingest.record(&record(c), 1000.5, false));
+        }
+        assert_eq!(packets.len(), 25);
+        assert_eq!(ingest.health(1).flags, 0);
+    }
+
+    /// The first record is checked against the service's deadline: 1.28 s
+    /// records (256 samples at 200 Hz) arriving 0.2 s after their last
+    /// sample leave 1.48 s between records, more than a 0.5 s deadline:
+    /// one warning naming both; none for a 2 s deadline.
+    #[test]
+    fn records_longer_than_the_deadline_are_named_at_the_first() {
+        let v = vec![0.0; 256];
+        let r = ChannelRecord {
+            channel: 0,
+            start_s: 0.0,
+            rate_hz: 200.0,
+            values: &v,
+        };
+        for (deadline, warned) in [(0.5, true), (2.0, false)] {
+            let mut ingest = Ingest::new(IngestConfig {
+                deadline_s: Some(deadline),
+                ..config()
+            })
+            .unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(ingest.deadline_warning(), None, "before any record");
+            let _ = ingest.record(&r, 1.48, false);
+            let w = ingest.deadline_warning();
+            assert_eq!(w.is_some(), warned, "{w:?}");
+            if let Some(w) = w {
+                assert!(
+                    w.contains("1.280 s to fill") && w.contains("1.480 s between records"),
+                    "{w}"
+                );
+                assert!(w.contains("deadline of 0.500 s"), "{w}");
+            }
+            assert_eq!(ingest.deadline_warning(), None, "given once");
         }
     }
 

@@ -52,15 +52,31 @@ pub enum PumpError {
     LinkEnded,
 }
 
+/// How a stream is cut and judged (see [`IngestConfig`]'s fields of the
+/// same names).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StreamBounds {
+    /// Samples per ground packet.
+    pub samples_per_packet: usize,
+    /// Late after \[s\].
+    pub late_after_s: f64,
+    /// Channel skew \[s\].
+    pub max_skew_s: f64,
+    /// Dated ahead \[s\].
+    pub max_ahead_s: f64,
+    /// The service's deadline \[s\].
+    pub deadline_s: Option<f64>,
+}
+
 /// The ingest of `station` as station `id` on a track towards `track_deg`
-/// \[degrees clockwise from north\] (its packets' size, the late and the
-/// skew bounds \[s\]), the offset filter at its default corner, times from
-/// `origin_s` (or the first record).
+/// \[degrees clockwise from north\], cut and judged by `bounds`, the offset
+/// filter at its default corner, times from `origin_s` (or the first
+/// record).
 pub fn station_ingest(
     station: &Station,
     id: u32,
     track_deg: f64,
-    (samples_per_packet, late_after_s, max_skew_s): (usize, f64, f64),
+    bounds: StreamBounds,
     origin_s: Option<f64>,
 ) -> Result<Ingest, StationIngestError> {
     let rotation =
@@ -68,9 +84,11 @@ pub fn station_ingest(
     Ok(Ingest::new(IngestConfig {
         station: id,
         rotation,
-        samples_per_packet,
-        late_after_s,
-        max_skew_s,
+        samples_per_packet: bounds.samples_per_packet,
+        late_after_s: bounds.late_after_s,
+        max_skew_s: bounds.max_skew_s,
+        max_ahead_s: bounds.max_ahead_s,
+        deadline_s: bounds.deadline_s,
         offset_corner_hz: OffsetConfig::DEFAULT_CORNER_HZ,
         origin_s,
     })?)
@@ -172,6 +190,10 @@ pub fn pump(
                 for p in frame(ingest, station, sequence, &payload, arrival) {
                     out.ground.send(p)?;
                     observe(PumpEvent::Packet(&p, arrival));
+                }
+                if let Some(warning) = ingest.deadline_warning() {
+                    log::warn!("{warning}");
+                    observe(PumpEvent::Notice(warning));
                 }
             }
             Err(mpsc::RecvTimeoutError::Timeout) => {}
