@@ -1,6 +1,7 @@
 //! Shared helpers of the integration tests: reference models and packages.
 #![allow(dead_code)]
 
+pub mod fault_proxy;
 pub mod http;
 pub mod live;
 pub mod webdriver;
