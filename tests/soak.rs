@@ -309,7 +309,7 @@ fn soak(name: &str, stream_s: f64, seed: u64) -> Figures {
     while t0.elapsed().as_secs_f64() < wall_s + 2.0 {
         let now = t0.elapsed().as_secs_f64();
         rss.push((now, rss_kib(serve.id()), rss_kib(ingest.id())));
-        if rss.len() % 2 == 0 {
+        if rss.len().is_multiple_of(2) {
             let said = text(&dir, "serve.err");
             let page = said
                 .rsplit("operators' page on http://")
