@@ -6,12 +6,13 @@
 //! station XX.BRG1's channels and streams. Its own Steim-2 decoder must give
 //! back, sample for sample, the counts the source encoded.
 
-use std::net::TcpListener;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use serde_json::Value;
+
+mod common;
 
 const RECORD: &str = "data/ground-motions/fema-p695/farfield-06-RSN174.csv";
 const STATION: &str = "runtime/tests/data/station-brg1.toml";
@@ -23,21 +24,8 @@ fn root() -> PathBuf {
 
 #[test]
 fn obspys_seedlink_client_streams_the_counts_the_source_sent() {
-    let venv = Path::new(env!("CARGO_TARGET_TMPDIR")).join("obspy-venv");
-    let install = Command::new(root().join("scripts/obspy-venv.sh"))
-        .arg(&venv)
-        .output()
-        .unwrap();
-    assert!(
-        install.status.success(),
-        "installing ObsPy from PyPI: {}",
-        String::from_utf8_lossy(&install.stderr)
-    );
-    let port = TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
+    let python = common::processes::obspy_python();
+    let port = common::processes::free_port();
     let address = format!("127.0.0.1:{port}");
     // The record's first sample a second from now: the client, whose DATA
     // starts at the next packet, is streaming before the first is due.
@@ -76,7 +64,7 @@ fn obspys_seedlink_client_streams_the_counts_the_source_sent() {
     .unwrap();
     assert!(listening.starts_with("listening on"), "{listening}");
     let started = Instant::now();
-    let client = Command::new(venv.join("bin/python"))
+    let client = Command::new(&python)
         .arg(root().join("tests/data/obspy_seedlink_client.py"))
         .args([&address, "XX", "BRG1", "00HN?", "12"])
         .output()

@@ -16,25 +16,18 @@ use railquake_eval::record::{
 use railquake_runtime::seismic::station_xml::{epoch_seconds, Choice};
 use serde_json::Value;
 
+mod common;
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 /// The inventory and the record ObsPy wrote, and what it says it wrote.
 fn written() -> (PathBuf, PathBuf, Value) {
-    let venv = Path::new(env!("CARGO_TARGET_TMPDIR")).join("obspy-venv");
-    let install = Command::new(root().join("scripts/obspy-venv.sh"))
-        .arg(&venv)
-        .output()
-        .unwrap();
-    assert!(
-        install.status.success(),
-        "installing ObsPy from PyPI: {}",
-        String::from_utf8_lossy(&install.stderr)
-    );
+    let python = common::processes::obspy_python();
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("obspy-stationxml");
     std::fs::create_dir_all(&dir).unwrap();
-    let out = Command::new(venv.join("bin/python"))
+    let out = Command::new(&python)
         .arg(root().join("tests/data/obspy_station_inventory.py"))
         .arg(&dir)
         .output()

@@ -15,7 +15,6 @@
 mod common;
 
 use std::path::PathBuf;
-use std::process::Command;
 use std::time::{Duration, Instant};
 
 use common::webdriver::{decode_base64, Browser};
@@ -49,12 +48,7 @@ fn base64_decodes_the_rfc_4648_vectors() {
 #[test]
 #[ignore = "needs root: installs Debian's chromium and chromium-driver (run by .ci/run with --ignored)"]
 fn the_page_follows_the_advisories_in_a_browser() {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let install = Command::new(root.join("scripts/debian-packages.sh"))
-        .args(["chromium", "chromium-driver"])
-        .status()
-        .unwrap();
-    assert!(install.success(), "chromium could not be installed");
+    common::processes::install_debian(&["chromium", "chromium-driver"]);
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("operators-page");
     let _ = std::fs::remove_dir_all(&dir);
     let service = common::live::serve(&dir, "page", 60);

@@ -11,7 +11,6 @@
 
 mod common;
 
-use std::net::TcpListener;
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -43,20 +42,11 @@ fn queried(addr: &str, query: &str) -> Option<f64> {
 #[test]
 #[ignore = "needs root: installs Debian's prometheus (run by .ci/run with --ignored)"]
 fn prometheus_scrapes_the_service_and_reads_a_metric_back() {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let install = Command::new(root.join("scripts/debian-packages.sh"))
-        .arg("prometheus")
-        .status()
-        .unwrap();
-    assert!(install.success(), "prometheus could not be installed");
+    common::processes::install_debian(&["prometheus"]);
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("prometheus");
     let _ = std::fs::remove_dir_all(&dir);
     let service = common::live::serve(&dir, "prometheus", 60);
-    let port = TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
+    let port = common::processes::free_port();
     let prom = format!("127.0.0.1:{port}");
     let config = dir.join("prometheus.yml");
     std::fs::write(

@@ -8,11 +8,13 @@
 
 mod common;
 
+use common::processes::{free_port, spawn, text, wait_for_count};
+
 use std::io::{Read, Write};
 use std::net::{Shutdown, TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::{Child, Command};
+use std::time::Duration;
 
 use serde_json::Value;
 
@@ -42,43 +44,6 @@ fn start_in(seconds: f64) -> String {
         .unwrap()
         .as_secs_f64();
     format!("{:.3}", now + seconds)
-}
-
-/// A part of the chain, its stdout and stderr in `dir/<name>.out|err`.
-fn spawn(dir: &Path, name: &str, args: &[&str]) -> Child {
-    let file = |ext: &str| std::fs::File::create(dir.join(format!("{name}.{ext}"))).unwrap();
-    Command::new(env!("CARGO_BIN_EXE_railquake"))
-        .args(args)
-        .current_dir(root())
-        .stdout(Stdio::from(file("out")))
-        .stderr(Stdio::from(file("err")))
-        .spawn()
-        .unwrap()
-}
-
-fn text(dir: &Path, file: &str) -> String {
-    std::fs::read_to_string(dir.join(file)).unwrap_or_default()
-}
-
-/// Waits until `dir/file` contains `what` `n` times (or fails after 60 s).
-fn wait_for_count(dir: &Path, file: &str, what: &str, n: usize) {
-    let started = Instant::now();
-    while text(dir, file).matches(what).count() < n {
-        assert!(
-            started.elapsed() < Duration::from_secs(60),
-            "{file} never said {what:?} {n} times: {}",
-            text(dir, file)
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
-fn free_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
 }
 
 /// The service configuration: manchester-8 at 200 km/h entering ss32 5 s

@@ -25,10 +25,11 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
 use common::fault_proxy::FaultProxy;
+use common::processes::{free_port, spawn, text, wait_for_count};
 
 const STATION: &str = "runtime/tests/data/station-brg1.toml";
 const SPEEDUP: f64 = 30.0;
@@ -36,10 +37,6 @@ const SPEEDUP: f64 = 30.0;
 /// of stream per channel.
 const RATE_HZ: f64 = 100.0;
 const RECORD_SAMPLES: usize = 100;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 /// A small generator for the fault schedule and the record's noise
 /// (SplitMix64): the same seed, the same soak.
@@ -73,39 +70,6 @@ fn record(dir: &Path, stream_s: f64, rng: &mut Random) -> PathBuf {
     }
     std::fs::write(&path, text).unwrap();
     path
-}
-
-fn spawn(dir: &Path, name: &str, args: &[&str]) -> Child {
-    let file = |ext: &str| {
-        std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(dir.join(format!("{name}.{ext}")))
-            .unwrap()
-    };
-    Command::new(env!("CARGO_BIN_EXE_railquake"))
-        .args(args)
-        .current_dir(root())
-        .stdout(Stdio::from(file("out")))
-        .stderr(Stdio::from(file("err")))
-        .spawn()
-        .unwrap()
-}
-
-fn text(dir: &Path, file: &str) -> String {
-    std::fs::read_to_string(dir.join(file)).unwrap_or_default()
-}
-
-fn wait_for(dir: &Path, file: &str, what: &str, count: usize) {
-    let started = Instant::now();
-    while text(dir, file).matches(what).count() < count {
-        assert!(
-            started.elapsed() < Duration::from_secs(120),
-            "{file} never said {what:?}: {}",
-            text(dir, file)
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
 }
 
 /// Ends a part as Ctrl-C would (it prints its summary, writes its files).
@@ -195,23 +159,10 @@ fn soak(name: &str, stream_s: f64, seed: u64) -> Figures {
         schedule.push((t, kind));
         t += 3.0 + 2.0 * rng.unit();
     }
-    let config = dir.join("service.toml");
-    std::fs::write(
-        &config,
-        format!(
-            "deadline_ms = 1000\n[[bridges]]\nname = \"ss32\"\nbridge = \"{}\"\ntrain = \"{}\"\nmodes = 12\nstation = 1\ntrack_azimuth_deg = 90.0\ntrack = \"up\"\ns_head = 30.0\nspeed_kmh = 0.0\n",
-            root().join("reduced-models/models/bridges/ss32.toml").display(),
-            root().join("reduced-models/models/trains/manchester-8.toml").display()
-        ),
-    )
-    .unwrap();
+    let config = common::live::service_config(&dir, 1000);
     let config = config.to_str().unwrap().to_string();
     let run = format!("{name}-{}", std::process::id());
-    let port = std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
+    let port = free_port();
     let listen = format!("127.0.0.1:{port}");
     let journal = dir.join("journal");
     let start = std::time::SystemTime::now()
@@ -249,7 +200,7 @@ fn soak(name: &str, stream_s: f64, seed: u64) -> Figures {
         "127.0.0.1:0",
     ];
     let mut serve = spawn(&dir, "serve", &serve_args);
-    wait_for(&dir, "serve.err", "serving 1 bridge(s)", 1);
+    wait_for_count(&dir, "serve.err", "serving 1 bridge(s)", 1);
     let mut monitor = spawn(
         &dir,
         "monitor",
@@ -264,7 +215,7 @@ fn soak(name: &str, stream_s: f64, seed: u64) -> Figures {
         ],
     );
     let mut source = spawn(&dir, "source", &source_args);
-    wait_for(&dir, "source.out", "listening on", 1);
+    wait_for_count(&dir, "source.out", "listening on", 1);
     let proxy = FaultProxy::start(port);
     let upstream = format!("127.0.0.1:{}", proxy.port);
     let mut ingest = spawn(
@@ -338,7 +289,7 @@ fn soak(name: &str, stream_s: f64, seed: u64) -> Figures {
                         terminate(&mut serve);
                         serve = spawn(&dir, "serve", &serve_args);
                         service_starts += 1;
-                        wait_for(&dir, "serve.err", "serving 1 bridge(s)", service_starts);
+                        wait_for_count(&dir, "serve.err", "serving 1 bridge(s)", service_starts);
                     }
                 }
             }

@@ -1,7 +1,7 @@
 //! A decision service with its operators' server, as a user starts it
-//! (`railquake serve --http 127.0.0.1:0`), for the tests of the page and
-//! the metrics: manchester-8 on ss32 (12 modes), station 1, deadline
-//! 500 ms, and a record to replay into it.
+//! (`railquake serve --http 127.0.0.1:0`), for the tests of the page, the
+//! metrics and the soak: manchester-8 on ss32 (12 modes), station 1, and a
+//! record to replay into it.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -29,20 +29,28 @@ impl Drop for LiveService {
     }
 }
 
-/// Starts the service for `seconds` under run `name`, and waits for its
-/// page's address.
-pub fn serve(dir: &Path, name: &str, seconds: u32) -> LiveService {
-    std::fs::create_dir_all(dir).unwrap();
+/// The service configuration of these tests, `dir/service.toml`:
+/// manchester-8 standing with its head at 30 m on ss32 (12 modes), fed by
+/// station 1 on an eastbound track, a stream stale after `deadline_ms`.
+pub fn service_config(dir: &Path, deadline_ms: u32) -> PathBuf {
     let config = dir.join("service.toml");
     std::fs::write(
         &config,
         format!(
-            "deadline_ms = 500\n[[bridges]]\nname = \"ss32\"\nbridge = \"{}\"\ntrain = \"{}\"\nmodes = 12\nstation = 1\ntrack = \"up\"\ns_head = 30.0\nspeed_kmh = 0.0\n",
+            "deadline_ms = {deadline_ms}\n[[bridges]]\nname = \"ss32\"\nbridge = \"{}\"\ntrain = \"{}\"\nmodes = 12\nstation = 1\ntrack_azimuth_deg = 90.0\ntrack = \"up\"\ns_head = 30.0\nspeed_kmh = 0.0\n",
             root().join("reduced-models/models/bridges/ss32.toml").display(),
             root().join("reduced-models/models/trains/manchester-8.toml").display()
         ),
     )
     .unwrap();
+    config
+}
+
+/// Starts the service for `seconds` under run `name`, and waits for its
+/// page's address.
+pub fn serve(dir: &Path, name: &str, seconds: u32) -> LiveService {
+    std::fs::create_dir_all(dir).unwrap();
+    let config = service_config(dir, 500);
     let run = format!("{name}-{}", std::process::id());
     let err = dir.join("serve.err");
     let child = Command::new(env!("CARGO_BIN_EXE_railquake"))

@@ -4,6 +4,7 @@
 pub mod fault_proxy;
 pub mod http;
 pub mod live;
+pub mod processes;
 pub mod webdriver;
 
 use std::f64::consts::PI;

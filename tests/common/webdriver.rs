@@ -2,13 +2,13 @@
 //! Debian's ChromeDriver driving headless Chromium: a session, a page, a
 //! script, a screenshot.
 
-use std::net::TcpListener;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use serde_json::{json, Value};
 
 use super::http::request;
+use super::processes::free_port;
 
 /// A ChromeDriver and one session of headless Chromium on it.
 pub struct Browser {
@@ -28,14 +28,6 @@ impl Drop for Browser {
         let _ = self.driver.kill();
         let _ = self.driver.wait();
     }
-}
-
-fn free_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
 }
 
 impl Browser {

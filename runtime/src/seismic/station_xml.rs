@@ -70,34 +70,16 @@ impl Epoch {
 
 /// Seconds since 1970 of an ISO 8601 date-time as StationXML writes it
 /// (`2019-06-30T12:34:56`, with optional fractional seconds and `Z`; a date
-/// alone is its midnight). UTC; None if it does not parse.
+/// alone is its midnight): UTC, as [`crate::forecast::parse_utc`] reads it
+/// once completed. None if it does not parse.
 pub fn epoch_seconds(text: &str) -> Option<f64> {
     let t = text.trim().trim_end_matches('Z');
-    let (date, time) = t.split_once('T').unwrap_or((t, "00:00:00"));
-    let mut d = date.split('-').map(|p| p.parse::<i64>().ok());
-    let (y, m, day) = (d.next()??, d.next()??, d.next()??);
-    let mut hms = time.split(':');
-    let h: i64 = hms.next()?.parse().ok()?;
-    let min: i64 = hms.next().unwrap_or("0").parse().ok()?;
-    let s: f64 = hms.next().unwrap_or("0").parse().ok()?;
-    if !(1..=12).contains(&m)
-        || !(1..=31).contains(&day)
-        || !(0..24).contains(&h)
-        || !(0..60).contains(&min)
-        || !(0.0..61.0).contains(&s)
-    {
-        return None;
-    }
-    // Days from 1970-01-01 of the proleptic Gregorian date (the civil-date
-    // count of years from March, so that February's leap day ends a year).
-    let y = if m <= 2 { y - 1 } else { y };
-    let era = y.div_euclid(400);
-    let yoe = y - era * 400;
-    let mp = (m + 9) % 12;
-    let doy = (153 * mp + 2) / 5 + day - 1;
-    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
-    let days = era * 146_097 + doe - 719_468;
-    Some((days * 86_400 + h * 3_600 + min * 60) as f64 + s)
+    let full = if t.contains('T') {
+        format!("{t}Z")
+    } else {
+        format!("{t}T00:00:00Z")
+    };
+    crate::forecast::parse_utc(&full)
 }
 
 fn is_acceleration(units: &str) -> bool {
