@@ -127,16 +127,27 @@ fn the_page_and_its_endpoints_are_served_and_nothing_else() {
     srv.stop();
 }
 
-/// With a token: a request without it, or with a wrong one, is 401, even
-/// for a path that does not exist; with it (query or bearer), served.
+/// With a token: a request for data without it, or with a wrong one, is
+/// 401, and so is one for a path that does not exist; with it (query or
+/// bearer), served. The page and its assets hold no data: served to all
+/// (the browser fetches them by their own URLs).
 #[test]
 fn a_wrong_token_is_refused() {
     let (srv, _t) = server(Some(TOKEN));
     let a = srv.addr();
-    assert_eq!(get(a, "/").0, 401);
-    assert_eq!(get(a, "/metrics?token=s3cre").0, 401);
-    assert_eq!(get(a, "/nope").0, 401);
-    assert_eq!(get(a, &format!("/?token={TOKEN}")).0, 200);
+    for path in ["/", "/app.js", "/style.css"] {
+        assert_eq!(get(a, path).0, 200, "{path}");
+    }
+    for path in [
+        "/metrics",
+        "/healthz",
+        "/events",
+        "/metrics?token=s3cre",
+        "/events?token=",
+        "/nope",
+    ] {
+        assert_eq!(get(a, path).0, 401, "{path}");
+    }
     assert_eq!(get(a, &format!("/nope?token={TOKEN}")).0, 404);
     let bearer = format!("GET /metrics HTTP/1.1\r\nAuthorization: Bearer {TOKEN}\r\n\r\n");
     assert_eq!(request(a, &bearer).0, 200);

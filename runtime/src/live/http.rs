@@ -2,7 +2,10 @@
 //! assets, its event stream (Server-Sent Events), `/metrics` and
 //! `/healthz`. Read-only: nothing it serves changes the service. Bound to
 //! the loopback by default; any other address needs a token, which every
-//! request must then carry (`?token=` or `Authorization: Bearer`).
+//! request for data (`/events`, `/metrics`, `/healthz`) must then carry
+//! (`?token=` or `Authorization: Bearer`). The page and its assets hold no
+//! data and are served without it (a browser fetches them by their own
+//! URLs; the page passes its own `?token=` on to its event stream).
 //!
 //! It runs on a thread of its own with a single-threaded tokio runtime.
 //! The decision service never waits for it: the service's feed is bounded
@@ -199,18 +202,16 @@ async fn run(
     loop {
         tokio::select! {
             _ = stopped.changed() => break,
-            o = feed.recv() => match o {
-                Some(o) => {
-                    let mut hub = shared.hub();
+            // The feed never closes while this server holds the telemetry
+            // (its sender is there).
+            Some(o) = feed.recv() => {
+                let mut hub = shared.hub();
+                hub.board.apply(&o);
+                // What else has arrived, under the same lock.
+                while let Ok(o) = feed.try_recv() {
                     hub.board.apply(&o);
-                    // What else has arrived, under the same lock.
-                    while let Ok(o) = feed.try_recv() {
-                        hub.board.apply(&o);
-                    }
                 }
-                // The service has ended: serve what it left until the stop.
-                None => { let _ = stopped.changed().await; break; }
-            },
+            }
             _ = tick.tick() => broadcast(&shared),
             c = listener.accept() => if let Ok((stream, _)) = c {
                 let shared = Arc::clone(&shared);
@@ -362,7 +363,8 @@ async fn handle(mut stream: TcpStream, shared: &Shared) {
         return;
     };
     let refuse = |_| shared.page.refused.fetch_add(1, Relaxed);
-    if let Some(token) = &shared.token {
+    let data = asset(&request.path).is_none();
+    if let Some(token) = shared.token.as_ref().filter(|_| data) {
         if !authorised(&request, token) {
             refuse(());
             respond(
