@@ -1319,3 +1319,49 @@ fn serve_decides_on_a_contact_package() {
         "{advisories}"
     );
 }
+
+/// `line check` on the bundled line: its segments, stations and trains
+/// as the file says, in order; a bridge segment longer than its model's
+/// track, or a train file that is not there, is refused naming it.
+#[test]
+fn line_check_reads_the_bundled_line_and_refuses_a_wrong_one() {
+    let out = railquake(&["line", "check", "config/line.toml", "--json"]);
+    assert_ok(&out);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["length_m"], 3000.0);
+    let names: Vec<&str> = v["segments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| g["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["approach", "viaduct-10x32", "departure"]);
+    assert_eq!(v["segments"][1]["model_length_m"], 320.0);
+    assert_eq!(v["trains"][1]["segment"], "departure");
+    let dir = tempdir("line-check");
+    let text = std::fs::read_to_string(root().join("config/line.toml"))
+        .unwrap()
+        .replace("../", &format!("{}/", root().display()));
+    // The viaduct's segment made 10 m longer (the next one starting where
+    // it ends), and a train file that is not there.
+    let longer: &[(&str, &str)] = &[
+        ("to_m = 1320.0", "to_m = 1330.0"),
+        ("from_m = 1320.0", "from_m = 1330.0"),
+    ];
+    let missing: &[(&str, &str)] = &[(
+        "crh380a-8.toml\"\ntrack = \"down\"",
+        "nope.toml\"\ntrack = \"down\"",
+    )];
+    for (edits, said) in [
+        (longer, "segment viaduct-10x32: 330 m long on the line (1000 to 1330 m), but its model's track is 320 m"),
+        (missing, "train 2"),
+    ] {
+        let bad = edits.iter().fold(text.clone(), |t, (from, to)| t.replacen(from, to, 1));
+        let path = dir.join("line.toml");
+        std::fs::write(&path, bad).unwrap();
+        let out = railquake(&["line", "check", path.to_str().unwrap()]);
+        assert!(!out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(said), "{said}: {err}");
+    }
+}

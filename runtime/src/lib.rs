@@ -17,6 +17,8 @@
 //! - [`ingest`]: a station's streamed records merged, freed of their offset,
 //!   rotated to track axes and cut into ground packets, with its health;
 //! - [`forecast_form`]: the project's forecast form (TOML or JSON);
+//! - [`line`]: a railway line's file (segments, stations, trains), read
+//!   and checked;
 //! - [`live`]: the service observed while it runs: the operators' page,
 //!   Prometheus metrics and `/healthz`;
 //! - [`lookahead`]: the look-ahead ensembles behind predictive advisories;
@@ -39,6 +41,7 @@ pub mod decision_table_file;
 pub mod forecast;
 pub mod forecast_form;
 pub mod ingest;
+pub mod line;
 pub mod live;
 pub mod lookahead;
 pub mod monitor;

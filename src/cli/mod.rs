@@ -13,6 +13,7 @@ mod ingest;
 mod inspect;
 mod latency;
 mod limits;
+mod line;
 mod matrix;
 mod modes;
 mod parts;
@@ -134,6 +135,10 @@ enum Command {
     /// truths, cross-validated by record (docs/decision-tables.md).
     #[command(subcommand)]
     DecisionTable(decision_table::DecisionTableCommand),
+    /// A railway line: segments (bridges, embankments, track at grade),
+    /// their stations and the trains on it (docs/lines.md).
+    #[command(subcommand)]
+    Line(line::LineCommand),
     /// Response spectra (SD, SV, PSA) and intensity measures of a record.
     Spectrum(spectrum::SpectrumArgs),
     /// The forecast a ShakeAlert event_message gives a site.
@@ -203,6 +208,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Synth(args) => synth::run(&args),
         Command::Campaign(args) => campaign::run(&args),
         Command::DecisionTable(command) => decision_table::run(&command),
+        Command::Line(command) => line::run(&command),
         Command::Demo { out } => demo::run(&out),
         Command::Serve(args) => parts::run_serve(&args),
         Command::Latency(args) => latency::run(&args),
