@@ -118,6 +118,7 @@ struct Figures {
     advisories: usize,
     degraded: usize,
     scrapes: usize,
+    scrape_attempts: usize,
 }
 
 fn soak(name: &str, stream_s: f64, seed: u64) -> Figures {
@@ -254,13 +255,14 @@ fn soak(name: &str, stream_s: f64, seed: u64) -> Figures {
     }
     let mut rss: Vec<(f64, u64, u64)> = Vec::new();
     // The page server is scraped as Prometheus would, each second.
-    let mut scrapes = 0;
+    let (mut scrapes, mut scrape_attempts) = (0, 0);
     let mut next = schedule.iter().peekable();
     let mut service_starts = 1;
     while t0.elapsed().as_secs_f64() < wall_s + 2.0 {
         let now = t0.elapsed().as_secs_f64();
         rss.push((now, rss_kib(serve.id()), rss_kib(ingest.id())));
         if rss.len().is_multiple_of(2) {
+            scrape_attempts += 1;
             let said = text(&dir, "serve.err");
             let page = said
                 .rsplit("operators' page on http://")
@@ -344,6 +346,7 @@ fn soak(name: &str, stream_s: f64, seed: u64) -> Figures {
             .filter(|r| r.get(3) == Some(&"Degraded"))
             .count(),
         scrapes,
+        scrape_attempts,
     };
     eprintln!("soak {name}: {figures:#?}\nlast ingest status: {status}");
 
@@ -395,11 +398,13 @@ fn soak(name: &str, stream_s: f64, seed: u64) -> Figures {
         figures.advisories > figures.degraded,
         "the service never recovered"
     );
+    // The page server answers every scrape but those while the service
+    // restarts (its new port is printed once it serves: one or two).
     assert!(
-        figures.scrapes as f64 > 0.8 * figures.wall_s,
-        "{} scrapes of /metrics in {:.0} s",
+        figures.scrapes + 3 >= figures.scrape_attempts,
+        "{} of {} scrapes of /metrics answered",
         figures.scrapes,
-        figures.wall_s
+        figures.scrape_attempts
     );
     // No advisory Clear during a fault.
     let clear_degraded = rows
