@@ -14,7 +14,7 @@ use railquake_core::engine::{Engine, EngineConfig, TrainState};
 use railquake_core::package::ModelPackage;
 use railquake_runtime::decision::{Bridge, ServiceStats};
 use railquake_runtime::monitor::watch;
-use railquake_runtime::payload::{AdvisoryPacket, GroundPacket};
+use railquake_runtime::payload::{AdvisoryPacket, GroundPacket, TrainStatePacket};
 use railquake_runtime::replay::{replay, Fault, ReplayOptions};
 use railquake_runtime::service_thread::{spawn_service, Placement, ServiceFlags, ServiceSetup};
 use railquake_runtime::services::{node, quiet_logs, Names, Sender};
@@ -71,6 +71,17 @@ fn run_feeding(
     grace: Duration,
     feed: impl FnOnce(&Sender<GroundPacket>),
 ) -> Run {
+    run_following(test, None, deadline, grace, feed)
+}
+
+/// [`run_feeding`] with the bridge following train `train_id` only.
+fn run_following(
+    test: &str,
+    train_id: Option<u32>,
+    deadline: Duration,
+    grace: Duration,
+    feed: impl FnOnce(&Sender<GroundPacket>),
+) -> Run {
     quiet_logs();
     let bytes = ss32_package();
     let pkg = ModelPackage::parse(&bytes).unwrap();
@@ -80,7 +91,8 @@ fn run_feeding(
     let names = Names::for_run(&format!("test-{test}-{}", std::process::id()));
     let flags = ServiceFlags::default();
     let (reader_ready, reader_stop) = (AtomicBool::new(false), AtomicBool::new(false));
-    let setup = common::ss32_service(test, &names, (engine, None), deadline);
+    let mut setup = common::ss32_service(test, &names, (engine, None), deadline);
+    setup.bridges[0].train_id = train_id;
     let (stats, advisories) = std::thread::scope(|s| {
         // Samples die with their publisher: the reader drains while the
         // service still runs, and stops first.
@@ -288,6 +300,7 @@ fn a_restarted_service_takes_the_stream_over() {
                     station: 3,
                     standby: Vec::new(),
                     track: "t".into(),
+                    train_id: None,
                     engine,
                     prediction: None,
                 }],
@@ -357,4 +370,52 @@ fn a_publisher_started_again_is_a_new_run_not_a_repeat() {
     assert_eq!(run.stats.packets, 200);
     assert_eq!((run.stats.restarts, run.stats.out_of_order), (1, 0));
     assert!(!with_reason(&run, Reasons::SEQUENCE_GAP).is_empty());
+}
+
+/// Train states the bridge cannot take are refused by name and degrade the
+/// advisory (`BAD_TRAIN_STATE`, fail-safe): one of another train than the
+/// bridge follows, and one whose head is 20 m behind the last state taken
+/// (more than the 10 m a localisation may be off); the states around them
+/// are taken.
+#[test]
+fn a_train_state_of_another_train_or_running_backwards_is_refused() {
+    let test = "train-states";
+    let run = run_following(
+        test,
+        Some(1),
+        Duration::from_secs(1),
+        Duration::from_millis(300),
+        |ground| {
+            let names = Names::for_run(&format!("test-{test}-{}", std::process::id()));
+            let n = node(&format!("{test}-train")).unwrap();
+            let trains: Sender<TrainStatePacket> = Sender::open(&n, &names.train("t")).unwrap();
+            for (k, (consist, s_head)) in [(2, -20.0), (1, -20.0), (1, -40.0), (1, -15.0)]
+                .into_iter()
+                .enumerate()
+            {
+                trains
+                    .send(TrainStatePacket {
+                        sequence: k as u64,
+                        t_ns: k as i64 * 1_000_000,
+                        consist,
+                        s_head,
+                        speed: 10.0,
+                        ..TrainStatePacket::default()
+                    })
+                    .unwrap();
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            let opts = ReplayOptions {
+                station: 3,
+                samples_per_packet: 5,
+                speedup: Some(20.0),
+                faults: Vec::new(),
+            };
+            replay(ground, &record()[..200], &opts).unwrap();
+        },
+    );
+    assert_eq!(run.stats.invalid, 2, "{:?}", run.stats);
+    let bad = with_reason(&run, Reasons::BAD_TRAIN_STATE);
+    assert!(!bad.is_empty(), "no advisory says bad train state");
+    assert!(bad.iter().all(|p| fail_safe(p)));
 }

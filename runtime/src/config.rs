@@ -136,6 +136,10 @@ pub struct BridgeEntry {
     pub track_azimuth_deg: Option<f64>,
     /// Track whose train states it follows.
     pub track: String,
+    /// The train whose states it takes (their `consist`); states of any
+    /// other are refused. Default: any train on its track.
+    #[serde(default)]
+    pub train_id: Option<u32>,
     /// Train state until the first train packet: head position \[m\] …
     pub s_head: f64,
     /// … and speed \[km/h\].
@@ -277,6 +281,7 @@ impl BridgeEntry {
             station: self.station,
             standby: self.standby_stations.clone(),
             track: self.track.clone(),
+            train_id: self.train_id,
             engine,
             prediction: match &self.forecast_site {
                 Some(site) => Some(PredictionSetup {

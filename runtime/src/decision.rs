@@ -43,6 +43,9 @@ pub struct Bridge<'a> {
     pub standby: Vec<u32>,
     /// Track whose train states it follows.
     pub track: String,
+    /// The train whose states it takes (the train-state packets'
+    /// `consist`); a state of another is refused. None: any on its track.
+    pub train_id: Option<u32>,
     /// The engine.
     pub engine: Engine<'a>,
     /// Predictive advisories from the forecasts of a site, if configured.
@@ -62,6 +65,11 @@ pub struct PredictionSetup {
     /// train), or why it was refused; none: the look-ahead answers.
     pub table: Option<Result<TableSetup, String>>,
 }
+
+/// A train state whose head is this far behind the last one taken is
+/// refused: a train runs forward along its track, and a localisation
+/// (balises, odometry) is good to a few metres \[m\].
+pub const MAX_BACKWARD_M: f64 = 10.0;
 
 /// Packet timings kept in [`ServiceStats::compute_ns`] (8 MB).
 pub const MAX_TIMINGS: usize = 1_000_000;
@@ -121,6 +129,8 @@ struct Running<'a> {
     predictive: Option<Predictive>,
     /// The service's telemetry and this bridge's index in it.
     live: Option<(Arc<Telemetry>, usize)>,
+    /// The head position of the last train state taken \[m\].
+    last_train_s: Option<f64>,
 }
 
 impl Running<'_> {
@@ -323,11 +333,37 @@ impl Running<'_> {
         Ok(())
     }
 
+    /// A train state: validated, of the bridge's train (if it names one),
+    /// not behind the last one taken by more than [`MAX_BACKWARD_M`]; a
+    /// refused state degrades the advisory (`BAD_TRAIN_STATE`).
     fn train_packet(&mut self, p: &TrainStatePacket, stats: &mut ServiceStats) {
         let engine = &mut self.bridge.engine;
         if let Err(e) = p.validate() {
             stats.invalid += 1;
             engine.report_fault(e.fault());
+            return;
+        }
+        let refusal = match (self.bridge.train_id, self.last_train_s) {
+            (Some(id), _) if p.consist != id => Some(format!(
+                "train {} on track {}: this bridge follows train {id}",
+                p.consist, self.bridge.track
+            )),
+            (_, Some(s)) if p.s_head < s - MAX_BACKWARD_M => Some(format!(
+                "train {}: its head at {:.1} m, {:.1} m behind its last state",
+                p.consist,
+                p.s_head,
+                s - p.s_head
+            )),
+            _ => None,
+        };
+        if let Some(why) = refusal {
+            log::warn!(
+                "{}: train state {} refused: {why}",
+                self.bridge.name,
+                p.sequence
+            );
+            stats.invalid += 1;
+            engine.report_fault(Reasons::BAD_TRAIN_STATE);
             return;
         }
         let state = TrainState {
@@ -338,6 +374,8 @@ impl Running<'_> {
         };
         if engine.set_train_state(state).is_err() {
             stats.invalid += 1;
+        } else {
+            self.last_train_s = Some(p.s_head);
         }
     }
 
@@ -514,6 +552,7 @@ fn open_streams<'a>(
             published: 0,
             predictive,
             live: live.map(|t| (Arc::clone(t), k)),
+            last_train_s: None,
         });
     }
     Ok((streams, running))

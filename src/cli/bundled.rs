@@ -49,6 +49,7 @@ pub fn bridge(engine: Engine<'_>, prediction: Option<PredictionSetup>) -> Bridge
         station: 1,
         standby: Vec::new(),
         track: "up".into(),
+        train_id: None,
         engine,
         prediction,
     }

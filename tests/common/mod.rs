@@ -112,6 +112,7 @@ pub fn ss32_service<'a>(
             station: 3,
             standby: Vec::new(),
             track: "t".into(),
+            train_id: None,
             engine,
             prediction,
         }],
