@@ -89,6 +89,25 @@ fn other_bridges_table(pkg: &ModelPackage<'_>, train: &str) -> Result<TableSetup
 /// `f` on the bridge's forecast service once the service is up, replays
 /// `still()` at 4× real time, and collects the advisories.
 fn run_with(test: &str, f: Forecast, table: Option<Table>) -> (ServiceStats, Vec<AdvisoryPacket>) {
+    // An engine is a value of 0.78 MB (its state and its model, see the
+    // core's `engine_state_fits_its_budget`), and the setup moves several
+    // through this frame: on a thread of its own with room for them, not
+    // the test harness's.
+    let test = test.to_string();
+    std::thread::Builder::new()
+        .name(format!("{test}-setup"))
+        .stack_size(32 << 20)
+        .spawn(move || run_on_this_thread(&test, f, table))
+        .unwrap()
+        .join()
+        .unwrap()
+}
+
+fn run_on_this_thread(
+    test: &str,
+    f: Forecast,
+    table: Option<Table>,
+) -> (ServiceStats, Vec<AdvisoryPacket>) {
     quiet_logs();
     let train = common::train("crh380a-8");
     let bytes = common::package(&common::bridge_text("ss32"), &train, 8);
@@ -117,6 +136,7 @@ fn run_with(test: &str, f: Forecast, table: Option<Table>) -> (ServiceStats, Vec
             watch(&n, &names, "ss32", (&reader_ready, &reader_stop), |_, _| {})
         });
         let service = spawn_service(s, &flags, setup)
+            .unwrap()
             .wait_ready(Duration::from_secs(10))
             .unwrap();
         let t0 = Instant::now();

@@ -101,6 +101,7 @@ fn run_following(
             watch(&n, &names, "ss32", (&reader_ready, &reader_stop), |_, _| {})
         });
         let service = spawn_service(s, &flags, setup)
+            .unwrap()
             .wait_ready(Duration::from_secs(10))
             .unwrap();
         let t0 = Instant::now();
@@ -311,6 +312,7 @@ fn a_restarted_service_takes_the_stream_over() {
             let (ground, packets) = (&ground, &packets);
             let stats = std::thread::scope(|inner| {
                 let service = spawn_service(inner, &flags, setup)
+                    .unwrap()
                     .wait_ready(Duration::from_secs(10))
                     .unwrap();
                 while !reader_ready.load(Ordering::Acquire) {

@@ -46,6 +46,9 @@ pub enum ServiceThreadError {
     /// The thread panicked.
     #[error("the decision service panicked")]
     Panicked,
+    /// The thread could not be started.
+    #[error("cannot start the decision service's thread: {0}")]
+    Spawn(std::io::Error),
 }
 
 /// The service's two flags: set by it once its ports are open (`ready`),
@@ -87,30 +90,42 @@ pub struct ServiceSetup<'a> {
     pub live: Option<Arc<Telemetry>>,
 }
 
-/// Starts `setup` on a thread of `scope`.
+/// Stack of the service's thread. An engine is a value of 0.78 MB (its
+/// state and its model), and the service moves its bridges' engines and
+/// their look-ahead forks through its frames: the 2 MiB a thread gets by
+/// default overflowed (a look-ahead test, seen on this machine).
+pub const SERVICE_STACK: usize = 32 << 20;
+
+/// Starts `setup` on a thread of `scope` (named `decision-service`, with
+/// [`SERVICE_STACK`]).
 pub fn spawn_service<'scope, 'env>(
     scope: &'scope Scope<'scope, 'env>,
     flags: &'env ServiceFlags,
     setup: ServiceSetup<'env>,
-) -> ServiceRun<'scope> {
-    let handle = scope.spawn(move || {
-        place(setup.placement)?;
-        let n = node(&setup.node)?;
-        let stats = serve(
-            &n,
-            &setup.names,
-            setup.bridges,
-            setup.deadline,
-            (&flags.ready, &flags.stop),
-            setup.live,
-        );
-        // An early failure must not leave a caller waiting for `ready`, nor
-        // one waiting for the stop (a duration, a signal) after a failure.
-        flags.ready.store(true, Ordering::Release);
-        flags.stop.store(true, Ordering::Relaxed);
-        Ok(stats?)
-    });
-    ServiceRun { handle, flags }
+) -> Result<ServiceRun<'scope>, ServiceThreadError> {
+    let thread = std::thread::Builder::new()
+        .name("decision-service".into())
+        .stack_size(SERVICE_STACK);
+    let handle = thread
+        .spawn_scoped(scope, move || {
+            place(setup.placement)?;
+            let n = node(&setup.node)?;
+            let stats = serve(
+                &n,
+                &setup.names,
+                setup.bridges,
+                setup.deadline,
+                (&flags.ready, &flags.stop),
+                setup.live,
+            );
+            // An early failure must not leave a caller waiting for `ready`, nor
+            // one waiting for the stop (a duration, a signal) after a failure.
+            flags.ready.store(true, Ordering::Release);
+            flags.stop.store(true, Ordering::Relaxed);
+            Ok(stats?)
+        })
+        .map_err(ServiceThreadError::Spawn)?;
+    Ok(ServiceRun { handle, flags })
 }
 
 /// Applies `p` to the current thread.

@@ -342,7 +342,7 @@ fn run_parts(
     let (monitor_ready, monitor_stop) = (AtomicBool::new(false), AtomicBool::new(false));
     let bridge_name = bundled::BRIDGE_NAME;
     std::thread::scope(|s| -> anyhow::Result<_> {
-        let service = spawn_service(s, &service_flags, setup);
+        let service = spawn_service(s, &service_flags, setup)?;
         let monitor = s.spawn(|| -> anyhow::Result<Vec<AdvisoryPacket>> {
             let n = node("railquake-demo-monitor")?;
             Ok(watch(

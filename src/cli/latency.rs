@@ -339,7 +339,7 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
         if args.load {
             s.spawn(|| load_the_other_core(args.load_cpu, &spin));
         }
-        let service = spawn_service(s, &flags, setup).wait_ready(Duration::from_secs(10))?;
+        let service = spawn_service(s, &flags, setup)?.wait_ready(Duration::from_secs(10))?;
         if let Some(cpu) = args.publisher_cpu {
             pin_current_thread(cpu).context("pinning the publisher")?;
         }

@@ -216,7 +216,7 @@ pub fn run_serve(args: &ServeArgs) -> anyhow::Result<()> {
         live,
     };
     let stats = std::thread::scope(|s| -> anyhow::Result<_> {
-        let service = spawn_service(s, &flags, setup).wait_ready(Duration::from_secs(10))?;
+        let service = spawn_service(s, &flags, setup)?.wait_ready(Duration::from_secs(10))?;
         eprintln!(
             "serving {} bridge(s); stale after {} ms",
             cfg.bridges.len(),
