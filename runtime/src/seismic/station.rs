@@ -117,6 +117,18 @@ pub enum StationError {
     },
 }
 
+/// The size in m/s² of a unit of acceleration as station files write it
+/// (`m/s**2`, `cm/s**2` or `gal`, `g`; any case); None for anything else
+/// (a velocity, counts).
+pub(crate) fn acceleration_unit_mps2(units: &str) -> Option<f64> {
+    match units.trim().to_ascii_lowercase().as_str() {
+        "m/s**2" | "m/s^2" | "m/s/s" => Some(1.0),
+        "cm/s**2" | "cm/s^2" | "gal" => Some(0.01),
+        "g" => Some(railquake_core::G),
+        _ => None,
+    }
+}
+
 /// A channel as a station file gives it, before validation.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -267,18 +279,13 @@ impl Station {
         let mut channels = Vec::new();
         for c in &raw.channels {
             let named = |c: &ChannelToml| (file.to_string(), c.code.clone());
-            let size = match c.units.trim().to_ascii_lowercase().as_str() {
-                "m/s**2" | "m/s^2" | "m/s/s" => 1.0,
-                "cm/s**2" | "cm/s^2" | "gal" => 0.01,
-                "g" => railquake_core::G,
-                _ => {
-                    let (file, channel) = named(c);
-                    return Err(StationError::Units {
-                        file,
-                        channel,
-                        units: c.units.clone(),
-                    });
-                }
+            let Some(size) = acceleration_unit_mps2(&c.units) else {
+                let (file, channel) = named(c);
+                return Err(StationError::Units {
+                    file,
+                    channel,
+                    units: c.units.clone(),
+                });
             };
             if !(c.sensitivity.is_finite() && c.sensitivity > 0.0) {
                 let (file, channel) = named(c);

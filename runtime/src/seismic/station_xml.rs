@@ -11,7 +11,7 @@
 //! ambiguous is refused naming the candidates, and none at all naming what
 //! the document has.
 
-use super::station::{ChannelToml, StationError, StationToml};
+use super::station::{acceleration_unit_mps2, ChannelToml, StationError, StationToml};
 
 /// What the channels are chosen by.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -80,13 +80,6 @@ pub fn epoch_seconds(text: &str) -> Option<f64> {
         format!("{t}T00:00:00Z")
     };
     crate::forecast::parse_utc(&full)
-}
-
-fn is_acceleration(units: &str) -> bool {
-    matches!(
-        units.trim().to_ascii_lowercase().as_str(),
-        "m/s**2" | "m/s^2" | "m/s/s" | "cm/s**2" | "cm/s^2" | "gal" | "g"
-    )
 }
 
 /// Every channel epoch of the document, in its order.
@@ -178,7 +171,7 @@ pub(crate) fn choose(text: &str, file: &str, choice: &Choice) -> Result<StationT
     // ingest takes; a chosen stream that is not an acceleration is still
     // refused by its units.
     if choice.streams.is_empty() {
-        kept.retain(|e| is_acceleration(&e.channel.units));
+        kept.retain(|e| acceleration_unit_mps2(&e.channel.units).is_some());
     }
     let mut instruments: Vec<String> = Vec::new();
     for e in &kept {
