@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 
 use railquake_core::advisory::Level;
 
-use super::board::Board;
+use super::board::{Board, BridgeState};
 use super::telemetry::{Histogram, Telemetry, BUCKETS_S};
 
 /// The page server's own counts.
@@ -79,6 +79,10 @@ impl Exposition {
         self.sample(&format!("{name}_count"), &[], count as f64);
     }
 }
+
+/// A per-bridge gauge: its name, its help and its value of a bridge's
+/// state.
+type BridgeGauge = (&'static str, &'static str, fn(&BridgeState) -> f64);
 
 fn level_code(name: &str) -> f64 {
     Level::ALL
@@ -187,40 +191,39 @@ pub fn render(t: &Telemetry, board: &Board, page: &PageCounters) -> String {
     );
     x.histogram("railquake_packet_age_seconds", "Age of a ground packet's last sample when its advisory is published (streams on the UTC clock).", &t.packet_age);
 
-    let per_bridge: [(&str, &str); 5] = [
+    let per_bridge: [BridgeGauge; 5] = [
         (
             "railquake_advisory_level",
             "Published advisory level (0 Clear, 1 Caution, 2 ServiceBrake, 3 EmergencyBrake).",
+            |s| level_code(s.level),
         ),
         (
             "railquake_advisory_degraded",
             "1 when the published advisory is Degraded.",
+            |s| f64::from(u8::from(s.health == "Degraded")),
         ),
         (
             "railquake_reactive_level",
             "The engine's own level, before a prediction raises it.",
+            |s| level_code(s.reactive),
         ),
         (
             "railquake_predicted_level",
             "The outlook's recommended level while one is in force (NaN otherwise).",
+            |s| s.predicted.map_or(f64::NAN, level_code),
         ),
         (
             "railquake_lookahead_members",
             "Members the outlook in force rests on.",
+            |s| f64::from(s.members),
         ),
     ];
-    for (k, (name, help)) in per_bridge.iter().enumerate() {
+    for (name, help, value) in per_bridge {
         x.family(name, "gauge", help);
         for (info, state) in board.states() {
-            let Some(s) = state else { continue };
-            let v = match k {
-                0 => level_code(s.level),
-                1 => f64::from(u8::from(s.health == "Degraded")),
-                2 => level_code(s.reactive),
-                3 => s.predicted.map_or(f64::NAN, level_code),
-                _ => f64::from(s.members),
-            };
-            x.sample(name, &[("bridge", &info.name)], v);
+            if let Some(s) = state {
+                x.sample(name, &[("bridge", &info.name)], value(s));
+            }
         }
     }
     for (name, help, peak) in [
