@@ -264,11 +264,7 @@ fn soak(name: &str, stream_s: f64, seed: u64) -> Figures {
         if rss.len().is_multiple_of(2) {
             scrape_attempts += 1;
             let said = text(&dir, "serve.err");
-            let page = said
-                .rsplit("operators' page on http://")
-                .next()
-                .and_then(|r| r.split('/').next());
-            if page
+            if common::live::page_address(&said)
                 .and_then(|a| common::http::get(a, "/metrics").ok())
                 .is_some_and(|r| r.status == 200)
             {

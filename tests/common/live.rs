@@ -5,8 +5,10 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::Child;
 use std::time::{Duration, Instant};
+
+use super::processes::{spawn, text};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -52,15 +54,17 @@ pub fn serve(dir: &Path, name: &str, seconds: u32) -> LiveService {
     std::fs::create_dir_all(dir).unwrap();
     let config = service_config(dir, 500);
     let run = format!("{name}-{}", std::process::id());
-    let err = dir.join("serve.err");
-    let child = Command::new(env!("CARGO_BIN_EXE_railquake"))
-        .args(["serve", "--config", config.to_str().unwrap(), "--run", &run])
-        .args(["--duration", &seconds.to_string(), "--http", "127.0.0.1:0"])
-        .current_dir(root())
-        .stdout(Stdio::null())
-        .stderr(std::fs::File::create(&err).unwrap())
-        .spawn()
-        .unwrap();
+    let seconds = seconds.to_string();
+    let args = ["serve", "--config", config.to_str().unwrap(), "--run", &run];
+    let child = spawn(
+        dir,
+        "serve",
+        &[
+            &args[..],
+            &["--duration", &seconds, "--http", "127.0.0.1:0"],
+        ]
+        .concat(),
+    );
     let mut service = LiveService {
         child,
         addr: String::new(),
@@ -69,25 +73,28 @@ pub fn serve(dir: &Path, name: &str, seconds: u32) -> LiveService {
     };
     let started = Instant::now();
     loop {
-        let text = std::fs::read_to_string(&err).unwrap_or_default();
-        if text.contains("serving 1 bridge(s)") {
-            let at = text
-                .find("operators' page on http://")
-                .expect("no page address");
-            let rest = &text[at + "operators' page on http://".len()..];
-            service.addr = rest[..rest.find('/').unwrap()].to_string();
+        let said = text(dir, "serve.err");
+        if said.contains("serving 1 bridge(s)") {
+            service.addr = page_address(&said).expect("no page address").to_string();
             return service;
         }
         assert!(
             started.elapsed() < Duration::from_secs(120),
-            "serve: {text}"
+            "serve: {said}"
         );
         assert!(
             service.child.try_wait().unwrap().is_none(),
-            "serve ended: {text}"
+            "serve ended: {said}"
         );
         std::thread::sleep(Duration::from_millis(50));
     }
+}
+
+/// The address of the operators' page a `serve --http` printed last (a
+/// service started again prints its own).
+pub fn page_address(said: &str) -> Option<&str> {
+    let (_, rest) = said.rsplit_once("operators' page on http://")?;
+    rest.split('/').next()
 }
 
 /// A record: `quiet_s` of still ground, then 2 s of a 1 Hz lateral
@@ -112,20 +119,12 @@ pub fn quiet_then_rocking(dir: &Path, quiet_s: f64) -> PathBuf {
 impl LiveService {
     /// `railquake replay RECORD --run RUN ARGS…`, started.
     pub fn replay(&self, record: &Path, args: &[&str]) -> Child {
-        Command::new(env!("CARGO_BIN_EXE_railquake"))
-            .arg("replay")
-            .arg(record)
-            .args(["--run", &self.run])
-            .args(args)
-            .current_dir(root())
-            .stdout(Stdio::null())
-            .stderr(std::fs::File::create(self.dir.join("replay.err")).unwrap())
-            .spawn()
-            .unwrap()
+        let head = ["replay", record.to_str().unwrap(), "--run", &self.run];
+        spawn(&self.dir, "replay", &[&head[..], args].concat())
     }
 
     /// What the service printed so far.
     pub fn stderr(&self) -> String {
-        std::fs::read_to_string(self.dir.join("serve.err")).unwrap_or_default()
+        text(&self.dir, "serve.err")
     }
 }
