@@ -125,15 +125,7 @@ pub fn ss32_service<'a>(
 /// Lateral rocking of 1.2 g at 1 Hz for 2 s, written into `dir`: a wheel
 /// of manchester-8 lifts within it on nonlinear contact.
 pub fn rocking_record(dir: &std::path::Path) -> PathBuf {
-    let record = dir.join("rocking.csv");
-    let mut text = String::from("# units: g\n# columns: time_s,h1_g,h2_g\n");
-    for k in 0..=400 {
-        let t = k as f64 * 0.005;
-        let a = 1.2 * (2.0 * std::f64::consts::PI * t).sin();
-        text.push_str(&format!("{t:.4},{a:.6e},0.0\n"));
-    }
-    std::fs::write(&record, text).unwrap();
-    record
+    live::quiet_then_rocking(dir, 0.0)
 }
 
 /// The arguments of `railquake simulate` for manchester-8 at 200 km/h over
